@@ -1,0 +1,81 @@
+"""Execution of the report notebooks with papermill, leaving stable, reviewable outputs."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import nbformat
+import papermill
+
+__all__ = ["NotebookFailed", "execute_notebook", "notebook_paths"]
+
+KERNEL = "python3"
+
+
+@dataclass
+class NotebookFailed(Exception):
+    """A notebook raised: which notebook, which cell, what error; the failed copy is kept for reading."""
+
+    notebook: Path
+    cell: int | None
+    error: str
+    failed_copy: Path
+
+    def __str__(self) -> str:
+        where = f"cell {self.cell}" if self.cell is not None else "before any cell ran"
+        return f"{self.notebook.name} failed in {where}: {self.error} (executed copy: {self.failed_copy})"
+
+
+def notebook_paths(directory: str | Path) -> list[Path]:
+    """The report notebooks of ``directory`` in execution order (their names start with a number)."""
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise ValueError(f"notebook directory {str(directory)!r} does not exist; run from the repository root")
+    paths = sorted(p for p in directory.glob("[0-9]*.ipynb") if not p.name.endswith(".failed.ipynb"))
+    if not paths:
+        raise ValueError(f"no notebooks (NN_name.ipynb) in {str(directory)!r}")
+    return paths
+
+
+def _strip_volatile_metadata(notebook: nbformat.NotebookNode) -> None:
+    """Drop timings and temporary paths so that re-executing on the same data changes nothing."""
+    parameters = notebook.metadata.get("papermill", {}).get("parameters")
+    notebook.metadata.pop("papermill", None)
+    if parameters:
+        notebook.metadata["papermill"] = {"parameters": parameters}
+    for cell in notebook.cells:
+        cell.metadata.pop("papermill", None)
+        cell.metadata.pop("execution", None)
+
+
+def execute_notebook(path: str | Path, parameters: dict[str, Any] | None = None, output: str | Path | None = None) -> Path:
+    """Execute ``path`` with papermill (in its own folder) and write it to ``output`` (default: in place).
+
+    The result is written atomically: on failure the original notebook is left as it was, the
+    executed copy goes to ``<name>.failed.ipynb`` beside it, and :class:`NotebookFailed` is raised.
+    """
+    path = Path(path).resolve()
+    output = Path(output).resolve() if output is not None else path
+    fd, tmp_name = tempfile.mkstemp(suffix=".ipynb", dir=output.parent, prefix=f".{output.stem}.")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        papermill.execute_notebook(
+            str(path), str(tmp), parameters=parameters or {}, kernel_name=KERNEL, cwd=str(path.parent), progress_bar=False
+        )
+    except papermill.PapermillExecutionError as err:
+        failed = output.with_name(f"{output.stem}.failed.ipynb")
+        os.replace(tmp, failed)
+        raise NotebookFailed(path, err.cell_index, f"{err.ename}: {err.evalue}", failed) from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    notebook = nbformat.read(tmp, as_version=4)
+    _strip_volatile_metadata(notebook)
+    nbformat.write(notebook, tmp)
+    os.replace(tmp, output)
+    return output

@@ -1,0 +1,49 @@
+"""The ``replicate`` command and papermill execution: failures are reported, nothing is lost."""
+
+import nbformat
+import pytest
+
+from replication.cli import main
+from replication.notebooks import NotebookFailed, execute_notebook
+
+
+def _notebook(path, *sources):
+    cells = [nbformat.v4.new_code_cell('x = 1', metadata={"tags": ["parameters"]})]
+    cells += [nbformat.v4.new_code_cell(s) for s in sources]
+    nb = nbformat.v4.new_notebook(cells=cells)
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(nb, path)
+    return path
+
+
+def test_execute_notebook_injects_parameters_and_strips_timings(tmp_path):
+    path = _notebook(tmp_path / "00_ok.ipynb", "print(x * 2)")
+    execute_notebook(path, parameters={"x": 21})
+    nb = nbformat.read(path, as_version=4)
+    assert nb.cells[-1].outputs[0]["text"] == "42\n"
+    assert nb.metadata["papermill"] == {"parameters": {"x": 21}}
+    assert all("papermill" not in c.metadata and "execution" not in c.metadata for c in nb.cells)
+
+
+def test_failing_notebook_keeps_the_original_and_names_the_cell(tmp_path, capsys):
+    good = _notebook(tmp_path / "00_good.ipynb", "print('fine')")
+    bad = _notebook(tmp_path / "01_bad.ipynb", "y = 2", "raise RuntimeError('boom')")
+    before = bad.read_text()
+    with pytest.raises(NotebookFailed) as failure:
+        execute_notebook(bad)
+    assert failure.value.cell == 2 and "RuntimeError: boom" in str(failure.value)
+    assert bad.read_text() == before
+    assert (tmp_path / "01_bad.failed.ipynb").exists()
+
+    assert main(["regenerate", "--notebooks", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "01_bad.ipynb failed in cell 2: RuntimeError: boom" in err
+    assert nbformat.read(good, as_version=4).cells[-1].outputs[0]["text"] == "fine\n"
+
+
+def test_regenerate_rejects_unknown_input_before_running(tmp_path, capsys):
+    assert main(["regenerate", "--notebooks", str(tmp_path / "missing")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    _notebook(tmp_path / "00_only.ipynb", "pass")
+    assert main(["regenerate", "--notebooks", str(tmp_path), "--only", "99_nope"]) == 2
+    assert "unknown notebook(s) ['99_nope']" in capsys.readouterr().err
