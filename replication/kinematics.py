@@ -39,6 +39,7 @@ __all__ = [
     "forward_kinematics_locked_wrist",
     "end_effector_position",
     "position_jacobian",
+    "frame_origins",
     "arm_position_jacobian",
     "numeric_dh_product",
     "UR5_CHECK_POSES",
@@ -228,6 +229,15 @@ class CompiledModel:
         return GeneratedFunction(end_effector_transform(self.dh)[:3, 3])
 
     @cached_property
+    def frame_origins(self) -> GeneratedFunction:
+        """Origins of frames 0…6 (7 × 3), for drawing the arm: translations of A_1 ⋯ A_i."""
+        origins, product = [sp.zeros(1, 3)], sp.eye(4)
+        for link in link_transforms(self.dh):
+            product = product * link
+            origins.append(product[:3, 3].T)
+        return GeneratedFunction(sp.Matrix.vstack(*origins))
+
+    @cached_property
     def jacobian(self) -> GeneratedFunction:
         """∂p/∂θ (3 × 6)."""
         return GeneratedFunction(symbolic_position_jacobian(self.dh))
@@ -278,6 +288,11 @@ def forward_kinematics_locked_wrist(q_arm, wrist=LOCKED_WRIST, dh: DHTable = PAP
 def end_effector_position(q_arm, wrist=LOCKED_WRIST, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
     """Position of the end-effector centre (origin of frame 6), shape (..., 3), wrists locked."""
     return compiled_model(dh).position(_with_wrist(q_arm, wrist))[..., 0]
+
+
+def frame_origins(q, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
+    """Origins of the base frame and frames 1…6 for q (..., 6) → (..., 7, 3): the arm's joints, for drawing."""
+    return compiled_model(dh).frame_origins(_joint_array(q, 6, "q"))
 
 
 def position_jacobian(q, dh: DHTable = PAPER_TABLE1) -> np.ndarray:

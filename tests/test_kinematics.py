@@ -177,3 +177,20 @@ def test_dh_table_by_name():
     assert dh_table_by_name("ur5_cb3") is UR5_CB3
     with pytest.raises(ValueError, match=r"unknown DH table 'ur10'.*\['paper', 'ur5_cb3'\]"):
         dh_table_by_name("ur10")
+
+
+def test_frame_origins_are_the_partial_products(poses):
+    from replication.kinematics import frame_origins
+
+    q = poses[3]
+    origins = frame_origins(q, UR5_CB3)
+    assert origins.shape == (7, 3)
+    np.testing.assert_array_equal(origins[0], 0.0)
+    for i in range(1, 7):
+        # frame i's origin from the independent product of the first i Eq. 1 matrices:
+        reference = np.eye(4)
+        for theta, a, d, alpha in list(zip(q, UR5_CB3.a, UR5_CB3.d, UR5_CB3.alpha))[:i]:
+            ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+            reference = reference @ np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0, sa, ca, d], [0, 0, 0, 1]])
+        np.testing.assert_allclose(origins[i], reference[:3, 3], atol=1e-12)
+    np.testing.assert_allclose(origins[6], forward_kinematics(q, UR5_CB3)[:3, 3], atol=1e-12)

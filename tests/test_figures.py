@@ -1,0 +1,54 @@
+"""Figure export: PDF with TrueType fonts, no dates, identical bytes from identical data."""
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from replication.env import EnvConfig, ReachEnv
+from replication.env.scripted import bang_bang_accelerations, rollout
+from replication.figures import paper_style, plot_arm, plot_outcome_cases, plot_reward_decomposition, save_figure
+
+
+def _figure():
+    paper_style()
+    fig, ax = plt.subplots()
+    ax.plot(np.linspace(0, 1, 50), np.sin(np.linspace(0, 6, 50)), label="a line with text")
+    ax.set_title("Title")
+    ax.legend()
+    return fig
+
+
+def test_exports_are_byte_identical_and_dateless(tmp_path):
+    first = save_figure(_figure(), "f", tmp_path / "one")
+    second = save_figure(_figure(), "f", tmp_path / "two")
+    assert [p.suffix for p in first] == [".pdf", ".svg", ".png"]
+    for a, b in zip(first, second):
+        assert a.read_bytes() == b.read_bytes(), a.name
+    pdf = first[0].read_bytes()
+    assert b"/FontFile2" in pdf  # embedded TrueType (pdf.fonttype 42), not Type 3
+    assert b"CreationDate" not in pdf
+    assert b"<dc:date>" not in first[1].read_bytes()
+    plt.close("all")
+
+
+def test_unknown_format_is_rejected(tmp_path):
+    with pytest.raises(ValueError, match="unknown figure format 'jpg'"):
+        save_figure(_figure(), "f", tmp_path, formats=("jpg",))
+    plt.close("all")
+
+
+def test_environment_plots_draw_the_rollouts():
+    config = EnvConfig()
+    env = ReachEnv(config)
+    env.reset(seed=0)
+    records = rollout(env, bang_bang_accelerations(env.target_offset, config))
+    fig = plot_outcome_cases({1: records}, config)
+    distance_line = fig.axes[0].lines[0]
+    np.testing.assert_allclose(distance_line.get_ydata(), [r["distance"] for r in records])
+    fig = plot_reward_decomposition(records, config)
+    total = fig.axes[0].lines[0].get_ydata()
+    expected = [r["reward"] + config.joint_velocity_reward_weight * records[-1]["R_joint_vel"] for r in records]
+    np.testing.assert_allclose(total, expected, atol=1e-12)
+    fig = plot_arm({"home": config.home}, env.target, config)
+    np.testing.assert_allclose(fig.axes[0].lines[0].get_data_3d()[2][-1], env.home_position[2], atol=1e-12)
+    plt.close("all")
