@@ -1,0 +1,101 @@
+"""DDPG, RTD3 and ATRTD3 as small differences from the TD3 core.
+
+What each adds, in the paper's words:
+- DDPG: one critic, no target-policy smoothing, the actor updated every step (TD3 without its three changes).
+- RTD3: a target critic whose Q-value utilization ratio falls below Mini_utilization is reborn (Alg. A1 l. 16–22).
+- ATRTD3: RTD3 + amnesia before each action (Alg. 2, Alg. A1 l. 6) + tetanic stimulation after each
+  actor update (Alg. 1, Alg. A1 l. 27).
+"""
+
+from __future__ import annotations
+
+import torch
+
+from replication.agents.core import TD3
+from replication.agents.networks import linear_parameters
+from replication.agents.plasticity import amnesia, q_value_utilization, rebirth_due, tetanic_stimulation
+
+__all__ = ["DDPG", "TD3", "RTD3", "ATRTD3"]
+
+
+class DDPG(TD3):
+    """Lillicrap et al. 2015 as a special case of TD3 (as in Stable-Baselines3)."""
+
+    name = "ddpg"
+    n_critics = 1
+    smoothing = False
+
+    @property
+    def policy_delay(self) -> int:
+        return 1
+
+
+class RTD3(TD3):
+    """TD3 with the rebirth of under-used target critics (Hou et al., Electronics 2021)."""
+
+    name = "rtd3"
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.utilization = torch.zeros(self.config.rebirth_window, self.n_critics)
+        self.since_rebirth = 0
+        self.rebirths: list[tuple[int, int]] = []
+        """(update, critic) of every rebirth."""
+
+    def on_target_values(self, target_q: torch.Tensor) -> None:
+        window = self.config.rebirth_window
+        self.utilization[self.since_rebirth % window] = q_value_utilization(target_q)
+        self.since_rebirth += 1
+        mean = self.utilization[: min(self.since_rebirth, window)].mean(dim=0)
+        due = rebirth_due(mean, self.since_rebirth, window, self.config.rebirth_threshold)
+        if due.any():
+            for i in due.nonzero().flatten().tolist():
+                self.rebirth(i)
+                self.rebirths.append((self.updates, i))
+            self.since_rebirth = 0  # statistics reset: K updates pass before the next rebirth
+
+    def rebirth(self, i: int) -> None:
+        """Rebirth of target critic i (Alg. A1 l. 18/21), by the configured variant."""
+        with torch.no_grad():
+            if self.config.rebirth_variant == "reinitialize":
+                for j, (w, b) in enumerate(zip(self.critics.weights, self.critics.biases)):
+                    fan_in, fan_out = w.shape[1:]
+                    weight, bias = linear_parameters(fan_in, fan_out, self.generators["rebirth"])
+                    w[i] = weight.T
+                    b[i] = bias[None]
+            for target, online in zip(self.critics_target.member(i), self.critics.member(i)):
+                target.copy_(online)
+
+    def state_dict(self) -> dict:
+        return {**super().state_dict(), "rebirth": {"utilization": self.utilization.clone(), "since": self.since_rebirth, "events": list(self.rebirths)}}
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        self.utilization = state["rebirth"]["utilization"].clone()
+        self.since_rebirth = state["rebirth"]["since"]
+        self.rebirths = [tuple(e) for e in state["rebirth"]["events"]]
+
+
+class ATRTD3(RTD3):
+    """RTD3 with amnesia and tetanic stimulation of the actor's plastic layers (this paper, §3)."""
+
+    name = "atrtd3"
+
+    def plastic_weights(self) -> list[torch.nn.Parameter]:
+        return [self.actor.layers[name].weight for name in self.config.plastic_layers]
+
+    def before_action(self) -> None:
+        """Amnesia (Alg. 2), once per environment step before the action is chosen (Alg. A1 l. 6)."""
+        cfg, generator = self.config, self.generators["plasticity"]
+        with torch.no_grad():
+            for weight in self.plastic_weights():
+                weight.copy_(amnesia(weight, cfg.amnesia_threshold, cfg.amnesia_k, generator))
+
+    def update_actor(self, batch) -> None:
+        """The policy gradient step, then tetanic stimulation of what it strengthened most (Alg. 1, l. 27)."""
+        before = [w.detach().clone() for w in self.plastic_weights()]
+        super().update_actor(batch)
+        cfg, generator = self.config, self.generators["plasticity"]
+        with torch.no_grad():
+            for weight, old in zip(self.plastic_weights(), before):
+                weight.copy_(tetanic_stimulation(old, weight, cfg.tetanic_top_t, cfg.tetanic_kappa, generator))

@@ -1,0 +1,69 @@
+"""The interaction loop of Alg. A1 (l. 5–33), one episode at a time, for any gymnasium environment."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from replication.agents.core import TD3
+from replication.env.task import rewrite_episode_rewards
+
+__all__ = ["EpisodeResult", "train_episode"]
+
+
+@dataclass
+class EpisodeResult:
+    """What one training episode gave: the environment's rewards, the rewritten ones, the last info."""
+
+    rewards: np.ndarray
+    """Rewards as the environment returned them."""
+    rewritten: np.ndarray
+    """Rewards as they entered the replay buffer (after the rewrite of Eq. 7–8, when it applies)."""
+    distances: list[float] = field(default_factory=list)
+    """``info["distance"]`` of each step, where the environment reports one."""
+    final_info: dict = field(default_factory=dict)
+    terminated: bool = False
+
+    @property
+    def steps(self) -> int:
+        return len(self.rewards)
+
+    @property
+    def episode_return(self) -> float:
+        return float(self.rewards.sum())
+
+
+def train_episode(env, agent: TD3, rewrite_weight: float | None = None, reset_seed: int | None = None) -> EpisodeResult:
+    """Run one episode, learning as it goes (one update per environment step once warmed up).
+
+    Actions are uniform random for the first ``agent.config.warmup_steps`` environment steps, then the
+    policy's with exploration noise. Transitions are staged; when the episode stops they are stored,
+    rewritten with ``rewrite_weight``·``info["R_joint_vel"]`` (Eq. 7–8) if ``rewrite_weight`` is given
+    and the agent's ``reward_rewrite`` is on. Updates start once the buffer holds a mini-batch.
+    """
+    cfg = agent.config
+    obs, _ = env.reset(seed=reset_seed)
+    rewards, distances = [], []
+    while True:
+        warm = agent.env_steps >= cfg.warmup_steps
+        action = agent.act(obs) if warm else agent.random_action()
+        next_obs, reward, terminated, truncated, info = env.step(action)
+        agent.buffer.stage(obs, action, reward, next_obs, terminated)
+        agent.env_steps += 1
+        rewards.append(float(reward))
+        if "distance" in info:
+            distances.append(float(info["distance"]))
+        if warm and len(agent.buffer) >= cfg.batch_size:
+            agent.update()
+        obs = next_obs
+        if terminated or truncated:
+            break
+    rewards = np.asarray(rewards)
+    rewrite = rewrite_weight is not None and cfg.reward_rewrite
+    if rewrite and "R_joint_vel" not in info:
+        raise ValueError("reward rewrite asked for, but the environment reports no R_joint_vel at the episode's end")
+    r_joint_vel = info["R_joint_vel"] if rewrite else None
+    agent.buffer.end_episode(r_joint_vel, rewrite_weight if rewrite else 1.0)
+    rewritten = rewrite_episode_rewards(rewards, r_joint_vel, rewrite_weight) if rewrite else rewards.copy()
+    return EpisodeResult(rewards, rewritten, distances, info, bool(terminated))
