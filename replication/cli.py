@@ -1,20 +1,57 @@
 """The ``replicate`` command.
 
+    replicate train --algorithm A --group G [--profile P] [--output DIR] [--set field=value ...] [--force]
+    replicate grid [--profile P] [--groups G ...] [--algorithms A ...] [--jobs N] [--set ...] [--force]
     replicate regenerate [--notebooks DIR] [--only NAME ...]
 
-``regenerate`` re-executes every report notebook with papermill, in place, so that each artefact
-(table, figure) is rewritten from the library and the data.
+``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
+runs are skipped unless ``--force``; partial ones resume from their checkpoint), and ``regenerate``
+re-executes every report notebook with papermill, in place.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
 from pathlib import Path
 
 from tqdm import tqdm
 
+from replication.agents import ALGORITHMS
+from replication.experiment import GROUPS, PROFILES, check_grid, resolve_config
 from replication.notebooks import NotebookFailed, execute_notebook, notebook_paths
+
+
+def _specs(args: argparse.Namespace, groups, algorithms):
+    from replication.runner import RunSpec, check_writable
+
+    config = resolve_config(args.profile, args.set or [])
+    groups, algorithms = check_grid(groups, algorithms)
+    check_writable(Path(args.output) / args.profile)
+    return [RunSpec(args.profile, g, a, config, Path(args.output)) for g in groups for a in algorithms]
+
+
+def _train(args: argparse.Namespace) -> int:
+    from replication.runner import run_grid
+
+    specs = _specs(args, [args.group], [args.algorithm])
+    start = time.perf_counter()
+    result = run_grid(specs, jobs=1, force=args.force)
+    print(f"{specs[0].name}: {result[specs[0].name]} ({time.perf_counter() - start:.1f} s)")
+    return 0
+
+
+def _grid(args: argparse.Namespace) -> int:
+    from replication.runner import run_grid
+
+    specs = _specs(args, args.groups, args.algorithms)
+    start = time.perf_counter()
+    results = run_grid(specs, jobs=args.jobs, force=args.force)
+    trained = sum(r == "trained" for r in results.values())
+    print(f"{len(specs)} runs: {trained} trained, {len(specs) - trained} already complete ({time.perf_counter() - start:.1f} s)")
+    return 0
 
 
 def _regenerate(args: argparse.Namespace) -> int:
@@ -36,9 +73,30 @@ def _regenerate(args: argparse.Namespace) -> int:
     return 1 if failures else 0
 
 
+def _run_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--profile", default="quick", help=f"named configuration, one of {list(PROFILES)} (default: quick)")
+    parser.add_argument("--output", default="data/runs", help="root of the episode logs (default: data/runs)")
+    parser.add_argument("--set", action="append", metavar="FIELD=VALUE", help="override a field: episodes=100, env.stop_threshold=0.1, agent.tetanic_kappa=0.3")
+    parser.add_argument("--force", action="store_true", help="retrain runs that are already complete")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="replicate", description="Regenerate the ATRTD3 replication's artefacts.")
+    parser = argparse.ArgumentParser(prog="replicate", description="Train and regenerate the ATRTD3 replication's artefacts.")
     commands = parser.add_subparsers(dest="command", required=True)
+
+    train = commands.add_parser("train", help="train one algorithm in one group")
+    train.add_argument("--algorithm", required=True, help=f"one of {list(ALGORITHMS)}")
+    train.add_argument("--group", required=True, type=int, help=f"one of {list(GROUPS)}")
+    _run_options(train)
+    train.set_defaults(run=_train)
+
+    grid = commands.add_parser("grid", help="train the groups × algorithms grid in parallel")
+    grid.add_argument("--groups", nargs="+", type=int, default=list(GROUPS))
+    grid.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS))
+    grid.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs (default: one per core)")
+    _run_options(grid)
+    grid.set_defaults(run=_grid)
+
     regenerate = commands.add_parser("regenerate", help="re-execute every report notebook with papermill")
     regenerate.add_argument("--notebooks", type=Path, default=Path("notebooks"), help="notebook folder (default: notebooks)")
     regenerate.add_argument("--only", nargs="+", metavar="NAME", help="execute only these notebooks (file stems)")
@@ -48,6 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if getattr(args, "jobs", 1) < 1:
+        print(f"replicate: error: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
+        return 2
     try:
         return args.run(args)
     except ValueError as err:

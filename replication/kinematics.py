@@ -163,19 +163,54 @@ def link_transforms(dh: DHTable) -> tuple[sp.Matrix, ...]:
     )
 
 
+def _cached_derivation(kind: str, dh: DHTable, derive: Callable[[], sp.Matrix]) -> sp.Matrix:
+    """``derive()``, or its result from an earlier process.
+
+    Simplifying 0T6 takes seconds; each training worker and notebook kernel would pay it again. The
+    simplified matrix is kept as ``sympy.srepr`` text in a cache folder (``REPLICATION_CACHE``, default
+    ``~/.cache/atrtd3-replication``; empty to disable), keyed by the table, this file and sympy's version,
+    so that any change to either derives afresh. The tests check the result numerically either way.
+    """
+    import hashlib
+    import os
+    from pathlib import Path
+
+    folder = os.environ.get("REPLICATION_CACHE", str(Path.home() / ".cache" / "atrtd3-replication"))
+    if not folder:
+        return derive()
+    key = hashlib.sha256(f"{kind}|{dh!r}|{sp.__version__}|{Path(__file__).read_bytes().hex()}".encode()).hexdigest()[:24]
+    path = Path(folder) / f"{kind}-{key}.srepr"
+    try:
+        return sp.Matrix(sp.sympify(path.read_text()))
+    except (OSError, sp.SympifyError, TypeError, ValueError):
+        pass
+    matrix = derive()
+    try:
+        from replication.files import atomic_write_text
+
+        atomic_write_text(path, sp.srepr(matrix))
+    except OSError:
+        pass  # a read-only home: derive every time
+    return matrix
+
+
 @lru_cache(maxsize=None)
 def end_effector_transform(dh: DHTable) -> sp.Matrix:
     """Eq. 2: 0T6 = A_1 ⋯ A_6 as a simplified symbolic matrix of θ1…θ6."""
-    product = sp.eye(4)
-    for link in link_transforms(dh):
-        product = product * link
-    return product.applyfunc(sp.trigsimp)
+
+    def derive() -> sp.Matrix:
+        product = sp.eye(4)
+        for link in link_transforms(dh):
+            product = product * link
+        return product.applyfunc(sp.trigsimp)
+
+    return _cached_derivation("t06", dh, derive)
 
 
 @lru_cache(maxsize=None)
 def symbolic_position_jacobian(dh: DHTable) -> sp.Matrix:
     """∂p/∂θ (3 × 6) of the end-effector position p = 0T6[:3, 3]."""
-    return end_effector_transform(dh)[:3, 3].jacobian(THETA).applyfunc(sp.trigsimp)
+    return _cached_derivation("jacobian", dh, lambda: end_effector_transform(dh)[:3, 3].jacobian(THETA).applyfunc(sp.trigsimp))
 
 
 # --- generated numeric code -----------------------------------------------------------------

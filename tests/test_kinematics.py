@@ -194,3 +194,24 @@ def test_frame_origins_are_the_partial_products(poses):
             reference = reference @ np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0, sa, ca, d], [0, 0, 0, 1]])
         np.testing.assert_allclose(origins[i], reference[:3, 3], atol=1e-12)
     np.testing.assert_allclose(origins[6], forward_kinematics(q, UR5_CB3)[:3, 3], atol=1e-12)
+
+
+def test_derivation_cache_round_trips_and_can_be_disabled(tmp_path, monkeypatch):
+    from replication.kinematics import _cached_derivation
+
+    calls = []
+
+    def derive():
+        calls.append(1)
+        return end_effector_transform(PAPER_TABLE1)
+
+    monkeypatch.setenv("REPLICATION_CACHE", str(tmp_path))
+    first = _cached_derivation("test", PAPER_TABLE1, derive)
+    second = _cached_derivation("test", PAPER_TABLE1, derive)
+    assert len(calls) == 1 and len(list(tmp_path.iterdir())) == 1
+    assert second == first
+    (next(tmp_path.iterdir())).write_text("not sympy (")  # a damaged cache entry is derived again
+    assert _cached_derivation("test", PAPER_TABLE1, derive) == first and len(calls) == 2
+    monkeypatch.setenv("REPLICATION_CACHE", "")
+    _cached_derivation("test", PAPER_TABLE1, derive)
+    assert len(calls) == 3

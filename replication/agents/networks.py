@@ -71,7 +71,7 @@ class Critics(nn.Module):
         for j, (w, b) in enumerate(zip(self.weights, self.biases)):
             x = torch.baddbmm(b, x, w)
             if j < last:
-                x = torch.relu(x)
+                x = torch.relu_(x)  # in place: ReLU's backward needs only its output
         return x
 
     def first(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
@@ -82,7 +82,7 @@ class Critics(nn.Module):
         for j, (w, b) in enumerate(zip(self.weights, self.biases)):
             x = torch.addmm(b[0].detach(), x, w[0].detach())
             if j < last:
-                x = torch.relu(x)
+                x = torch.relu_(x)
         return x
 
     def member(self, i: int) -> list[torch.Tensor]:

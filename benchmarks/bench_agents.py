@@ -1,0 +1,112 @@
+"""Gradient-update speed of the four algorithms against the machine's float32 matrix-multiply rate.
+
+    python benchmarks/bench_agents.py [--updates 300] [--threads 1 2]
+
+For each thread count: the float32 matmul rate at the update's dominant shape (a 256 × 256 by
+256 × 256 product, torch.mm) measured in the same run; then updates per second of each algorithm
+at the default config (256-256 networks, batch 256, reaching-task sizes), the FLOPs of one update
+counted from the layer shapes, and the share of the matmul rate the update reaches. Also one
+training step (act + update) to include ATRTD3's per-step amnesia.
+Targets (issue 4): TD3 at ≥ 60% of the matmul rate; ATRTD3's overhead over TD3 ≤ 10%.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import torch
+
+from replication.agents import ALGORITHMS, AgentConfig, make_agent
+
+OBS, ACT = 9, 3
+
+
+def mlp_macs(sizes: tuple[int, ...]) -> int:
+    """Multiply-accumulates of one forward pass per sample."""
+    return sum(a * b for a, b in zip(sizes, sizes[1:]))
+
+
+def update_flops(config: AgentConfig, n_critics: int, policy_delay: int) -> float:
+    """FLOPs (2 per multiply-accumulate) of one update of the core, from its matrix products.
+
+    Target actor and target critics forward; online critics forward and backward (≈ 2× forward);
+    every d updates the actor step: actor forward and backward, critic 1 forward and its input gradient.
+    """
+    actor = mlp_macs((OBS, *config.hidden_sizes, ACT))
+    critic = mlp_macs((OBS + ACT, *config.hidden_sizes, 1))
+    critic_step = actor + n_critics * critic + 3 * n_critics * critic
+    actor_step = 3 * actor + 2 * critic
+    return 2.0 * config.batch_size * (critic_step + actor_step / policy_delay)
+
+
+def matmul_gflops(n: int = 256, seconds: float = 0.5) -> float:
+    a, b = torch.randn(n, n), torch.randn(n, n)
+    for _ in range(20):
+        torch.mm(a, b)
+    best = 0.0
+    for _ in range(5):
+        count, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds / 5:
+            torch.mm(a, b)
+            count += 1
+        best = max(best, 2 * n**3 * count / (time.perf_counter() - start) / 1e9)
+    return best
+
+
+def filled_agent(name: str, seed: int = 0):
+    agent = make_agent(name, OBS, ACT, 0.5, AgentConfig(), seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(500):
+        for t in range(20):
+            agent.buffer.stage(rng.normal(size=OBS), rng.uniform(-0.5, 0.5, ACT), -rng.uniform(), rng.normal(size=OBS), False)
+        agent.buffer.end_episode(-0.1, 1.0)
+    return agent
+
+
+def seconds_per(fn, repeats: int, rounds: int = 3) -> float:
+    best = float("inf")
+    for _ in range(rounds):
+        start = time.perf_counter()
+        for _ in range(repeats):
+            fn()
+        best = min(best, (time.perf_counter() - start) / repeats)
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--updates", type=int, default=300)
+    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    args = parser.parse_args()
+    obs = np.zeros(OBS, np.float32)
+    for threads in args.threads:
+        torch.set_num_threads(threads)
+        limit = matmul_gflops()
+        print(f"\n{threads} thread(s): float32 matmul 256x256x256 = {limit:.1f} GFLOP/s")
+        print(f"{'algorithm':<8} {'updates/s':>10} {'ms/update':>10} {'GFLOP/s':>8} {'share':>6} {'ms/step (act+update)':>21}")
+        update_time, step_time = {}, {}
+        for name in ALGORITHMS:
+            agent = filled_agent(name)
+            for _ in range(20):
+                agent.update()
+            update_time[name] = seconds_per(agent.update, args.updates)
+
+            def step():
+                agent.act(obs)
+                agent.update()
+
+            step_time[name] = seconds_per(step, args.updates // 2)
+            flops = update_flops(agent.config, agent.n_critics, agent.policy_delay)
+            rate = flops / update_time[name] / 1e9
+            print(
+                f"{name:<8} {1 / update_time[name]:>10.0f} {1e3 * update_time[name]:>10.2f} {rate:>8.1f} {rate / limit:>6.0%} {1e3 * step_time[name]:>21.2f}"
+            )
+        print(f"ATRTD3 overhead over TD3: update {update_time['atrtd3'] / update_time['td3'] - 1:+.1%}, "
+              f"training step {step_time['atrtd3'] / step_time['td3'] - 1:+.1%}   (target ≤ +10%)")
+        print(f"TD3 share of the matmul rate: {update_flops(AgentConfig(), 2, 2) / update_time['td3'] / 1e9 / limit:.0%}   (target ≥ 60%)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,337 @@
+"""Training runs and the grid: episode logs, manifests, checkpoints, resume, parallel execution.
+
+Files of one run, under ``<output>/<profile>/group<G>/``:
+
+- ``<algorithm>.csv`` — the episode log (:data:`LOG_COLUMNS`), one row per training episode;
+- ``<algorithm>.timing.csv`` — wall-clock seconds per episode, kept apart so that the log itself is
+  identical from run to run;
+- ``<algorithm>.manifest.json`` — resolved config, seeds, code and environment versions, status;
+- ``<algorithm>.ckpt`` — the last checkpoint while the run is partial (removed when it completes).
+
+Every file is written atomically (temporary file, then rename).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import subprocess
+import time
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from importlib import metadata
+from pathlib import Path
+from typing import Callable, Iterable, Protocol
+
+import numpy as np
+import pandas as pd
+import torch
+
+from replication.agents import make_agent
+from replication.env import ReachEnv
+from replication.experiment import RunConfig, config_hash, group_seed
+from replication.files import atomic_write_bytes, atomic_write_text
+from replication.metrics import episode_summary
+from replication.training import train_episode
+
+__all__ = ["LOG_COLUMNS", "RunSpec", "run_state", "train_run", "read_log", "check_writable", "Executor", "LocalProcessExecutor", "run_grid"]
+
+LOG_COLUMNS = {
+    "episode": "episode number, from 1",
+    "steps": "steps of the episode (T_stop)",
+    "average_score": "sum of the episode's rewritten rewards (Eq. 8) / its steps (§4.5)",
+    "final_distance": "distance end effector – target at the last step (m)",
+    "omega_base": "signed angular velocity of the base at the last step (rad/s)",
+    "omega_shoulder": "same, shoulder",
+    "omega_elbow": "same, elbow",
+    "abs_omega_base": "|ω| of the base at the last step (rad/s)",
+    "abs_omega_shoulder": "same, shoulder",
+    "abs_omega_elbow": "same, elbow",
+    "outcome": "case of Fig. 5: 1 reached and stopped, 2 still moving, 3 stopped short",
+    "success": "outcome == 1",
+    "episode_return": "sum of the environment's rewards (λ4·r_step), before the rewrite",
+    "rebirths": "target-critic rebirths during the episode (RTD3, ATRTD3)",
+    "env_steps": "environment steps so far",
+    "updates": "gradient updates so far",
+}
+"""The episode log's columns and their meaning."""
+
+_REPO = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Which run: profile, group, algorithm, its resolved config, and the output root."""
+
+    profile: str
+    group: int
+    algorithm: str
+    config: RunConfig
+    output: Path = Path("data/runs")
+
+    @property
+    def directory(self) -> Path:
+        return Path(self.output) / self.profile / f"group{self.group}"
+
+    def path(self, suffix: str) -> Path:
+        return self.directory / f"{self.algorithm}{suffix}"
+
+    @property
+    def name(self) -> str:
+        return f"{self.profile}/group{self.group}/{self.algorithm}"
+
+
+def _read_manifest(spec: RunSpec) -> dict | None:
+    path = spec.path(".manifest.json")
+    if not path.exists():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path} is corrupt ({err}); delete it or rerun with --force") from None
+
+
+def run_state(spec: RunSpec) -> str:
+    """"complete", "partial" or "missing"; ValueError if the run's files are corrupt or were made by another config."""
+    manifest = _read_manifest(spec)
+    if manifest is None:
+        return "partial" if spec.path(".ckpt").exists() else "missing"
+    expected = config_hash(spec.config)
+    if manifest.get("config_hash") != expected:
+        differing = _differences(manifest.get("config", {}), spec.config.to_dict())
+        raise ValueError(
+            f"{spec.path('.manifest.json')} was made by a different config (differs in {differing or 'its hash'}); "
+            f"rerun with --force to replace it, or choose another --output"
+        )
+    if manifest.get("status") == "complete":
+        try:
+            log = read_log(spec.path(".csv"))
+        except (OSError, ValueError, pd.errors.ParserError) as err:
+            raise ValueError(f"{spec.path('.csv')} is missing or corrupt ({err}); rerun with --force") from None
+        if len(log) != spec.config.episodes:
+            raise ValueError(f"{spec.path('.csv')} has {len(log)} episodes, its manifest says complete with {spec.config.episodes}; rerun with --force")
+        return "complete"
+    return "partial"
+
+
+def _differences(old: dict, new: dict, prefix: str = "") -> list[str]:
+    keys = sorted(set(old) | set(new))
+    out = []
+    for key in keys:
+        a, b = old.get(key), new.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _differences(a, b, f"{prefix}{key}.")
+        elif a != b and not (isinstance(a, list) and isinstance(b, (list, tuple)) and list(a) == list(b)):
+            out.append(f"{prefix}{key}")
+    return out
+
+
+def read_log(path: str | Path) -> pd.DataFrame:
+    """An episode log, checked against :data:`LOG_COLUMNS`."""
+    log = pd.read_csv(path)
+    missing = [c for c in LOG_COLUMNS if c not in log.columns]
+    if missing:
+        raise ValueError(f"{path} lacks the columns {missing}")
+    return log
+
+
+def _provenance() -> dict:
+    lock = _REPO / "environment.lock"
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=_REPO, capture_output=True, text=True, timeout=10).stdout.strip() or None
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=_REPO, capture_output=True, text=True, timeout=10).stdout.strip())
+    except (OSError, subprocess.SubprocessError):
+        commit, dirty = None, None
+    packages = {}
+    for name in ("torch", "numpy", "gymnasium", "sympy", "pandas"):
+        try:
+            packages[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            packages[name] = None
+    return {
+        "git_commit": commit,
+        "git_dirty": dirty,
+        "environment_lock_sha256": hashlib.sha256(lock.read_bytes()).hexdigest() if lock.exists() else None,
+        "packages": packages,
+    }
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def _write_manifest(spec: RunSpec, status: str, started: str, episodes_done: int) -> None:
+    manifest = {
+        "run": spec.name,
+        "profile": spec.profile,
+        "group": spec.group,
+        "algorithm": spec.algorithm,
+        "seed": group_seed(spec.group),
+        "status": status,
+        "episodes_done": episodes_done,
+        "config_hash": config_hash(spec.config),
+        "config": spec.config.to_dict(),
+        "log_columns": LOG_COLUMNS,
+        "started": started,
+        "finished": _now() if status == "complete" else None,
+        **_provenance(),
+    }
+    atomic_write_text(spec.path(".manifest.json"), json.dumps(manifest, indent=2, sort_keys=False) + "\n")
+
+
+def _frame(rows: list[dict]) -> str:
+    return pd.DataFrame(rows, columns=list(LOG_COLUMNS)).to_csv(index=False, float_format="%.9g", lineterminator="\n")
+
+
+def check_writable(directory: str | Path) -> None:
+    """Raise ValueError now, not after training, if ``directory`` cannot be created or written."""
+    directory = Path(directory)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        probe = directory / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise ValueError(f"output directory {str(directory)!r} cannot be written ({err.strerror or err})") from None
+
+
+def _episode_row(episode: int, result, agent, rebirths: int) -> dict:
+    info = result.final_info
+    row = {"episode": episode}
+    row.update(episode_summary(result.rewritten, result.distances, [info["final_omega"]], info["outcome"]))
+    row.update(episode_return=result.episode_return, rebirths=rebirths, env_steps=agent.env_steps, updates=agent.updates)
+    return row
+
+
+ProgressCallback = Callable[[str, int, dict], None]
+
+
+def train_run(spec: RunSpec, force: bool = False, progress: ProgressCallback | None = None) -> str:
+    """Train one run to completion, resuming from its checkpoint if it has one. Returns "complete"
+    if it was already complete (and not ``force``), else "trained"."""
+    if force:
+        for suffix in (".csv", ".timing.csv", ".manifest.json", ".ckpt"):
+            spec.path(suffix).unlink(missing_ok=True)
+    state = run_state(spec)
+    if state == "complete":
+        return "complete"
+    cfg = spec.config
+    torch.set_num_threads(cfg.torch_threads)
+    seed = group_seed(spec.group)
+    env = ReachEnv(cfg.env)
+    agent = make_agent(spec.algorithm, 9, 3, cfg.env.max_acceleration, cfg.agent, seed=seed)
+    rows, timing, started = [], [], _now()
+    checkpoint = spec.path(".ckpt")
+    if checkpoint.exists():
+        saved = torch.load(checkpoint, weights_only=False)
+        if saved["config_hash"] != config_hash(cfg):
+            raise ValueError(f"{checkpoint} was made by a different config; rerun with --force")
+        agent.load_state_dict(saved["agent"])
+        env.set_state(saved["env"])
+        rows, timing, started = saved["rows"], saved["timing"], saved["started"]
+    spec.directory.mkdir(parents=True, exist_ok=True)
+    _write_manifest(spec, "partial", started, len(rows))
+    rewrite = cfg.env.joint_velocity_reward_weight if cfg.agent.reward_rewrite else None
+    for episode in range(len(rows) + 1, cfg.episodes + 1):
+        before = len(getattr(agent, "rebirths", ()))
+        start = time.perf_counter()
+        result = train_episode(env, agent, rewrite_weight=rewrite, reset_seed=seed if episode == 1 else None)
+        rows.append(_episode_row(episode, result, agent, len(getattr(agent, "rebirths", ())) - before))
+        timing.append({"episode": episode, "seconds": time.perf_counter() - start})
+        if progress is not None:
+            progress(spec.name, episode, rows[-1])
+        if episode % cfg.checkpoint_every == 0 and episode < cfg.episodes:
+            buffer = io.BytesIO()
+            state = {"config_hash": config_hash(cfg), "agent": agent.state_dict(), "env": env.get_state(), "rows": rows, "timing": timing, "started": started}
+            torch.save(state, buffer)
+            atomic_write_bytes(checkpoint, buffer.getvalue())
+            _write_manifest(spec, "partial", started, episode)
+    atomic_write_text(spec.path(".csv"), _frame(rows))
+    atomic_write_text(spec.path(".timing.csv"), pd.DataFrame(timing).to_csv(index=False, float_format="%.6f", lineterminator="\n"))
+    _write_manifest(spec, "complete", started, len(rows))
+    checkpoint.unlink(missing_ok=True)
+    return "trained"
+
+
+# --- the grid ----------------------------------------------------------------------------------
+
+
+class Executor(Protocol):
+    """Runs independent tasks; a distributed engine only has to provide this."""
+
+    def submit(self, fn: Callable, *args) -> Future: ...
+
+    def shutdown(self) -> None: ...
+
+
+class LocalProcessExecutor:
+    """Tasks in local worker processes (``spawn``: each starts clean, no state shared with the parent)."""
+
+    def __init__(self, jobs: int) -> None:
+        import multiprocessing
+
+        self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
+
+    def submit(self, fn: Callable, *args) -> Future:
+        return self._pool.submit(fn, *args)
+
+    def shutdown(self) -> None:
+        self._pool.shutdown(cancel_futures=True)
+
+
+def _run_in_worker(spec: RunSpec, force: bool, queue) -> str:
+    def report(name: str, episode: int, row: dict) -> None:
+        queue.put((name, episode, row["average_score"], row["final_distance"]))
+
+    return train_run(spec, force=force, progress=report)
+
+
+def run_grid(specs: Iterable[RunSpec], jobs: int, force: bool = False, executor: Executor | None = None, show_progress: bool = True) -> dict[str, str]:
+    """Train every run of ``specs`` (skipping complete ones unless ``force``), ``jobs`` at a time.
+
+    Shows one progress bar over all episodes of the grid, with the latest average score and final
+    distance. Returns each run's result ("complete", "trained"); a failed run raises after the others finish.
+    """
+    import multiprocessing
+
+    from tqdm import tqdm
+
+    specs = list(specs)
+    states = {spec.name: ("missing" if force else run_state(spec)) for spec in specs}  # checks every run first
+    todo = [s for s in specs if states[s.name] != "complete"]
+    results = {s.name: "complete" for s in specs if states[s.name] == "complete"}
+    if not todo:
+        return results
+    manager = multiprocessing.Manager()
+    queue = manager.Queue()
+    executor = executor or LocalProcessExecutor(jobs)
+    total = sum(s.config.episodes for s in todo)
+    bar = tqdm(total=total, desc=f"grid ({len(todo)} runs)", unit="ep", disable=not show_progress, smoothing=0.05)
+    done_episodes: dict[str, int] = {}
+    try:
+        futures = {executor.submit(_run_in_worker, spec, force, queue): spec for spec in todo}
+        pending = set(futures)
+        failures = []
+        while pending:
+            while not queue.empty():
+                name, episode, score, distance = queue.get()
+                bar.update(episode - done_episodes.get(name, 0))
+                done_episodes[name] = episode
+                bar.set_postfix_str(f"{name}: score {score:.3f}, final distance {distance:.3f} m", refresh=False)
+            for future in [f for f in pending if f.done()]:
+                pending.discard(future)
+                spec = futures[future]
+                try:
+                    results[spec.name] = future.result()
+                except Exception as err:  # noqa: BLE001 - reported below, the other runs go on
+                    failures.append(f"{spec.name}: {type(err).__name__}: {err}")
+            time.sleep(0.1)
+    finally:
+        bar.close()
+        executor.shutdown()
+        manager.shutdown()
+    if failures:
+        raise RuntimeError("runs failed:\n  " + "\n  ".join(failures))
+    return results

@@ -1,0 +1,147 @@
+"""The experiment runner: profiles and overrides, identical reruns, exact resume after kill -9,
+skipping, and clear errors before any training."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+
+import pandas as pd
+import pytest
+
+from replication.cli import main
+from replication.experiment import PROFILES, config_hash, parse_override, resolve_config
+from replication.runner import LOG_COLUMNS, RunSpec, read_log, run_grid, run_state, train_run
+
+
+def _spec(tmp_path, algorithm="atrtd3", group=1, overrides=("episodes=8",)):
+    return RunSpec("smoke", group, algorithm, resolve_config("smoke", list(overrides)), tmp_path)
+
+
+def test_profiles_and_overrides():
+    config = resolve_config("smoke", ["episodes=7", "env.stop_threshold=0.1", "agent.hidden_sizes=[8, 8]", "env.target_mode=per_episode"])
+    assert config.episodes == 7 and config.env.stop_threshold == 0.1 and config.agent.hidden_sizes == (8, 8)
+    assert config.env.target_mode == "per_episode"
+    assert PROFILES["paper"].episodes >= 3000 and PROFILES["paper"].agent.hidden_sizes == (256, 256)
+    assert parse_override("agent.warmup_steps=10") == ("agent", "warmup_steps", 10)
+    assert config_hash(config) != config_hash(PROFILES["smoke"])
+
+
+@pytest.mark.parametrize(
+    "profile, overrides, message",
+    [
+        ("huge", [], r"unknown profile 'huge'; expected one of \['smoke', 'quick', 'paper'\]"),
+        ("smoke", ["agent.kappa=0.3"], r"unknown field agent.kappa; expected one of \[.*'tetanic_kappa'"),
+        ("smoke", ["critic.lr=0.1"], r"unknown section 'critic'"),
+        ("smoke", ["episodes"], r"--set expects field=value"),
+        ("smoke", ["agent.tetanic_kappa=2"], r"tetanic_kappa must be a probability .* got 2"),
+        ("smoke", ["episodes=0"], r"RunConfig.episodes must be a positive integer, got 0"),
+        ("smoke", ["env.target_mode=sometimes"], r"target_mode must be one of"),
+    ],
+)
+def test_bad_configuration_is_rejected(profile, overrides, message):
+    with pytest.raises(ValueError, match=message):
+        resolve_config(profile, overrides)
+
+
+def test_a_run_writes_log_manifest_and_timing_and_is_skipped_after(tmp_path):
+    spec = _spec(tmp_path)
+    assert run_state(spec) == "missing"
+    assert train_run(spec) == "trained"
+    log = read_log(spec.path(".csv"))
+    assert list(log.columns) == list(LOG_COLUMNS)
+    assert log["episode"].tolist() == list(range(1, 9)) and set(log["outcome"]) <= {1, 2, 3}
+    assert (log["steps"] <= 20).all() and log["env_steps"].iloc[-1] == log["steps"].sum()
+    assert (log["abs_omega_base"] == log["omega_base"].abs()).all()
+    manifest = json.loads(spec.path(".manifest.json").read_text())
+    assert manifest["status"] == "complete" and manifest["seed"] == 2022 and manifest["config"]["episodes"] == 8
+    assert len(manifest["environment_lock_sha256"]) == 64 and manifest["packages"]["torch"].startswith("2.13")
+    assert pd.read_csv(spec.path(".timing.csv"))["seconds"].gt(0).all()
+    assert not spec.path(".ckpt").exists()
+    assert run_state(spec) == "complete" and train_run(spec) == "complete"
+
+
+def test_the_same_command_twice_gives_identical_logs(tmp_path):
+    first, second = _spec(tmp_path / "a", "td3"), _spec(tmp_path / "b", "td3")
+    train_run(first), train_run(second)
+    assert first.path(".csv").read_bytes() == second.path(".csv").read_bytes()
+
+
+def test_groups_differ_and_algorithms_share_the_start(tmp_path):
+    one, two = _spec(tmp_path, "td3", 1), _spec(tmp_path, "td3", 2)
+    train_run(one), train_run(two)
+    assert not read_log(one.path(".csv"))["final_distance"].equals(read_log(two.path(".csv"))["final_distance"])
+    ddpg = _spec(tmp_path, "ddpg", 1)
+    train_run(ddpg)
+    # Warm-up episodes use the same random actions in the same group: identical for every algorithm.
+    warm = 100 // 20
+    assert read_log(ddpg.path(".csv"))["final_distance"][:warm].equals(read_log(one.path(".csv"))["final_distance"][:warm])
+
+
+def test_a_run_killed_at_any_moment_resumes_to_the_same_log(tmp_path):
+    args = ["--algorithm", "atrtd3", "--group", "3", "--profile", "smoke", "--set", "episodes=40", "--set", "checkpoint_every=4"]
+    reference = tmp_path / "reference"
+    assert main(["train", *args, "--output", str(reference)]) == 0
+
+    killed = tmp_path / "killed"
+    command = [sys.executable, "-m", "replication.cli", "train", *args, "--output", str(killed)]
+    checkpoint = killed / "smoke" / "group3" / "atrtd3.ckpt"
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while not checkpoint.exists() and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.02)
+    time.sleep(0.3)  # somewhere between checkpoints
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    log = killed / "smoke" / "group3" / "atrtd3.csv"
+    assert checkpoint.exists() and not log.exists(), "the run should have been killed mid-way"
+    spec = RunSpec("smoke", 3, "atrtd3", resolve_config("smoke", ["episodes=40", "checkpoint_every=4"]), killed)
+    assert run_state(spec) == "partial"
+    assert subprocess.run(command, capture_output=True).returncode == 0
+    assert log.read_bytes() == (reference / "smoke" / "group3" / "atrtd3.csv").read_bytes()
+
+
+def test_existing_runs_from_another_config_or_corrupt_are_reported(tmp_path):
+    spec = _spec(tmp_path, "td3")
+    train_run(spec)
+    other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
+    with pytest.raises(ValueError, match=r"made by a different config \(differs in \['agent.tau'\]\); rerun with --force"):
+        run_state(other)
+    assert train_run(other, force=True) == "trained"
+    spec.path(".manifest.json").write_text("{not json")
+    with pytest.raises(ValueError, match=r"td3.manifest.json is corrupt"):
+        run_state(spec)
+    spec.path(".manifest.json").unlink()
+    train_run(other, force=True)
+    spec.path(".csv").write_text("episode\n1\n")
+    with pytest.raises(ValueError, match=r"td3.csv is missing or corrupt"):
+        run_state(other)
+
+
+def test_cli_rejects_bad_input_before_training(tmp_path, capsys):
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    cases = [
+        (["train", "--algorithm", "sac", "--group", "1"], "unknown algorithm(s) ['sac']"),
+        (["train", "--algorithm", "td3", "--group", "5"], "unknown group(s) [5]"),
+        (["grid", "--profile", "tiny"], "unknown profile 'tiny'"),
+        (["grid", "--profile", "smoke", "--set", "agent.lr=1"], "unknown field agent.lr"),
+        (["grid", "--profile", "smoke", "--output", str(blocked / "runs")], "cannot be written"),
+        (["grid", "--profile", "smoke", "--jobs", "0"], "--jobs must be at least 1"),
+    ]
+    for argv, message in cases:
+        assert main(argv) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "data").exists()
+
+
+def test_grid_runs_in_parallel_processes_and_skips_complete_runs(tmp_path):
+    specs = [_spec(tmp_path, a, g, ("episodes=6",)) for g in (1, 2) for a in ("ddpg", "atrtd3")]
+    train_run(specs[0])
+    results = run_grid(specs, jobs=2, show_progress=False)
+    assert results[specs[0].name] == "complete"
+    assert all(results[s.name] == "trained" for s in specs[1:])
+    assert all(run_state(s) == "complete" for s in specs)
