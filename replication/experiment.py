@@ -61,7 +61,7 @@ PROFILES: dict[str, RunConfig] = {
     ),
     # The default main job: the whole grid in about 8 minutes on 2 cores, long enough to show learning.
     "quick": RunConfig(
-        episodes=1500,
+        episodes=1200,
         agent=replace(AgentConfig(), hidden_sizes=(64, 64), tetanic_top_t=16),
         checkpoint_every=250,
     ),
