@@ -2,11 +2,12 @@
 
     replicate train --algorithm A --group G [--profile P] [--output DIR] [--set field=value ...] [--force]
     replicate grid [--profile P] [--groups G ...] [--algorithms A ...] [--jobs N] [--set ...] [--force]
-    replicate regenerate [--notebooks DIR] [--only NAME ...]
+    replicate regenerate [--profile P] [--out DIR] [--only NAME ...] [--no-train]
 
 ``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
 runs are skipped unless ``--force``; partial ones resume from their checkpoint), and ``regenerate``
-re-executes every report notebook with papermill, in place.
+trains what is missing and re-executes every report notebook with papermill (in place for the
+committed ``quick`` profile, under ``results/<profile>`` for the others), exporting figures and tables.
 """
 
 from __future__ import annotations
@@ -17,11 +18,8 @@ import sys
 import time
 from pathlib import Path
 
-from tqdm import tqdm
-
 from replication.agents import ALGORITHMS
 from replication.experiment import GROUPS, PROFILES, check_grid, resolve_config
-from replication.notebooks import NotebookFailed, execute_notebook, notebook_paths
 
 
 def _specs(args: argparse.Namespace, groups, algorithms):
@@ -55,22 +53,12 @@ def _grid(args: argparse.Namespace) -> int:
 
 
 def _regenerate(args: argparse.Namespace) -> int:
-    paths = notebook_paths(args.notebooks)
-    if args.only:
-        known = {p.stem: p for p in paths}
-        unknown = [name for name in args.only if name not in known]
-        if unknown:
-            raise ValueError(f"unknown notebook(s) {unknown}; expected names among {sorted(known)}")
-        paths = [known[name] for name in args.only]
-    failures: list[NotebookFailed] = []
-    for path in tqdm(paths, desc="notebooks", unit="nb", disable=None):
-        try:
-            execute_notebook(path)
-        except NotebookFailed as failure:
-            failures.append(failure)
-            tqdm.write(f"FAILED {failure}", file=sys.stderr)
-    print(f"{len(paths) - len(failures)} of {len(paths)} notebooks executed")
-    return 1 if failures else 0
+    from replication.regenerate import regenerate
+
+    start = time.perf_counter()
+    status = regenerate(args.profile, args.notebooks, Path(args.output), args.out, args.only, args.jobs, train=not args.no_train)
+    print(f"regenerate --profile {args.profile}: {time.perf_counter() - start:.1f} s")
+    return status
 
 
 def _run_options(parser: argparse.ArgumentParser) -> None:
@@ -97,9 +85,14 @@ def build_parser() -> argparse.ArgumentParser:
     _run_options(grid)
     grid.set_defaults(run=_grid)
 
-    regenerate = commands.add_parser("regenerate", help="re-execute every report notebook with papermill")
+    regenerate = commands.add_parser("regenerate", help="train what is missing, then re-execute every notebook with papermill")
+    regenerate.add_argument("--profile", default="quick", help=f"one of {list(PROFILES)} (default: quick, the committed one, regenerated in place)")
+    regenerate.add_argument("--output", default="data/runs", help="root of the episode logs (default: data/runs)")
+    regenerate.add_argument("--out", type=Path, help="where executed notebooks, figures and tables go (default: in place for quick, else results/PROFILE)")
     regenerate.add_argument("--notebooks", type=Path, default=Path("notebooks"), help="notebook folder (default: notebooks)")
     regenerate.add_argument("--only", nargs="+", metavar="NAME", help="execute only these notebooks (file stems)")
+    regenerate.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel training runs (default: one per core)")
+    regenerate.add_argument("--no-train", action="store_true", help="only execute the notebooks (fails where runs are missing)")
     regenerate.set_defaults(run=_regenerate)
     return parser
 

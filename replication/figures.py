@@ -130,3 +130,136 @@ def plot_reward_decomposition(records: list[dict], config: EnvConfig) -> plt.Fig
     ax.legend(fontsize=7)
     return fig
 
+
+
+# --- the paper's figures (§5) --------------------------------------------------------------------
+
+ALGORITHM_COLORS = {"atrtd3": "#d62728", "rtd3": "#1f77b4", "td3": "#2ca02c", "ddpg": "#ff7f0e"}
+"""One colour per algorithm in every figure; ATRTD3 red, as in the paper."""
+ALGORITHM_LABELS = {"atrtd3": "ATRTD3", "rtd3": "RTD3", "td3": "TD3", "ddpg": "DDPG"}
+_METRIC_LABELS = {"average_score": "average score", "final_distance": "final distance (m)"}
+
+
+def _curves(ax, grid, group: int, column: str, smoothing: int) -> None:
+    from replication.analysis import smoothed
+
+    runs = grid[grid["group"] == group]
+    values = smoothed(runs, column, smoothing)
+    for algorithm, color in ALGORITHM_COLORS.items():
+        mask = runs["algorithm"] == algorithm
+        if mask.any():
+            ax.plot(runs.loc[mask, "episode"], values[mask], color=color, label=ALGORITHM_LABELS[algorithm], linewidth=1.2)
+
+
+def plot_fig7(grid, smoothing: int = 50) -> plt.Figure:
+    """Fig. 7: per group, (a) average score and (b) final distance against episode, four algorithms."""
+    groups = sorted(grid["group"].unique())
+    fig, axes = plt.subplots(2, len(groups), figsize=(3.2 * len(groups), 5.2), sharex=True, squeeze=False, layout="constrained")
+    for k, group in enumerate(groups):
+        for row, column in enumerate(("average_score", "final_distance")):
+            ax = axes[row, k]
+            _curves(ax, grid, group, column, smoothing)
+            ax.set_title(f"({'ab'[row]}) Group{group}", fontsize=9)
+            if k == 0:
+                ax.set_ylabel(_METRIC_LABELS[column])
+            if row == 1:
+                ax.set_xlabel("episode")
+    axes[0, -1].legend(fontsize=7)
+    fig.suptitle(f"Average score and final distance during training (rolling mean over {smoothing} episodes)", fontsize=10)
+    return fig
+
+
+def plot_fig8(grid, smoothing: int = 50) -> plt.Figure:
+    """Fig. 8: the four groups stacked, (a) final distance and (b) average score."""
+    groups = sorted(grid["group"].unique())
+    fig, axes = plt.subplots(len(groups), 2, figsize=(8, 1.9 * len(groups)), sharex=True, squeeze=False, layout="constrained")
+    for row, group in enumerate(groups):
+        for k, column in enumerate(("final_distance", "average_score")):
+            ax = axes[row, k]
+            _curves(ax, grid, group, column, smoothing)
+            ax.set_ylabel(f"Group{group}", fontsize=8)
+            if row == 0:
+                ax.set_title(f"({'ab'[k]}) {_METRIC_LABELS[column]}", fontsize=9)
+    for ax in axes[-1]:
+        ax.set_xlabel("episode")
+    axes[0, 1].legend(fontsize=7, ncol=2)
+    return fig
+
+
+def plot_improvement_bars(table, measures: dict[str, str], claimed: dict[str, float] | None = None) -> plt.Figure:
+    """Bars of ATRTD3's improvement (%) over each other algorithm, one bar per group, with the mean over
+    groups as a black mark and the paper's claimed bound as a dashed line (Figs. 9 and 11)."""
+    groups = sorted(table["group"].unique())
+    others = [o for o in ("ddpg", "td3", "rtd3") if o in set(table["versus"])]
+    fig, axes = plt.subplots(1, len(measures), figsize=(4.2 * len(measures), 3.6), squeeze=False, layout="constrained")
+    width = 0.8 / len(groups)
+    palette = sns.color_palette("Greys", len(groups) + 2)[2:]
+    for ax, (column, title) in zip(axes[0], measures.items()):
+        for j, group in enumerate(groups):
+            values = [table[(table["group"] == group) & (table["versus"] == o)][column].iloc[0] for o in others]
+            ax.bar(np.arange(len(others)) + (j - (len(groups) - 1) / 2) * width, values, width, color=palette[j], label=f"Group{group}")
+        means = [table[table["versus"] == o][column].mean() for o in others]
+        ax.scatter(np.arange(len(others)), means, color="black", zorder=3, marker="D", s=18, label="mean over groups")
+        if claimed and column in claimed:
+            ax.axhline(claimed[column], color=ALGORITHM_COLORS["atrtd3"], linestyle="--", linewidth=1, label=f"paper: {claimed[column]:g}%")
+        ax.axhline(0, color="black", linewidth=0.6)
+        _percent_scale(ax, table[column])
+        ax.set_xticks(np.arange(len(others)), [f"vs {ALGORITHM_LABELS[o]}" for o in others])
+        ax.set_ylabel("ATRTD3 improvement (%)")
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7)
+    return fig
+
+
+def _percent_scale(ax, values) -> None:
+    """Linear up to ±150%; beyond, symmetric-log (relative changes against near-zero references run to
+    thousands of %), linear within ±100%."""
+    if np.nanmax(np.abs(np.asarray(values, dtype=np.float64))) > 150:
+        ax.set_yscale("symlog", linthresh=100)
+
+
+def plot_fig10(grid, groups=(1, 2), fraction: float = 0.1) -> plt.Figure:
+    """Fig. 10: final angular velocity of each joint against episode, with the late window magnified in an inset."""
+    from replication.metrics import JOINTS
+
+    fig, axes = plt.subplots(len(groups), 3, figsize=(11, 3.4 * len(groups)), squeeze=False, layout="constrained")
+    for row, group in enumerate(groups):
+        runs = grid[grid["group"] == group]
+        last = runs["episode"].max()
+        start = last - max(1, int(round(fraction * runs["episode"].nunique()))) + 1
+        for k, joint in enumerate(JOINTS):
+            ax = axes[row, k]
+            inset = ax.inset_axes([0.5, 0.5, 0.47, 0.45])  # the late window (grey band), magnified
+            for algorithm, color in ALGORITHM_COLORS.items():
+                run = runs[runs["algorithm"] == algorithm]
+                if run.empty:
+                    continue
+                ax.plot(run["episode"], run[f"omega_{joint}"], color=color, linewidth=0.5, alpha=0.8, label=ALGORITHM_LABELS[algorithm])
+                window = run[run["episode"] >= start]
+                inset.plot(window["episode"], window[f"omega_{joint}"], color=color, linewidth=0.6)
+            ax.axvspan(start, last, color="grey", alpha=0.15)
+            inset.tick_params(labelsize=6)
+            ax.set_title(f"({'ab'[row]}) Group{group}, {joint}", fontsize=9)
+            ax.set_xlabel("episode")
+            if k == 0:
+                ax.set_ylabel("final ω (rad/s)")
+    axes[0, 0].legend(fontsize=7, loc="lower left")
+    return fig
+
+
+def plot_fig11(ours, paper) -> plt.Figure:
+    """Fig. 11: ATRTD3's skill-level and stability improvement (%) per comparison, reproduced beside the paper's."""
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), layout="constrained")
+    labels = [f"G{g} vs {ALGORITHM_LABELS[o]}" for g, o in zip(ours["group"], ours["versus"])]
+    x = np.arange(len(labels))
+    for ax, column, title in zip(axes, ("skill_level", "stability"), ("(a) skill level: Σ|mean ω|", "(b) stability: Σ var ω")):
+        merged = ours.merge(paper, on=["group", "versus"], how="left", suffixes=("", "_paper"))
+        ax.bar(x - 0.2, merged[column], 0.4, color=ALGORITHM_COLORS["atrtd3"], label="reproduced")
+        ax.bar(x + 0.2, merged[f"{column}_paper"], 0.4, color="white", edgecolor="black", hatch="//", label="paper (Tables 2–3)")
+        ax.axhline(0, color="black", linewidth=0.6)
+        _percent_scale(ax, np.concatenate([merged[column], merged[f"{column}_paper"]]))
+        ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
+        ax.set_ylabel("ATRTD3 improvement (%)")
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7)
+    return fig

@@ -4,7 +4,20 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["average_score", "final_distance", "final_joint_velocities", "episode_summary"]
+__all__ = [
+    "average_score",
+    "final_distance",
+    "final_joint_velocities",
+    "episode_summary",
+    "JOINTS",
+    "late_window",
+    "improvement",
+    "joint_velocity_statistics",
+    "skill_level",
+    "joint_stability",
+    "bootstrap_interval",
+    "verdict",
+]
 
 
 def average_score(rewritten_rewards) -> float:
@@ -41,3 +54,94 @@ def episode_summary(rewritten_rewards, distances, omegas, outcome: int) -> dict:
     summary["outcome"] = int(outcome)
     summary["success"] = int(outcome) == 1
     return summary
+
+
+# --- grid-level analysis (§5: Figs. 7–11, Tables 2–3) --------------------------------------------
+#
+# The paper does not define its improvement percentages, its late-training window or its smoothing.
+# Ours (REPLICATION_SPEC §4): improvement of a higher-is-better quantity = (x_ATRTD3 − x_other)/|x_other|,
+# of a lower-is-better one = (x_other − x_ATRTD3)/|x_other|; "stability" = variance over the late
+# window; late window = the last 10% of episodes. Applied to the paper's own Tables 2–3 the
+# lower-is-better form gives exactly its Fig. 11 numbers (25.27%, 15.90%, −5.54%; tested).
+
+JOINTS = ("base", "shoulder", "elbow")
+
+
+def late_window(log, fraction: float = 0.1):
+    """The last ``fraction`` of a run's episodes (at least one): the paper's "local magnification"."""
+    if not 0 < fraction <= 1:
+        raise ValueError(f"late-window fraction must be in (0, 1], got {fraction!r}")
+    episodes = log["episode"]
+    first = episodes.max() - max(1, int(round(fraction * episodes.nunique()))) + 1
+    return log[episodes >= first]
+
+
+def improvement(ours, other, higher_is_better: bool):
+    """ATRTD3's relative improvement over another algorithm, in % (see the module note)."""
+    ours, other = np.asarray(ours, dtype=np.float64), np.asarray(other, dtype=np.float64)
+    gain = ours - other if higher_is_better else other - ours
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero reference gives ±inf or nan, not a warning
+        return 100.0 * gain / np.abs(other)
+
+
+def joint_velocity_statistics(late) -> dict[str, float]:
+    """Tables 2–3 for one run: mean and variance of each joint's signed final angular velocity in the window."""
+    out = {}
+    for joint in JOINTS:
+        values = late[f"omega_{joint}"].to_numpy(dtype=np.float64)
+        out[f"{joint}_mean"] = float(values.mean())
+        out[f"{joint}_variance"] = float(values.var())
+    return out
+
+
+def skill_level(statistics: dict[str, float]) -> float:
+    """Fig. 11 "skill level": the accumulated |mean final angular velocity| of the three joints (lower is better)."""
+    return float(sum(abs(statistics[f"{j}_mean"]) for j in JOINTS))
+
+
+def joint_stability(statistics: dict[str, float]) -> float:
+    """Fig. 11 "stability": the accumulated variance of the three joints' final angular velocity (lower is better)."""
+    return float(sum(statistics[f"{j}_variance"] for j in JOINTS))
+
+
+def bootstrap_interval(samples, statistic, n_resamples: int = 2000, confidence: float = 0.95, seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval of ``statistic(*resampled)`` (scipy.stats.bootstrap, paired resampling).
+
+    ``samples`` is a sequence of equally long arrays resampled together (e.g. the groups).
+    """
+    from scipy.stats import bootstrap
+
+    data = tuple(np.asarray(s, dtype=np.float64) for s in samples)
+    if len(data[0]) < 2 or all(np.ptp(d) == 0 for d in data):  # nothing to resample
+        value = float(statistic(*data))
+        return value, value
+    result = bootstrap(
+        data, statistic, n_resamples=n_resamples, confidence_level=confidence, method="percentile",
+        paired=True, vectorized=False, random_state=np.random.default_rng(seed),
+    )
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+EQUALS_TOLERANCE = 5.0
+"""Percentage points within which a reproduced interval must lie to confirm an "equals" claim (ours)."""
+
+
+def verdict(kind: str, claimed: float, low: float, high: float) -> str:
+    """Plain verdict on a claim given our interval [low, high] (NaN bounds: inconclusive).
+
+    "at_least" / "more_than": reproduced when the whole interval reaches the claimed value, not
+    reproduced when it lies wholly below it, inconclusive otherwise. "equals": not reproduced when the
+    interval excludes the claimed value; reproduced when it lies within ±EQUALS_TOLERANCE points of
+    it; inconclusive when it contains the value but is wider than that.
+    """
+    if kind not in ("at_least", "more_than", "equals"):
+        raise ValueError(f"unknown claim kind {kind!r}; expected at_least, more_than or equals")
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return "inconclusive"
+    if kind in ("at_least", "more_than"):
+        if low >= claimed:
+            return "reproduced"
+        return "not reproduced" if high < claimed else "inconclusive"
+    if not low <= claimed <= high:
+        return "not reproduced"
+    return "reproduced" if claimed - EQUALS_TOLERANCE <= low and high <= claimed + EQUALS_TOLERANCE else "inconclusive"

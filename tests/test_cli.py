@@ -1,5 +1,7 @@
 """The ``replicate`` command and papermill execution: failures are reported, nothing is lost."""
 
+import json
+
 import nbformat
 import pytest
 
@@ -14,6 +16,26 @@ def _notebook(path, *sources):
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nbformat.write(nb, path)
     return path
+
+
+def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path):
+    notebooks = tmp_path / "nb"
+    notebooks.mkdir()
+    source = nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_code_cell('figures_dir = "../figures"\nprofile = "quick"', metadata={"tags": ["parameters"]}),
+        nbformat.v4.new_code_cell('from pathlib import Path\nPath(figures_dir).mkdir(parents=True, exist_ok=True)\nPath(figures_dir, profile + ".txt").write_text(profile)'),
+    ])
+    source.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(source, notebooks / "00_writes.ipynb")
+    out = tmp_path / "out"
+    assert main(["regenerate", "--profile", "smoke", "--no-train", "--notebooks", str(notebooks), "--out", str(out)]) == 0
+    assert (out / "figures" / "smoke.txt").read_text() == "smoke"  # the profile reached the notebook as a parameter
+    manifest = json.loads((out / "artefacts.json").read_text())
+    paths = {a["path"]: a for a in manifest["artefacts"]}
+    figure = paths[str(out / "figures" / "smoke.txt")]
+    assert figure["notebook"] == "00_writes.ipynb" and len(figure["sha256"]) == 64
+    assert str(out / "notebooks" / "00_writes.ipynb") in paths
+    assert nbformat.read(notebooks / "00_writes.ipynb", as_version=4).cells[1].outputs == []  # the source is left alone
 
 
 def test_execute_notebook_injects_parameters_and_strips_timings(tmp_path):
@@ -35,10 +57,13 @@ def test_failing_notebook_keeps_the_original_and_names_the_cell(tmp_path, capsys
     assert bad.read_text() == before
     assert (tmp_path / "01_bad.failed.ipynb").exists()
 
-    assert main(["regenerate", "--notebooks", str(tmp_path)]) == 1
+    out = tmp_path / "out"
+    assert main(["regenerate", "--no-train", "--notebooks", str(tmp_path), "--out", str(out)]) == 1
     err = capsys.readouterr().err
     assert "01_bad.ipynb failed in cell 2: RuntimeError: boom" in err
-    assert nbformat.read(good, as_version=4).cells[-1].outputs[0]["text"] == "fine\n"
+    assert nbformat.read(out / "notebooks" / "00_good.ipynb", as_version=4).cells[-1].outputs[0]["text"] == "fine\n"
+    manifest = json.loads((out / "artefacts.json").read_text())
+    assert [a["notebook"] for a in manifest["artefacts"]] == ["00_good.ipynb"] and len(manifest["failed"]) == 1
 
 
 def test_regenerate_rejects_unknown_input_before_running(tmp_path, capsys):
@@ -47,3 +72,5 @@ def test_regenerate_rejects_unknown_input_before_running(tmp_path, capsys):
     _notebook(tmp_path / "00_only.ipynb", "pass")
     assert main(["regenerate", "--notebooks", str(tmp_path), "--only", "99_nope"]) == 2
     assert "unknown notebook(s) ['99_nope']" in capsys.readouterr().err
+    assert main(["regenerate", "--profile", "huge", "--notebooks", str(tmp_path)]) == 2
+    assert "unknown profile 'huge'" in capsys.readouterr().err

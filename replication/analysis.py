@@ -1,0 +1,244 @@
+"""From episode logs to the paper's artefacts: Fig. 9 and 11 improvements, Tables 2–3, the claims report.
+
+All functions take the long grid frame of :func:`load_grid` (one row per group × algorithm × episode)
+and return pandas frames that the notebooks show and export.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from replication.agents import ALGORITHMS
+from replication.experiment import GROUPS
+from replication.metrics import (
+    JOINTS,
+    bootstrap_interval,
+    improvement,
+    joint_stability,
+    joint_velocity_statistics,
+    late_window,
+    skill_level,
+    verdict,
+)
+from replication.runner import read_log
+
+__all__ = [
+    "load_grid",
+    "smoothed",
+    "late_episodes",
+    "late_summary",
+    "late_spread",
+    "fig9_improvements",
+    "joint_velocity_table",
+    "fig11_improvements",
+    "paper_joint_table",
+    "paper_fig11",
+    "claims_report",
+]
+
+OTHERS = ("ddpg", "td3", "rtd3")
+"""The algorithms ATRTD3 is compared with."""
+
+_PAPER = Path(__file__).resolve().parents[1] / "data" / "paper"
+
+
+def load_grid(runs_dir: str | Path, profile: str, groups=GROUPS, algorithms=tuple(ALGORITHMS)) -> pd.DataFrame:
+    """Every episode log of ``<runs_dir>/<profile>/group<G>/<algorithm>.csv`` in one frame, with group and algorithm columns."""
+    frames = []
+    for group in groups:
+        for algorithm in algorithms:
+            path = Path(runs_dir) / profile / f"group{group}" / f"{algorithm}.csv"
+            if not path.exists():
+                raise ValueError(f"missing episode log {path}; train it with: replicate grid --profile {profile}")
+            frames.append(read_log(path).assign(group=group, algorithm=algorithm))
+    return pd.concat(frames, ignore_index=True)
+
+
+def smoothed(grid: pd.DataFrame, column: str, window: int) -> pd.Series:
+    """``column`` as a centred rolling mean over ``window`` episodes within each run (for the curves)."""
+    if window < 1:
+        raise ValueError(f"smoothing window must be at least 1 episode, got {window}")
+    return grid.groupby(["group", "algorithm"], sort=False)[column].transform(lambda s: s.rolling(window, min_periods=1, center=True).mean())
+
+
+def late_episodes(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+    """:func:`late_window` of every run at once."""
+    late_window(grid.head(1), fraction)  # validates the fraction
+    runs = grid.groupby(["group", "algorithm"], sort=False)["episode"]
+    width = np.maximum(1, np.round(fraction * runs.transform("nunique")).astype(int))
+    return grid[grid["episode"] > runs.transform("max") - width]
+
+
+def late_summary(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+    """Per run, over the late window: mean average score, mean and variance of the final distance, success rate."""
+    late = late_episodes(grid, fraction)
+    summary = late.groupby(["group", "algorithm"]).agg(
+        average_score=("average_score", "mean"),
+        final_distance=("final_distance", "mean"),
+        final_distance_variance=("final_distance", lambda s: float(np.var(s))),
+        success_rate=("success", "mean"),
+    )
+    return summary
+
+
+def late_spread(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+    """Fig. 8's "spikes": standard deviation of the average score and of the final distance over each run's late window."""
+    late = late_episodes(grid, fraction)
+    return late.groupby(["group", "algorithm"]).agg(
+        average_score_std=("average_score", lambda s: float(np.std(s))),
+        final_distance_std=("final_distance", lambda s: float(np.std(s))),
+    )
+
+
+def fig9_improvements(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+    """Fig. 9: ATRTD3's improvement (%) over each other algorithm in each group, of the late-window mean
+    average score (higher is better), mean final distance and final-distance variance ("stability"; lower is better)."""
+    summary = late_summary(grid, fraction)
+    rows = []
+    for group in sorted(grid["group"].unique()):
+        ours = summary.loc[(group, "atrtd3")]
+        for other in OTHERS:
+            theirs = summary.loc[(group, other)]
+            rows.append(
+                {
+                    "group": group,
+                    "versus": other,
+                    "score": float(improvement(ours["average_score"], theirs["average_score"], True)),
+                    "final_distance": float(improvement(ours["final_distance"], theirs["final_distance"], False)),
+                    "stability": float(improvement(ours["final_distance_variance"], theirs["final_distance_variance"], False)),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def joint_velocity_table(grid: pd.DataFrame, group: int, fraction: float = 0.1) -> pd.DataFrame:
+    """Tables 2–3 reproduced for ``group``: per algorithm, mean and variance of each joint's final ω in the late window."""
+    late = late_episodes(grid[grid["group"] == group], fraction)
+    rows = {algorithm: joint_velocity_statistics(run) for algorithm, run in late.groupby("algorithm", sort=False)}
+    return pd.DataFrame.from_dict(rows, orient="index").reindex([a for a in ("atrtd3", "rtd3", "td3", "ddpg") if a in rows])
+
+
+def paper_joint_table(group: int) -> pd.DataFrame:
+    """The paper's Table 2 (group 1) or Table 3 (group 2) in the layout of :func:`joint_velocity_table`."""
+    data = pd.read_csv(_PAPER / "table2_3.csv")
+    data = data[data["group"] == group]
+    if data.empty:
+        raise ValueError(f"the paper reports joint velocities for groups 1 and 2 only, got {group}")
+    wide = {}
+    for algorithm, rows in data.groupby("algorithm", sort=False):
+        wide[algorithm] = {f"{r.joint}_{kind}": getattr(r, kind) for r in rows.itertuples() for kind in ("mean", "variance")}
+    return pd.DataFrame.from_dict(wide, orient="index")[[f"{j}_{k}" for j in JOINTS for k in ("mean", "variance")]]
+
+
+def _fig11(tables: dict[int, pd.DataFrame]) -> pd.DataFrame:
+    rows = []
+    for group, table in tables.items():
+        ours = table.loc["atrtd3"].to_dict()
+        for other in OTHERS:
+            theirs = table.loc[other].to_dict()
+            rows.append(
+                {
+                    "group": group,
+                    "versus": other,
+                    "skill_level": float(improvement(skill_level(ours), skill_level(theirs), False)),
+                    "stability": float(improvement(joint_stability(ours), joint_stability(theirs), False)),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def fig11_improvements(grid: pd.DataFrame, groups=(1, 2), fraction: float = 0.1) -> pd.DataFrame:
+    """Fig. 11: ATRTD3's improvement (%) in skill level (Σ|mean ω|) and stability (Σ var ω) over each other algorithm."""
+    return _fig11({g: joint_velocity_table(grid, g, fraction) for g in groups})
+
+
+def paper_fig11() -> pd.DataFrame:
+    """Fig. 11 computed from the paper's own Tables 2–3 (a check of our reading of its percentages)."""
+    return _fig11({g: paper_joint_table(g) for g in (1, 2)})
+
+
+def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """Every percentage the paper states beside ours, a 95% bootstrap interval and a plain verdict.
+
+    Fig. 9 claims are over the four groups: our value is the smallest, over DDPG, TD3 and RTD3, of the
+    mean improvement across groups, and the interval resamples the groups. Fig. 11 claims are within
+    Group1 and Group2: our value is the smallest improvement over the comparisons the claim covers,
+    and the interval resamples the late-window episodes of each run.
+    """
+    claims = pd.read_csv(_PAPER / "claims.csv").set_index("id")
+    rows = []
+
+    fig9 = fig9_improvements(grid, fraction)
+    for claim_id, column in (("score_improvement", "score"), ("stability_improvement", "stability")):
+        by_group = fig9.pivot(index="group", columns="versus", values=column)[list(OTHERS)]
+        value = float(by_group.mean().min())
+        low, high = bootstrap_interval([by_group[o].to_numpy() for o in OTHERS], lambda *cols: min(np.mean(c) for c in cols), n_resamples, seed=seed)
+        rows.append(_claim_row(claims, claim_id, value, low, high, f"min over {', '.join(OTHERS)} of the mean over groups {sorted(by_group.index)}"))
+
+    late = late_episodes(grid[grid["group"].isin([1, 2])], fraction)
+    runs = {(g, a): run for (g, a), run in late.groupby(["group", "algorithm"])}
+
+    def fig11_statistic(measure, comparisons):
+        def statistic(*columns):  # columns: for every run of every comparison, its resampled ω of each joint
+            values = []
+            for k, (group, other) in enumerate(comparisons):
+                ours, theirs = columns[6 * k : 6 * k + 3], columns[6 * k + 3 : 6 * k + 6]
+                values.append(improvement(measure(ours), measure(theirs), False))
+            return min(values)
+
+        samples = []
+        for group, other in comparisons:
+            for algorithm in ("atrtd3", other):
+                samples += [runs[(group, algorithm)][f"omega_{j}"].to_numpy() for j in JOINTS]
+        return statistic, samples
+
+    skill = lambda omegas: sum(abs(np.mean(w)) for w in omegas)  # noqa: E731 - Σ|mean ω|
+    variance = lambda omegas: sum(np.var(w) for w in omegas)  # noqa: E731 - Σ var ω
+    all_pairs = [(g, o) for g in (1, 2) for o in OTHERS]
+    for claim_id, measure, pairs, how in (
+        ("skill_level_improvement", skill, all_pairs, "min over Group1, Group2 × DDPG, TD3, RTD3"),
+        ("joint_stability_improvement", variance, [p for p in all_pairs if p != (2, "td3")], "min over the same, TD3 in Group2 aside (reported apart)"),
+        ("td3_group2_stability", variance, [(2, "td3")], "Group2, versus TD3"),
+    ):
+        statistic, samples = fig11_statistic(measure, pairs)
+        value = float(statistic(*samples))
+        low, high = _episode_bootstrap(samples, statistic, n_resamples, seed)
+        rows.append(_claim_row(claims, claim_id, value, low, high, how))
+    return pd.DataFrame(rows).set_index("claim")
+
+
+def _episode_bootstrap(samples, statistic, n_resamples: int, seed: int) -> tuple[float, float]:
+    """Percentile interval resampling each run's late-window episodes (the three joints of an episode together)."""
+    rng = np.random.default_rng(seed)
+    runs = [samples[i : i + 3] for i in range(0, len(samples), 3)]
+    values = []
+    for _ in range(n_resamples):
+        resampled = []
+        for joints in runs:
+            index = rng.integers(0, len(joints[0]), len(joints[0]))
+            resampled += [j[index] for j in joints]
+        values.append(statistic(*resampled))
+    values = np.asarray(values, dtype=np.float64)
+    values = values[np.isfinite(values)]  # a resample whose reference variance is 0 has no relative improvement
+    if values.size == 0:
+        return float("nan"), float("nan")
+    low, high = np.percentile(values, [2.5, 97.5])
+    return float(low), float(high)
+
+
+def _claim_row(claims: pd.DataFrame, claim_id: str, value: float, low: float, high: float, how: str) -> dict:
+    claim = claims.loc[claim_id]
+    return {
+        "claim": claim_id,
+        "artefact": claim["artefact"],
+        "statement": claim["statement"],
+        "paper (%)": float(claim["value"]),
+        "reproduced (%)": value,
+        "95% CI low": low,
+        "95% CI high": high,
+        "verdict": verdict(claim["kind"], float(claim["value"]), low, high),
+        "how": how,
+    }

@@ -1,0 +1,98 @@
+"""Batch regeneration: train what is missing, execute every notebook with the profile's parameters,
+and write a manifest of every artefact (sha256, the notebook that made it, the data it came from)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+from pathlib import Path
+
+import papermill
+
+from replication.experiment import GROUPS, resolve_config
+from replication.files import atomic_write_text
+from replication.notebooks import NotebookFailed, execute_notebook, notebook_paths
+
+__all__ = ["REFERENCE_PROFILE", "regenerate"]
+
+REFERENCE_PROFILE = "quick"
+"""The profile whose notebooks, figures and tables are committed; regenerating it works in place."""
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _snapshot(folders: list[Path]) -> dict[Path, int]:
+    return {p: p.stat().st_mtime_ns for folder in folders if folder.exists() for p in folder.rglob("*") if p.is_file()}
+
+
+def _parameters(path: Path, wanted: dict[str, str]) -> dict[str, str]:
+    """The wanted parameters that the notebook declares and that differ from its defaults."""
+    declared = papermill.inspect_notebook(str(path))
+    return {k: v for k, v in wanted.items() if k in declared and declared[k]["default"] not in (repr(v), json.dumps(v))}
+
+
+def regenerate(
+    profile: str = REFERENCE_PROFILE,
+    notebooks: Path = Path("notebooks"),
+    runs: Path = Path("data/runs"),
+    out: Path | None = None,
+    only: list[str] | None = None,
+    jobs: int = 1,
+    train: bool = True,
+) -> int:
+    """Train missing runs of ``profile``, execute the notebooks, write ``<out>/artefacts.json``.
+
+    The reference profile works in place (``notebooks/``, ``figures/``, ``data/tables/``); any other
+    writes under ``out`` (default ``results/<profile>``), leaving the committed artefacts alone.
+    Returns the exit status: 1 if a notebook failed (the others still run), else 0.
+    """
+    from tqdm import tqdm
+
+    from replication.runner import RunSpec, check_writable, run_grid
+
+    paths = notebook_paths(notebooks)
+    if only:
+        known = {p.stem: p for p in paths}
+        unknown = [name for name in only if name not in known]
+        if unknown:
+            raise ValueError(f"unknown notebook(s) {unknown}; expected names among {sorted(known)}")
+        paths = [known[name] for name in only]
+    config = resolve_config(profile)
+    in_place = out is None and profile == REFERENCE_PROFILE
+    out = Path(".") if in_place else Path(out or Path("results") / profile)
+    figures, tables = (Path("figures"), Path("data/tables")) if in_place else (out / "figures", out / "tables")
+    executed = notebooks if in_place else out / "notebooks"
+    for folder in (figures, tables, executed):
+        check_writable(folder)
+
+    if train:
+        specs = [RunSpec(profile, g, a, config, runs) for g in GROUPS for a in ("ddpg", "td3", "rtd3", "atrtd3")]
+        run_grid(specs, jobs=jobs)
+
+    def relative(p: Path) -> str:
+        return os.path.relpath(p.resolve(), notebooks.resolve())
+
+    wanted = {"profile": profile, "runs_dir": relative(runs), "figures_dir": relative(figures), "tables_dir": relative(tables)}
+    data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
+    artefacts, failures = [], []
+    for path in tqdm(paths, desc="notebooks", unit="nb", disable=None):
+        before = _snapshot([figures, tables])
+        target = executed / path.name
+        try:
+            execute_notebook(path, _parameters(path, wanted), output=target)
+        except NotebookFailed as failure:
+            failures.append(failure)
+            tqdm.write(f"FAILED {failure}", file=sys.stderr)
+            continue
+        written = sorted(p for p, t in _snapshot([figures, tables]).items() if before.get(p) != t)
+        uses_runs = "runs_dir" in papermill.inspect_notebook(str(path))
+        for p in [target, *written]:
+            artefacts.append({"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": sorted(data) if uses_runs else []})
+    manifest = {"profile": profile, "config_of_runs": config.to_dict(), "data_sha256": data, "artefacts": artefacts, "failed": [str(f) for f in failures]}
+    atomic_write_text(out / "artefacts.json" if not in_place else Path("data") / "artefacts.json", json.dumps(manifest, indent=2) + "\n")
+    print(f"{len(paths) - len(failures)} of {len(paths)} notebooks executed; {len(artefacts)} artefacts listed")
+    return 1 if failures else 0

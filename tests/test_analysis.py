@@ -1,0 +1,123 @@
+"""Grid analysis (Figs. 7–11, Tables 2–3, claims) on hand-made episode logs with known answers."""
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+
+from replication import analysis, figures
+from replication.metrics import bootstrap_interval, improvement, late_window, verdict
+from replication.runner import LOG_COLUMNS
+
+ALGOS = ("ddpg", "td3", "rtd3", "atrtd3")
+
+
+def synthetic_grid(episodes=50, seed=0):
+    """ATRTD3 scores −0.1 and stops within ±0.001 rad/s; the others score −1.0 with ω spread ±0.01."""
+    rng = np.random.default_rng(seed)
+    frames = []
+    for group in (1, 2, 3, 4):
+        for algorithm in ALGOS:
+            ours = algorithm == "atrtd3"
+            spread = 0.001 if ours else 0.01
+            frame = pd.DataFrame({c: np.zeros(episodes) for c in LOG_COLUMNS})
+            frame["episode"] = np.arange(1, episodes + 1)
+            frame["average_score"] = (-0.1 if ours else -1.0) + 0.01 * rng.standard_normal(episodes)
+            frame["final_distance"] = (0.01 if ours else 0.1) + (0.001 if ours else 0.01) * rng.standard_normal(episodes)
+            for joint in ("base", "shoulder", "elbow"):
+                frame[f"omega_{joint}"] = spread * rng.standard_normal(episodes) + (0.0 if ours else 0.02)
+                frame[f"abs_omega_{joint}"] = frame[f"omega_{joint}"].abs()
+            frames.append(frame.assign(group=group, algorithm=algorithm))
+    return pd.concat(frames, ignore_index=True)
+
+
+def test_late_window_is_the_last_tenth():
+    log = pd.DataFrame({"episode": np.arange(1, 51)})
+    assert late_window(log, 0.1)["episode"].tolist() == [46, 47, 48, 49, 50]
+    assert late_window(log, 0.001)["episode"].tolist() == [50]
+    grid = synthetic_grid()
+    late = analysis.late_episodes(grid, 0.1)
+    assert len(late) == 16 * 5 and late["episode"].min() == 46
+    with pytest.raises(ValueError, match="fraction must be in"):
+        late_window(log, 0.0)
+
+
+def test_improvement_definitions():
+    assert improvement(-0.1, -1.0, True) == pytest.approx(90.0)  # higher is better
+    assert improvement(0.01, 0.1, False) == pytest.approx(90.0)  # lower is better
+    assert improvement(0.2, 0.1, False) == pytest.approx(-100.0)
+
+
+def test_fig9_improvements_by_hand():
+    grid = synthetic_grid()
+    table = analysis.fig9_improvements(grid, 0.1)
+    assert len(table) == 4 * 3
+    late = analysis.late_episodes(grid, 0.1)
+    g1 = late[late["group"] == 1]
+    ours = g1[g1["algorithm"] == "atrtd3"]["average_score"].mean()
+    td3 = g1[g1["algorithm"] == "td3"]["average_score"].mean()
+    row = table[(table["group"] == 1) & (table["versus"] == "td3")].iloc[0]
+    assert row["score"] == pytest.approx(100 * (ours - td3) / abs(td3))
+    assert table["score"].between(85, 95).all() and table["final_distance"].between(85, 95).all()
+    assert (table["stability"] > 90).all()  # variance 100× smaller (5 late episodes: noisy)
+
+
+def test_joint_velocity_table_is_mean_and_variance_in_the_window():
+    grid = synthetic_grid()
+    table = analysis.joint_velocity_table(grid, 2, 0.1)
+    late = analysis.late_episodes(grid, 0.1)
+    run = late[(late["group"] == 2) & (late["algorithm"] == "ddpg")]
+    assert table.loc["ddpg", "elbow_mean"] == pytest.approx(run["omega_elbow"].mean())
+    assert table.loc["ddpg", "elbow_variance"] == pytest.approx(run["omega_elbow"].var(ddof=0))
+    assert list(table.index) == ["atrtd3", "rtd3", "td3", "ddpg"]
+
+
+def test_verdicts():
+    assert verdict("at_least", 49.89, 60.0, 80.0) == "reproduced"
+    assert verdict("at_least", 49.89, -10.0, 20.0) == "not reproduced"
+    assert verdict("more_than", 25.27, 10.0, 40.0) == "inconclusive"
+    assert verdict("equals", -5.54, -8.0, -3.0) == "reproduced"
+    assert verdict("equals", -5.54, -36.0, 18.0) == "inconclusive"  # contains it, but too wide to confirm
+    assert verdict("at_least", 49.89, float("nan"), 3.0) == "inconclusive"
+    assert verdict("equals", -5.54, 1.0, 3.0) == "not reproduced"
+    with pytest.raises(ValueError, match="unknown claim kind"):
+        verdict("about", 1.0, 0.0, 2.0)
+
+
+def test_bootstrap_interval_brackets_the_statistic():
+    values = np.random.default_rng(1).normal(10.0, 1.0, 200)
+    low, high = bootstrap_interval([values], np.mean, n_resamples=500)
+    assert low < values.mean() < high and high - low < 0.5
+    assert bootstrap_interval([np.array([3.0, 3.0, 3.0])], np.mean) == (3.0, 3.0)
+
+
+def test_claims_report_on_a_grid_where_atrtd3_is_clearly_better():
+    report = analysis.claims_report(synthetic_grid(), 0.1, n_resamples=300)
+    assert list(report.index) == ["score_improvement", "stability_improvement", "skill_level_improvement", "joint_stability_improvement", "td3_group2_stability"]
+    assert report.loc["score_improvement", "verdict"] == "reproduced"  # ≈ 90% ≥ 49.89%
+    assert report.loc["stability_improvement", "verdict"] == "reproduced"  # ≈ 99% ≥ 89.27%
+    assert report.loc["skill_level_improvement", "verdict"] == "reproduced"
+    assert report.loc["td3_group2_stability", "verdict"] == "not reproduced"  # ≈ +99%, not −5.54%
+    assert (report["95% CI low"] <= report["reproduced (%)"] + 1e-9).all()
+    assert (report["reproduced (%)"] <= report["95% CI high"] + 1e-9).all()
+
+
+def test_figures_are_byte_identical_from_the_same_data(tmp_path):
+    grid = synthetic_grid(episodes=30)
+    for k in range(2):
+        figures.paper_style()
+        for stem, fig in (("fig7", figures.plot_fig7(grid, 5)), ("fig10", figures.plot_fig10(grid, (1, 2), 0.1))):
+            figures.save_figure(fig, stem, tmp_path / str(k))
+            plt.close(fig)
+    for name in ("fig7.pdf", "fig7.svg", "fig7.png", "fig10.pdf", "fig10.svg", "fig10.png"):
+        assert (tmp_path / "0" / name).read_bytes() == (tmp_path / "1" / name).read_bytes(), name
+
+
+def test_curves_show_the_smoothed_data():
+    grid = synthetic_grid(episodes=30)
+    fig = figures.plot_fig7(grid, 5)
+    line = fig.axes[0].lines[0]  # group 1, average score, first algorithm drawn (ATRTD3)
+    run = grid[(grid["group"] == 1) & (grid["algorithm"] == "atrtd3")]
+    np.testing.assert_allclose(line.get_ydata(), run["average_score"].rolling(5, min_periods=1, center=True).mean())
+    assert line.get_color() == figures.ALGORITHM_COLORS["atrtd3"]
+    plt.close("all")
