@@ -19,7 +19,7 @@ from replication.metrics import (
     improvement,
     joint_stability,
     joint_velocity_statistics,
-    late_window,
+    late_window_width,
     skill_level,
     verdict,
 )
@@ -66,10 +66,8 @@ def smoothed(grid: pd.DataFrame, column: str, window: int) -> pd.Series:
 
 def late_episodes(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
     """:func:`late_window` of every run at once."""
-    late_window(grid.head(1), fraction)  # validates the fraction
     runs = grid.groupby(["group", "algorithm"], sort=False)["episode"]
-    width = np.maximum(1, np.round(fraction * runs.transform("nunique")).astype(int))
-    return grid[grid["episode"] > runs.transform("max") - width]
+    return grid[grid["episode"] > runs.transform("max") - late_window_width(runs.transform("nunique"), fraction)]
 
 
 def late_summary(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
@@ -161,84 +159,102 @@ def paper_fig11() -> pd.DataFrame:
 
 
 def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
-    """Every percentage the paper states beside ours, a 95% bootstrap interval and a plain verdict.
+    """Every percentage the paper states beside ours, a 95% bootstrap interval, a plain verdict and notes.
 
     Fig. 9 claims are over the four groups: our value is the smallest, over DDPG, TD3 and RTD3, of the
-    mean improvement across groups, and the interval resamples the groups. Fig. 11 claims are within
-    Group1 and Group2: our value is the smallest improvement over the comparisons the claim covers,
-    and the interval resamples the late-window episodes of each run.
+    mean improvement across groups; the interval resamples the groups (with 4 groups, at most 35
+    distinct resamples: a rough interval). The 89.27% "stability" claim is read two ways (variance and
+    mean of the final distance), each its own row. Fig. 11 claims are within Group1 and Group2: our
+    value is the smallest improvement over the comparisons the claim covers; the interval resamples
+    the late-window episodes of each run once per replicate (within-seed uncertainty only).
+    A relative change whose reference values cross zero is undefined: its verdict is inconclusive.
     """
     claims = pd.read_csv(_PAPER / "claims.csv").set_index("id")
+    summary = late_summary(grid, fraction)
+    twins = _identical_runs(grid)
     rows = []
 
     fig9 = fig9_improvements(grid, fraction)
-    for claim_id, column in (("score_improvement", "score"), ("stability_improvement", "stability")):
+    for claim_id, column, source, reading in (
+        ("score_improvement", "score", "average_score", "late-window mean average score"),
+        ("stability_improvement", "stability", "final_distance_variance", "reading 1: late-window variance of the final distance"),
+        ("stability_improvement", "final_distance", "final_distance", "reading 2: late-window mean final distance"),
+    ):
         by_group = fig9.pivot(index="group", columns="versus", values=column)[list(OTHERS)]
         value = float(by_group.mean().min())
         low, high = bootstrap_interval([by_group[o].to_numpy() for o in OTHERS], lambda *cols: min(np.mean(c) for c in cols), n_resamples, seed=seed)
-        rows.append(_claim_row(claims, claim_id, value, low, high, f"min over {', '.join(OTHERS)} of the mean over groups {sorted(by_group.index)}"))
+        references = summary[source].drop("atrtd3", level="algorithm")
+        notes = [f"bootstrap over {len(by_group)} groups", f"median over groups {by_group.median().min():.1f}%"]
+        ill_conditioned = references.min() < 0 < references.max()
+        if ill_conditioned:
+            notes.append("the reference values cross zero, so the relative change is undefined")
+        notes += twins
+        rows.append(_claim_row(claims, claim_id, value, low, high, f"{reading}; min over DDPG, TD3, RTD3 of the mean over groups", notes, force_inconclusive=ill_conditioned or len(by_group) < 3))
 
     late = late_episodes(grid[grid["group"].isin([1, 2])], fraction)
-    runs = {(g, a): run for (g, a), run in late.groupby(["group", "algorithm"])}
-
-    def fig11_statistic(measure, comparisons):
-        def statistic(*columns):  # columns: for every run of every comparison, its resampled ω of each joint
-            values = []
-            for k, (group, other) in enumerate(comparisons):
-                ours, theirs = columns[6 * k : 6 * k + 3], columns[6 * k + 3 : 6 * k + 6]
-                values.append(improvement(measure(ours), measure(theirs), False))
-            return min(values)
-
-        samples = []
-        for group, other in comparisons:
-            for algorithm in ("atrtd3", other):
-                samples += [runs[(group, algorithm)][f"omega_{j}"].to_numpy() for j in JOINTS]
-        return statistic, samples
-
-    skill = lambda omegas: sum(abs(np.mean(w)) for w in omegas)  # noqa: E731 - Σ|mean ω|
-    variance = lambda omegas: sum(np.var(w) for w in omegas)  # noqa: E731 - Σ var ω
+    omegas = {key: run[[f"omega_{j}" for j in JOINTS]].to_numpy() for key, run in late.groupby(["group", "algorithm"])}
+    skill = lambda w: sum(abs(w[:, k].mean()) for k in range(3))  # noqa: E731 - Σ|mean ω|, as skill_level
+    variance = lambda w: sum(w[:, k].var() for k in range(3))  # noqa: E731 - Σ var ω, as joint_stability
     all_pairs = [(g, o) for g in (1, 2) for o in OTHERS]
     for claim_id, measure, pairs, how in (
-        ("skill_level_improvement", skill, all_pairs, "min over Group1, Group2 × DDPG, TD3, RTD3"),
-        ("joint_stability_improvement", variance, [p for p in all_pairs if p != (2, "td3")], "min over the same, TD3 in Group2 aside (reported apart)"),
-        ("td3_group2_stability", variance, [(2, "td3")], "Group2, versus TD3"),
+        ("skill_level_improvement", skill, all_pairs, "Σ|mean ω|; min over Group1, Group2 × DDPG, TD3, RTD3"),
+        ("joint_stability_improvement", variance, [p for p in all_pairs if p != (2, "td3")], "Σ var ω; min over the same, TD3 in Group2 aside (reported apart)"),
+        ("td3_group2_stability", variance, [(2, "td3")], "Σ var ω; Group2, versus TD3"),
     ):
-        statistic, samples = fig11_statistic(measure, pairs)
-        value = float(statistic(*samples))
-        low, high = _episode_bootstrap(samples, statistic, n_resamples, seed)
-        rows.append(_claim_row(claims, claim_id, value, low, high, how))
+        def statistic(runs, measure=measure, pairs=pairs):
+            return min(float(improvement(measure(runs[(g, "atrtd3")]), measure(runs[(g, o)]), False)) for g, o in pairs)
+
+        value = statistic(omegas)
+        (low, high), dropped = _episode_bootstrap(omegas, statistic, n_resamples, seed)
+        success = ", ".join(f"G{g} {a.upper()} {summary.loc[(g, a), 'success_rate']:.0%}" for g in (1, 2) for a in ("atrtd3", *OTHERS))
+        notes = ["bootstrap over late-window episodes, one seed per group", f"late-window success rates: {success}"]
+        if dropped:
+            notes.append(f"{dropped} of {n_resamples} resamples dropped (zero reference)")
+        notes += [t for t in twins if t.startswith(("Group1", "Group2"))]
+        rows.append(_claim_row(claims, claim_id, value, low, high, how, notes))
     return pd.DataFrame(rows).set_index("claim")
 
 
-def _episode_bootstrap(samples, statistic, n_resamples: int, seed: int) -> tuple[float, float]:
-    """Percentile interval resampling each run's late-window episodes (the three joints of an episode together)."""
+def _identical_runs(grid: pd.DataFrame) -> list[str]:
+    """Notes on comparison runs that are the same run (e.g. RTD3 without a single rebirth is TD3)."""
+    notes = []
+    for group, runs in grid.groupby("group"):
+        logs = {a: run["final_distance"].to_numpy() for a, run in runs.groupby("algorithm")}
+        for i, a in enumerate(OTHERS):
+            for b in OTHERS[i + 1 :]:
+                if a in logs and b in logs and np.array_equal(logs[a], logs[b]):
+                    notes.append(f"Group{group}: {a.upper()} and {b.upper()} trained identically (one comparison counted twice)")
+    return notes
+
+
+def _episode_bootstrap(omegas: dict, statistic, n_resamples: int, seed: int) -> tuple[tuple[float, float], int]:
+    """Percentile interval resampling each run's late-window episodes (an episode's three joints together),
+    one draw per run per replicate; returns the interval and how many resamples were not finite."""
     rng = np.random.default_rng(seed)
-    runs = [samples[i : i + 3] for i in range(0, len(samples), 3)]
     values = []
     for _ in range(n_resamples):
-        resampled = []
-        for joints in runs:
-            index = rng.integers(0, len(joints[0]), len(joints[0]))
-            resampled += [j[index] for j in joints]
-        values.append(statistic(*resampled))
+        resampled = {key: w[rng.integers(0, len(w), len(w))] for key, w in omegas.items()}
+        values.append(statistic(resampled))
     values = np.asarray(values, dtype=np.float64)
-    values = values[np.isfinite(values)]  # a resample whose reference variance is 0 has no relative improvement
-    if values.size == 0:
-        return float("nan"), float("nan")
-    low, high = np.percentile(values, [2.5, 97.5])
-    return float(low), float(high)
+    finite = values[np.isfinite(values)]  # a resample whose reference variance is 0 has no relative change
+    if finite.size == 0:
+        return (float("nan"), float("nan")), n_resamples
+    low, high = np.percentile(finite, [2.5, 97.5])
+    return (float(low), float(high)), int(n_resamples - finite.size)
 
 
-def _claim_row(claims: pd.DataFrame, claim_id: str, value: float, low: float, high: float, how: str) -> dict:
+def _claim_row(claims: pd.DataFrame, claim_id: str, value: float, low: float, high: float, how: str, notes: list[str], force_inconclusive: bool = False) -> dict:
     claim = claims.loc[claim_id]
+    degenerate = not low < high
     return {
-        "claim": claim_id,
+        "claim": claim_id if "reading 2" not in how else f"{claim_id} (reading 2)",
         "artefact": claim["artefact"],
         "statement": claim["statement"],
         "paper (%)": float(claim["value"]),
         "reproduced (%)": value,
         "95% CI low": low,
         "95% CI high": high,
-        "verdict": verdict(claim["kind"], float(claim["value"]), low, high),
+        "verdict": "inconclusive" if force_inconclusive or degenerate else verdict(claim["kind"], float(claim["value"]), low, high),
         "how": how,
+        "notes": "; ".join(notes),
     }

@@ -32,12 +32,22 @@ def _specs(args: argparse.Namespace, groups, algorithms):
 
 
 def _train(args: argparse.Namespace) -> int:
-    from replication.runner import run_grid
+    from tqdm import tqdm
 
-    specs = _specs(args, [args.group], [args.algorithm])
+    from replication.runner import run_state, train_run
+
+    (spec,) = _specs(args, [args.group], [args.algorithm])
+    if not args.force:
+        run_state(spec)  # a corrupt or foreign run is reported before anything starts
     start = time.perf_counter()
-    result = run_grid(specs, jobs=1, force=args.force)
-    print(f"{specs[0].name}: {result[specs[0].name]} ({time.perf_counter() - start:.1f} s)")
+    with tqdm(total=spec.config.episodes, desc=spec.name, unit="ep", disable=None) as bar:  # in this process: kill -9 stops it
+
+        def progress(name: str, episode: int, row: dict) -> None:
+            bar.update(episode - bar.n)
+            bar.set_postfix_str(f"score {row['average_score']:.3f}, final distance {row['final_distance']:.3f} m", refresh=False)
+
+        result = train_run(spec, force=args.force, progress=progress)
+    print(f"{spec.name}: {result} ({time.perf_counter() - start:.1f} s)")
     return 0
 
 
@@ -104,9 +114,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return args.run(args)
-    except ValueError as err:
+    except ValueError as err:  # bad input, found before any long work
         print(f"replicate: error: {err}", file=sys.stderr)
         return 2
+    except RuntimeError as err:  # a run of the grid failed; the others finished
+        print(f"replicate: {err}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

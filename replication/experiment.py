@@ -112,9 +112,15 @@ def resolve_config(profile: str, overrides: list[str] | tuple[str, ...] = ()) ->
         raise ValueError(f"--set: {err}") from None
 
 
+RESULT_NEUTRAL_FIELDS = ("checkpoint_every",)
+"""RunConfig fields that do not change a run's results (left out of :func:`config_hash`)."""
+
+
 def config_hash(config: RunConfig) -> str:
-    """A short, stable digest of the resolved configuration (what a run's outputs depend on)."""
-    canonical = json.dumps(config.to_dict(), sort_keys=True, separators=(",", ":"))
+    """A short, stable digest of what a run's results depend on: the resolved configuration, less
+    :data:`RESULT_NEUTRAL_FIELDS` (``torch_threads`` stays in: thread counts change float reductions)."""
+    fields = {k: v for k, v in config.to_dict().items() if k not in RESULT_NEUTRAL_FIELDS}
+    canonical = json.dumps(fields, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()[:16]
 
 

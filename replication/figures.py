@@ -24,6 +24,13 @@ __all__ = [
     "plot_arm",
     "plot_outcome_cases",
     "plot_reward_decomposition",
+    "ALGORITHM_COLORS",
+    "ALGORITHM_LABELS",
+    "plot_fig7",
+    "plot_fig8",
+    "plot_improvement_bars",
+    "plot_fig10",
+    "plot_fig11",
 ]
 
 FORMATS = ("pdf", "svg", "png")
@@ -131,7 +138,6 @@ def plot_reward_decomposition(records: list[dict], config: EnvConfig) -> plt.Fig
     return fig
 
 
-
 # --- the paper's figures (§5) --------------------------------------------------------------------
 
 ALGORITHM_COLORS = {"atrtd3": "#d62728", "rtd3": "#1f77b4", "td3": "#2ca02c", "ddpg": "#ff7f0e"}
@@ -220,13 +226,13 @@ def _percent_scale(ax, values) -> None:
 
 def plot_fig10(grid, groups=(1, 2), fraction: float = 0.1) -> plt.Figure:
     """Fig. 10: final angular velocity of each joint against episode, with the late window magnified in an inset."""
-    from replication.metrics import JOINTS
+    from replication.metrics import JOINTS, late_window_width
 
     fig, axes = plt.subplots(len(groups), 3, figsize=(11, 3.4 * len(groups)), squeeze=False, layout="constrained")
     for row, group in enumerate(groups):
         runs = grid[grid["group"] == group]
         last = runs["episode"].max()
-        start = last - max(1, int(round(fraction * runs["episode"].nunique()))) + 1
+        start = last - int(late_window_width(runs["episode"].nunique(), fraction)) + 1
         for k, joint in enumerate(JOINTS):
             ax = axes[row, k]
             inset = ax.inset_axes([0.5, 0.5, 0.47, 0.45])  # the late window (grey band), magnified

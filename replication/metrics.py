@@ -10,6 +10,7 @@ __all__ = [
     "final_joint_velocities",
     "episode_summary",
     "JOINTS",
+    "late_window_width",
     "late_window",
     "improvement",
     "joint_velocity_statistics",
@@ -67,13 +68,17 @@ def episode_summary(rewritten_rewards, distances, omegas, outcome: int) -> dict:
 JOINTS = ("base", "shoulder", "elbow")
 
 
-def late_window(log, fraction: float = 0.1):
-    """The last ``fraction`` of a run's episodes (at least one): the paper's "local magnification"."""
+def late_window_width(n_episodes, fraction: float = 0.1):
+    """How many of a run's last episodes form the late window: round(fraction · n), at least one."""
     if not 0 < fraction <= 1:
         raise ValueError(f"late-window fraction must be in (0, 1], got {fraction!r}")
+    return np.maximum(1, np.round(fraction * np.asarray(n_episodes)).astype(int))
+
+
+def late_window(log, fraction: float = 0.1):
+    """The last ``fraction`` of a run's episodes (at least one): the paper's "local magnification"."""
     episodes = log["episode"]
-    first = episodes.max() - max(1, int(round(fraction * episodes.nunique()))) + 1
-    return log[episodes >= first]
+    return log[episodes > episodes.max() - late_window_width(episodes.nunique(), fraction)]
 
 
 def improvement(ours, other, higher_is_better: bool):

@@ -16,7 +16,9 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import os
 import subprocess
+import threading
 import time
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
@@ -139,9 +141,10 @@ def read_log(path: str | Path) -> pd.DataFrame:
 
 def _provenance() -> dict:
     lock = _REPO / "environment.lock"
+    git = {"cwd": _REPO, "capture_output": True, "text": True, "timeout": 10, "env": {**os.environ, "GIT_OPTIONAL_LOCKS": "0"}}
     try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=_REPO, capture_output=True, text=True, timeout=10).stdout.strip() or None
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=_REPO, capture_output=True, text=True, timeout=10).stdout.strip())
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], **git).stdout.strip() or None
+        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], **git).stdout.strip())
     except (OSError, subprocess.SubprocessError):
         commit, dirty = None, None
     packages = {}
@@ -162,7 +165,7 @@ def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
-def _write_manifest(spec: RunSpec, status: str, started: str, episodes_done: int) -> None:
+def _write_manifest(spec: RunSpec, status: str, started: str, episodes_done: int, history: list[dict], agent) -> None:
     manifest = {
         "run": spec.name,
         "profile": spec.profile,
@@ -173,9 +176,15 @@ def _write_manifest(spec: RunSpec, status: str, started: str, episodes_done: int
         "episodes_done": episodes_done,
         "config_hash": config_hash(spec.config),
         "config": spec.config.to_dict(),
+        "effective": {  # what the algorithm actually uses where it overrides the config (DDPG)
+            "n_critics": agent.n_critics,
+            "policy_delay": agent.policy_delay,
+            "target_policy_smoothing": agent.smoothing,
+        },
         "log_columns": LOG_COLUMNS,
         "started": started,
         "finished": _now() if status == "complete" else None,
+        "sessions": history,  # one entry per start or resume: from which episode, with which code
         **_provenance(),
     }
     atomic_write_text(spec.path(".manifest.json"), json.dumps(manifest, indent=2, sort_keys=False) + "\n")
@@ -221,8 +230,9 @@ def train_run(spec: RunSpec, force: bool = False, progress: ProgressCallback | N
     torch.set_num_threads(cfg.torch_threads)
     seed = group_seed(spec.group)
     env = ReachEnv(cfg.env)
-    agent = make_agent(spec.algorithm, 9, 3, cfg.env.max_acceleration, cfg.agent, seed=seed)
-    rows, timing, started = [], [], _now()
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    agent = make_agent(spec.algorithm, obs_dim, act_dim, cfg.env.max_acceleration, cfg.agent, seed=seed)
+    rows, timing, started, history = [], [], _now(), []
     checkpoint = spec.path(".ckpt")
     if checkpoint.exists():
         saved = torch.load(checkpoint, weights_only=False)
@@ -230,9 +240,11 @@ def train_run(spec: RunSpec, force: bool = False, progress: ProgressCallback | N
             raise ValueError(f"{checkpoint} was made by a different config; rerun with --force")
         agent.load_state_dict(saved["agent"])
         env.set_state(saved["env"])
-        rows, timing, started = saved["rows"], saved["timing"], saved["started"]
+        rows, timing, started, history = saved["rows"], saved["timing"], saved["started"], saved.get("history", [])
+    provenance = _provenance()
+    history.append({"from_episode": len(rows) + 1, "at": _now(), "git_commit": provenance["git_commit"], "git_dirty": provenance["git_dirty"]})
     spec.directory.mkdir(parents=True, exist_ok=True)
-    _write_manifest(spec, "partial", started, len(rows))
+    _write_manifest(spec, "partial", started, len(rows), history, agent)
     rewrite = cfg.env.joint_velocity_reward_weight if cfg.agent.reward_rewrite else None
     for episode in range(len(rows) + 1, cfg.episodes + 1):
         before = len(getattr(agent, "rebirths", ()))
@@ -244,13 +256,16 @@ def train_run(spec: RunSpec, force: bool = False, progress: ProgressCallback | N
             progress(spec.name, episode, rows[-1])
         if episode % cfg.checkpoint_every == 0 and episode < cfg.episodes:
             buffer = io.BytesIO()
-            state = {"config_hash": config_hash(cfg), "agent": agent.state_dict(), "env": env.get_state(), "rows": rows, "timing": timing, "started": started}
+            state = {
+                "config_hash": config_hash(cfg), "agent": agent.state_dict(), "env": env.get_state(),
+                "rows": rows, "timing": timing, "started": started, "history": history,
+            }
             torch.save(state, buffer)
             atomic_write_bytes(checkpoint, buffer.getvalue())
-            _write_manifest(spec, "partial", started, episode)
+            _write_manifest(spec, "partial", started, episode, history, agent)
     atomic_write_text(spec.path(".csv"), _frame(rows))
     atomic_write_text(spec.path(".timing.csv"), pd.DataFrame(timing).to_csv(index=False, float_format="%.6f", lineterminator="\n"))
-    _write_manifest(spec, "complete", started, len(rows))
+    _write_manifest(spec, "complete", started, len(rows), history, agent)
     checkpoint.unlink(missing_ok=True)
     return "trained"
 
@@ -259,7 +274,8 @@ def train_run(spec: RunSpec, force: bool = False, progress: ProgressCallback | N
 
 
 class Executor(Protocol):
-    """Runs independent tasks; a distributed engine only has to provide this."""
+    """Runs independent tasks; a distributed engine only has to provide this (``drain_progress()``,
+    returning (run, episode, score, distance) tuples, is optional: without it no progress is shown)."""
 
     def submit(self, fn: Callable, *args) -> Future: ...
 
@@ -267,23 +283,52 @@ class Executor(Protocol):
 
 
 class LocalProcessExecutor:
-    """Tasks in local worker processes (``spawn``: each starts clean, no state shared with the parent)."""
+    """Tasks in local worker processes (``spawn``: each starts clean, no state shared with the parent).
+
+    Workers report progress through a queue (:meth:`drain_progress`) and exit by themselves if the
+    parent dies, so that a killed grid leaves no orphan training the same run twice.
+    """
 
     def __init__(self, jobs: int) -> None:
         import multiprocessing
 
-        self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
+        context = multiprocessing.get_context("spawn")
+        self.queue = context.Queue()
+        self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(self.queue, os.getpid()))
 
     def submit(self, fn: Callable, *args) -> Future:
         return self._pool.submit(fn, *args)
+
+    def drain_progress(self) -> list[tuple]:
+        messages = []
+        while not self.queue.empty():
+            messages.append(self.queue.get())
+        return messages
 
     def shutdown(self) -> None:
         self._pool.shutdown(cancel_futures=True)
 
 
-def _run_in_worker(spec: RunSpec, force: bool, queue) -> str:
+_progress_queue = None
+
+
+def _init_worker(queue, parent: int) -> None:
+    """In each worker: keep the progress queue, and exit as soon as the parent process is gone."""
+    global _progress_queue
+    _progress_queue = queue
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def _run_in_worker(spec: RunSpec, force: bool) -> str:
     def report(name: str, episode: int, row: dict) -> None:
-        queue.put((name, episode, row["average_score"], row["final_distance"]))
+        if _progress_queue is not None:
+            _progress_queue.put((name, episode, row["average_score"], row["final_distance"]))
 
     return train_run(spec, force=force, progress=report)
 
@@ -294,8 +339,6 @@ def run_grid(specs: Iterable[RunSpec], jobs: int, force: bool = False, executor:
     Shows one progress bar over all episodes of the grid, with the latest average score and final
     distance. Returns each run's result ("complete", "trained"); a failed run raises after the others finish.
     """
-    import multiprocessing
-
     from tqdm import tqdm
 
     specs = list(specs)
@@ -304,19 +347,16 @@ def run_grid(specs: Iterable[RunSpec], jobs: int, force: bool = False, executor:
     results = {s.name: "complete" for s in specs if states[s.name] == "complete"}
     if not todo:
         return results
-    manager = multiprocessing.Manager()
-    queue = manager.Queue()
     executor = executor or LocalProcessExecutor(jobs)
     total = sum(s.config.episodes for s in todo)
     bar = tqdm(total=total, desc=f"grid ({len(todo)} runs)", unit="ep", disable=not show_progress, smoothing=0.05)
     done_episodes: dict[str, int] = {}
     try:
-        futures = {executor.submit(_run_in_worker, spec, force, queue): spec for spec in todo}
+        futures = {executor.submit(_run_in_worker, spec, force): spec for spec in todo}
         pending = set(futures)
         failures = []
         while pending:
-            while not queue.empty():
-                name, episode, score, distance = queue.get()
+            for name, episode, score, distance in getattr(executor, "drain_progress", list)():
                 bar.update(episode - done_episodes.get(name, 0))
                 done_episodes[name] = episode
                 bar.set_postfix_str(f"{name}: score {score:.3f}, final distance {distance:.3f} m", refresh=False)
@@ -331,7 +371,6 @@ def run_grid(specs: Iterable[RunSpec], jobs: int, force: bool = False, executor:
     finally:
         bar.close()
         executor.shutdown()
-        manager.shutdown()
     if failures:
         raise RuntimeError("runs failed:\n  " + "\n  ".join(failures))
     return results

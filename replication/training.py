@@ -38,9 +38,11 @@ def train_episode(env, agent: TD3, rewrite_weight: float | None = None, reset_se
     """Run one episode, learning as it goes (one update per environment step once warmed up).
 
     Actions are uniform random for the first ``agent.config.warmup_steps`` environment steps, then the
-    policy's with exploration noise. Transitions are staged; when the episode stops they are stored,
-    rewritten with ``rewrite_weight``·``info["R_joint_vel"]`` (Eq. 7–8) if ``rewrite_weight`` is given
-    and the agent's ``reward_rewrite`` is on. Updates start once the buffer holds a mini-batch.
+    policy's with exploration noise. Transitions are staged; when the episode stops they are stored.
+    With ``rewrite_weight`` (λ5) the episode's rewards are rewritten by Eq. 7–8 with the environment's
+    ``info["R_joint_vel"]``: the returned ``rewritten`` rewards (the task's reward, which the metrics
+    use) always, the stored ones only if the agent's ``reward_rewrite`` is on. Updates start once the
+    buffer holds a mini-batch.
     """
     cfg = agent.config
     obs, _ = env.reset(seed=reset_seed)
@@ -60,10 +62,11 @@ def train_episode(env, agent: TD3, rewrite_weight: float | None = None, reset_se
         if terminated or truncated:
             break
     rewards = np.asarray(rewards)
-    rewrite = rewrite_weight is not None and cfg.reward_rewrite
-    if rewrite and "R_joint_vel" not in info:
+    if rewrite_weight is None:
+        agent.buffer.end_episode()
+        return EpisodeResult(rewards, rewards.copy(), distances, info, bool(terminated))
+    if "R_joint_vel" not in info:
         raise ValueError("reward rewrite asked for, but the environment reports no R_joint_vel at the episode's end")
-    r_joint_vel = info["R_joint_vel"] if rewrite else None
-    agent.buffer.end_episode(r_joint_vel, rewrite_weight if rewrite else 1.0)
-    rewritten = rewrite_episode_rewards(rewards, r_joint_vel, rewrite_weight) if rewrite else rewards.copy()
+    agent.buffer.end_episode(info["R_joint_vel"] if cfg.reward_rewrite else None, rewrite_weight)
+    rewritten = rewrite_episode_rewards(rewards, info["R_joint_vel"], rewrite_weight)
     return EpisodeResult(rewards, rewritten, distances, info, bool(terminated))

@@ -137,7 +137,7 @@ def test_rebirth_triggers_when_one_target_critic_is_never_the_minimum():
     assert agent.rebirths == []  # the window of K = 9 updates is not full yet
     online_before = [p.detach().clone() for p in agent.critics.member(0)]
     agent.update()  # the 9th: odd, so no soft target update follows the rebirth
-    assert agent.rebirths == [(8, 0)]
+    assert agent.rebirths == [(9, 0)]  # during the 9th update
     for target, online in zip(agent.critics_target.member(0), online_before):
         assert torch.equal(target, online)  # reborn: θ'_1 ← θ_1, before this update's critic step
     assert agent.since_rebirth == 0

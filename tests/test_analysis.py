@@ -93,7 +93,10 @@ def test_bootstrap_interval_brackets_the_statistic():
 
 def test_claims_report_on_a_grid_where_atrtd3_is_clearly_better():
     report = analysis.claims_report(synthetic_grid(), 0.1, n_resamples=300)
-    assert list(report.index) == ["score_improvement", "stability_improvement", "skill_level_improvement", "joint_stability_improvement", "td3_group2_stability"]
+    assert list(report.index) == [
+        "score_improvement", "stability_improvement", "stability_improvement (reading 2)",
+        "skill_level_improvement", "joint_stability_improvement", "td3_group2_stability",
+    ]
     assert report.loc["score_improvement", "verdict"] == "reproduced"  # ≈ 90% ≥ 49.89%
     assert report.loc["stability_improvement", "verdict"] == "reproduced"  # ≈ 99% ≥ 89.27%
     assert report.loc["skill_level_improvement", "verdict"] == "reproduced"
@@ -121,3 +124,23 @@ def test_curves_show_the_smoothed_data():
     np.testing.assert_allclose(line.get_ydata(), run["average_score"].rolling(5, min_periods=1, center=True).mean())
     assert line.get_color() == figures.ALGORITHM_COLORS["atrtd3"]
     plt.close("all")
+
+
+def test_claims_report_flags_ill_conditioned_and_duplicate_comparisons():
+    grid = synthetic_grid()
+    others = grid["algorithm"] != "atrtd3"
+    grid.loc[others & (grid["group"] == 1), "average_score"] = 0.5  # references now straddle zero
+    td3 = grid[(grid["algorithm"] == "td3")]
+    grid.loc[grid["algorithm"] == "rtd3", "final_distance"] = td3["final_distance"].to_numpy()  # RTD3 ≡ TD3
+    report = analysis.claims_report(grid, 0.1, n_resamples=200)
+    assert report.loc["score_improvement", "verdict"] == "inconclusive"
+    assert "cross zero" in report.loc["score_improvement", "notes"]
+    assert "Group1: TD3 and RTD3 trained identically" in report.loc["stability_improvement", "notes"]
+
+
+def test_fig11_bootstrap_resamples_each_run_once_per_replicate():
+    # Identical ATRTD3 data in every comparison: the min over comparisons must not be biased below the
+    # point value by independent draws of the same run (the interval brackets the point estimate).
+    report = analysis.claims_report(synthetic_grid(seed=3), 0.1, n_resamples=400)
+    row = report.loc["skill_level_improvement"]
+    assert row["95% CI low"] <= row["reproduced (%)"] <= row["95% CI high"]

@@ -82,23 +82,23 @@ def test_groups_differ_and_algorithms_share_the_start(tmp_path):
 
 
 def test_a_run_killed_at_any_moment_resumes_to_the_same_log(tmp_path):
-    args = ["--algorithm", "atrtd3", "--group", "3", "--profile", "smoke", "--set", "episodes=40", "--set", "checkpoint_every=4"]
+    args = ["--algorithm", "atrtd3", "--group", "3", "--profile", "smoke", "--set", "episodes=150", "--set", "checkpoint_every=10"]
     reference = tmp_path / "reference"
     assert main(["train", *args, "--output", str(reference)]) == 0
 
     killed = tmp_path / "killed"
     command = [sys.executable, "-m", "replication.cli", "train", *args, "--output", str(killed)]
     checkpoint = killed / "smoke" / "group3" / "atrtd3.ckpt"
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 120
     while not checkpoint.exists() and time.monotonic() < deadline and process.poll() is None:
         time.sleep(0.02)
-    time.sleep(0.3)  # somewhere between checkpoints
-    os.kill(process.pid, signal.SIGKILL)
+    time.sleep(0.2)  # somewhere between checkpoints
+    os.killpg(process.pid, signal.SIGKILL)  # the whole process group: nothing of the run survives
     process.wait()
     log = killed / "smoke" / "group3" / "atrtd3.csv"
     assert checkpoint.exists() and not log.exists(), "the run should have been killed mid-way"
-    spec = RunSpec("smoke", 3, "atrtd3", resolve_config("smoke", ["episodes=40", "checkpoint_every=4"]), killed)
+    spec = RunSpec("smoke", 3, "atrtd3", resolve_config("smoke", ["episodes=150", "checkpoint_every=10"]), killed)
     assert run_state(spec) == "partial"
     assert subprocess.run(command, capture_output=True).returncode == 0
     assert log.read_bytes() == (reference / "smoke" / "group3" / "atrtd3.csv").read_bytes()
@@ -145,3 +145,22 @@ def test_grid_runs_in_parallel_processes_and_skips_complete_runs(tmp_path):
     assert results[specs[0].name] == "complete"
     assert all(results[s.name] == "trained" for s in specs[1:])
     assert all(run_state(s) == "complete" for s in specs)
+
+
+def test_killing_the_grid_leaves_no_worker_training(tmp_path):
+    output = tmp_path / "runs"
+    command = [sys.executable, "-m", "replication.cli", "grid", "--profile", "smoke", "--groups", "1", "--algorithms", "td3",
+               "--set", "episodes=400", "--set", "checkpoint_every=5", "--jobs", "1", "--output", str(output)]
+    checkpoint = output / "smoke" / "group1" / "td3.ckpt"
+    parent = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while not checkpoint.exists() and time.monotonic() < deadline and parent.poll() is None:
+        time.sleep(0.02)
+    assert checkpoint.exists()
+    os.kill(parent.pid, signal.SIGKILL)  # the parent alone: its worker must notice and stop
+    parent.wait()
+    time.sleep(2.0)
+    state = checkpoint.stat().st_mtime_ns, (output / "smoke" / "group1" / "td3.manifest.json").stat().st_mtime_ns
+    time.sleep(2.0)
+    assert (checkpoint.stat().st_mtime_ns, (output / "smoke" / "group1" / "td3.manifest.json").stat().st_mtime_ns) == state
+    assert not (output / "smoke" / "group1" / "td3.csv").exists()

@@ -40,7 +40,7 @@ class RTD3(TD3):
         self.utilization = torch.zeros(self.config.rebirth_window, self.n_critics)
         self.since_rebirth = 0
         self.rebirths: list[tuple[int, int]] = []
-        """(update, critic) of every rebirth."""
+        """(update, critic) of every rebirth; update counts from 1, the update in which it happened."""
 
     def on_target_values(self, target_q: torch.Tensor) -> None:
         window = self.config.rebirth_window
@@ -51,18 +51,22 @@ class RTD3(TD3):
         if due.any():
             for i in due.nonzero().flatten().tolist():
                 self.rebirth(i)
-                self.rebirths.append((self.updates, i))
+                self.rebirths.append((self.updates + 1, i))
             self.since_rebirth = 0  # statistics reset: K updates pass before the next rebirth
 
     def rebirth(self, i: int) -> None:
         """Rebirth of target critic i (Alg. A1 l. 18/21), by the configured variant."""
         with torch.no_grad():
             if self.config.rebirth_variant == "reinitialize":
-                for j, (w, b) in enumerate(zip(self.critics.weights, self.critics.biases)):
+                for w, b in zip(self.critics.weights, self.critics.biases):
                     fan_in, fan_out = w.shape[1:]
                     weight, bias = linear_parameters(fan_in, fan_out, self.generators["rebirth"])
                     w[i] = weight.T
                     b[i] = bias[None]
+                    for p in (w, b):  # a new critic starts with fresh Adam moments too
+                        for moment in self.critic_optimizer.state.get(p, {}).values():
+                            if torch.is_tensor(moment) and moment.shape == p.shape:
+                                moment[i] = 0
             for target, online in zip(self.critics_target.member(i), self.critics.member(i)):
                 target.copy_(online)
 
@@ -85,14 +89,17 @@ class ATRTD3(RTD3):
         return [self.actor.layers[name].weight for name in self.config.plastic_layers]
 
     def before_action(self) -> None:
-        """Amnesia (Alg. 2), once per environment step before the action is chosen (Alg. A1 l. 6)."""
+        """Amnesia (Alg. 2), once per environment step before the action is chosen (Alg. A1 l. 6).
+
+        Called by ``act(explore=True)``, so it runs on the steps where the policy acts: after warm-up
+        (during warm-up the actions are uniform random and the actor is not used)."""
         cfg, generator = self.config, self.generators["plasticity"]
         with torch.no_grad():
             for weight in self.plastic_weights():
                 weight.copy_(amnesia(weight, cfg.amnesia_threshold, cfg.amnesia_k, generator))
 
     def update_actor(self, batch) -> None:
-        """The policy gradient step, then tetanic stimulation of what it strengthened most (Alg. 1, l. 27)."""
+        """The policy gradient step, then tetanic stimulation of what it strengthened most (Alg. 1; Alg. A1 l. 27)."""
         before = [w.detach().clone() for w in self.plastic_weights()]
         super().update_actor(batch)
         cfg, generator = self.config, self.generators["plasticity"]

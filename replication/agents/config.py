@@ -45,8 +45,9 @@ class AgentConfig:
     buffer_size: int = 1_000_000
     """Replay buffer capacity (transitions). TD3 reference."""
     reward_rewrite: bool = True
-    """Stage each episode and add λ5·R_joint_vel to its transitions when it stops (Alg. A1 l. 8–10),
-    for every algorithm: the rewrite is part of the task. Interpretation (configurable)."""
+    """Train on the rewritten reward: add λ5·R_joint_vel to an episode's transitions when it stops
+    (Alg. A1 l. 8–10), for every algorithm, the rewrite being part of the task. Off, the agent learns
+    from λ4·r_step alone; the logged average score still uses the task's reward (Eq. 8). Interpretation."""
     rebirth_threshold: float = 0.2
     """Mini_utilization of Alg. A1 l. 17/20: a target critic whose Q-value utilization ratio (its share
     of minima in the clipped double-Q target) averages below this is reborn (RTD3, ATRTD3). Interpretation."""
@@ -64,7 +65,8 @@ class AgentConfig:
     tetanic_kappa: float = 0.5
     """κ of Alg. 1: probability that each of the T weights is stimulated. Interpretation."""
     amnesia_threshold: float = 0.001
-    """τ of Alg. 2: probability per environment step that a neuron (weight row) is weakened. Interpretation."""
+    """τ of Alg. 2: probability per environment step (after warm-up) that a neuron (weight row) is
+    weakened. Interpretation."""
     amnesia_k: float = 0.01
     """k of Alg. 2 (mutation coefficient): a weakened row is scaled by 1 − k·U(0, 1). Interpretation."""
 

@@ -22,9 +22,11 @@ def tetanic_stimulation(
 ) -> torch.Tensor:
     """Algorithm 1 (tetanic stimulation), applied to the weights after an actor update.
 
-    ΔW = W_after − W_before (l. 5); the ``top_t`` entries with the largest ΔW, the most strengthened
-    (l. 6); each, with probability κ (l. 8), is multiplied by (1 + U(0, 0.01)) if positive (l. 10),
-    else by (1 − U(0, 0.01)) (l. 12). Either way a stimulated entry w moves up by r·|w|, r ~ U(0, 0.01).
+    ΔW = W_after − W_before (l. 5); the ``top_t`` entries with the largest (signed) ΔW, the most
+    strengthened (l. 6; if fewer than T entries grew, some weakened ones are among them, as the
+    pseudo-code has it); each, with probability κ (l. 8), is multiplied by (1 + U(0, 0.01)) if positive
+    (l. 10), else by (1 − U(0, 0.01)) (l. 12). Either way a stimulated entry w moves up by r·|w|,
+    r ~ U(0, 0.01): positive weights grow in magnitude, negative ones shrink towards 0.
     """
     if weight_before.shape != weight_after.shape:
         raise ValueError(f"weight shapes differ: {tuple(weight_before.shape)} before, {tuple(weight_after.shape)} after")

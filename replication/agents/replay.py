@@ -66,8 +66,9 @@ class ReplayBuffer:
         self._append(torch.from_numpy(rows.astype(np.float32)))
 
     def _append(self, rows: torch.Tensor) -> None:
-        if self.storage.shape[0] < self.capacity:
-            grow = min(self.capacity, max(2 * self.storage.shape[0], self.size + len(rows), 1024))
+        needed = min(self.capacity, self.size + len(rows))
+        if needed > self.storage.shape[0]:  # grow by doubling, up to the capacity
+            grow = min(self.capacity, max(2 * self.storage.shape[0], needed, 1024))
             self.storage = torch.cat([self.storage, torch.empty((grow - self.storage.shape[0], self.width))])
         for row in rows.split(self.capacity):
             end = self.position + len(row)

@@ -99,6 +99,7 @@ class ReachEnv(gymnasium.Env):
         self.observation_space = observation_space(self.config)
         self.action_space = action_space(self.config)
         self._position = position_function(self.config)
+        assert self._position.varying == [0, 1, 2], "the fast path below assumes no constant position entry"
         self._wrist = list(self.config.wrist)
         self.home = np.asarray(self.config.home, dtype=np.float64)
         self.home_position = self.end_effector(self.home)
