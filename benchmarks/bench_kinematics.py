@@ -13,6 +13,7 @@ import argparse
 import timeit
 
 import numpy as np
+import torch
 
 from replication.kinematics import forward_kinematics, numeric_dh_product
 
@@ -28,7 +29,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batch", type=int, default=10_000)
     parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1, as in the training runs)")
     args = parser.parse_args()
+    # With 2 torch threads on this 2-vCPU machine the batch figure is bimodal (≈0.08 or ≈0.15 µs/pose):
+    # OpenMP's idle worker spins on the sibling vCPU. One thread per process is how the runs use torch.
+    torch.set_num_threads(args.threads)
 
     rng = np.random.default_rng(0)
     one = rng.uniform(-np.pi, np.pi, 6)
@@ -41,6 +46,7 @@ def main() -> None:
     batched = best_time_per_call(lambda: forward_kinematics(many), args.repeat) * 1e6 / args.batch
     naive = best_time_per_call(lambda: numeric_dh_product(one), args.repeat) * 1e6
 
+    print(f"torch threads: {torch.get_num_threads()}")
     print(f"{'method':<40} {'µs/pose':>10}")
     print(f"{'generated, single call':<40} {single:>10.2f}   (target ≤ 20)")
     print(f"{f'generated, batch of {args.batch}':<40} {batched:>10.4f}")

@@ -240,11 +240,15 @@ class GeneratedFunction:
             out[self.varying] = self.scalar(*q.tolist())
             return out.reshape(self.shape)
         batch = q.shape[:-1]
-        angles = torch.tensor(q.reshape(-1, 6), dtype=torch.float64)
-        out = torch.from_numpy(np.tile(self.template, (angles.shape[0], 1)))
-        for column, values in zip(self.varying, self.batch(*angles.unbind(-1))):
-            out[:, column] = values
-        return out.numpy().reshape(*batch, *self.shape)
+        # one contiguous row per joint angle: elementwise kernels run faster than on strided columns
+        angles = torch.from_numpy(np.ascontiguousarray(q.reshape(-1, 6).T))
+        out = torch.empty((len(self.template), angles.shape[1]), dtype=torch.float64)
+        constant = [i for i in range(len(self.template)) if i not in self.varying]
+        out[constant] = torch.from_numpy(self.template[constant])[:, None]
+        for row, values in zip(self.varying, self.batch(*angles.unbind(0))):
+            out[row] = values
+        return out.T.numpy().reshape(*batch, *self.shape)
+
 
 
 class CompiledModel:
