@@ -245,7 +245,7 @@ def train_run(spec: RunSpec, force: bool = False, progress: ProgressCallback | N
     history.append({"from_episode": len(rows) + 1, "at": _now(), "git_commit": provenance["git_commit"], "git_dirty": provenance["git_dirty"]})
     spec.directory.mkdir(parents=True, exist_ok=True)
     _write_manifest(spec, "partial", started, len(rows), history, agent)
-    rewrite = cfg.env.joint_velocity_reward_weight if cfg.agent.reward_rewrite else None
+    rewrite = cfg.env.joint_velocity_reward_weight  # the task's reward (Eq. 8) for the metrics; the agent decides what it learns from
     for episode in range(len(rows) + 1, cfg.episodes + 1):
         before = len(getattr(agent, "rebirths", ()))
         start = time.perf_counter()

@@ -271,3 +271,12 @@ def test_td3_learns_pendulum():
         returns.append(train_episode(env, agent, reset_seed=0 if not returns else None).episode_return)
     assert np.mean(returns[:5]) < -900
     assert np.mean(returns[-10:]) > -400, returns[-10:]
+
+
+def test_without_the_rewrite_the_agent_learns_from_the_step_reward_but_the_score_stays_the_tasks():
+    config = replace(TINY, warmup_steps=60, reward_rewrite=False)
+    agent = make_agent("td3", 9, 3, 0.5, config, seed=3)
+    result = train_episode(ReachEnv(), agent, rewrite_weight=1.0, reset_seed=3)
+    stored = agent.buffer.storage[: len(agent.buffer), 12].double().numpy()
+    np.testing.assert_allclose(stored, result.rewards, rtol=1e-6)  # λ4·r_step only
+    np.testing.assert_allclose(result.rewritten, result.rewards + result.final_info["R_joint_vel"])  # Eq. 8
