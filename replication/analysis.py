@@ -18,6 +18,7 @@ from replication.metrics import (
     bootstrap_interval,
     improvement,
     joint_stability,
+    joint_statistics_of,
     joint_velocity_statistics,
     late_window_width,
     skill_level,
@@ -175,10 +176,10 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
     rows = []
 
     fig9 = fig9_improvements(grid, fraction)
-    for claim_id, column, source, reading in (
-        ("score_improvement", "score", "average_score", "late-window mean average score"),
-        ("stability_improvement", "stability", "final_distance_variance", "reading 1: late-window variance of the final distance"),
-        ("stability_improvement", "final_distance", "final_distance", "reading 2: late-window mean final distance"),
+    for label, claim_id, column, source, reading in (
+        ("score_improvement", "score_improvement", "score", "average_score", "late-window mean average score"),
+        ("stability_improvement", "stability_improvement", "stability", "final_distance_variance", "reading 1: late-window variance of the final distance"),
+        ("stability_improvement (reading 2)", "stability_improvement", "final_distance", "final_distance", "reading 2: late-window mean final distance"),
     ):
         by_group = fig9.pivot(index="group", columns="versus", values=column)[list(OTHERS)]
         value = float(by_group.mean().min())
@@ -189,12 +190,18 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
         if ill_conditioned:
             notes.append("the reference values cross zero, so the relative change is undefined")
         notes += twins
-        rows.append(_claim_row(claims, claim_id, value, low, high, f"{reading}; min over DDPG, TD3, RTD3 of the mean over groups", notes, force_inconclusive=ill_conditioned or len(by_group) < 3))
+        how = f"{reading}; min over DDPG, TD3, RTD3 of the mean over groups"
+        rows.append(_claim_row(claims, claim_id, label, value, low, high, how, notes, force_inconclusive=ill_conditioned or len(by_group) < 3))
 
     late = late_episodes(grid[grid["group"].isin([1, 2])], fraction)
     omegas = {key: run[[f"omega_{j}" for j in JOINTS]].to_numpy() for key, run in late.groupby(["group", "algorithm"])}
-    skill = lambda w: sum(abs(w[:, k].mean()) for k in range(3))  # noqa: E731 - Σ|mean ω|, as skill_level
-    variance = lambda w: sum(w[:, k].var() for k in range(3))  # noqa: E731 - Σ var ω, as joint_stability
+
+    def skill(omegas):
+        return skill_level(joint_statistics_of(omegas))
+
+    def variance(omegas):
+        return joint_stability(joint_statistics_of(omegas))
+
     all_pairs = [(g, o) for g in (1, 2) for o in OTHERS]
     for claim_id, measure, pairs, how in (
         ("skill_level_improvement", skill, all_pairs, "Σ|mean ω|; min over Group1, Group2 × DDPG, TD3, RTD3"),
@@ -211,7 +218,7 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
         if dropped:
             notes.append(f"{dropped} of {n_resamples} resamples dropped (zero reference)")
         notes += [t for t in twins if t.startswith(("Group1", "Group2"))]
-        rows.append(_claim_row(claims, claim_id, value, low, high, how, notes))
+        rows.append(_claim_row(claims, claim_id, claim_id, value, low, high, how, notes))
     return pd.DataFrame(rows).set_index("claim")
 
 
@@ -243,11 +250,11 @@ def _episode_bootstrap(omegas: dict, statistic, n_resamples: int, seed: int) -> 
     return (float(low), float(high)), int(n_resamples - finite.size)
 
 
-def _claim_row(claims: pd.DataFrame, claim_id: str, value: float, low: float, high: float, how: str, notes: list[str], force_inconclusive: bool = False) -> dict:
+def _claim_row(claims, claim_id: str, label: str, value: float, low: float, high: float, how: str, notes: list[str], force_inconclusive: bool = False) -> dict:
     claim = claims.loc[claim_id]
     degenerate = not low < high
     return {
-        "claim": claim_id if "reading 2" not in how else f"{claim_id} (reading 2)",
+        "claim": label,
         "artefact": claim["artefact"],
         "statement": claim["statement"],
         "paper (%)": float(claim["value"]),

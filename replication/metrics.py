@@ -14,6 +14,7 @@ __all__ = [
     "late_window",
     "improvement",
     "joint_velocity_statistics",
+    "joint_statistics_of",
     "skill_level",
     "joint_stability",
     "bootstrap_interval",
@@ -91,11 +92,15 @@ def improvement(ours, other, higher_is_better: bool):
 
 def joint_velocity_statistics(late) -> dict[str, float]:
     """Tables 2–3 for one run: mean and variance of each joint's signed final angular velocity in the window."""
+    return joint_statistics_of(late[[f"omega_{joint}" for joint in JOINTS]].to_numpy(dtype=np.float64))
+
+
+def joint_statistics_of(omegas: np.ndarray) -> dict[str, float]:
+    """The same from an array of final angular velocities, one row per episode, one column per joint."""
     out = {}
-    for joint in JOINTS:
-        values = late[f"omega_{joint}"].to_numpy(dtype=np.float64)
-        out[f"{joint}_mean"] = float(values.mean())
-        out[f"{joint}_variance"] = float(values.var())
+    for k, joint in enumerate(JOINTS):
+        out[f"{joint}_mean"] = float(omegas[:, k].mean())
+        out[f"{joint}_variance"] = float(omegas[:, k].var())
     return out
 
 
