@@ -103,10 +103,8 @@ def run_state(spec: RunSpec) -> str:
     expected = config_hash(spec.config)
     if manifest.get("config_hash") != expected:
         differing = _differences(manifest.get("config", {}), spec.config.to_dict())
-        raise ValueError(
-            f"{spec.path('.manifest.json')} was made by a different config (differs in {differing or 'its hash'}); "
-            f"rerun with --force to replace it, or choose another --output"
-        )
+        what = f"a different config (differs in {differing})" if differing else "older code (same config, another config hash)"
+        raise ValueError(f"{spec.path('.manifest.json')} was made by {what}; rerun with --force to replace it, or choose another --output")
     if manifest.get("status") == "complete":
         try:
             log = read_log(spec.path(".csv"))
