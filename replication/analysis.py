@@ -20,6 +20,7 @@ from replication.metrics import (
     joint_stability,
     joint_statistics_of,
     joint_velocity_statistics,
+    late_window,
     late_window_width,
     skill_level,
     verdict,
@@ -38,6 +39,8 @@ __all__ = [
     "paper_joint_table",
     "paper_fig11",
     "claims_report",
+    "load_study",
+    "sensitivity_summary",
 ]
 
 OTHERS = ("ddpg", "td3", "rtd3")
@@ -265,3 +268,36 @@ def _claim_row(claims, claim_id: str, label: str, value: float, low: float, high
         "how": how,
         "notes": "; ".join(notes),
     }
+
+
+def load_study(root: str | Path, settings, groups=(1, 2), profile: str = "quick") -> pd.DataFrame:
+    """The sensitivity study's ATRTD3 logs (``<root>/<setting>/<profile>/group<G>/atrtd3.csv``), with a setting column."""
+    frames = []
+    for setting in settings:
+        for group in groups:
+            path = Path(root) / setting / profile / f"group{group}" / "atrtd3.csv"
+            if not path.exists():
+                raise ValueError(f"missing sensitivity run {path}; train it with: replicate sensitivity")
+            frames.append(read_log(path).assign(setting=setting, group=group, algorithm="atrtd3"))
+    return pd.concat(frames, ignore_index=True)
+
+
+def sensitivity_summary(study: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+    """Per setting and group, over the late window: success rate, mean final distance, mean average
+    score, and Fig. 11's skill level (Σ|mean ω|) and stability (Σ var ω)."""
+    rows = []
+    for (setting, group), run in study.groupby(["setting", "group"], sort=False):
+        late = late_window(run, fraction)
+        stats = joint_velocity_statistics(late)
+        rows.append(
+            {
+                "setting": setting,
+                "group": group,
+                "success_rate": float(late["success"].mean()),
+                "final_distance": float(late["final_distance"].mean()),
+                "average_score": float(late["average_score"].mean()),
+                "skill_level": skill_level(stats),
+                "joint_stability": joint_stability(stats),
+            }
+        )
+    return pd.DataFrame(rows).set_index(["setting", "group"])

@@ -2,6 +2,7 @@
 
     replicate train --algorithm A --group G [--profile P] [--output DIR] [--set field=value ...] [--force]
     replicate grid [--profile P] [--groups G ...] [--algorithms A ...] [--jobs N] [--set ...] [--force]
+    replicate sensitivity [--groups G ...] [--episodes N] [--jobs N]
     replicate regenerate [--profile P] [--out DIR] [--only NAME ...] [--no-train]
 
 ``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
@@ -62,6 +63,19 @@ def _grid(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sensitivity(args: argparse.Namespace) -> int:
+    from replication.experiment import sensitivity_specs
+    from replication.runner import check_writable, run_grid
+
+    specs = sensitivity_specs(args.groups, args.episodes, args.output)
+    check_writable(args.output)
+    start = time.perf_counter()
+    results = run_grid(specs, jobs=args.jobs, force=args.force)
+    trained = sum(r == "trained" for r in results.values())
+    print(f"{len(specs)} runs: {trained} trained, {len(specs) - trained} already complete ({time.perf_counter() - start:.1f} s)")
+    return 0
+
+
 def _regenerate(args: argparse.Namespace) -> int:
     from replication.regenerate import regenerate
 
@@ -94,6 +108,14 @@ def build_parser() -> argparse.ArgumentParser:
     grid.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs (default: one per core)")
     _run_options(grid)
     grid.set_defaults(run=_grid)
+
+    sensitivity = commands.add_parser("sensitivity", help="train ATRTD3's sensitivity study (T, κ, τ_a, k)")
+    sensitivity.add_argument("--groups", nargs="+", type=int, default=[1, 2])
+    sensitivity.add_argument("--episodes", type=int, default=600, help="episodes per run (default 600)")
+    sensitivity.add_argument("--output", default="data/sensitivity", help="root of the study's runs (default: data/sensitivity)")
+    sensitivity.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    sensitivity.add_argument("--force", action="store_true")
+    sensitivity.set_defaults(run=_sensitivity)
 
     regenerate = commands.add_parser("regenerate", help="train what is missing, then re-execute every notebook with papermill")
     regenerate.add_argument("--profile", default="quick", help=f"one of {list(PROFILES)} (default: quick, the committed one, regenerated in place)")

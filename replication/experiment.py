@@ -134,3 +134,31 @@ def check_grid(groups, algorithms) -> tuple[list[int], list[str]]:
     if bad:
         raise ValueError(f"unknown algorithm(s) {bad}; expected some of {list(ALGORITHMS)}")
     return groups, list(algorithms)
+
+
+SENSITIVITY: dict[str, tuple[str, ...]] = {
+    "defaults": (),
+    "no_plasticity": ("agent.tetanic_kappa=0", "agent.amnesia_threshold=0"),
+    "no_tetanic": ("agent.tetanic_kappa=0",),
+    "no_amnesia": ("agent.amnesia_threshold=0",),
+    "strong_tetanic": ("agent.tetanic_kappa=1", "agent.tetanic_top_t=256"),
+    "strong_amnesia": ("agent.amnesia_threshold=0.01", "agent.amnesia_k=0.1"),
+}
+"""The sensitivity study of ATRTD3's four constants (T, κ, τ_a, k; spec §3), as overrides of the
+``quick`` profile: each mechanism off, both off (RTD3 with ATRTD3's random streams), and each ten
+times stronger. It shows how much the mechanisms matter; the defaults were not tuned on it."""
+
+
+def sensitivity_specs(groups, episodes: int, output="data/sensitivity", profile: str = "quick"):
+    """The study's runs: ATRTD3 in ``groups`` for each setting of :data:`SENSITIVITY`, ``episodes`` long,
+    under ``<output>/<setting>/``."""
+    from pathlib import Path
+
+    from replication.runner import RunSpec
+
+    groups, _ = check_grid(groups, ["atrtd3"])
+    return [
+        RunSpec(profile, g, "atrtd3", resolve_config(profile, [*overrides, f"episodes={episodes}"]), Path(output) / name, study=name)
+        for name, overrides in SENSITIVITY.items()
+        for g in groups
+    ]

@@ -31,6 +31,7 @@ __all__ = [
     "plot_improvement_bars",
     "plot_fig10",
     "plot_fig11",
+    "plot_sensitivity",
 ]
 
 FORMATS = ("pdf", "svg", "png")
@@ -267,5 +268,23 @@ def plot_fig11(ours, paper) -> plt.Figure:
         ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
         ax.set_ylabel("ATRTD3 improvement (%)")
         ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7)
+    return fig
+
+
+def plot_sensitivity(summary) -> plt.Figure:
+    """ATRTD3's late-window success rate and final distance under each setting of the sensitivity study."""
+    table = summary.reset_index()
+    settings = list(dict.fromkeys(table["setting"]))
+    groups = sorted(table["group"].unique())
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), layout="constrained")
+    width = 0.8 / len(groups)
+    palette = sns.color_palette("Reds", len(groups) + 1)[1:]
+    for ax, column, label in zip(axes, ("success_rate", "final_distance"), ("late-window success rate", "late-window final distance (m)")):
+        for j, group in enumerate(groups):
+            values = [table[(table["setting"] == s) & (table["group"] == group)][column].iloc[0] for s in settings]
+            ax.bar(np.arange(len(settings)) + (j - (len(groups) - 1) / 2) * width, values, width, color=palette[j], label=f"Group{group}")
+        ax.set_xticks(np.arange(len(settings)), settings, rotation=30, ha="right", fontsize=7)
+        ax.set_ylabel(label)
         ax.legend(fontsize=7)
     return fig

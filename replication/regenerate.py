@@ -11,11 +11,14 @@ from pathlib import Path
 
 import papermill
 
-from replication.experiment import GROUPS, resolve_config
+from replication.experiment import GROUPS, resolve_config, sensitivity_specs
 from replication.files import atomic_write_text
 from replication.notebooks import NotebookFailed, execute_notebook, notebook_paths
 
 __all__ = ["REFERENCE_PROFILE", "regenerate"]
+
+SENSITIVITY_GROUPS, SENSITIVITY_EPISODES = (1, 2), 600
+"""The sensitivity study's size (``replicate sensitivity`` defaults; notebook 09 reads it)."""
 
 REFERENCE_PROFILE = "quick"
 """The profile whose notebooks, figures and tables are committed; regenerating it works in place."""
@@ -72,6 +75,7 @@ def regenerate(
     if train:
         specs = [RunSpec(profile, g, a, config, runs) for g in GROUPS for a in ("ddpg", "td3", "rtd3", "atrtd3")]
         run_grid(specs, jobs=jobs)
+        run_grid(sensitivity_specs(SENSITIVITY_GROUPS, SENSITIVITY_EPISODES), jobs=jobs)  # notebook 09's runs
 
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())

@@ -72,6 +72,8 @@ class RunSpec:
     algorithm: str
     config: RunConfig
     output: Path = Path("data/runs")
+    study: str = ""
+    """A label for runs outside the grid (a sensitivity setting), part of the run's name."""
 
     @property
     def directory(self) -> Path:
@@ -82,7 +84,8 @@ class RunSpec:
 
     @property
     def name(self) -> str:
-        return f"{self.profile}/group{self.group}/{self.algorithm}"
+        run = f"{self.profile}/group{self.group}/{self.algorithm}"
+        return f"{self.study}/{run}" if self.study else run
 
 
 def _read_manifest(spec: RunSpec) -> dict | None:

@@ -144,3 +144,21 @@ def test_fig11_bootstrap_resamples_each_run_once_per_replicate():
     report = analysis.claims_report(synthetic_grid(seed=3), 0.1, n_resamples=400)
     row = report.loc["skill_level_improvement"]
     assert row["95% CI low"] <= row["reproduced (%)"] <= row["95% CI high"]
+
+
+def test_sensitivity_study_specs_and_summary(tmp_path):
+    from replication.experiment import SENSITIVITY, sensitivity_specs
+
+    specs = sensitivity_specs([1, 2], episodes=7, output=tmp_path)
+    assert len(specs) == 2 * len(SENSITIVITY) and len({s.name for s in specs}) == len(specs)
+    off = next(s for s in specs if s.study == "no_plasticity")
+    assert off.config.agent.tetanic_kappa == 0 and off.config.agent.amnesia_threshold == 0 and off.config.episodes == 7
+    assert off.directory == tmp_path / "no_plasticity" / "quick" / "group1"
+    grid = synthetic_grid(episodes=20)
+    study = pd.concat([grid[(grid["algorithm"] == "atrtd3") & (grid["group"] <= 2)].assign(setting=name) for name in ("a", "b")])
+    summary = analysis.sensitivity_summary(study, 0.1)
+    late = study[(study["setting"] == "a") & (study["group"] == 1) & (study["episode"] > 18)]
+    assert summary.loc[("a", 1), "final_distance"] == pytest.approx(late["final_distance"].mean())
+    assert summary.loc[("a", 1), "skill_level"] == pytest.approx(sum(abs(late[f"omega_{j}"].mean()) for j in ("base", "shoulder", "elbow")))
+    with pytest.raises(ValueError, match="replicate sensitivity"):
+        analysis.load_study(tmp_path, ["defaults"], [1])
