@@ -17,28 +17,27 @@ import numpy as np
 from replication.env import ReachEnv, VectorReachEnv
 
 
-def scalar_steps_per_second(env, actions: np.ndarray, repeat: int) -> float:
+def best_rate(env, actions: np.ndarray, repeat: int, step) -> float:
+    """Best env-steps per second over ``repeat`` passes of ``step(env, action)`` through ``actions``."""
+    steps = int(np.prod(actions.shape[:-1]))
     best = 0.0
     for _ in range(repeat):
         env.reset(seed=0)
         start = time.perf_counter()
         for a in actions:
-            _, _, terminated, truncated, _ = env.step(a)
-            if terminated or truncated:
-                env.reset()
-        best = max(best, len(actions) / (time.perf_counter() - start))
+            step(env, a)
+        best = max(best, steps / (time.perf_counter() - start))
     return best
 
 
-def vector_steps_per_second(env, actions: np.ndarray, repeat: int) -> float:
-    best = 0.0
-    for _ in range(repeat):
-        env.reset(seed=0)
-        start = time.perf_counter()
-        for a in actions:
-            env.step(a)
-        best = max(best, actions.shape[0] * actions.shape[1] / (time.perf_counter() - start))
-    return best
+def scalar_step(env, action) -> None:
+    _, _, terminated, truncated, _ = env.step(action)
+    if terminated or truncated:
+        env.reset()
+
+
+def vector_step(env, actions) -> None:
+    env.step(actions)  # autoreset inside
 
 
 def main() -> None:
@@ -50,10 +49,10 @@ def main() -> None:
     rng = np.random.default_rng(0)
 
     actions = rng.uniform(-0.5, 0.5, (args.steps, 3)).astype(np.float32)
-    ours = scalar_steps_per_second(ReachEnv(), actions, args.repeat)
-    pendulum = scalar_steps_per_second(gymnasium.make("Pendulum-v1").unwrapped, actions[:, :1] * 4, args.repeat)
+    ours = best_rate(ReachEnv(), actions, args.repeat, scalar_step)
+    pendulum = best_rate(gymnasium.make("Pendulum-v1").unwrapped, actions[:, :1] * 4, args.repeat, scalar_step)
     vector_actions = rng.uniform(-0.5, 0.5, (max(20, args.steps // args.num_envs * 10), args.num_envs, 3))
-    vector = vector_steps_per_second(VectorReachEnv(args.num_envs), vector_actions, args.repeat)
+    vector = best_rate(VectorReachEnv(args.num_envs), vector_actions, args.repeat, vector_step)
 
     print(f"{'environment':<36} {'steps/s':>12} {'µs/step':>9}")
     print(f"{'ReachEnv (scalar)':<36} {ours:>12,.0f} {1e6 / ours:>9.2f}   (target ≤ 20 µs)")

@@ -52,28 +52,28 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _grid(args: argparse.Namespace) -> int:
+def _run_all(specs, args: argparse.Namespace) -> int:
+    """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
     from replication.runner import run_grid
 
-    specs = _specs(args, args.groups, args.algorithms)
     start = time.perf_counter()
     results = run_grid(specs, jobs=args.jobs, force=args.force)
     trained = sum(r == "trained" for r in results.values())
     print(f"{len(specs)} runs: {trained} trained, {len(specs) - trained} already complete ({time.perf_counter() - start:.1f} s)")
     return 0
+
+
+def _grid(args: argparse.Namespace) -> int:
+    return _run_all(_specs(args, args.groups, args.algorithms), args)
 
 
 def _sensitivity(args: argparse.Namespace) -> int:
     from replication.experiment import sensitivity_specs
-    from replication.runner import check_writable, run_grid
+    from replication.runner import check_writable
 
     specs = sensitivity_specs(args.groups, args.episodes, args.output)
     check_writable(args.output)
-    start = time.perf_counter()
-    results = run_grid(specs, jobs=args.jobs, force=args.force)
-    trained = sum(r == "trained" for r in results.values())
-    print(f"{len(specs)} runs: {trained} trained, {len(specs) - trained} already complete ({time.perf_counter() - start:.1f} s)")
-    return 0
+    return _run_all(specs, args)
 
 
 def _regenerate(args: argparse.Namespace) -> int:
