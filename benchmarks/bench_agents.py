@@ -18,7 +18,8 @@ import time
 import numpy as np
 import torch
 
-from replication.agents import ALGORITHMS, AgentConfig, make_agent
+from replication.agents import AgentConfig
+from replication.agents.algorithms import ALGORITHMS, make_agent
 
 OBS, ACT = 9, 3
 
@@ -98,7 +99,7 @@ def main() -> None:
                 agent.update()
 
             step_time[name] = seconds_per(step, args.updates // 2)
-            flops = update_flops(agent.config, agent.n_critics, agent.policy_delay)
+            flops = update_flops(agent.config, agent.n_critics, agent.delay)
             rate = flops / update_time[name] / 1e9
             print(
                 f"{name:<8} {1 / update_time[name]:>10.0f} {1e3 * update_time[name]:>10.2f} {rate:>8.1f} {rate / limit:>6.0%} {1e3 * step_time[name]:>21.2f}"

@@ -11,11 +11,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from replication.agents import ALGORITHMS
-from replication.experiment import GROUPS
+from replication.experiment import ALGORITHM_NAMES, BASELINES, GROUPS, PAPER_TABLE_GROUPS, SENSITIVITY_GROUPS
 from replication.metrics import (
     JOINTS,
-    bootstrap_interval,
     improvement,
     joint_stability,
     joint_statistics_of,
@@ -23,9 +21,9 @@ from replication.metrics import (
     late_window,
     late_window_width,
     skill_level,
-    verdict,
 )
-from replication.runner import read_log
+from replication.runs import read_log
+from replication.stats import bootstrap_interval, episode_bootstrap, verdict
 
 __all__ = [
     "load_grid",
@@ -43,13 +41,10 @@ __all__ = [
     "sensitivity_summary",
 ]
 
-OTHERS = ("ddpg", "td3", "rtd3")
-"""The algorithms ATRTD3 is compared with."""
-
 _PAPER = Path(__file__).resolve().parents[1] / "data" / "paper"
 
 
-def load_grid(runs_dir: str | Path, profile: str, groups=GROUPS, algorithms=tuple(ALGORITHMS)) -> pd.DataFrame:
+def load_grid(runs_dir: str | Path, profile: str, groups=GROUPS, algorithms=ALGORITHM_NAMES) -> pd.DataFrame:
     """Every episode log of ``<runs_dir>/<profile>/group<G>/<algorithm>.csv`` in one frame, with group and algorithm columns."""
     frames = []
     for group in groups:
@@ -102,7 +97,7 @@ def fig9_improvements(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame
     rows = []
     for group in sorted(grid["group"].unique()):
         ours = summary.loc[(group, "atrtd3")]
-        for other in OTHERS:
+        for other in BASELINES:
             theirs = summary.loc[(group, other)]
             rows.append(
                 {
@@ -120,7 +115,7 @@ def joint_velocity_table(grid: pd.DataFrame, group: int, fraction: float = 0.1) 
     """Tables 2–3 reproduced for ``group``: per algorithm, mean and variance of each joint's final ω in the late window."""
     late = late_episodes(grid[grid["group"] == group], fraction)
     rows = {algorithm: joint_velocity_statistics(run) for algorithm, run in late.groupby("algorithm", sort=False)}
-    return pd.DataFrame.from_dict(rows, orient="index").reindex([a for a in ("atrtd3", "rtd3", "td3", "ddpg") if a in rows])
+    return pd.DataFrame.from_dict(rows, orient="index").reindex([a for a in reversed(ALGORITHM_NAMES) if a in rows])
 
 
 def paper_joint_table(group: int) -> pd.DataFrame:
@@ -139,7 +134,7 @@ def _fig11(tables: dict[int, pd.DataFrame]) -> pd.DataFrame:
     rows = []
     for group, table in tables.items():
         ours = table.loc["atrtd3"].to_dict()
-        for other in OTHERS:
+        for other in BASELINES:
             theirs = table.loc[other].to_dict()
             rows.append(
                 {
@@ -152,14 +147,14 @@ def _fig11(tables: dict[int, pd.DataFrame]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def fig11_improvements(grid: pd.DataFrame, groups=(1, 2), fraction: float = 0.1) -> pd.DataFrame:
+def fig11_improvements(grid: pd.DataFrame, groups=PAPER_TABLE_GROUPS, fraction: float = 0.1) -> pd.DataFrame:
     """Fig. 11: ATRTD3's improvement (%) in skill level (Σ|mean ω|) and stability (Σ var ω) over each other algorithm."""
     return _fig11({g: joint_velocity_table(grid, g, fraction) for g in groups})
 
 
 def paper_fig11() -> pd.DataFrame:
     """Fig. 11 computed from the paper's own Tables 2–3 (a check of our reading of its percentages)."""
-    return _fig11({g: paper_joint_table(g) for g in (1, 2)})
+    return _fig11({g: paper_joint_table(g) for g in PAPER_TABLE_GROUPS})
 
 
 def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
@@ -184,9 +179,9 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
         ("stability_improvement", "stability_improvement", "stability", "final_distance_variance", "reading 1: late-window variance of the final distance"),
         ("stability_improvement (reading 2)", "stability_improvement", "final_distance", "final_distance", "reading 2: late-window mean final distance"),
     ):
-        by_group = fig9.pivot(index="group", columns="versus", values=column)[list(OTHERS)]
+        by_group = fig9.pivot(index="group", columns="versus", values=column)[list(BASELINES)]
         value = float(by_group.mean().min())
-        low, high = bootstrap_interval([by_group[o].to_numpy() for o in OTHERS], lambda *cols: min(np.mean(c) for c in cols), n_resamples, seed=seed)
+        low, high = bootstrap_interval([by_group[o].to_numpy() for o in BASELINES], lambda *cols: min(np.mean(c) for c in cols), n_resamples, seed=seed)
         references = summary[source].drop("atrtd3", level="algorithm")
         notes = [f"bootstrap over {len(by_group)} groups", f"median over groups {by_group.median().min():.1f}%"]
         ill_conditioned = references.min() < 0 < references.max()
@@ -196,7 +191,7 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
         how = f"{reading}; min over DDPG, TD3, RTD3 of the mean over groups"
         rows.append(_claim_row(claims, claim_id, label, value, low, high, how, notes, force_inconclusive=ill_conditioned or len(by_group) < 3))
 
-    late = late_episodes(grid[grid["group"].isin([1, 2])], fraction)
+    late = late_episodes(grid[grid["group"].isin(PAPER_TABLE_GROUPS)], fraction)
     omegas = {key: run[[f"omega_{j}" for j in JOINTS]].to_numpy() for key, run in late.groupby(["group", "algorithm"])}
 
     def skill(omegas):
@@ -205,7 +200,7 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
     def variance(omegas):
         return joint_stability(joint_statistics_of(omegas))
 
-    all_pairs = [(g, o) for g in (1, 2) for o in OTHERS]
+    all_pairs = [(g, o) for g in PAPER_TABLE_GROUPS for o in BASELINES]
     for claim_id, measure, pairs, how in (
         ("skill_level_improvement", skill, all_pairs, "Σ|mean ω|; min over Group1, Group2 × DDPG, TD3, RTD3"),
         ("joint_stability_improvement", variance, [p for p in all_pairs if p != (2, "td3")], "Σ var ω; min over the same, TD3 in Group2 aside (reported apart)"),
@@ -215,12 +210,12 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
             return min(float(improvement(measure(runs[(g, "atrtd3")]), measure(runs[(g, o)]), False)) for g, o in pairs)
 
         value = statistic(omegas)
-        (low, high), dropped = _episode_bootstrap(omegas, statistic, n_resamples, seed)
-        success = ", ".join(f"G{g} {a.upper()} {summary.loc[(g, a), 'success_rate']:.0%}" for g in (1, 2) for a in ("atrtd3", *OTHERS))
+        (low, high), dropped = episode_bootstrap(omegas, statistic, n_resamples, seed)
+        success = ", ".join(f"G{g} {a.upper()} {summary.loc[(g, a), 'success_rate']:.0%}" for g in PAPER_TABLE_GROUPS for a in ("atrtd3", *BASELINES))
         notes = ["bootstrap over late-window episodes, one seed per group", f"late-window success rates: {success}"]
         if dropped:
             notes.append(f"{dropped} of {n_resamples} resamples dropped (zero reference)")
-        notes += [t for t in twins if t.startswith(("Group1", "Group2"))]
+        notes += [t for t in twins if t.startswith(tuple(f"Group{g}:" for g in PAPER_TABLE_GROUPS))]
         rows.append(_claim_row(claims, claim_id, claim_id, value, low, high, how, notes))
     return pd.DataFrame(rows).set_index("claim")
 
@@ -230,27 +225,11 @@ def _identical_runs(grid: pd.DataFrame) -> list[str]:
     notes = []
     for group, runs in grid.groupby("group"):
         logs = {a: run["final_distance"].to_numpy() for a, run in runs.groupby("algorithm")}
-        for i, a in enumerate(OTHERS):
-            for b in OTHERS[i + 1 :]:
+        for i, a in enumerate(BASELINES):
+            for b in BASELINES[i + 1 :]:
                 if a in logs and b in logs and np.array_equal(logs[a], logs[b]):
                     notes.append(f"Group{group}: {a.upper()} and {b.upper()} trained identically (one comparison counted twice)")
     return notes
-
-
-def _episode_bootstrap(omegas: dict, statistic, n_resamples: int, seed: int) -> tuple[tuple[float, float], int]:
-    """Percentile interval resampling each run's late-window episodes (an episode's three joints together),
-    one draw per run per replicate; returns the interval and how many resamples were not finite."""
-    rng = np.random.default_rng(seed)
-    values = []
-    for _ in range(n_resamples):
-        resampled = {key: w[rng.integers(0, len(w), len(w))] for key, w in omegas.items()}
-        values.append(statistic(resampled))
-    values = np.asarray(values, dtype=np.float64)
-    finite = values[np.isfinite(values)]  # a resample whose reference variance is 0 has no relative change
-    if finite.size == 0:
-        return (float("nan"), float("nan")), n_resamples
-    low, high = np.percentile(finite, [2.5, 97.5])
-    return (float(low), float(high)), int(n_resamples - finite.size)
 
 
 def _claim_row(claims, claim_id: str, label: str, value: float, low: float, high: float, how: str, notes: list[str], force_inconclusive: bool = False) -> dict:
@@ -270,7 +249,7 @@ def _claim_row(claims, claim_id: str, label: str, value: float, low: float, high
     }
 
 
-def load_study(root: str | Path, settings, groups=(1, 2), profile: str = "quick") -> pd.DataFrame:
+def load_study(root: str | Path, settings, groups=SENSITIVITY_GROUPS, profile: str = "quick") -> pd.DataFrame:
     """The sensitivity study's ATRTD3 logs (``<root>/<setting>/<profile>/group<G>/atrtd3.csv``), with a setting column."""
     frames = []
     for setting in settings:

@@ -19,13 +19,25 @@ import sys
 import time
 from pathlib import Path
 
-from replication.agents import ALGORITHMS
-from replication.experiment import GROUPS, PROFILES, check_grid, resolve_config
+from tqdm import tqdm
+
+from replication.experiment import (
+    ALGORITHM_NAMES,
+    GROUPS,
+    PROFILES,
+    SENSITIVITY_EPISODES,
+    SENSITIVITY_GROUPS,
+    check_grid,
+    resolve_config,
+    sensitivity_specs,
+)
+from replication.files import check_writable
+from replication.regenerate import regenerate
+from replication.runner import run_grid, run_state, train_run
+from replication.runs import RunSpec
 
 
 def _specs(args: argparse.Namespace, groups, algorithms):
-    from replication.runner import RunSpec, check_writable
-
     config = resolve_config(args.profile, args.set or [])
     groups, algorithms = check_grid(groups, algorithms)
     check_writable(Path(args.output) / args.profile)
@@ -33,10 +45,6 @@ def _specs(args: argparse.Namespace, groups, algorithms):
 
 
 def _train(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from replication.runner import run_state, train_run
-
     (spec,) = _specs(args, [args.group], [args.algorithm])
     if not args.force:
         run_state(spec)  # a corrupt or foreign run is reported before anything starts
@@ -54,8 +62,6 @@ def _train(args: argparse.Namespace) -> int:
 
 def _run_all(specs, args: argparse.Namespace) -> int:
     """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
-    from replication.runner import run_grid
-
     start = time.perf_counter()
     results = run_grid(specs, jobs=args.jobs, force=args.force)
     trained = sum(r == "trained" for r in results.values())
@@ -68,17 +74,12 @@ def _grid(args: argparse.Namespace) -> int:
 
 
 def _sensitivity(args: argparse.Namespace) -> int:
-    from replication.experiment import sensitivity_specs
-    from replication.runner import check_writable
-
     specs = sensitivity_specs(args.groups, args.episodes, args.output)
     check_writable(args.output)
     return _run_all(specs, args)
 
 
 def _regenerate(args: argparse.Namespace) -> int:
-    from replication.regenerate import regenerate
-
     start = time.perf_counter()
     status = regenerate(args.profile, args.notebooks, Path(args.output), args.out, args.only, args.jobs, train=not args.no_train)
     print(f"regenerate --profile {args.profile}: {time.perf_counter() - start:.1f} s")
@@ -97,21 +98,21 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
 
     train = commands.add_parser("train", help="train one algorithm in one group")
-    train.add_argument("--algorithm", required=True, help=f"one of {list(ALGORITHMS)}")
+    train.add_argument("--algorithm", required=True, help=f"one of {list(ALGORITHM_NAMES)}")
     train.add_argument("--group", required=True, type=int, help=f"one of {list(GROUPS)}")
     _run_options(train)
     train.set_defaults(run=_train)
 
     grid = commands.add_parser("grid", help="train the groups × algorithms grid in parallel")
     grid.add_argument("--groups", nargs="+", type=int, default=list(GROUPS))
-    grid.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS))
+    grid.add_argument("--algorithms", nargs="+", default=list(ALGORITHM_NAMES))
     grid.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs (default: one per core)")
     _run_options(grid)
     grid.set_defaults(run=_grid)
 
     sensitivity = commands.add_parser("sensitivity", help="train ATRTD3's sensitivity study (T, κ, τ_a, k)")
-    sensitivity.add_argument("--groups", nargs="+", type=int, default=[1, 2])
-    sensitivity.add_argument("--episodes", type=int, default=600, help="episodes per run (default 600)")
+    sensitivity.add_argument("--groups", nargs="+", type=int, default=list(SENSITIVITY_GROUPS))
+    sensitivity.add_argument("--episodes", type=int, default=SENSITIVITY_EPISODES, help=f"episodes per run (default {SENSITIVITY_EPISODES})")
     sensitivity.add_argument("--output", default="data/sensitivity", help="root of the study's runs (default: data/sensitivity)")
     sensitivity.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     sensitivity.add_argument("--force", action="store_true")

@@ -8,48 +8,48 @@ A *run* is one algorithm trained in one group. A *group* is one seed: it fixes t
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import json
-from dataclasses import dataclass, replace
+from collections.abc import Iterable
+from dataclasses import replace
+from pathlib import Path
 
-from replication.agents import ALGORITHMS, AgentConfig
-from replication.env import EnvConfig
+from replication.agents.config import AgentConfig
+from replication.env.config import EnvConfig
+from replication.runs import RunConfig, RunSpec
 
-__all__ = ["RunConfig", "PROFILES", "GROUPS", "group_seed", "resolve_config", "parse_override", "config_hash", "check_grid"]
+__all__ = [
+    "ALGORITHM_NAMES",
+    "BASELINES",
+    "GROUPS",
+    "PAPER_TABLE_GROUPS",
+    "PROFILES",
+    "SENSITIVITY",
+    "SENSITIVITY_EPISODES",
+    "SENSITIVITY_GROUPS",
+    "check_grid",
+    "group_seed",
+    "parse_override",
+    "resolve_config",
+    "sensitivity_specs",
+]
 
 GROUPS = (1, 2, 3, 4)
 """The paper's four randomised experimental groups (Group1 … Group4)."""
+
+PAPER_TABLE_GROUPS = (1, 2)
+"""The groups of Fig. 10, Tables 2–3 and Fig. 11 (Group1 and Group2)."""
+
+ALGORITHM_NAMES = ("ddpg", "td3", "rtd3", "atrtd3")
+"""The four algorithms, in the order the paper introduces them (the keys of
+``replication.agents.algorithms.ALGORITHMS``)."""
+
+BASELINES = ("ddpg", "td3", "rtd3")
+"""The algorithms ATRTD3 is compared with."""
 
 
 def group_seed(group: int) -> int:
     """The seed of Group ``group``: initial weights, target and random streams all derive from it."""
     return 2021 + group
-
-
-@dataclass(frozen=True)
-class RunConfig:
-    """One training run: its length, the task, the algorithm's hyperparameters, and bookkeeping."""
-
-    episodes: int
-    """Training episodes per run. The paper does not give its training length: each profile documents its choice."""
-    env: EnvConfig = EnvConfig()
-    """The reaching task."""
-    agent: AgentConfig = AgentConfig()
-    """Hyperparameters of the algorithm."""
-    checkpoint_every: int = 200
-    """Episodes between checkpoints (a killed run resumes from the last one)."""
-    torch_threads: int = 1
-    """Threads of each run's torch. One per run, so that the grid runs one run per core and a run's
-    numbers do not depend on how many runs share the machine."""
-
-    def __post_init__(self) -> None:
-        for name in ("episodes", "checkpoint_every", "torch_threads"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"RunConfig.{name} must be a positive integer, got {value!r}")
-
-    def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
 
 
 PROFILES: dict[str, RunConfig] = {
@@ -112,28 +112,17 @@ def resolve_config(profile: str, overrides: list[str] | tuple[str, ...] = ()) ->
         raise ValueError(f"--set: {err}") from None
 
 
-RESULT_NEUTRAL_FIELDS = ("checkpoint_every",)
-"""RunConfig fields that do not change a run's results (left out of :func:`config_hash`)."""
-
-
-def config_hash(config: RunConfig) -> str:
-    """A short, stable digest of what a run's results depend on: the resolved configuration, less
-    :data:`RESULT_NEUTRAL_FIELDS` (``torch_threads`` stays in: thread counts change float reductions)."""
-    fields = {k: v for k, v in config.to_dict().items() if k not in RESULT_NEUTRAL_FIELDS}
-    canonical = json.dumps(fields, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(canonical.encode()).hexdigest()[:16]
-
-
-def check_grid(groups, algorithms) -> tuple[list[int], list[str]]:
+def check_grid(groups: Iterable[int], algorithms: Iterable[str]) -> tuple[list[int], list[str]]:
     """Validated lists of groups and algorithms (before any training starts)."""
     groups = [int(g) for g in groups]
     bad_groups = [g for g in groups if g not in GROUPS]
     if bad_groups:
         raise ValueError(f"unknown group(s) {bad_groups}; expected some of {list(GROUPS)}")
-    bad = [a for a in algorithms if a not in ALGORITHMS]
+    algorithms = list(algorithms)
+    bad = [a for a in algorithms if a not in ALGORITHM_NAMES]
     if bad:
-        raise ValueError(f"unknown algorithm(s) {bad}; expected some of {list(ALGORITHMS)}")
-    return groups, list(algorithms)
+        raise ValueError(f"unknown algorithm(s) {bad}; expected some of {list(ALGORITHM_NAMES)}")
+    return groups, algorithms
 
 
 SENSITIVITY: dict[str, tuple[str, ...]] = {
@@ -149,13 +138,21 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
 times stronger. It shows how much the mechanisms matter; the defaults were not tuned on it."""
 
 
-def sensitivity_specs(groups, episodes: int, output="data/sensitivity", profile: str = "quick"):
+SENSITIVITY_GROUPS = (1, 2)
+"""The groups the sensitivity study trains (``replicate sensitivity``'s default; notebook 09 reads them)."""
+
+SENSITIVITY_EPISODES = 600
+"""Episodes per run of the sensitivity study (``replicate sensitivity``'s default)."""
+
+
+def sensitivity_specs(
+    groups: Iterable[int] = SENSITIVITY_GROUPS,
+    episodes: int = SENSITIVITY_EPISODES,
+    output: str | Path = "data/sensitivity",
+    profile: str = "quick",
+) -> list[RunSpec]:
     """The study's runs: ATRTD3 in ``groups`` for each setting of :data:`SENSITIVITY`, ``episodes`` long,
     under ``<output>/<setting>/``."""
-    from pathlib import Path
-
-    from replication.runner import RunSpec
-
     groups, _ = check_grid(groups, ["atrtd3"])
     return [
         RunSpec(profile, g, "atrtd3", resolve_config(profile, [*overrides, f"episodes={episodes}"]), Path(output) / name, study=name)

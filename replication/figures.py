@@ -13,9 +13,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import seaborn as sns
 
+from replication.analysis import smoothed
 from replication.env.config import EnvConfig
-from replication.kinematics import dh_table_by_name, frame_origins
+from replication.experiment import BASELINES, PAPER_TABLE_GROUPS
 from replication.files import atomic_write_bytes
+from replication.kinematics import dh_table_by_name, frame_origins
+from replication.metrics import JOINTS, late_window_width
 
 __all__ = [
     "FORMATS",
@@ -148,8 +151,6 @@ _METRIC_LABELS = {"average_score": "average score", "final_distance": "final dis
 
 
 def _curves(ax, grid, group: int, column: str, smoothing: int) -> None:
-    from replication.analysis import smoothed
-
     runs = grid[grid["group"] == group]
     values = smoothed(runs, column, smoothing)
     for algorithm, color in ALGORITHM_COLORS.items():
@@ -197,7 +198,7 @@ def plot_improvement_bars(table, measures: dict[str, str], claimed: dict[str, fl
     """Bars of ATRTD3's improvement (%) over each other algorithm, one bar per group, with the mean over
     groups as a black mark and the paper's claimed bound as a dashed line (Figs. 9 and 11)."""
     groups = sorted(table["group"].unique())
-    others = [o for o in ("ddpg", "td3", "rtd3") if o in set(table["versus"])]
+    others = [o for o in BASELINES if o in set(table["versus"])]
     fig, axes = plt.subplots(1, len(measures), figsize=(4.2 * len(measures), 3.6), squeeze=False, layout="constrained")
     width = 0.8 / len(groups)
     palette = sns.color_palette("Greys", len(groups) + 2)[2:]
@@ -225,10 +226,8 @@ def _percent_scale(ax, values) -> None:
         ax.set_yscale("symlog", linthresh=100)
 
 
-def plot_fig10(grid, groups=(1, 2), fraction: float = 0.1) -> plt.Figure:
+def plot_fig10(grid, groups=PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Figure:
     """Fig. 10: final angular velocity of each joint against episode, with the late window magnified in an inset."""
-    from replication.metrics import JOINTS, late_window_width
-
     fig, axes = plt.subplots(len(groups), 3, figsize=(11, 3.4 * len(groups)), squeeze=False, layout="constrained")
     for row, group in enumerate(groups):
         runs = grid[grid["group"] == group]

@@ -1,4 +1,5 @@
-"""Atomic file writes: a temporary file in the same folder, then a rename. A reader never sees half a file."""
+"""Atomic file writes (a temporary file in the same folder, then a rename: a reader never sees half a
+file), and a check that an output folder can be written before long work starts."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_write_bytes", "atomic_write_text"]
+__all__ = ["atomic_write_bytes", "atomic_write_text", "check_writable"]
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -30,3 +31,15 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 def atomic_write_text(path: str | Path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; returns the path."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def check_writable(directory: str | Path) -> None:
+    """Raise ValueError now, not after training, if ``directory`` cannot be created or written."""
+    directory = Path(directory)
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        probe = directory / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise ValueError(f"output directory {str(directory)!r} cannot be written ({err.strerror or err})") from None

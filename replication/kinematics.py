@@ -12,14 +12,22 @@ origin of frame 6. In the paper's task only base, shoulder and elbow move; the w
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
-from typing import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy as sp
-import torch
+
+from replication.files import atomic_write_text
+
+if TYPE_CHECKING:
+    import torch
 
 __all__ = [
     "DHJoint",
@@ -171,10 +179,6 @@ def _cached_derivation(kind: str, dh: DHTable, derive: Callable[[], sp.Matrix]) 
     ``~/.cache/atrtd3-replication``; empty to disable), keyed by the table, this file and sympy's version,
     so that any change to either derives afresh. The tests check the result numerically either way.
     """
-    import hashlib
-    import os
-    from pathlib import Path
-
     folder = os.environ.get("REPLICATION_CACHE", str(Path.home() / ".cache" / "atrtd3-replication"))
     if not folder:
         return derive()
@@ -186,8 +190,6 @@ def _cached_derivation(kind: str, dh: DHTable, derive: Callable[[], sp.Matrix]) 
         pass
     matrix = derive()
     try:
-        from replication.files import atomic_write_text
-
         atomic_write_text(path, sp.srepr(matrix))
     except OSError:
         pass  # a read-only home: derive every time
@@ -221,7 +223,9 @@ class GeneratedFunction:
 
     Constant entries are evaluated once into a template; the others are generated twice from the
     same expressions: with the ``math`` module for one pose (no array overhead) and with ``torch``
-    (float64) for batches, whose vectorised sin/cos run several times faster than numpy's here.
+    (float64) for batches, whose vectorised sin/cos run several times faster than numpy's here. The
+    batch code is generated on first use, so that single poses (the environment, the figures) and
+    the analysis never import torch.
     """
 
     def __init__(self, matrix: sp.Matrix) -> None:
@@ -229,9 +233,13 @@ class GeneratedFunction:
         flat = list(matrix)
         self.varying = [i for i, e in enumerate(flat) if e.free_symbols]
         self.template = np.array([0.0 if e.free_symbols else float(e) for e in flat])
-        entries = [flat[i] for i in self.varying]
-        self.scalar: Callable[..., list[float]] = sp.lambdify(THETA, entries, modules="math", cse=True)
-        self.batch: Callable[..., list[torch.Tensor]] = sp.lambdify(THETA, entries, modules="torch", cse=True)
+        self._entries = [flat[i] for i in self.varying]
+        self.scalar: Callable[..., list[float]] = sp.lambdify(THETA, self._entries, modules="math", cse=True)
+
+    @cached_property
+    def batch(self) -> Callable[..., list[torch.Tensor]]:
+        """The entries for batches of angles, one torch float64 tensor per joint angle (imports torch)."""
+        return sp.lambdify(THETA, self._entries, modules="torch", cse=True)
 
     def __call__(self, q: np.ndarray) -> np.ndarray:
         """Evaluate at validated joint angles q of shape (6,) or (..., 6) → (..., *shape)."""
@@ -239,6 +247,8 @@ class GeneratedFunction:
             out = self.template.copy()
             out[self.varying] = self.scalar(*q.tolist())
             return out.reshape(self.shape)
+        import torch  # noqa: PLC0415 - see the class docstring
+
         batch = q.shape[:-1]
         # one contiguous row per joint angle: elementwise kernels run faster than on strided columns
         angles = torch.from_numpy(np.ascontiguousarray(q.reshape(-1, 6).T))

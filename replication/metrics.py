@@ -1,4 +1,7 @@
-"""Per-episode evaluation indexes of the paper (§4.5) as pure functions."""
+"""The paper's evaluation indexes (§4.5) as pure functions: per episode (average score, final distance,
+final joint velocities), then over a run's late window (improvements, Tables 2–3, skill level, stability).
+
+Statistical inference over these (bootstrap intervals, verdicts) is in :mod:`replication.stats`."""
 
 from __future__ import annotations
 
@@ -17,8 +20,6 @@ __all__ = [
     "joint_statistics_of",
     "skill_level",
     "joint_stability",
-    "bootstrap_interval",
-    "verdict",
 ]
 
 
@@ -58,7 +59,7 @@ def episode_summary(rewritten_rewards, distances, omegas, outcome: int) -> dict:
     return summary
 
 
-# --- grid-level analysis (§5: Figs. 7–11, Tables 2–3) --------------------------------------------
+# --- over a run's late window (§5: Figs. 9–11, Tables 2–3) ----------------------------------------------
 #
 # The paper does not define its improvement percentages, its late-training window or its smoothing.
 # Ours (REPLICATION_SPEC §4): improvement of a higher-is-better quantity = (x_ATRTD3 − x_other)/|x_other|,
@@ -112,46 +113,3 @@ def skill_level(statistics: dict[str, float]) -> float:
 def joint_stability(statistics: dict[str, float]) -> float:
     """Fig. 11 "stability": the accumulated variance of the three joints' final angular velocity (lower is better)."""
     return float(sum(statistics[f"{j}_variance"] for j in JOINTS))
-
-
-def bootstrap_interval(samples, statistic, n_resamples: int = 2000, confidence: float = 0.95, seed: int = 0) -> tuple[float, float]:
-    """Percentile bootstrap interval of ``statistic(*resampled)`` (scipy.stats.bootstrap, paired resampling).
-
-    ``samples`` is a sequence of equally long arrays resampled together (e.g. the groups).
-    """
-    from scipy.stats import bootstrap
-
-    data = tuple(np.asarray(s, dtype=np.float64) for s in samples)
-    if len(data[0]) < 2 or all(np.ptp(d) == 0 for d in data):  # nothing to resample
-        value = float(statistic(*data))
-        return value, value
-    result = bootstrap(
-        data, statistic, n_resamples=n_resamples, confidence_level=confidence, method="percentile",
-        paired=True, vectorized=False, random_state=np.random.default_rng(seed),
-    )
-    return float(result.confidence_interval.low), float(result.confidence_interval.high)
-
-
-EQUALS_TOLERANCE = 5.0
-"""Percentage points within which a reproduced interval must lie to confirm an "equals" claim (ours)."""
-
-
-def verdict(kind: str, claimed: float, low: float, high: float) -> str:
-    """Plain verdict on a claim given our interval [low, high] (NaN bounds: inconclusive).
-
-    "at_least" / "more_than": reproduced when the whole interval reaches the claimed value, not
-    reproduced when it lies wholly below it, inconclusive otherwise. "equals": not reproduced when the
-    interval excludes the claimed value; reproduced when it lies within ±EQUALS_TOLERANCE points of
-    it; inconclusive when it contains the value but is wider than that.
-    """
-    if kind not in ("at_least", "more_than", "equals"):
-        raise ValueError(f"unknown claim kind {kind!r}; expected at_least, more_than or equals")
-    if not (np.isfinite(low) and np.isfinite(high)):
-        return "inconclusive"
-    if kind in ("at_least", "more_than"):
-        if low >= claimed:
-            return "reproduced"
-        return "not reproduced" if high < claimed else "inconclusive"
-    if not low <= claimed <= high:
-        return "not reproduced"
-    return "reproduced" if claimed - EQUALS_TOLERANCE <= low and high <= claimed + EQUALS_TOLERANCE else "inconclusive"

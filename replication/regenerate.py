@@ -11,14 +11,15 @@ from pathlib import Path
 
 import papermill
 
-from replication.experiment import GROUPS, resolve_config, sensitivity_specs
-from replication.files import atomic_write_text
+from tqdm import tqdm
+
+from replication.experiment import ALGORITHM_NAMES, GROUPS, resolve_config, sensitivity_specs
+from replication.files import atomic_write_text, check_writable
 from replication.notebooks import NotebookFailed, execute_notebook, notebook_paths
+from replication.runner import run_grid
+from replication.runs import RunSpec
 
 __all__ = ["REFERENCE_PROFILE", "regenerate"]
-
-SENSITIVITY_GROUPS, SENSITIVITY_EPISODES = (1, 2), 600
-"""The sensitivity study's size (``replicate sensitivity`` defaults; notebook 09 reads it)."""
 
 REFERENCE_PROFILE = "quick"
 """The profile whose notebooks, figures and tables are committed; regenerating it works in place."""
@@ -53,10 +54,6 @@ def regenerate(
     writes under ``out`` (default ``results/<profile>``), leaving the committed artefacts alone.
     Returns the exit status: 1 if a notebook failed (the others still run), else 0.
     """
-    from tqdm import tqdm
-
-    from replication.runner import RunSpec, check_writable, run_grid
-
     paths = notebook_paths(notebooks)
     if only:
         known = {p.stem: p for p in paths}
@@ -73,9 +70,9 @@ def regenerate(
         check_writable(folder)
 
     if train:
-        specs = [RunSpec(profile, g, a, config, runs) for g in GROUPS for a in ("ddpg", "td3", "rtd3", "atrtd3")]
+        specs = [RunSpec(profile, g, a, config, runs) for g in GROUPS for a in ALGORITHM_NAMES]
         run_grid(specs, jobs=jobs)
-        run_grid(sensitivity_specs(SENSITIVITY_GROUPS, SENSITIVITY_EPISODES), jobs=jobs)  # notebook 09's runs
+        run_grid(sensitivity_specs(), jobs=jobs)  # notebook 09's runs
 
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())

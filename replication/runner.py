@@ -1,13 +1,6 @@
 """Training runs and the grid: episode logs, manifests, checkpoints, resume, parallel execution.
 
-Files of one run, under ``<output>/<profile>/group<G>/``:
-
-- ``<algorithm>.csv`` — the episode log (:data:`LOG_COLUMNS`), one row per training episode;
-- ``<algorithm>.timing.csv`` — wall-clock seconds per episode, kept apart so that the log itself is
-  identical from run to run;
-- ``<algorithm>.manifest.json`` — resolved config, seeds, code and environment versions, status;
-- ``<algorithm>.ckpt`` — the last checkpoint while the run is partial (removed when it completes).
-
+The files a run leaves (its log, timing, manifest and checkpoint) are described in :mod:`replication.runs`.
 Every file is written atomically (temporary file, then rename).
 """
 
@@ -16,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import multiprocessing
 import os
 import subprocess
 import threading
@@ -30,62 +24,19 @@ from typing import Callable, Iterable, Protocol
 import numpy as np
 import pandas as pd
 import torch
+from tqdm import tqdm
 
-from replication.agents import make_agent
+from replication.agents.algorithms import make_agent
 from replication.env import ReachEnv
-from replication.experiment import RunConfig, config_hash, group_seed
+from replication.experiment import group_seed
 from replication.files import atomic_write_bytes, atomic_write_text
 from replication.metrics import episode_summary
+from replication.runs import LOG_COLUMNS, RunSpec, config_hash, read_log
 from replication.training import train_episode
 
-__all__ = ["LOG_COLUMNS", "RunSpec", "run_state", "train_run", "read_log", "check_writable", "Executor", "LocalProcessExecutor", "run_grid"]
-
-LOG_COLUMNS = {
-    "episode": "episode number, from 1",
-    "steps": "steps of the episode (T_stop)",
-    "average_score": "sum of the episode's rewritten rewards (Eq. 8) / its steps (§4.5)",
-    "final_distance": "distance end effector – target at the last step (m)",
-    "omega_base": "signed angular velocity of the base at the last step (rad/s)",
-    "omega_shoulder": "same, shoulder",
-    "omega_elbow": "same, elbow",
-    "abs_omega_base": "|ω| of the base at the last step (rad/s)",
-    "abs_omega_shoulder": "same, shoulder",
-    "abs_omega_elbow": "same, elbow",
-    "outcome": "case of Fig. 5: 1 reached and stopped, 2 still moving, 3 stopped short",
-    "success": "outcome == 1",
-    "episode_return": "sum of the environment's rewards (λ4·r_step), before the rewrite",
-    "rebirths": "target-critic rebirths during the episode (RTD3, ATRTD3)",
-    "env_steps": "environment steps so far",
-    "updates": "gradient updates so far",
-}
-"""The episode log's columns and their meaning."""
+__all__ = ["Executor", "LocalProcessExecutor", "run_grid", "run_state", "train_run"]
 
 _REPO = Path(__file__).resolve().parents[1]
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """Which run: profile, group, algorithm, its resolved config, and the output root."""
-
-    profile: str
-    group: int
-    algorithm: str
-    config: RunConfig
-    output: Path = Path("data/runs")
-    study: str = ""
-    """A label for runs outside the grid (a sensitivity setting), part of the run's name."""
-
-    @property
-    def directory(self) -> Path:
-        return Path(self.output) / self.profile / f"group{self.group}"
-
-    def path(self, suffix: str) -> Path:
-        return self.directory / f"{self.algorithm}{suffix}"
-
-    @property
-    def name(self) -> str:
-        run = f"{self.profile}/group{self.group}/{self.algorithm}"
-        return f"{self.study}/{run}" if self.study else run
 
 
 def _read_manifest(spec: RunSpec) -> dict | None:
@@ -131,15 +82,6 @@ def _differences(old: dict, new: dict, prefix: str = "") -> list[str]:
     return out
 
 
-def read_log(path: str | Path) -> pd.DataFrame:
-    """An episode log, checked against :data:`LOG_COLUMNS`."""
-    log = pd.read_csv(path)
-    missing = [c for c in LOG_COLUMNS if c not in log.columns]
-    if missing:
-        raise ValueError(f"{path} lacks the columns {missing}")
-    return log
-
-
 def _provenance() -> dict:
     lock = _REPO / "environment.lock"
     git = {"cwd": _REPO, "capture_output": True, "text": True, "timeout": 10, "env": {**os.environ, "GIT_OPTIONAL_LOCKS": "0"}}
@@ -179,7 +121,7 @@ def _write_manifest(spec: RunSpec, status: str, started: str, episodes_done: int
         "config": spec.config.to_dict(),
         "effective": {  # what the algorithm actually uses where it overrides the config (DDPG)
             "n_critics": agent.n_critics,
-            "policy_delay": agent.policy_delay,
+            "policy_delay": agent.delay,
             "target_policy_smoothing": agent.smoothing,
         },
         "log_columns": LOG_COLUMNS,
@@ -193,18 +135,6 @@ def _write_manifest(spec: RunSpec, status: str, started: str, episodes_done: int
 
 def _frame(rows: list[dict]) -> str:
     return pd.DataFrame(rows, columns=list(LOG_COLUMNS)).to_csv(index=False, float_format="%.9g", lineterminator="\n")
-
-
-def check_writable(directory: str | Path) -> None:
-    """Raise ValueError now, not after training, if ``directory`` cannot be created or written."""
-    directory = Path(directory)
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-        probe = directory / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as err:
-        raise ValueError(f"output directory {str(directory)!r} cannot be written ({err.strerror or err})") from None
 
 
 def _episode_row(episode: int, result, agent, rebirths: int) -> dict:
@@ -291,8 +221,6 @@ class LocalProcessExecutor:
     """
 
     def __init__(self, jobs: int) -> None:
-        import multiprocessing
-
         context = multiprocessing.get_context("spawn")
         self.queue = context.Queue()
         self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(self.queue, os.getpid()))
@@ -340,8 +268,6 @@ def run_grid(specs: Iterable[RunSpec], jobs: int, force: bool = False, executor:
     Shows one progress bar over all episodes of the grid, with the latest average score and final
     distance. Returns each run's result ("complete", "trained"); a failed run raises after the others finish.
     """
-    from tqdm import tqdm
-
     specs = list(specs)
     states = {spec.name: ("missing" if force else run_state(spec)) for spec in specs}  # checks every run first
     todo = [s for s in specs if states[s.name] != "complete"]

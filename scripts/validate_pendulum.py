@@ -19,7 +19,8 @@ import gymnasium
 import numpy as np
 import torch
 
-from replication.agents import ALGORITHMS, AgentConfig, make_agent
+from replication.agents import AgentConfig
+from replication.agents.algorithms import ALGORITHMS, make_agent
 from replication.training import train_episode
 
 

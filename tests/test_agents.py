@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-from replication.agents import ALGORITHMS, AgentConfig, make_agent
+from replication.agents import AgentConfig
+from replication.agents.algorithms import ALGORITHMS, make_agent
 from replication.agents import algorithms as algorithms_module
 from replication.env import ReachEnv
 from replication.training import train_episode
@@ -67,7 +68,7 @@ def test_critics_members_are_independent_mlps_and_actor_is_tanh_bounded():
     q = agent.critics(obs, act)
     for i in range(2):
         torch.testing.assert_close(q[i], _mlp(torch.cat([obs, act], -1), _critic_layers(agent.critics, i)))
-    torch.testing.assert_close(agent.critics.first(obs, act), q[0])
+    torch.testing.assert_close(agent.critics.q1(obs, act), q[0])
     a = agent.actor(100 * torch.randn(50, 9))
     assert a.abs().max() <= 0.5
     torch.testing.assert_close(agent.actor(obs), 0.5 * torch.tanh(_mlp(obs, _actor_layers(agent.actor))))

@@ -6,8 +6,9 @@ import pandas as pd
 import pytest
 
 from replication import analysis, figures
-from replication.metrics import bootstrap_interval, improvement, late_window, verdict
-from replication.runner import LOG_COLUMNS
+from replication.metrics import improvement, late_window
+from replication.stats import bootstrap_interval, verdict
+from replication.runs import LOG_COLUMNS
 
 ALGOS = ("ddpg", "td3", "rtd3", "atrtd3")
 

@@ -13,8 +13,9 @@ import pandas as pd
 import pytest
 
 from replication.cli import main
-from replication.experiment import PROFILES, config_hash, parse_override, resolve_config
-from replication.runner import LOG_COLUMNS, RunSpec, read_log, run_grid, run_state, train_run
+from replication.experiment import PROFILES, parse_override, resolve_config
+from replication.runner import run_grid, run_state, train_run
+from replication.runs import LOG_COLUMNS, RunSpec, config_hash, read_log
 
 
 def _spec(tmp_path, algorithm="atrtd3", group=1, overrides=("episodes=8",)):

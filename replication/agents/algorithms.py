@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import torch
 
+from replication.agents.config import AgentConfig
 from replication.agents.core import TD3
-from replication.agents.networks import linear_parameters
+from replication.agents.networks import linear_parameters, reset_adam_moments
 from replication.agents.plasticity import amnesia, q_value_utilization, rebirth_due, tetanic_stimulation
 
-__all__ = ["DDPG", "TD3", "RTD3", "ATRTD3"]
+__all__ = ["ALGORITHMS", "ATRTD3", "DDPG", "RTD3", "TD3", "make_agent"]
 
 
 class DDPG(TD3):
@@ -24,10 +25,7 @@ class DDPG(TD3):
     name = "ddpg"
     n_critics = 1
     smoothing = False
-
-    @property
-    def policy_delay(self) -> int:
-        return 1
+    policy_delay = 1
 
 
 class RTD3(TD3):
@@ -63,10 +61,7 @@ class RTD3(TD3):
                     weight, bias = linear_parameters(fan_in, fan_out, self.generators["rebirth"])
                     w[i] = weight.T
                     b[i] = bias[None]
-                    for p in (w, b):  # a new critic starts with fresh Adam moments too
-                        for moment in self.critic_optimizer.state.get(p, {}).values():
-                            if torch.is_tensor(moment) and moment.shape == p.shape:
-                                moment[i] = 0
+                reset_adam_moments(self.critic_optimizer, list(self.critics.parameters()), i)
             for target, online in zip(self.critics_target.member(i), self.critics.member(i)):
                 target.copy_(online)
 
@@ -106,3 +101,29 @@ class ATRTD3(RTD3):
         with torch.no_grad():
             for weight, old in zip(self.plastic_weights(), before):
                 weight.copy_(tetanic_stimulation(old, weight, cfg.tetanic_top_t, cfg.tetanic_kappa, generator))
+
+
+ALGORITHMS: dict[str, type[TD3]] = {cls.name: cls for cls in (DDPG, TD3, RTD3, ATRTD3)}
+"""The four algorithms by name, in the order the paper introduces them (``experiment.ALGORITHM_NAMES``)."""
+
+
+def make_agent(name: str, obs_dim: int, act_dim: int, max_action: float, config: AgentConfig | None = None, seed: int = 0) -> TD3:
+    """The agent called ``name`` ("ddpg", "td3", "rtd3", "atrtd3"), checked against the problem's sizes.
+
+    One ``seed`` gives all four the same initial actor and critics (DDPG takes critic 1; §4.5).
+    """
+    if name not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {name!r}; expected one of {list(ALGORITHMS)}")
+    config = config if config is not None else AgentConfig()
+    for dim, label in ((obs_dim, "obs_dim"), (act_dim, "act_dim")):
+        if not (isinstance(dim, int) and dim >= 1):
+            raise ValueError(f"{label} must be a positive integer, got {dim!r}")
+    if not max_action > 0:
+        raise ValueError(f"max_action must be positive, got {max_action!r}")
+    sizes = (obs_dim, *config.hidden_sizes, act_dim)
+    for layer in config.plastic_layers:
+        j = config.actor_layer_names.index(layer)
+        entries = sizes[j] * sizes[j + 1]
+        if config.tetanic_top_t > entries:
+            raise ValueError(f"tetanic_top_t={config.tetanic_top_t} exceeds the {entries} weights of actor layer {layer} ({sizes[j + 1]}×{sizes[j]})")
+    return ALGORITHMS[name](obs_dim, act_dim, max_action, config, seed)

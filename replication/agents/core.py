@@ -39,7 +39,11 @@ class TD3:
 
     name = "td3"
     n_critics = 2
+    """Twin critics, clipped double-Q target (Alg. A1 l. 15)."""
     smoothing = True
+    """Target-policy smoothing noise (l. 14)."""
+    policy_delay: int | None = None
+    """d of l. 24, when the algorithm fixes it (DDPG: 1); None takes ``AgentConfig.policy_delay``."""
 
     def __init__(self, obs_dim: int, act_dim: int, max_action: float, config: AgentConfig | None = None, seed: int = 0) -> None:
         self.config = config = config if config is not None else AgentConfig()
@@ -54,12 +58,10 @@ class TD3:
         self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr, fused=True)
         self.critic_optimizer = torch.optim.Adam(self.critics.parameters(), lr=config.critic_lr, fused=True)
         self.buffer = ReplayBuffer(obs_dim, act_dim, config.buffer_size)
+        self.delay: int = self.policy_delay or config.policy_delay
+        """The policy delay d this agent uses."""
         self.updates = 0
         self.env_steps = 0
-
-    @property
-    def policy_delay(self) -> int:
-        return self.config.policy_delay
 
     # --- acting --------------------------------------------------------------------------------
 
@@ -97,7 +99,7 @@ class TD3:
         critic_loss.backward()
         self.critic_optimizer.step()
         self.updates += 1
-        if self.updates % self.policy_delay == 0:
+        if self.updates % self.delay == 0:
             self.update_actor(batch)
             self.update_targets()
 
@@ -116,7 +118,7 @@ class TD3:
 
     def update_actor(self, batch: Batch) -> None:
         """The deterministic policy gradient step on −Q_θ1(s, π_φ(s)) (l. 25–26)."""
-        actor_loss = -self.critics.first(batch.obs, self.actor(batch.obs)).mean()
+        actor_loss = -self.critics.q1(batch.obs, self.actor(batch.obs)).mean()
         self.actor_optimizer.zero_grad(set_to_none=True)
         actor_loss.backward()
         self.actor_optimizer.step()

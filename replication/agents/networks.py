@@ -10,7 +10,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-__all__ = ["Actor", "Critics", "linear_parameters"]
+__all__ = ["Actor", "Critics", "linear_parameters", "reset_adam_moments"]
 
 
 def linear_parameters(fan_in: int, fan_out: int, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
@@ -74,7 +74,7 @@ class Critics(nn.Module):
                 x = torch.relu_(x)  # in place: ReLU's backward needs only its output
         return x
 
-    def first(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    def q1(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Q_θ1(s, a) (batch, 1) with the critic's parameters held constant: the actor's objective
         (Alg. A1 l. 26) differentiates through the action only."""
         x = torch.cat([obs, action], dim=-1)
@@ -88,3 +88,12 @@ class Critics(nn.Module):
     def member(self, i: int) -> list[torch.Tensor]:
         """The parameters of critic i (views), layer by layer: weight, bias, weight, bias, …"""
         return [t[i] for pair in zip(self.weights, self.biases) for t in pair]
+
+
+def reset_adam_moments(optimizer: torch.optim.Optimizer, parameters: list[torch.Tensor], member: int) -> None:
+    """Zero Adam's first and second moments of member ``member`` (index along dim 0) of stacked
+    ``parameters``: a critic drawn afresh starts without the old one's gradient history."""
+    for p in parameters:
+        for moment in optimizer.state.get(p, {}).values():
+            if torch.is_tensor(moment) and moment.shape == p.shape:  # exp_avg, exp_avg_sq (not the step count)
+                moment[member] = 0

@@ -4,10 +4,14 @@ and the three outcomes of Fig. 5 on real rollouts."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from replication.env.config import EnvConfig
+from replication.env.reach import ReachEnv
+from replication.env.task import STILL_MOVING, STOPPED_SHORT, SUCCESS, rewrite_episode_rewards
+from replication.metrics import episode_summary
 
 __all__ = ["bang_bang_accelerations", "rollout"]
 
@@ -47,8 +51,6 @@ def rollout(env, accelerations: np.ndarray, hold: bool = True) -> list[dict]:
 def case_rollouts(env, seed: int | None = None) -> dict[int, list[dict]]:
     """The three outcomes of Fig. 5 on one target: a scripted success (Case 1), a pass through the
     target without braking (Case 2), and a stop at 30% of the way (Case 3)."""
-    from replication.env.task import SUCCESS, STILL_MOVING, STOPPED_SHORT
-
     cases = {}
     for case, kwargs in [(SUCCESS, {}), (STILL_MOVING, {"brake": False}), (STOPPED_SHORT, {"travel": 0.3})]:
         env.reset(seed=seed)
@@ -58,9 +60,6 @@ def case_rollouts(env, seed: int | None = None) -> dict[int, list[dict]]:
 
 def summarize(records: list[dict], config: EnvConfig) -> dict:
     """The per-episode metrics (§4.5) of a rollout, with the rewards rewritten by Eq. 7–8."""
-    from replication.env.task import rewrite_episode_rewards
-    from replication.metrics import episode_summary
-
     rewards = rewrite_episode_rewards([r["reward"] for r in records], records[-1]["R_joint_vel"], config.joint_velocity_reward_weight)
     omegas = [r["observation"][3:6] for r in records]
     return episode_summary(rewards, [r["distance"] for r in records], omegas, records[-1]["outcome"])
@@ -68,11 +67,6 @@ def summarize(records: list[dict], config: EnvConfig) -> dict:
 
 def scripted_success_rate(config: EnvConfig, n_targets: int, seed: int) -> float:
     """Share of ``n_targets`` sampled targets (one per episode) that the scripted controller solves (Case 1)."""
-    from dataclasses import replace
-
-    from replication.env.reach import ReachEnv
-    from replication.env.task import SUCCESS
-
     env = ReachEnv(replace(config, target_mode="per_episode"))
     env.reset(seed=seed)
     successes = 0

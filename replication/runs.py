@@ -1,0 +1,122 @@
+"""What a training run is and what it leaves behind: its configuration, its identity, the episode log.
+
+The layer that both sides share: the runner writes what is defined here, and the analysis reads it.
+Nothing here imports torch, so that reading and analysing logs needs none.
+
+Files of one run, under ``<output>/<profile>/group<G>/``:
+
+- ``<algorithm>.csv`` — the episode log (:data:`LOG_COLUMNS`), one row per training episode;
+- ``<algorithm>.timing.csv`` — wall-clock seconds per episode, kept apart so that the log itself is
+  identical from run to run;
+- ``<algorithm>.manifest.json`` — resolved config, seeds, code and environment versions, status;
+- ``<algorithm>.ckpt`` — the last checkpoint while the run is partial (removed when it completes).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from replication.agents.config import AgentConfig
+from replication.env.config import EnvConfig
+
+__all__ = ["LOG_COLUMNS", "RESULT_NEUTRAL_FIELDS", "RunConfig", "RunSpec", "config_hash", "read_log"]
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One training run: its length, the task, the algorithm's hyperparameters, and bookkeeping."""
+
+    episodes: int
+    """Training episodes per run. The paper does not give its training length: each profile documents its choice."""
+    env: EnvConfig = EnvConfig()
+    """The reaching task."""
+    agent: AgentConfig = AgentConfig()
+    """Hyperparameters of the algorithm."""
+    checkpoint_every: int = 200
+    """Episodes between checkpoints (a killed run resumes from the last one)."""
+    torch_threads: int = 1
+    """Threads of each run's torch. One per run, so that the grid runs one run per core and a run's
+    numbers do not depend on how many runs share the machine."""
+
+    def __post_init__(self) -> None:
+        for name in ("episodes", "checkpoint_every", "torch_threads"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"RunConfig.{name} must be a positive integer, got {value!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+RESULT_NEUTRAL_FIELDS = ("checkpoint_every",)
+"""RunConfig fields that do not change a run's results (left out of :func:`config_hash`)."""
+
+
+def config_hash(config: RunConfig) -> str:
+    """A short, stable digest of what a run's results depend on: the resolved configuration, less
+    :data:`RESULT_NEUTRAL_FIELDS` (``torch_threads`` stays in: thread counts change float reductions)."""
+    fields = {k: v for k, v in config.to_dict().items() if k not in RESULT_NEUTRAL_FIELDS}
+    canonical = json.dumps(fields, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(canonical.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Which run: profile, group, algorithm, its resolved config, and the output root."""
+
+    profile: str
+    group: int
+    algorithm: str
+    config: RunConfig
+    output: Path = Path("data/runs")
+    study: str = ""
+    """A label for runs outside the grid (a sensitivity setting), part of the run's name."""
+
+    @property
+    def directory(self) -> Path:
+        return Path(self.output) / self.profile / f"group{self.group}"
+
+    def path(self, suffix: str) -> Path:
+        return self.directory / f"{self.algorithm}{suffix}"
+
+    @property
+    def name(self) -> str:
+        run = f"{self.profile}/group{self.group}/{self.algorithm}"
+        return f"{self.study}/{run}" if self.study else run
+
+
+LOG_COLUMNS = {
+    "episode": "episode number, from 1",
+    "steps": "steps of the episode (T_stop)",
+    "average_score": "sum of the episode's rewritten rewards (Eq. 8) / its steps (§4.5)",
+    "final_distance": "distance end effector – target at the last step (m)",
+    "omega_base": "signed angular velocity of the base at the last step (rad/s)",
+    "omega_shoulder": "same, shoulder",
+    "omega_elbow": "same, elbow",
+    "abs_omega_base": "|ω| of the base at the last step (rad/s)",
+    "abs_omega_shoulder": "same, shoulder",
+    "abs_omega_elbow": "same, elbow",
+    "outcome": "case of Fig. 5: 1 reached and stopped, 2 still moving, 3 stopped short",
+    "success": "outcome == 1",
+    "episode_return": "sum of the environment's rewards (λ4·r_step), before the rewrite",
+    "rebirths": "target-critic rebirths during the episode (RTD3, ATRTD3)",
+    "env_steps": "environment steps so far",
+    "updates": "gradient updates so far",
+}
+"""The episode log's columns and their meaning."""
+
+
+def read_log(path: str | Path) -> pd.DataFrame:
+    """An episode log, checked against :data:`LOG_COLUMNS`."""
+    log = pd.read_csv(path)
+    missing = [c for c in LOG_COLUMNS if c not in log.columns]
+    if missing:
+        raise ValueError(f"{path} lacks the columns {missing}")
+    return log
