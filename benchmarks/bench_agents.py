@@ -13,6 +13,7 @@ Targets (issue 4): TD3 at ≥ 60% of the matmul rate; ATRTD3's overhead over TD3
 from __future__ import annotations
 
 import argparse
+import itertools
 import time
 
 import numpy as np
@@ -26,7 +27,7 @@ OBS, ACT = 9, 3
 
 def mlp_macs(sizes: tuple[int, ...]) -> int:
     """Multiply-accumulates of one forward pass per sample."""
-    return sum(a * b for a, b in zip(sizes, sizes[1:]))
+    return sum(a * b for a, b in itertools.pairwise(sizes))
 
 
 def update_flops(config: AgentConfig, n_critics: int, policy_delay: int) -> float:
@@ -60,8 +61,10 @@ def filled_agent(name: str, seed: int = 0):
     agent = make_agent(name, OBS, ACT, 0.5, AgentConfig(), seed)
     rng = np.random.default_rng(seed)
     for _ in range(500):
-        for t in range(20):
-            agent.buffer.stage(rng.normal(size=OBS), rng.uniform(-0.5, 0.5, ACT), -rng.uniform(), rng.normal(size=OBS), False)
+        for _ in range(20):
+            agent.buffer.stage(
+                rng.normal(size=OBS), rng.uniform(-0.5, 0.5, ACT), -rng.uniform(), rng.normal(size=OBS), False
+            )
         agent.buffer.end_episode(-0.1, 1.0)
     return agent
 
@@ -86,7 +89,10 @@ def main() -> None:
         torch.set_num_threads(threads)
         limit = matmul_gflops()
         print(f"\n{threads} thread(s): float32 matmul 256x256x256 = {limit:.1f} GFLOP/s")
-        print(f"{'algorithm':<8} {'updates/s':>10} {'ms/update':>10} {'GFLOP/s':>8} {'share':>6} {'ms/step (act+update)':>21}")
+        print(
+            f"{'algorithm':<8} {'updates/s':>10} {'ms/update':>10} {'GFLOP/s':>8} {'share':>6} "
+            f"{'ms/step (act+update)':>21}"
+        )
         update_time, step_time = {}, {}
         for name in ALGORITHMS:
             agent = filled_agent(name)
@@ -94,7 +100,7 @@ def main() -> None:
                 agent.update()
             update_time[name] = seconds_per(agent.update, args.updates)
 
-            def step():
+            def step(agent=agent):  # bind this iteration's agent
                 agent.act(obs)
                 agent.update()
 
@@ -102,11 +108,15 @@ def main() -> None:
             flops = update_flops(agent.config, agent.n_critics, agent.delay)
             rate = flops / update_time[name] / 1e9
             print(
-                f"{name:<8} {1 / update_time[name]:>10.0f} {1e3 * update_time[name]:>10.2f} {rate:>8.1f} {rate / limit:>6.0%} {1e3 * step_time[name]:>21.2f}"
+                f"{name:<8} {1 / update_time[name]:>10.0f} {1e3 * update_time[name]:>10.2f} {rate:>8.1f} "
+                f"{rate / limit:>6.0%} {1e3 * step_time[name]:>21.2f}"
             )
-        print(f"ATRTD3 overhead over TD3: update {update_time['atrtd3'] / update_time['td3'] - 1:+.1%}, "
-              f"training step {step_time['atrtd3'] / step_time['td3'] - 1:+.1%}   (target ≤ +10%)")
-        print(f"TD3 share of the matmul rate: {update_flops(AgentConfig(), 2, 2) / update_time['td3'] / 1e9 / limit:.0%}   (target ≥ 60%)")
+        print(
+            f"ATRTD3 overhead over TD3: update {update_time['atrtd3'] / update_time['td3'] - 1:+.1%}, "
+            f"training step {step_time['atrtd3'] / step_time['td3'] - 1:+.1%}   (target ≤ +10%)"
+        )
+        td3_share = update_flops(AgentConfig(), 2, 2) / update_time["td3"] / 1e9 / limit
+        print(f"TD3 share of the matmul rate: {td3_share:.0%}   (target ≥ 60%)")
 
 
 if __name__ == "__main__":

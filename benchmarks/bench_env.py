@@ -57,7 +57,10 @@ def main() -> None:
     print(f"{'environment':<36} {'steps/s':>12} {'µs/step':>9}")
     print(f"{'ReachEnv (scalar)':<36} {ours:>12,.0f} {1e6 / ours:>9.2f}   (target ≤ 20 µs)")
     print(f"{'Pendulum-v1 (gymnasium, unwrapped)':<36} {pendulum:>12,.0f} {1e6 / pendulum:>9.2f}")
-    print(f"{f'VectorReachEnv (N = {args.num_envs})':<36} {vector:>12,.0f} {1e6 / vector:>9.3f}   (target ≥ 1,000,000 steps/s)")
+    print(
+        f"{f'VectorReachEnv (N = {args.num_envs})':<36} {vector:>12,.0f} {1e6 / vector:>9.3f}"
+        "   (target ≥ 1,000,000 steps/s)"
+    )
     print(f"ReachEnv step time / Pendulum-v1 step time: {pendulum / ours:.2f}")
     print(f"ratio vectorised / scalar ReachEnv: {vector / ours:.0f}x")
 

@@ -6,7 +6,9 @@ and return pandas frames that the notebooks show and export.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Hashable, Iterable, Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -26,26 +28,31 @@ from replication.runs import read_log
 from replication.stats import bootstrap_interval, episode_bootstrap, verdict
 
 __all__ = [
-    "load_grid",
-    "smoothed",
-    "late_episodes",
-    "late_summary",
-    "late_spread",
-    "fig9_improvements",
-    "joint_velocity_table",
-    "fig11_improvements",
-    "paper_joint_table",
-    "paper_fig11",
     "claims_report",
+    "fig9_improvements",
+    "fig11_improvements",
+    "joint_velocity_table",
+    "late_episodes",
+    "late_spread",
+    "late_summary",
+    "load_grid",
     "load_study",
+    "paper_fig11",
+    "paper_joint_table",
     "sensitivity_summary",
+    "smoothed",
 ]
 
 _PAPER = Path(__file__).resolve().parents[1] / "data" / "paper"
 
 
-def load_grid(runs_dir: str | Path, profile: str, groups=GROUPS, algorithms=ALGORITHM_NAMES) -> pd.DataFrame:
-    """Every episode log of ``<runs_dir>/<profile>/group<G>/<algorithm>.csv`` in one frame, with group and algorithm columns."""
+def load_grid(
+    runs_dir: str | Path, profile: str, groups: Iterable[int] = GROUPS, algorithms: Iterable[str] = ALGORITHM_NAMES
+) -> pd.DataFrame:
+    """Every episode log of ``<runs_dir>/<profile>/group<G>/<algorithm>.csv`` in one frame.
+
+    The frame has group and algorithm columns.
+    """
     frames = []
     for group in groups:
         for algorithm in algorithms:
@@ -60,7 +67,9 @@ def smoothed(grid: pd.DataFrame, column: str, window: int) -> pd.Series:
     """``column`` as a centred rolling mean over ``window`` episodes within each run (for the curves)."""
     if window < 1:
         raise ValueError(f"smoothing window must be at least 1 episode, got {window}")
-    return grid.groupby(["group", "algorithm"], sort=False)[column].transform(lambda s: s.rolling(window, min_periods=1, center=True).mean())
+    return grid.groupby(["group", "algorithm"], sort=False)[column].transform(
+        lambda s: s.rolling(window, min_periods=1, center=True).mean()
+    )
 
 
 def late_episodes(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
@@ -82,7 +91,10 @@ def late_summary(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
 
 
 def late_spread(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
-    """Fig. 8's "spikes": standard deviation of the average score and of the final distance over each run's late window."""
+    """Fig. 8's "spikes".
+
+    Standard deviation of the average score and of the final distance over each run's late window.
+    """
     late = late_episodes(grid, fraction)
     return late.groupby(["group", "algorithm"]).agg(
         average_score_std=("average_score", lambda s: float(np.std(s))),
@@ -105,14 +117,19 @@ def fig9_improvements(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame
                     "versus": other,
                     "score": float(improvement(ours["average_score"], theirs["average_score"], True)),
                     "final_distance": float(improvement(ours["final_distance"], theirs["final_distance"], False)),
-                    "stability": float(improvement(ours["final_distance_variance"], theirs["final_distance_variance"], False)),
+                    "stability": float(
+                        improvement(ours["final_distance_variance"], theirs["final_distance_variance"], False)
+                    ),
                 }
             )
     return pd.DataFrame(rows)
 
 
 def joint_velocity_table(grid: pd.DataFrame, group: int, fraction: float = 0.1) -> pd.DataFrame:
-    """Tables 2–3 reproduced for ``group``: per algorithm, mean and variance of each joint's final ω in the late window."""
+    """Tables 2–3 reproduced for ``group``.
+
+    Per algorithm, mean and variance of each joint's final ω in the late window.
+    """
     late = late_episodes(grid[grid["group"] == group], fraction)
     rows = {algorithm: joint_velocity_statistics(run) for algorithm, run in late.groupby("algorithm", sort=False)}
     return pd.DataFrame.from_dict(rows, orient="index").reindex([a for a in reversed(ALGORITHM_NAMES) if a in rows])
@@ -126,7 +143,9 @@ def paper_joint_table(group: int) -> pd.DataFrame:
         raise ValueError(f"the paper reports joint velocities for groups 1 and 2 only, got {group}")
     wide = {}
     for algorithm, rows in data.groupby("algorithm", sort=False):
-        wide[algorithm] = {f"{r.joint}_{kind}": getattr(r, kind) for r in rows.itertuples() for kind in ("mean", "variance")}
+        wide[algorithm] = {
+            f"{r.joint}_{kind}": getattr(r, kind) for r in rows.itertuples() for kind in ("mean", "variance")
+        }
     return pd.DataFrame.from_dict(wide, orient="index")[[f"{j}_{k}" for j in JOINTS for k in ("mean", "variance")]]
 
 
@@ -147,8 +166,13 @@ def _fig11(tables: dict[int, pd.DataFrame]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def fig11_improvements(grid: pd.DataFrame, groups=PAPER_TABLE_GROUPS, fraction: float = 0.1) -> pd.DataFrame:
-    """Fig. 11: ATRTD3's improvement (%) in skill level (Σ|mean ω|) and stability (Σ var ω) over each other algorithm."""
+def fig11_improvements(
+    grid: pd.DataFrame, groups: Iterable[int] = PAPER_TABLE_GROUPS, fraction: float = 0.1
+) -> pd.DataFrame:
+    """Fig. 11: ATRTD3's improvement (%) over each other algorithm.
+
+    In skill level (Σ|mean ω|) and in stability (Σ var ω).
+    """
     return _fig11({g: joint_velocity_table(grid, g, fraction) for g in groups})
 
 
@@ -176,12 +200,29 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
     fig9 = fig9_improvements(grid, fraction)
     for label, claim_id, column, source, reading in (
         ("score_improvement", "score_improvement", "score", "average_score", "late-window mean average score"),
-        ("stability_improvement", "stability_improvement", "stability", "final_distance_variance", "reading 1: late-window variance of the final distance"),
-        ("stability_improvement (reading 2)", "stability_improvement", "final_distance", "final_distance", "reading 2: late-window mean final distance"),
+        (
+            "stability_improvement",
+            "stability_improvement",
+            "stability",
+            "final_distance_variance",
+            "reading 1: late-window variance of the final distance",
+        ),
+        (
+            "stability_improvement (reading 2)",
+            "stability_improvement",
+            "final_distance",
+            "final_distance",
+            "reading 2: late-window mean final distance",
+        ),
     ):
         by_group = fig9.pivot(index="group", columns="versus", values=column)[list(BASELINES)]
         value = float(by_group.mean().min())
-        low, high = bootstrap_interval([by_group[o].to_numpy() for o in BASELINES], lambda *cols: min(np.mean(c) for c in cols), n_resamples, seed=seed)
+        low, high = bootstrap_interval(
+            [by_group[o].to_numpy() for o in BASELINES],
+            lambda *cols: min(np.mean(c) for c in cols),
+            n_resamples,
+            seed=seed,
+        )
         references = summary[source].drop("atrtd3", level="algorithm")
         notes = [f"bootstrap over {len(by_group)} groups", f"median over groups {by_group.median().min():.1f}%"]
         ill_conditioned = references.min() < 0 < references.max()
@@ -189,29 +230,55 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
             notes.append("the reference values cross zero, so the relative change is undefined")
         notes += twins
         how = f"{reading}; min over DDPG, TD3, RTD3 of the mean over groups"
-        rows.append(_claim_row(claims, claim_id, label, value, low, high, how, notes, force_inconclusive=ill_conditioned or len(by_group) < 3))
+        rows.append(
+            _claim_row(
+                claims,
+                claim_id,
+                label,
+                value,
+                low,
+                high,
+                how,
+                notes,
+                force_inconclusive=ill_conditioned or len(by_group) < 3,
+            )
+        )
 
     late = late_episodes(grid[grid["group"].isin(PAPER_TABLE_GROUPS)], fraction)
     omegas = {key: run[[f"omega_{j}" for j in JOINTS]].to_numpy() for key, run in late.groupby(["group", "algorithm"])}
 
-    def skill(omegas):
+    def skill(omegas: np.ndarray) -> float:
         return skill_level(joint_statistics_of(omegas))
 
-    def variance(omegas):
+    def variance(omegas: np.ndarray) -> float:
         return joint_stability(joint_statistics_of(omegas))
 
     all_pairs = [(g, o) for g in PAPER_TABLE_GROUPS for o in BASELINES]
     for claim_id, measure, pairs, how in (
         ("skill_level_improvement", skill, all_pairs, "Σ|mean ω|; min over Group1, Group2 × DDPG, TD3, RTD3"),
-        ("joint_stability_improvement", variance, [p for p in all_pairs if p != (2, "td3")], "Σ var ω; min over the same, TD3 in Group2 aside (reported apart)"),
+        (
+            "joint_stability_improvement",
+            variance,
+            [p for p in all_pairs if p != (2, "td3")],
+            "Σ var ω; min over the same, TD3 in Group2 aside (reported apart)",
+        ),
         ("td3_group2_stability", variance, [(2, "td3")], "Σ var ω; Group2, versus TD3"),
     ):
-        def statistic(runs, measure=measure, pairs=pairs):
+
+        def statistic(
+            runs: Mapping[Hashable, np.ndarray],
+            measure: Callable[[np.ndarray], float] = measure,
+            pairs: list[tuple[int, str]] = pairs,
+        ) -> float:
             return min(float(improvement(measure(runs[(g, "atrtd3")]), measure(runs[(g, o)]), False)) for g, o in pairs)
 
         value = statistic(omegas)
         (low, high), dropped = episode_bootstrap(omegas, statistic, n_resamples, seed)
-        success = ", ".join(f"G{g} {a.upper()} {summary.loc[(g, a), 'success_rate']:.0%}" for g in PAPER_TABLE_GROUPS for a in ("atrtd3", *BASELINES))
+        success = ", ".join(
+            f"G{g} {a.upper()} {summary.loc[(g, a), 'success_rate']:.0%}"
+            for g in PAPER_TABLE_GROUPS
+            for a in ("atrtd3", *BASELINES)
+        )
         notes = ["bootstrap over late-window episodes, one seed per group", f"late-window success rates: {success}"]
         if dropped:
             notes.append(f"{dropped} of {n_resamples} resamples dropped (zero reference)")
@@ -228,11 +295,23 @@ def _identical_runs(grid: pd.DataFrame) -> list[str]:
         for i, a in enumerate(BASELINES):
             for b in BASELINES[i + 1 :]:
                 if a in logs and b in logs and np.array_equal(logs[a], logs[b]):
-                    notes.append(f"Group{group}: {a.upper()} and {b.upper()} trained identically (one comparison counted twice)")
+                    notes.append(
+                        f"Group{group}: {a.upper()} and {b.upper()} trained identically (one comparison counted twice)"
+                    )
     return notes
 
 
-def _claim_row(claims, claim_id: str, label: str, value: float, low: float, high: float, how: str, notes: list[str], force_inconclusive: bool = False) -> dict:
+def _claim_row(
+    claims: pd.DataFrame,
+    claim_id: str,
+    label: str,
+    value: float,
+    low: float,
+    high: float,
+    how: str,
+    notes: list[str],
+    force_inconclusive: bool = False,
+) -> dict[str, Any]:
     claim = claims.loc[claim_id]
     degenerate = not low < high
     return {
@@ -243,14 +322,21 @@ def _claim_row(claims, claim_id: str, label: str, value: float, low: float, high
         "reproduced (%)": value,
         "95% CI low": low,
         "95% CI high": high,
-        "verdict": "inconclusive" if force_inconclusive or degenerate else verdict(claim["kind"], float(claim["value"]), low, high),
+        "verdict": "inconclusive"
+        if force_inconclusive or degenerate
+        else verdict(claim["kind"], float(claim["value"]), low, high),
         "how": how,
         "notes": "; ".join(notes),
     }
 
 
-def load_study(root: str | Path, settings, groups=SENSITIVITY_GROUPS, profile: str = "quick") -> pd.DataFrame:
-    """The sensitivity study's ATRTD3 logs (``<root>/<setting>/<profile>/group<G>/atrtd3.csv``), with a setting column."""
+def load_study(
+    root: str | Path, settings: Iterable[str], groups: Iterable[int] = SENSITIVITY_GROUPS, profile: str = "quick"
+) -> pd.DataFrame:
+    """The sensitivity study's ATRTD3 logs, with a setting column.
+
+    Read from ``<root>/<setting>/<profile>/group<G>/atrtd3.csv``.
+    """
     frames = []
     for setting in settings:
         for group in groups:

@@ -6,19 +6,27 @@ from __future__ import annotations
 import ast
 import dataclasses
 import inspect
+import itertools
 import textwrap
-from functools import lru_cache
+from functools import cache
+from typing import TYPE_CHECKING
 
-__all__ = ["field_docs", "config_frame"]
+if TYPE_CHECKING:
+    import pandas as pd
+    from _typeshed import DataclassInstance
+
+__all__ = ["config_frame", "field_docs"]
 
 
-@lru_cache(maxsize=None)
+@cache
 def field_docs(cls: type) -> dict[str, str]:
     """The docstring under each field of dataclass ``cls`` (the string literal after its annotation)."""
     tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
-    body = tree.body[0].body
+    class_def = tree.body[0]
+    assert isinstance(class_def, ast.ClassDef), f"{cls!r} is not a class"
+    body = class_def.body
     docs = {}
-    for node, following in zip(body, body[1:]):
+    for node, following in itertools.pairwise(body):
         if (
             isinstance(node, ast.AnnAssign)
             and isinstance(node.target, ast.Name)
@@ -36,13 +44,18 @@ def _source(doc: str) -> str:
     return "paper" if "Paper" in doc else "implementation"
 
 
-def config_frame(config):
+def config_frame(config: DataclassInstance) -> pd.DataFrame:
     """A pandas DataFrame of ``config``'s fields: value, source (paper / interpretation), description."""
     import pandas as pd
 
     docs = field_docs(type(config))
     rows = [
-        {"field": f.name, "value": repr(getattr(config, f.name)), "source": _source(docs.get(f.name, "")), "description": docs.get(f.name, "")}
+        {
+            "field": f.name,
+            "value": repr(getattr(config, f.name)),
+            "source": _source(docs.get(f.name, "")),
+            "description": docs.get(f.name, ""),
+        }
         for f in dataclasses.fields(config)
     ]
     return pd.DataFrame(rows).set_index("field")

@@ -56,7 +56,9 @@ PROFILES: dict[str, RunConfig] = {
     # The whole grid in well under a minute: plumbing only, the curves show nothing.
     "smoke": RunConfig(
         episodes=12,
-        agent=replace(AgentConfig(), hidden_sizes=(16, 16), batch_size=32, warmup_steps=100, tetanic_top_t=8, rebirth_window=50),
+        agent=replace(
+            AgentConfig(), hidden_sizes=(16, 16), batch_size=32, warmup_steps=100, tetanic_top_t=8, rebirth_window=50
+        ),
         checkpoint_every=5,
     ),
     # The default main job: the whole grid in about 8 minutes on 2 cores, long enough to show learning.
@@ -92,13 +94,19 @@ def resolve_config(profile: str, overrides: list[str] | tuple[str, ...] = ()) ->
     if profile not in PROFILES:
         raise ValueError(f"unknown profile {profile!r}; expected one of {list(PROFILES)}")
     config = PROFILES[profile]
-    sections = {"": None, "env": EnvConfig, "agent": AgentConfig}
+    sections: dict[str, type[RunConfig | EnvConfig | AgentConfig]] = {
+        "": RunConfig,
+        "env": EnvConfig,
+        "agent": AgentConfig,
+    }
     changes: dict[str, dict] = {"": {}, "env": {}, "agent": {}}
     for text in overrides:
         section, name, value = parse_override(text)
         if section not in sections:
-            raise ValueError(f"--set {text!r}: unknown section {section!r}; expected env.FIELD, agent.FIELD or a run field")
-        target = RunConfig if section == "" else sections[section]
+            raise ValueError(
+                f"--set {text!r}: unknown section {section!r}; expected env.FIELD, agent.FIELD or a run field"
+            )
+        target = sections[section]
         allowed = [f.name for f in dataclasses.fields(target) if not (section == "" and f.name in ("env", "agent"))]
         if name not in allowed:
             where = f"{section}." if section else ""
@@ -155,7 +163,14 @@ def sensitivity_specs(
     under ``<output>/<setting>/``."""
     groups, _ = check_grid(groups, ["atrtd3"])
     return [
-        RunSpec(profile, g, "atrtd3", resolve_config(profile, [*overrides, f"episodes={episodes}"]), Path(output) / name, study=name)
+        RunSpec(
+            profile,
+            g,
+            "atrtd3",
+            resolve_config(profile, [*overrides, f"episodes={episodes}"]),
+            Path(output) / name,
+            study=name,
+        )
         for name, overrides in SENSITIVITY.items()
         for g in groups
     ]

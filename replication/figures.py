@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import io
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -20,26 +21,32 @@ from replication.files import atomic_write_bytes
 from replication.kinematics import dh_table_by_name, frame_origins
 from replication.metrics import JOINTS, late_window_width
 
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.axes import Axes
+    from matplotlib.typing import RcKeyType
+    from numpy.typing import ArrayLike
+
 __all__ = [
-    "FORMATS",
-    "paper_style",
-    "save_figure",
-    "plot_arm",
-    "plot_outcome_cases",
-    "plot_reward_decomposition",
     "ALGORITHM_COLORS",
     "ALGORITHM_LABELS",
+    "FORMATS",
+    "paper_style",
+    "plot_arm",
     "plot_fig7",
     "plot_fig8",
-    "plot_improvement_bars",
     "plot_fig10",
     "plot_fig11",
+    "plot_improvement_bars",
+    "plot_outcome_cases",
+    "plot_reward_decomposition",
     "plot_sensitivity",
+    "save_figure",
 ]
 
 FORMATS = ("pdf", "svg", "png")
 
-_RC = {
+_RC: dict[RcKeyType, Any] = {
     "pdf.fonttype": 42,  # TrueType fonts in PDF, as journals ask
     "ps.fonttype": 42,
     "svg.hashsalt": "atrtd3-replication",  # fixed ids in SVG: identical files from identical data
@@ -56,7 +63,9 @@ def paper_style() -> None:
     sns.set_theme(context="paper", style="whitegrid", rc=_RC)
 
 
-def save_figure(fig: plt.Figure, stem: str, directory: str | Path, formats: Iterable[str] = FORMATS, dpi: int = 200) -> list[Path]:
+def save_figure(
+    fig: plt.Figure, stem: str, directory: str | Path, formats: Iterable[str] = FORMATS, dpi: int = 200
+) -> list[Path]:
     """Write ``fig`` as ``<directory>/<stem>.<format>`` for each format, atomically; returns the paths.
 
     No dates in the metadata and a fixed SVG hash salt: the same figure gives the same bytes.
@@ -73,7 +82,9 @@ def save_figure(fig: plt.Figure, stem: str, directory: str | Path, formats: Iter
 
 
 def _arm_points(theta: Sequence[float], config: EnvConfig) -> np.ndarray:
-    return frame_origins(np.concatenate([np.asarray(theta, dtype=np.float64), config.wrist]), dh_table_by_name(config.dh))
+    return frame_origins(
+        np.concatenate([np.asarray(theta, dtype=np.float64), config.wrist]), dh_table_by_name(config.dh)
+    )
 
 
 def plot_arm(poses: dict[str, Sequence[float]], target: Sequence[float], config: EnvConfig) -> plt.Figure:
@@ -81,7 +92,7 @@ def plot_arm(poses: dict[str, Sequence[float]], target: Sequence[float], config:
     fig = plt.figure(figsize=(5.5, 4.5))
     ax = fig.add_subplot(projection="3d")
     drawn = [np.asarray(target, dtype=np.float64)[None]]
-    for (label, theta), color in zip(poses.items(), sns.color_palette("deep")):
+    for (label, theta), color in zip(poses.items(), sns.color_palette("deep"), strict=False):
         points = _arm_points(theta, config)
         drawn.append(points)
         ax.plot(*points.T, "-o", color=color, label=label, markersize=3, linewidth=2)
@@ -150,19 +161,23 @@ ALGORITHM_LABELS = {"atrtd3": "ATRTD3", "rtd3": "RTD3", "td3": "TD3", "ddpg": "D
 _METRIC_LABELS = {"average_score": "average score", "final_distance": "final distance (m)"}
 
 
-def _curves(ax, grid, group: int, column: str, smoothing: int) -> None:
+def _curves(ax: Axes, grid: pd.DataFrame, group: int, column: str, smoothing: int) -> None:
     runs = grid[grid["group"] == group]
     values = smoothed(runs, column, smoothing)
     for algorithm, color in ALGORITHM_COLORS.items():
         mask = runs["algorithm"] == algorithm
         if mask.any():
-            ax.plot(runs.loc[mask, "episode"], values[mask], color=color, label=ALGORITHM_LABELS[algorithm], linewidth=1.2)
+            ax.plot(
+                runs.loc[mask, "episode"], values[mask], color=color, label=ALGORITHM_LABELS[algorithm], linewidth=1.2
+            )
 
 
-def plot_fig7(grid, smoothing: int = 50) -> plt.Figure:
+def plot_fig7(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
     """Fig. 7: per group, (a) average score and (b) final distance against episode, four algorithms."""
     groups = sorted(grid["group"].unique())
-    fig, axes = plt.subplots(2, len(groups), figsize=(3.2 * len(groups), 5.2), sharex=True, squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(
+        2, len(groups), figsize=(3.2 * len(groups), 5.2), sharex=True, squeeze=False, layout="constrained"
+    )
     for k, group in enumerate(groups):
         for row, column in enumerate(("average_score", "final_distance")):
             ax = axes[row, k]
@@ -173,14 +188,18 @@ def plot_fig7(grid, smoothing: int = 50) -> plt.Figure:
             if row == 1:
                 ax.set_xlabel("episode")
     axes[0, -1].legend(fontsize=7)
-    fig.suptitle(f"Average score and final distance during training (rolling mean over {smoothing} episodes)", fontsize=10)
+    fig.suptitle(
+        f"Average score and final distance during training (rolling mean over {smoothing} episodes)", fontsize=10
+    )
     return fig
 
 
-def plot_fig8(grid, smoothing: int = 50) -> plt.Figure:
+def plot_fig8(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
     """Fig. 8: the four groups stacked, (a) final distance and (b) average score."""
     groups = sorted(grid["group"].unique())
-    fig, axes = plt.subplots(len(groups), 2, figsize=(8, 1.9 * len(groups)), sharex=True, squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(
+        len(groups), 2, figsize=(8, 1.9 * len(groups)), sharex=True, squeeze=False, layout="constrained"
+    )
     for row, group in enumerate(groups):
         for k, column in enumerate(("final_distance", "average_score")):
             ax = axes[row, k]
@@ -194,7 +213,9 @@ def plot_fig8(grid, smoothing: int = 50) -> plt.Figure:
     return fig
 
 
-def plot_improvement_bars(table, measures: dict[str, str], claimed: dict[str, float] | None = None) -> plt.Figure:
+def plot_improvement_bars(
+    table: pd.DataFrame, measures: dict[str, str], claimed: dict[str, float] | None = None
+) -> plt.Figure:
     """Bars of ATRTD3's improvement (%) over each other algorithm, one bar per group, with the mean over
     groups as a black mark and the paper's claimed bound as a dashed line (Figs. 9 and 11)."""
     groups = sorted(table["group"].unique())
@@ -202,14 +223,26 @@ def plot_improvement_bars(table, measures: dict[str, str], claimed: dict[str, fl
     fig, axes = plt.subplots(1, len(measures), figsize=(4.2 * len(measures), 3.6), squeeze=False, layout="constrained")
     width = 0.8 / len(groups)
     palette = sns.color_palette("Greys", len(groups) + 2)[2:]
-    for ax, (column, title) in zip(axes[0], measures.items()):
+    for ax, (column, title) in zip(axes[0], measures.items(), strict=True):
         for j, group in enumerate(groups):
             values = [table[(table["group"] == group) & (table["versus"] == o)][column].iloc[0] for o in others]
-            ax.bar(np.arange(len(others)) + (j - (len(groups) - 1) / 2) * width, values, width, color=palette[j], label=f"Group{group}")
+            ax.bar(
+                np.arange(len(others)) + (j - (len(groups) - 1) / 2) * width,
+                values,
+                width,
+                color=palette[j],
+                label=f"Group{group}",
+            )
         means = [table[table["versus"] == o][column].mean() for o in others]
         ax.scatter(np.arange(len(others)), means, color="black", zorder=3, marker="D", s=18, label="mean over groups")
         if claimed and column in claimed:
-            ax.axhline(claimed[column], color=ALGORITHM_COLORS["atrtd3"], linestyle="--", linewidth=1, label=f"paper: {claimed[column]:g}%")
+            ax.axhline(
+                claimed[column],
+                color=ALGORITHM_COLORS["atrtd3"],
+                linestyle="--",
+                linewidth=1,
+                label=f"paper: {claimed[column]:g}%",
+            )
         ax.axhline(0, color="black", linewidth=0.6)
         _percent_scale(ax, table[column])
         ax.set_xticks(np.arange(len(others)), [f"vs {ALGORITHM_LABELS[o]}" for o in others])
@@ -219,14 +252,14 @@ def plot_improvement_bars(table, measures: dict[str, str], claimed: dict[str, fl
     return fig
 
 
-def _percent_scale(ax, values) -> None:
+def _percent_scale(ax: Axes, values: ArrayLike) -> None:
     """Linear up to ±150%; beyond, symmetric-log (relative changes against near-zero references run to
     thousands of %), linear within ±100%."""
     if np.nanmax(np.abs(np.asarray(values, dtype=np.float64))) > 150:
         ax.set_yscale("symlog", linthresh=100)
 
 
-def plot_fig10(grid, groups=PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Figure:
+def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Figure:
     """Fig. 10: final angular velocity of each joint against episode, with the late window magnified in an inset."""
     fig, axes = plt.subplots(len(groups), 3, figsize=(11, 3.4 * len(groups)), squeeze=False, layout="constrained")
     for row, group in enumerate(groups):
@@ -240,7 +273,14 @@ def plot_fig10(grid, groups=PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Fi
                 run = runs[runs["algorithm"] == algorithm]
                 if run.empty:
                     continue
-                ax.plot(run["episode"], run[f"omega_{joint}"], color=color, linewidth=0.5, alpha=0.8, label=ALGORITHM_LABELS[algorithm])
+                ax.plot(
+                    run["episode"],
+                    run[f"omega_{joint}"],
+                    color=color,
+                    linewidth=0.5,
+                    alpha=0.8,
+                    label=ALGORITHM_LABELS[algorithm],
+                )
                 window = run[run["episode"] >= start]
                 inset.plot(window["episode"], window[f"omega_{joint}"], color=color, linewidth=0.6)
             ax.axvspan(start, last, color="grey", alpha=0.15)
@@ -253,15 +293,25 @@ def plot_fig10(grid, groups=PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Fi
     return fig
 
 
-def plot_fig11(ours, paper) -> plt.Figure:
+def plot_fig11(ours: pd.DataFrame, paper: pd.DataFrame) -> plt.Figure:
     """Fig. 11: ATRTD3's skill-level and stability improvement (%) per comparison, reproduced beside the paper's."""
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), layout="constrained")
-    labels = [f"G{g} vs {ALGORITHM_LABELS[o]}" for g, o in zip(ours["group"], ours["versus"])]
+    labels = [f"G{g} vs {ALGORITHM_LABELS[o]}" for g, o in zip(ours["group"], ours["versus"], strict=True)]
     x = np.arange(len(labels))
-    for ax, column, title in zip(axes, ("skill_level", "stability"), ("(a) skill level: Σ|mean ω|", "(b) stability: Σ var ω")):
+    for ax, column, title in zip(
+        axes, ("skill_level", "stability"), ("(a) skill level: Σ|mean ω|", "(b) stability: Σ var ω"), strict=True
+    ):
         merged = ours.merge(paper, on=["group", "versus"], how="left", suffixes=("", "_paper"))
         ax.bar(x - 0.2, merged[column], 0.4, color=ALGORITHM_COLORS["atrtd3"], label="reproduced")
-        ax.bar(x + 0.2, merged[f"{column}_paper"], 0.4, color="white", edgecolor="black", hatch="//", label="paper (Tables 2–3)")
+        ax.bar(
+            x + 0.2,
+            merged[f"{column}_paper"],
+            0.4,
+            color="white",
+            edgecolor="black",
+            hatch="//",
+            label="paper (Tables 2–3)",
+        )
         ax.axhline(0, color="black", linewidth=0.6)
         _percent_scale(ax, np.concatenate([merged[column], merged[f"{column}_paper"]]))
         ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
@@ -271,7 +321,7 @@ def plot_fig11(ours, paper) -> plt.Figure:
     return fig
 
 
-def plot_sensitivity(summary) -> plt.Figure:
+def plot_sensitivity(summary: pd.DataFrame) -> plt.Figure:
     """ATRTD3's late-window success rate and final distance under each setting of the sensitivity study."""
     table = summary.reset_index()
     settings = list(dict.fromkeys(table["setting"]))
@@ -279,10 +329,21 @@ def plot_sensitivity(summary) -> plt.Figure:
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), layout="constrained")
     width = 0.8 / len(groups)
     palette = sns.color_palette("Reds", len(groups) + 1)[1:]
-    for ax, column, label in zip(axes, ("success_rate", "final_distance"), ("late-window success rate", "late-window final distance (m)")):
+    for ax, column, label in zip(
+        axes,
+        ("success_rate", "final_distance"),
+        ("late-window success rate", "late-window final distance (m)"),
+        strict=True,
+    ):
         for j, group in enumerate(groups):
             values = [table[(table["setting"] == s) & (table["group"] == group)][column].iloc[0] for s in settings]
-            ax.bar(np.arange(len(settings)) + (j - (len(groups) - 1) / 2) * width, values, width, color=palette[j], label=f"Group{group}")
+            ax.bar(
+                np.arange(len(settings)) + (j - (len(groups) - 1) / 2) * width,
+                values,
+                width,
+                color=palette[j],
+                label=f"Group{group}",
+            )
         ax.set_xticks(np.arange(len(settings)), settings, rotation=30, ha="right", fontsize=7)
         ax.set_ylabel(label)
         ax.legend(fontsize=7)

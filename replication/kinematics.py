@@ -17,43 +17,45 @@ import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cache, cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 import sympy as sp
+from numpy.typing import ArrayLike
 
 from replication.files import atomic_write_text
 
 if TYPE_CHECKING:
+    import pandas as pd
     import torch
 
 __all__ = [
+    "DH_TABLES",
+    "LOCKED_WRIST",
+    "PAPER_TABLE1",
+    "THETA",
+    "UR5_CB3",
+    "UR5_CHECK_POSES",
+    "CompiledModel",
     "DHJoint",
     "DHTable",
-    "PAPER_TABLE1",
-    "UR5_CB3",
-    "LOCKED_WRIST",
-    "THETA",
-    "dh_transform",
-    "link_transforms",
-    "end_effector_transform",
-    "symbolic_position_jacobian",
     "GeneratedFunction",
-    "CompiledModel",
+    "arm_position_jacobian",
     "compiled_model",
+    "dh_table_by_name",
+    "dh_table_frame",
+    "dh_transform",
+    "end_effector_position",
+    "end_effector_transform",
     "forward_kinematics",
     "forward_kinematics_locked_wrist",
-    "end_effector_position",
-    "position_jacobian",
     "frame_origins",
-    "arm_position_jacobian",
+    "link_transforms",
     "numeric_dh_product",
-    "UR5_CHECK_POSES",
-    "dh_table_frame",
-    "DH_TABLES",
-    "dh_table_by_name",
+    "position_jacobian",
+    "symbolic_position_jacobian",
     "verify_model",
 ]
 
@@ -100,7 +102,9 @@ _TWISTS = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
 
 
 def _table(name: str, a: tuple[float, ...], d: tuple[float, ...]) -> DHTable:
-    return DHTable(name, tuple(DHJoint(n, ai, di, al) for n, ai, di, al in zip(_JOINT_NAMES, a, d, _TWISTS)))
+    return DHTable(
+        name, tuple(DHJoint(n, ai, di, al) for n, ai, di, al in zip(_JOINT_NAMES, a, d, _TWISTS, strict=True))
+    )
 
 
 PAPER_TABLE1 = _table(
@@ -162,12 +166,12 @@ def dh_transform(theta: sp.Expr, a: sp.Expr, d: sp.Expr, alpha: sp.Expr) -> sp.M
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def link_transforms(dh: DHTable) -> tuple[sp.Matrix, ...]:
     """Eq. 1 for each joint: A_1(θ1) … A_6(θ6) with the table's values as exact numbers."""
     return tuple(
         sp.simplify(dh_transform(th, _exact_length(j.a), _exact_length(j.d), _exact_angle(j.alpha)))
-        for th, j in zip(THETA, dh.joints)
+        for th, j in zip(THETA, dh.joints, strict=True)
     )
 
 
@@ -182,7 +186,9 @@ def _cached_derivation(kind: str, dh: DHTable, derive: Callable[[], sp.Matrix]) 
     folder = os.environ.get("REPLICATION_CACHE", str(Path.home() / ".cache" / "atrtd3-replication"))
     if not folder:
         return derive()
-    key = hashlib.sha256(f"{kind}|{dh!r}|{sp.__version__}|{Path(__file__).read_bytes().hex()}".encode()).hexdigest()[:24]
+    key = hashlib.sha256(f"{kind}|{dh!r}|{sp.__version__}|{Path(__file__).read_bytes().hex()}".encode()).hexdigest()[
+        :24
+    ]
     path = Path(folder) / f"{kind}-{key}.srepr"
     try:
         return sp.Matrix(sp.sympify(path.read_text()))
@@ -196,7 +202,7 @@ def _cached_derivation(kind: str, dh: DHTable, derive: Callable[[], sp.Matrix]) 
     return matrix
 
 
-@lru_cache(maxsize=None)
+@cache
 def end_effector_transform(dh: DHTable) -> sp.Matrix:
     """Eq. 2: 0T6 = A_1 ⋯ A_6 as a simplified symbolic matrix of θ1…θ6."""
 
@@ -209,10 +215,12 @@ def end_effector_transform(dh: DHTable) -> sp.Matrix:
     return _cached_derivation("t06", dh, derive)
 
 
-@lru_cache(maxsize=None)
+@cache
 def symbolic_position_jacobian(dh: DHTable) -> sp.Matrix:
     """∂p/∂θ (3 × 6) of the end-effector position p = 0T6[:3, 3]."""
-    return _cached_derivation("jacobian", dh, lambda: end_effector_transform(dh)[:3, 3].jacobian(THETA).applyfunc(sp.trigsimp))
+    return _cached_derivation(
+        "jacobian", dh, lambda: end_effector_transform(dh)[:3, 3].jacobian(THETA).applyfunc(sp.trigsimp)
+    )
 
 
 # --- generated numeric code -----------------------------------------------------------------
@@ -247,18 +255,17 @@ class GeneratedFunction:
             out = self.template.copy()
             out[self.varying] = self.scalar(*q.tolist())
             return out.reshape(self.shape)
-        import torch  # noqa: PLC0415 - see the class docstring
+        import torch
 
         batch = q.shape[:-1]
         # one contiguous row per joint angle: elementwise kernels run faster than on strided columns
         angles = torch.from_numpy(np.ascontiguousarray(q.reshape(-1, 6).T))
-        out = torch.empty((len(self.template), angles.shape[1]), dtype=torch.float64)
+        entries = torch.empty((len(self.template), angles.shape[1]), dtype=torch.float64)
         constant = [i for i in range(len(self.template)) if i not in self.varying]
-        out[constant] = torch.from_numpy(self.template[constant])[:, None]
-        for row, values in zip(self.varying, self.batch(*angles.unbind(0))):
-            out[row] = values
-        return out.T.numpy().reshape(*batch, *self.shape)
-
+        entries[constant] = torch.from_numpy(self.template[constant])[:, None]
+        for row, values in zip(self.varying, self.batch(*angles.unbind(0)), strict=True):
+            entries[row] = values
+        return entries.T.numpy().reshape(*batch, *self.shape)
 
 
 class CompiledModel:
@@ -292,7 +299,7 @@ class CompiledModel:
         return GeneratedFunction(symbolic_position_jacobian(self.dh))
 
 
-@lru_cache(maxsize=None)
+@cache
 def compiled_model(dh: DHTable) -> CompiledModel:
     """The (cached) numeric model of ``dh``; its symbolic parts are derived on first use."""
     return CompiledModel(dh)
@@ -301,7 +308,7 @@ def compiled_model(dh: DHTable) -> CompiledModel:
 # --- numeric API ----------------------------------------------------------------------------
 
 
-def _joint_array(q, n: int, name: str) -> np.ndarray:
+def _joint_array(q: ArrayLike, n: int, name: str) -> np.ndarray:
     """``q`` as a finite float64 array of shape (..., n), or a ValueError saying what is wrong."""
     if np.iscomplexobj(q):
         raise ValueError(f"{name} must be real joint angles (rad), got a complex array")
@@ -317,39 +324,41 @@ def _joint_array(q, n: int, name: str) -> np.ndarray:
     return arr
 
 
-def forward_kinematics(q, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
+def forward_kinematics(q: ArrayLike, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
     """Eq. 2: 0T6 for joint angles q of shape (6,) or (..., 6) → (4, 4) or (..., 4, 4)."""
     return compiled_model(dh).transform(_joint_array(q, 6, "q"))
 
 
-def _with_wrist(q_arm, wrist) -> np.ndarray:
+def _with_wrist(q_arm: ArrayLike, wrist: ArrayLike) -> np.ndarray:
     q_arm = _joint_array(q_arm, 3, "q_arm")
     wrist = _joint_array(wrist, 3, "wrist")
     wrist = np.broadcast_to(wrist, (*q_arm.shape[:-1], 3))
     return np.concatenate([q_arm, wrist], axis=-1)
 
 
-def forward_kinematics_locked_wrist(q_arm, wrist=LOCKED_WRIST, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
+def forward_kinematics_locked_wrist(
+    q_arm: ArrayLike, wrist: ArrayLike = LOCKED_WRIST, dh: DHTable = PAPER_TABLE1
+) -> np.ndarray:
     """0T6 for the three moving joints (base, shoulder, elbow; shape (..., 3)), wrists locked at ``wrist``."""
     return forward_kinematics(_with_wrist(q_arm, wrist), dh)
 
 
-def end_effector_position(q_arm, wrist=LOCKED_WRIST, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
+def end_effector_position(q_arm: ArrayLike, wrist: ArrayLike = LOCKED_WRIST, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
     """Position of the end-effector centre (origin of frame 6), shape (..., 3), wrists locked."""
     return compiled_model(dh).position(_with_wrist(q_arm, wrist))[..., 0]
 
 
-def frame_origins(q, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
+def frame_origins(q: ArrayLike, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
     """Origins of the base frame and frames 1…6 for q (..., 6) → (..., 7, 3): the arm's joints, for drawing."""
     return compiled_model(dh).frame_origins(_joint_array(q, 6, "q"))
 
 
-def position_jacobian(q, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
+def position_jacobian(q: ArrayLike, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
     """∂p/∂θ of the end-effector position for q of shape (..., 6) → (..., 3, 6), derived symbolically."""
     return compiled_model(dh).jacobian(_joint_array(q, 6, "q"))
 
 
-def arm_position_jacobian(q_arm, wrist=LOCKED_WRIST, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
+def arm_position_jacobian(q_arm: ArrayLike, wrist: ArrayLike = LOCKED_WRIST, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
     """∂p/∂(θ_base, θ_shoulder, θ_elbow) with the wrists locked, shape (..., 3, 3)."""
     return position_jacobian(_with_wrist(q_arm, wrist), dh)[..., :3]
 
@@ -357,14 +366,14 @@ def arm_position_jacobian(q_arm, wrist=LOCKED_WRIST, dh: DHTable = PAPER_TABLE1)
 # --- independent references -----------------------------------------------------------------
 
 
-def numeric_dh_product(q, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
+def numeric_dh_product(q: ArrayLike, dh: DHTable = PAPER_TABLE1) -> np.ndarray:
     """Eq. 1–2 evaluated directly for one pose: six float 4×4 matrices multiplied in numpy.
 
     Independent of the symbolic path (no sympy, no generated code); the tests, the Table 1
     notebook and the benchmark use it as the reference.
     """
     transform = np.eye(4)
-    for theta, a, d, alpha in zip(np.asarray(q, dtype=np.float64), dh.a, dh.d, dh.alpha):
+    for theta, a, d, alpha in zip(np.asarray(q, dtype=np.float64), dh.a, dh.d, dh.alpha, strict=True):
         ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
         transform = transform @ np.array(
             [[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0.0, sa, ca, d], [0.0, 0.0, 0.0, 1.0]]
@@ -380,7 +389,7 @@ UR5_CHECK_POSES = (
 (q, end-effector position, rotation or None where none is published)."""
 
 
-def dh_table_frame(dh: DHTable, paper_labels: bool = False):
+def dh_table_frame(dh: DHTable, paper_labels: bool = False) -> pd.DataFrame:
     """The DH table as a pandas DataFrame, one row per joint (ASCII labels, safe in CSV and LaTeX).
 
     ``paper_labels=True`` reproduces the paper's header, whose first column is mislabelled "alpha"
@@ -394,7 +403,9 @@ def dh_table_frame(dh: DHTable, paper_labels: bool = False):
     return pd.DataFrame(rows, index=pd.Index([j.name.capitalize() for j in dh.joints], name="Joint"), columns=columns)
 
 
-def verify_model(dh: DHTable = PAPER_TABLE1, n_poses: int = 1000, seed: int = 0, step: float = 1e-6) -> dict[str, float]:
+def verify_model(
+    dh: DHTable = PAPER_TABLE1, n_poses: int = 1000, seed: int = 0, step: float = 1e-6
+) -> dict[str, float]:
     """Worst-case errors of the generated model at ``n_poses`` random poses (the checks the tests make).
 
     Returns the maximum of: |generated − independent Eq. 1 product| (``fk_vs_product``),
@@ -409,7 +420,10 @@ def verify_model(dh: DHTable = PAPER_TABLE1, n_poses: int = 1000, seed: int = 0,
     rotations = transforms[:, :3, :3]
     eye = np.eye(6)
     differences = np.stack(
-        [(forward_kinematics(q + step * e, dh) - forward_kinematics(q - step * e, dh))[:, :3, 3] / (2 * step) for e in eye],
+        [
+            (forward_kinematics(q + step * e, dh) - forward_kinematics(q - step * e, dh))[:, :3, 3] / (2 * step)
+            for e in eye
+        ],
         axis=-1,
     )
     return {
@@ -417,5 +431,7 @@ def verify_model(dh: DHTable = PAPER_TABLE1, n_poses: int = 1000, seed: int = 0,
         "orthonormality": float(np.abs(rotations @ np.swapaxes(rotations, -1, -2) - np.eye(3)).max()),
         "determinant": float(np.abs(np.linalg.det(rotations) - 1.0).max()),
         "jacobian_vs_differences": float(np.abs(position_jacobian(q, dh) - differences).max()),
-        "single_vs_batch": float(max(np.abs(forward_kinematics(p, dh) - t).max() for p, t in zip(q[:100], transforms))),
+        "single_vs_batch": float(
+            max(np.abs(forward_kinematics(p, dh) - t).max() for p, t in zip(q[:100], transforms, strict=False))
+        ),
     }

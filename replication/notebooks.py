@@ -52,7 +52,9 @@ def _strip_volatile_metadata(notebook: nbformat.NotebookNode) -> None:
         cell.metadata.pop("execution", None)
 
 
-def execute_notebook(path: str | Path, parameters: dict[str, Any] | None = None, output: str | Path | None = None) -> Path:
+def execute_notebook(
+    path: str | Path, parameters: dict[str, Any] | None = None, output: str | Path | None = None
+) -> Path:
     """Execute ``path`` with papermill (in its own folder) and write it to ``output`` (default: in place).
 
     The result is written atomically: on failure the original notebook is left as it was, the
@@ -65,7 +67,12 @@ def execute_notebook(path: str | Path, parameters: dict[str, Any] | None = None,
     tmp = Path(tmp_name)
     try:
         papermill.execute_notebook(
-            str(path), str(tmp), parameters=parameters or {}, kernel_name=KERNEL, cwd=str(path.parent), progress_bar=False
+            str(path),
+            str(tmp),
+            parameters=parameters or {},
+            kernel_name=KERNEL,
+            cwd=str(path.parent),
+            progress_bar=False,
         )
     except papermill.PapermillExecutionError as err:
         failed = output.with_name(f"{output.stem}.failed.ipynb")

@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import papermill
-
 from tqdm import tqdm
 
 from replication.experiment import ALGORITHM_NAMES, GROUPS, resolve_config, sensitivity_specs
@@ -77,7 +76,12 @@ def regenerate(
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())
 
-    wanted = {"profile": profile, "runs_dir": relative(runs), "figures_dir": relative(figures), "tables_dir": relative(tables)}
+    wanted = {
+        "profile": profile,
+        "runs_dir": relative(runs),
+        "figures_dir": relative(figures),
+        "tables_dir": relative(tables),
+    }
     data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
     artefacts, failures = [], []
     for path in tqdm(paths, desc="notebooks", unit="nb", disable=None):
@@ -92,8 +96,19 @@ def regenerate(
         written = sorted(p for p, t in _snapshot([figures, tables]).items() if before.get(p) != t)
         uses_runs = "runs_dir" in papermill.inspect_notebook(str(path))
         for p in [target, *written]:
-            artefacts.append({"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": sorted(data) if uses_runs else []})
-    manifest = {"profile": profile, "config_of_runs": config.to_dict(), "data_sha256": data, "artefacts": artefacts, "failed": [str(f) for f in failures]}
-    atomic_write_text(out / "artefacts.json" if not in_place else Path("data") / "artefacts.json", json.dumps(manifest, indent=2) + "\n")
+            artefacts.append(
+                {"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": sorted(data) if uses_runs else []}
+            )
+    manifest = {
+        "profile": profile,
+        "config_of_runs": config.to_dict(),
+        "data_sha256": data,
+        "artefacts": artefacts,
+        "failed": [str(f) for f in failures],
+    }
+    atomic_write_text(
+        out / "artefacts.json" if not in_place else Path("data") / "artefacts.json",
+        json.dumps(manifest, indent=2) + "\n",
+    )
     print(f"{len(paths) - len(failures)} of {len(paths)} notebooks executed; {len(artefacts)} artefacts listed")
     return 1 if failures else 0

@@ -14,25 +14,28 @@ import os
 import subprocess
 import threading
 import time
+from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ProcessPoolExecutor
-from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
-from typing import Callable, Iterable, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
-import numpy as np
 import pandas as pd
 import torch
 from tqdm import tqdm
 
 from replication.agents.algorithms import make_agent
+from replication.agents.core import TD3
 from replication.env import ReachEnv
 from replication.experiment import group_seed
 from replication.files import atomic_write_bytes, atomic_write_text
 from replication.metrics import episode_summary
 from replication.runs import LOG_COLUMNS, RunSpec, config_hash, read_log
-from replication.training import train_episode
+from replication.training import EpisodeResult, train_episode
+
+if TYPE_CHECKING:
+    from multiprocessing.queues import Queue
 
 __all__ = ["Executor", "LocalProcessExecutor", "run_grid", "run_state", "train_run"]
 
@@ -50,22 +53,32 @@ def _read_manifest(spec: RunSpec) -> dict | None:
 
 
 def run_state(spec: RunSpec) -> str:
-    """"complete", "partial" or "missing"; ValueError if the run's files are corrupt or were made by another config."""
+    """ "complete", "partial" or "missing"; ValueError if the run's files are corrupt or were made by another config."""
     manifest = _read_manifest(spec)
     if manifest is None:
         return "partial" if spec.path(".ckpt").exists() else "missing"
     expected = config_hash(spec.config)
     if manifest.get("config_hash") != expected:
         differing = _differences(manifest.get("config", {}), spec.config.to_dict())
-        what = f"a different config (differs in {differing})" if differing else "older code (same config, another config hash)"
-        raise ValueError(f"{spec.path('.manifest.json')} was made by {what}; rerun with --force to replace it, or choose another --output")
+        what = (
+            f"a different config (differs in {differing})"
+            if differing
+            else "older code (same config, another config hash)"
+        )
+        raise ValueError(
+            f"{spec.path('.manifest.json')} was made by {what}; "
+            "rerun with --force to replace it, or choose another --output"
+        )
     if manifest.get("status") == "complete":
         try:
             log = read_log(spec.path(".csv"))
         except (OSError, ValueError, pd.errors.ParserError) as err:
             raise ValueError(f"{spec.path('.csv')} is missing or corrupt ({err}); rerun with --force") from None
         if len(log) != spec.config.episodes:
-            raise ValueError(f"{spec.path('.csv')} has {len(log)} episodes, its manifest says complete with {spec.config.episodes}; rerun with --force")
+            raise ValueError(
+                f"{spec.path('.csv')} has {len(log)} episodes, "
+                f"its manifest says complete with {spec.config.episodes}; rerun with --force"
+            )
         return "complete"
     return "partial"
 
@@ -84,13 +97,19 @@ def _differences(old: dict, new: dict, prefix: str = "") -> list[str]:
 
 def _provenance() -> dict:
     lock = _REPO / "environment.lock"
-    git = {"cwd": _REPO, "capture_output": True, "text": True, "timeout": 10, "env": {**os.environ, "GIT_OPTIONAL_LOCKS": "0"}}
+    git: dict[str, Any] = {
+        "cwd": _REPO,
+        "capture_output": True,
+        "text": True,
+        "timeout": 10,
+        "env": {**os.environ, "GIT_OPTIONAL_LOCKS": "0"},
+    }
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], **git).stdout.strip() or None
         dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], **git).stdout.strip())
     except (OSError, subprocess.SubprocessError):
         commit, dirty = None, None
-    packages = {}
+    packages: dict[str, str | None] = {}
     for name in ("torch", "numpy", "gymnasium", "sympy", "pandas"):
         try:
             packages[name] = metadata.version(name)
@@ -105,10 +124,12 @@ def _provenance() -> dict:
 
 
 def _now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+    return datetime.now(UTC).isoformat(timespec="seconds")
 
 
-def _write_manifest(spec: RunSpec, status: str, started: str, episodes_done: int, history: list[dict], agent) -> None:
+def _write_manifest(
+    spec: RunSpec, status: str, started: str, episodes_done: int, history: list[dict], agent: TD3
+) -> None:
     manifest = {
         "run": spec.name,
         "profile": spec.profile,
@@ -137,11 +158,13 @@ def _frame(rows: list[dict]) -> str:
     return pd.DataFrame(rows, columns=list(LOG_COLUMNS)).to_csv(index=False, float_format="%.9g", lineterminator="\n")
 
 
-def _episode_row(episode: int, result, agent, rebirths: int) -> dict:
+def _episode_row(episode: int, result: EpisodeResult, agent: TD3, rebirths: int) -> dict[str, Any]:
     info = result.final_info
-    row = {"episode": episode}
+    row: dict[str, Any] = {"episode": episode}
     row.update(episode_summary(result.rewritten, result.distances, [info["final_omega"]], info["outcome"]))
-    row.update(episode_return=result.episode_return, rebirths=rebirths, env_steps=agent.env_steps, updates=agent.updates)
+    row.update(
+        episode_return=result.episode_return, rebirths=rebirths, env_steps=agent.env_steps, updates=agent.updates
+    )
     return row
 
 
@@ -173,10 +196,19 @@ def train_run(spec: RunSpec, force: bool = False, progress: ProgressCallback | N
         env.set_state(saved["env"])
         rows, timing, started, history = saved["rows"], saved["timing"], saved["started"], saved.get("history", [])
     provenance = _provenance()
-    history.append({"from_episode": len(rows) + 1, "at": _now(), "git_commit": provenance["git_commit"], "git_dirty": provenance["git_dirty"]})
+    history.append(
+        {
+            "from_episode": len(rows) + 1,
+            "at": _now(),
+            "git_commit": provenance["git_commit"],
+            "git_dirty": provenance["git_dirty"],
+        }
+    )
     spec.directory.mkdir(parents=True, exist_ok=True)
     _write_manifest(spec, "partial", started, len(rows), history, agent)
-    rewrite = cfg.env.joint_velocity_reward_weight  # the task's reward (Eq. 8) for the metrics; the agent decides what it learns from
+    rewrite = (
+        cfg.env.joint_velocity_reward_weight
+    )  # the task's reward (Eq. 8) for the metrics; the agent decides what it learns from
     for episode in range(len(rows) + 1, cfg.episodes + 1):
         before = len(getattr(agent, "rebirths", ()))
         start = time.perf_counter()
@@ -187,15 +219,22 @@ def train_run(spec: RunSpec, force: bool = False, progress: ProgressCallback | N
             progress(spec.name, episode, rows[-1])
         if episode % cfg.checkpoint_every == 0 and episode < cfg.episodes:
             buffer = io.BytesIO()
-            state = {
-                "config_hash": config_hash(cfg), "agent": agent.state_dict(), "env": env.get_state(),
-                "rows": rows, "timing": timing, "started": started, "history": history,
+            snapshot = {
+                "config_hash": config_hash(cfg),
+                "agent": agent.state_dict(),
+                "env": env.get_state(),
+                "rows": rows,
+                "timing": timing,
+                "started": started,
+                "history": history,
             }
-            torch.save(state, buffer)
+            torch.save(snapshot, buffer)
             atomic_write_bytes(checkpoint, buffer.getvalue())
             _write_manifest(spec, "partial", started, episode, history, agent)
     atomic_write_text(spec.path(".csv"), _frame(rows))
-    atomic_write_text(spec.path(".timing.csv"), pd.DataFrame(timing).to_csv(index=False, float_format="%.6f", lineterminator="\n"))
+    atomic_write_text(
+        spec.path(".timing.csv"), pd.DataFrame(timing).to_csv(index=False, float_format="%.6f", lineterminator="\n")
+    )
     _write_manifest(spec, "complete", started, len(rows), history, agent)
     checkpoint.unlink(missing_ok=True)
     return "trained"
@@ -208,7 +247,7 @@ class Executor(Protocol):
     """Runs independent tasks; a distributed engine only has to provide this (``drain_progress()``,
     returning (run, episode, score, distance) tuples, is optional: without it no progress is shown)."""
 
-    def submit(self, fn: Callable, *args) -> Future: ...
+    def submit(self, fn: Callable, *args: Any) -> Future: ...
 
     def shutdown(self) -> None: ...
 
@@ -223,9 +262,11 @@ class LocalProcessExecutor:
     def __init__(self, jobs: int) -> None:
         context = multiprocessing.get_context("spawn")
         self.queue = context.Queue()
-        self._pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(self.queue, os.getpid()))
+        self._pool = ProcessPoolExecutor(
+            max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(self.queue, os.getpid())
+        )
 
-    def submit(self, fn: Callable, *args) -> Future:
+    def submit(self, fn: Callable, *args: Any) -> Future:
         return self._pool.submit(fn, *args)
 
     def drain_progress(self) -> list[tuple]:
@@ -238,10 +279,10 @@ class LocalProcessExecutor:
         self._pool.shutdown(cancel_futures=True)
 
 
-_progress_queue = None
+_progress_queue: Queue[Any] | None = None
 
 
-def _init_worker(queue, parent: int) -> None:
+def _init_worker(queue: Queue[Any], parent: int) -> None:
     """In each worker: keep the progress queue, and exit as soon as the parent process is gone."""
     global _progress_queue
     _progress_queue = queue
@@ -262,7 +303,13 @@ def _run_in_worker(spec: RunSpec, force: bool) -> str:
     return train_run(spec, force=force, progress=report)
 
 
-def run_grid(specs: Iterable[RunSpec], jobs: int, force: bool = False, executor: Executor | None = None, show_progress: bool = True) -> dict[str, str]:
+def run_grid(
+    specs: Iterable[RunSpec],
+    jobs: int,
+    force: bool = False,
+    executor: Executor | None = None,
+    show_progress: bool = True,
+) -> dict[str, str]:
     """Train every run of ``specs`` (skipping complete ones unless ``force``), ``jobs`` at a time.
 
     Shows one progress bar over all episodes of the grid, with the latest average score and final
@@ -292,7 +339,7 @@ def run_grid(specs: Iterable[RunSpec], jobs: int, force: bool = False, executor:
                 spec = futures[future]
                 try:
                     results[spec.name] = future.result()
-                except Exception as err:  # noqa: BLE001 - reported below, the other runs go on
+                except Exception as err:
                     failures.append(f"{spec.name}: {type(err).__name__}: {err}")
             time.sleep(0.1)
     finally:

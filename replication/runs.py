@@ -35,9 +35,9 @@ class RunConfig:
 
     episodes: int
     """Training episodes per run. The paper does not give its training length: each profile documents its choice."""
-    env: EnvConfig = EnvConfig()
+    env: EnvConfig = EnvConfig()  # noqa: RUF009 - frozen, immutable
     """The reaching task."""
-    agent: AgentConfig = AgentConfig()
+    agent: AgentConfig = AgentConfig()  # noqa: RUF009 - frozen, immutable
     """Hyperparameters of the algorithm."""
     checkpoint_every: int = 200
     """Episodes between checkpoints (a killed run resumes from the last one)."""

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from replication.agents.core import TD3
 from replication.env.task import rewrite_episode_rewards
+
+if TYPE_CHECKING:
+    import gymnasium
 
 __all__ = ["EpisodeResult", "train_episode"]
 
@@ -34,7 +38,9 @@ class EpisodeResult:
         return float(self.rewards.sum())
 
 
-def train_episode(env, agent: TD3, rewrite_weight: float | None = None, reset_seed: int | None = None) -> EpisodeResult:
+def train_episode(
+    env: gymnasium.Env[Any, Any], agent: TD3, rewrite_weight: float | None = None, reset_seed: int | None = None
+) -> EpisodeResult:
     """Run one episode, learning as it goes (one update per environment step once warmed up).
 
     Actions are uniform random for the first ``agent.config.warmup_steps`` environment steps, then the
@@ -46,14 +52,15 @@ def train_episode(env, agent: TD3, rewrite_weight: float | None = None, reset_se
     """
     cfg = agent.config
     obs, _ = env.reset(seed=reset_seed)
-    rewards, distances = [], []
+    step_rewards: list[float] = []
+    distances: list[float] = []
     while True:
         warm = agent.env_steps >= cfg.warmup_steps
         action = agent.act(obs) if warm else agent.random_action()
         next_obs, reward, terminated, truncated, info = env.step(action)
         agent.buffer.stage(obs, action, reward, next_obs, terminated)
         agent.env_steps += 1
-        rewards.append(float(reward))
+        step_rewards.append(float(reward))
         if "distance" in info:
             distances.append(float(info["distance"]))
         if warm and len(agent.buffer) >= cfg.batch_size:
@@ -61,7 +68,7 @@ def train_episode(env, agent: TD3, rewrite_weight: float | None = None, reset_se
         obs = next_obs
         if terminated or truncated:
             break
-    rewards = np.asarray(rewards)
+    rewards = np.asarray(step_rewards)
     if rewrite_weight is None:
         agent.buffer.end_episode()
         return EpisodeResult(rewards, rewards.copy(), distances, info, bool(terminated))

@@ -43,13 +43,16 @@ def main() -> None:
     args = parser.parse_args()
     jobs = [(a, s, args.steps) for a in args.algorithms for s in args.seeds]
     with ProcessPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(run, *zip(*jobs)))
+        results = list(pool.map(run, *zip(*jobs, strict=True)))
     print(f"{'algorithm':<9} {'seed':>4} {'first 5 episodes':>17} {'last 10 episodes':>17} {'time (s)':>9}")
     for algorithm, seed, first, last, seconds in results:
         print(f"{algorithm:<9} {seed:>4} {first:>17.1f} {last:>17.1f} {seconds:>9.0f}")
     for algorithm in args.algorithms:
         last = [r[3] for r in results if r[0] == algorithm]
-        print(f"{algorithm}: mean of last-10 returns over seeds {np.mean(last):.1f} (min {np.min(last):.1f}, max {np.max(last):.1f})")
+        print(
+            f"{algorithm}: mean of last-10 returns over seeds {np.mean(last):.1f} "
+            f"(min {np.min(last):.1f}, max {np.max(last):.1f})"
+        )
 
 
 if __name__ == "__main__":

@@ -10,12 +10,14 @@ import pytest
 import torch
 
 from replication.agents import AgentConfig
-from replication.agents.algorithms import ALGORITHMS, make_agent
 from replication.agents import algorithms as algorithms_module
+from replication.agents.algorithms import ALGORITHMS, make_agent
 from replication.env import ReachEnv
 from replication.training import train_episode
 
-TINY = AgentConfig(hidden_sizes=(8, 8), batch_size=16, warmup_steps=40, rebirth_window=10, tetanic_top_t=8, amnesia_threshold=0.05)
+TINY = AgentConfig(
+    hidden_sizes=(8, 8), batch_size=16, warmup_steps=40, rebirth_window=10, tetanic_top_t=8, amnesia_threshold=0.05
+)
 
 
 def _agent(name, config=TINY, seed=0):
@@ -26,7 +28,13 @@ def _fill(agent, episodes=5, seed=0):
     rng = np.random.default_rng(seed)
     for _ in range(episodes):
         for t in range(20):
-            agent.buffer.stage(rng.normal(size=9), rng.uniform(-0.5, 0.5, 3), -rng.uniform(), rng.normal(size=9), t == 19 and rng.uniform() < 0.5)
+            agent.buffer.stage(
+                rng.normal(size=9),
+                rng.uniform(-0.5, 0.5, 3),
+                -rng.uniform(),
+                rng.normal(size=9),
+                t == 19 and rng.uniform() < 0.5,
+            )
         agent.buffer.end_episode(-0.2, 1.0)
 
 
@@ -40,7 +48,7 @@ def _mlp(x, layers):
 
 
 def _critic_layers(critics, i):
-    return [(w[i].T, b[i, 0]) for w, b in zip(critics.weights, critics.biases)]
+    return [(w[i].T, b[i, 0]) for w, b in zip(critics.weights, critics.biases, strict=True)]
 
 
 def _actor_layers(actor):
@@ -51,12 +59,12 @@ def test_same_initialisation_for_all_four_algorithms():
     agents = {name: _agent(name, AgentConfig(hidden_sizes=(32, 32)), seed=7) for name in ALGORITHMS}
     reference = agents["td3"]
     for name, agent in agents.items():
-        for p, q in zip(agent.actor.parameters(), reference.actor.parameters()):
+        for p, q in zip(agent.actor.parameters(), reference.actor.parameters(), strict=True):
             assert torch.equal(p, q), name
-        for p, q in zip(agent.critics.member(0), reference.critics.member(0)):  # DDPG takes critic 1
+        for p, q in zip(agent.critics.member(0), reference.critics.member(0), strict=True):  # DDPG takes critic 1
             assert torch.equal(p, q), name
         assert agent.critics.n == (1 if name == "ddpg" else 2)
-        for p, q in zip(agent.critics_target.parameters(), agent.critics.parameters()):
+        for p, q in zip(agent.critics_target.parameters(), agent.critics.parameters(), strict=True):
             assert torch.equal(p, q)  # θ' ← θ (Alg. A1 l. 3)
     other = _agent("td3", AgentConfig(hidden_sizes=(32, 32)), seed=8)
     assert not torch.equal(other.actor.layers["fc1"].weight, reference.actor.layers["fc1"].weight)
@@ -90,30 +98,37 @@ def test_td3_update_by_hand():
     noise = (torch.randn(cfg.batch_size, 3, generator=gens["smoothing"]) * 0.2 * 0.5).clamp(-0.25, 0.25)
     with torch.no_grad():
         next_action = (0.5 * torch.tanh(_mlp(nxt, _actor_layers(agent.actor_target))) + noise).clamp(-0.5, 0.5)
-        q_next = torch.stack([_mlp(torch.cat([nxt, next_action], -1), _critic_layers(agent.critics_target, i)) for i in range(2)])
+        q_next = torch.stack(
+            [_mlp(torch.cat([nxt, next_action], -1), _critic_layers(agent.critics_target, i)) for i in range(2)]
+        )
         y = rew + cfg.gamma * not_done * q_next.min(dim=0).values
     params = [p.detach().clone().requires_grad_(True) for p in agent.critics.parameters()]
     w = params[: len(params) // 2]
     b = params[len(params) // 2 :]
-    loss = sum(((_mlp(torch.cat([obs, act], -1), [(w[j][i].T, b[j][i, 0]) for j in range(3)]) - y) ** 2).mean() for i in range(2))
+    loss = sum(
+        ((_mlp(torch.cat([obs, act], -1), [(w[j][i].T, b[j][i, 0]) for j in range(3)]) - y) ** 2).mean()
+        for i in range(2)
+    )
     grads = torch.autograd.grad(loss, params)
 
     agent.update()
     # Adam's first step is lr · g / (|g| + ε) ≈ lr · sign(g): the critics moved against the hand gradient.
-    for p_old, p_new, g in zip(old_critics, agent.critics.parameters(), grads):
+    for p_old, p_new, g in zip(old_critics, agent.critics.parameters(), grads, strict=True):
         moved = (p_new.detach() - p_old)[g.abs() > 1e-6]
         expected = -cfg.critic_lr * torch.sign(g[g.abs() > 1e-6])
         torch.testing.assert_close(moved, expected, rtol=1e-2, atol=1e-7)
     # Delay d = 2: after one update the actor and the targets have not moved.
-    for p_old, p_new in zip(old_actor, agent.actor.parameters()):
+    for p_old, p_new in zip(old_actor, agent.actor.parameters(), strict=True):
         assert torch.equal(p_old, p_new)
-    for p_old, p_new in zip(old_targets, agent.critics_target.parameters()):
+    for p_old, p_new in zip(old_targets, agent.critics_target.parameters(), strict=True):
         assert torch.equal(p_old, p_new)
 
     # Second update: actor step, then θ' ← τθ + (1 − τ)θ' (l. 29–30) exactly.
     agent.update()
-    assert any(not torch.equal(a, b) for a, b in zip(old_actor, agent.actor.parameters()))
-    for p_old, p_new, online in zip(old_targets, agent.critics_target.parameters(), agent.critics.parameters()):
+    assert any(not torch.equal(a, b) for a, b in zip(old_actor, agent.actor.parameters(), strict=True))
+    for p_old, p_new, online in zip(
+        old_targets, agent.critics_target.parameters(), agent.critics.parameters(), strict=True
+    ):
         torch.testing.assert_close(p_new, torch.lerp(p_old, online.detach(), cfg.tau), rtol=0, atol=1e-7)
 
 
@@ -124,7 +139,7 @@ def test_ddpg_is_td3_without_its_three_changes():
     assert torch.equal(agent.target_actions(nxt), agent.actor_target(nxt))  # no smoothing
     old_actor = [p.detach().clone() for p in agent.actor.parameters()]
     agent.update()
-    assert all(not torch.equal(a, b) for a, b in zip(old_actor, agent.actor.parameters()))  # no delay
+    assert all(not torch.equal(a, b) for a, b in zip(old_actor, agent.actor.parameters(), strict=True))  # no delay
     assert agent.critics(torch.randn(4, 9), torch.zeros(4, 3)).shape == (1, 4, 1)  # one critic
 
 
@@ -139,7 +154,7 @@ def test_rebirth_triggers_when_one_target_critic_is_never_the_minimum():
     online_before = [p.detach().clone() for p in agent.critics.member(0)]
     agent.update()  # the 9th: odd, so no soft target update follows the rebirth
     assert agent.rebirths == [(9, 0)]  # during the 9th update
-    for target, online in zip(agent.critics_target.member(0), online_before):
+    for target, online in zip(agent.critics_target.member(0), online_before, strict=True):
         assert torch.equal(target, online)  # reborn: θ'_1 ← θ_1, before this update's critic step
     assert agent.since_rebirth == 0
     for _ in range(8):
@@ -152,7 +167,7 @@ def test_no_rebirth_when_target_critics_are_balanced():
     agent = _agent("rtd3", replace(TINY, rebirth_window=10, tau=0.0))
     _fill(agent)
     with torch.no_grad():
-        for w, b in zip(agent.critics_target.weights, agent.critics_target.biases):
+        for w, b in zip(agent.critics_target.weights, agent.critics_target.biases, strict=True):
             w[1] = w[0]
             b[1] = b[0]
     for _ in range(40):
@@ -165,8 +180,8 @@ def test_rebirth_reinitialize_variant_draws_fresh_weights():
     agent = _agent("rtd3", replace(TINY, rebirth_variant="reinitialize"))
     old = [p.detach().clone() for p in agent.critics.member(1)]
     agent.rebirth(1)
-    assert all(not torch.equal(a, b) for a, b in zip(old, agent.critics.member(1)))
-    for target, online in zip(agent.critics_target.member(1), agent.critics.member(1)):
+    assert all(not torch.equal(a, b) for a, b in zip(old, agent.critics.member(1), strict=True))
+    for target, online in zip(agent.critics_target.member(1), agent.critics.member(1), strict=True):
         assert torch.equal(target, online)
 
 
@@ -174,7 +189,9 @@ def test_atrtd3_wiring_follows_alg_a1(monkeypatch):
     calls = []
     real_amnesia, real_tetanic = algorithms_module.amnesia, algorithms_module.tetanic_stimulation
     monkeypatch.setattr(algorithms_module, "amnesia", lambda *a: calls.append("amnesia") or real_amnesia(*a))
-    monkeypatch.setattr(algorithms_module, "tetanic_stimulation", lambda *a: calls.append("tetanic") or real_tetanic(*a))
+    monkeypatch.setattr(
+        algorithms_module, "tetanic_stimulation", lambda *a: calls.append("tetanic") or real_tetanic(*a)
+    )
     agent = _agent("atrtd3", replace(TINY, tetanic_kappa=1.0))
     _fill(agent)
     agent.act(np.zeros(9, np.float32))
@@ -204,22 +221,29 @@ def _train(name, episodes, seed=3, agent=None, env=None):
     config = replace(TINY, warmup_steps=60)
     agent = agent or make_agent(name, 9, 3, 0.5, config, seed)
     env = env or ReachEnv()
-    results = [train_episode(env, agent, rewrite_weight=1.0, reset_seed=seed if agent.env_steps == 0 else None) for _ in range(episodes)]
+    results = [
+        train_episode(env, agent, rewrite_weight=1.0, reset_seed=seed if agent.env_steps == 0 else None)
+        for _ in range(episodes)
+    ]
     return agent, env, results
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(ALGORITHMS))
 def test_same_seed_trains_to_bitwise_identical_weights(name):
     first, _, r1 = _train(name, 8)
     second, _, r2 = _train(name, 8)
     assert first.updates > 50
-    for p, q in zip(first.state_dict()["networks"]["actor"].values(), second.state_dict()["networks"]["actor"].values()):
+    for p, q in zip(
+        first.state_dict()["networks"]["actor"].values(), second.state_dict()["networks"]["actor"].values(), strict=True
+    ):
         assert torch.equal(p, q)
-    for p, q in zip(first.critics.parameters(), second.critics.parameters()):
+    for p, q in zip(first.critics.parameters(), second.critics.parameters(), strict=True):
         assert torch.equal(p, q)
     assert [r.rewritten.tolist() for r in r1] == [r.rewritten.tolist() for r in r2]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["td3", "atrtd3"])
 def test_save_and_load_resume_exactly(name):
     straight, _, _ = _train(name, 10)
@@ -230,9 +254,9 @@ def test_save_and_load_resume_exactly(name):
     resumed = make_agent(name, 9, 3, 0.5, half.config, seed=999)  # a different seed: everything comes from the state
     resumed.load_state_dict(torch.load(buffer, weights_only=False))
     _train(name, 5, agent=resumed, env=env)
-    for p, q in zip(straight.actor.parameters(), resumed.actor.parameters()):
+    for p, q in zip(straight.actor.parameters(), resumed.actor.parameters(), strict=True):
         assert torch.equal(p, q)
-    for p, q in zip(straight.critics_target.parameters(), resumed.critics_target.parameters()):
+    for p, q in zip(straight.critics_target.parameters(), resumed.critics_target.parameters(), strict=True):
         assert torch.equal(p, q)
     assert straight.updates == resumed.updates and len(straight.buffer) == len(resumed.buffer)
 
@@ -247,9 +271,13 @@ def test_rewritten_rewards_enter_the_buffer():
 
 
 def test_make_agent_rejects_bad_input():
-    with pytest.raises(ValueError, match=r"unknown algorithm 'sac'; expected one of \['ddpg', 'td3', 'rtd3', 'atrtd3'\]"):
+    with pytest.raises(
+        ValueError, match=r"unknown algorithm 'sac'; expected one of \['ddpg', 'td3', 'rtd3', 'atrtd3'\]"
+    ):
         make_agent("sac", 9, 3, 0.5)
-    with pytest.raises(ValueError, match=r"AgentConfig.tetanic_kappa must be a probability or fraction in \[0, 1\], got 1.5"):
+    with pytest.raises(
+        ValueError, match=r"AgentConfig.tetanic_kappa must be a probability or fraction in \[0, 1\], got 1.5"
+    ):
         AgentConfig(tetanic_kappa=1.5)
     with pytest.raises(ValueError, match=r"amnesia_threshold .* got -0.1"):
         AgentConfig(amnesia_threshold=-0.1)
@@ -263,6 +291,7 @@ def test_make_agent_rejects_bad_input():
         _agent("td3").load_state_dict(_agent("ddpg").state_dict())
 
 
+@pytest.mark.slow
 def test_td3_learns_pendulum():
     # gymnasium's Pendulum-v1: a random policy scores about −1200 per episode; TD3 should reach better than −400.
     env = gymnasium.make("Pendulum-v1")
@@ -274,6 +303,7 @@ def test_td3_learns_pendulum():
     assert np.mean(returns[-10:]) > -400, returns[-10:]
 
 
+@pytest.mark.slow
 def test_without_the_rewrite_the_agent_learns_from_the_step_reward_but_the_score_stays_the_tasks():
     config = replace(TINY, warmup_steps=60, reward_rewrite=False)
     agent = make_agent("td3", 9, 3, 0.5, config, seed=3)

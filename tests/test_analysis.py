@@ -7,8 +7,8 @@ import pytest
 
 from replication import analysis, figures
 from replication.metrics import improvement, late_window
-from replication.stats import bootstrap_interval, verdict
 from replication.runs import LOG_COLUMNS
+from replication.stats import bootstrap_interval, verdict
 
 ALGOS = ("ddpg", "td3", "rtd3", "atrtd3")
 
@@ -24,7 +24,9 @@ def synthetic_grid(episodes=50, seed=0):
             frame = pd.DataFrame({c: np.zeros(episodes) for c in LOG_COLUMNS})
             frame["episode"] = np.arange(1, episodes + 1)
             frame["average_score"] = (-0.1 if ours else -1.0) + 0.01 * rng.standard_normal(episodes)
-            frame["final_distance"] = (0.01 if ours else 0.1) + (0.001 if ours else 0.01) * rng.standard_normal(episodes)
+            frame["final_distance"] = (0.01 if ours else 0.1) + (0.001 if ours else 0.01) * rng.standard_normal(
+                episodes
+            )
             for joint in ("base", "shoulder", "elbow"):
                 frame[f"omega_{joint}"] = spread * rng.standard_normal(episodes) + (0.0 if ours else 0.02)
                 frame[f"abs_omega_{joint}"] = frame[f"omega_{joint}"].abs()
@@ -95,8 +97,12 @@ def test_bootstrap_interval_brackets_the_statistic():
 def test_claims_report_on_a_grid_where_atrtd3_is_clearly_better():
     report = analysis.claims_report(synthetic_grid(), 0.1, n_resamples=300)
     assert list(report.index) == [
-        "score_improvement", "stability_improvement", "stability_improvement (reading 2)",
-        "skill_level_improvement", "joint_stability_improvement", "td3_group2_stability",
+        "score_improvement",
+        "stability_improvement",
+        "stability_improvement (reading 2)",
+        "skill_level_improvement",
+        "joint_stability_improvement",
+        "td3_group2_stability",
     ]
     assert report.loc["score_improvement", "verdict"] == "reproduced"  # ≈ 90% ≥ 49.89%
     assert report.loc["stability_improvement", "verdict"] == "reproduced"  # ≈ 99% ≥ 89.27%
@@ -106,6 +112,7 @@ def test_claims_report_on_a_grid_where_atrtd3_is_clearly_better():
     assert (report["reproduced (%)"] <= report["95% CI high"] + 1e-9).all()
 
 
+@pytest.mark.slow
 def test_figures_are_byte_identical_from_the_same_data(tmp_path):
     grid = synthetic_grid(episodes=30)
     for k in range(2):
@@ -147,6 +154,7 @@ def test_fig11_bootstrap_resamples_each_run_once_per_replicate():
     assert row["95% CI low"] <= row["reproduced (%)"] <= row["95% CI high"]
 
 
+@pytest.mark.slow
 def test_sensitivity_study_specs_and_summary(tmp_path):
     from replication.experiment import SENSITIVITY, sensitivity_specs
 
@@ -156,10 +164,14 @@ def test_sensitivity_study_specs_and_summary(tmp_path):
     assert off.config.agent.tetanic_kappa == 0 and off.config.agent.amnesia_threshold == 0 and off.config.episodes == 7
     assert off.directory == tmp_path / "no_plasticity" / "quick" / "group1"
     grid = synthetic_grid(episodes=20)
-    study = pd.concat([grid[(grid["algorithm"] == "atrtd3") & (grid["group"] <= 2)].assign(setting=name) for name in ("a", "b")])
+    study = pd.concat(
+        [grid[(grid["algorithm"] == "atrtd3") & (grid["group"] <= 2)].assign(setting=name) for name in ("a", "b")]
+    )
     summary = analysis.sensitivity_summary(study, 0.1)
     late = study[(study["setting"] == "a") & (study["group"] == 1) & (study["episode"] > 18)]
     assert summary.loc[("a", 1), "final_distance"] == pytest.approx(late["final_distance"].mean())
-    assert summary.loc[("a", 1), "skill_level"] == pytest.approx(sum(abs(late[f"omega_{j}"].mean()) for j in ("base", "shoulder", "elbow")))
+    assert summary.loc[("a", 1), "skill_level"] == pytest.approx(
+        sum(abs(late[f"omega_{j}"].mean()) for j in ("base", "shoulder", "elbow"))
+    )
     with pytest.raises(ValueError, match="replicate sensitivity"):
         analysis.load_study(tmp_path, ["defaults"], [1])

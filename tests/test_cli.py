@@ -10,7 +10,7 @@ from replication.notebooks import NotebookFailed, execute_notebook
 
 
 def _notebook(path, *sources):
-    cells = [nbformat.v4.new_code_cell('x = 1', metadata={"tags": ["parameters"]})]
+    cells = [nbformat.v4.new_code_cell("x = 1", metadata={"tags": ["parameters"]})]
     cells += [nbformat.v4.new_code_cell(s) for s in sources]
     nb = nbformat.v4.new_notebook(cells=cells)
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
@@ -18,17 +18,28 @@ def _notebook(path, *sources):
     return path
 
 
+@pytest.mark.slow
 def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path):
     notebooks = tmp_path / "nb"
     notebooks.mkdir()
-    source = nbformat.v4.new_notebook(cells=[
-        nbformat.v4.new_code_cell('figures_dir = "../figures"\nprofile = "quick"', metadata={"tags": ["parameters"]}),
-        nbformat.v4.new_code_cell('from pathlib import Path\nPath(figures_dir).mkdir(parents=True, exist_ok=True)\nPath(figures_dir, profile + ".txt").write_text(profile)'),
-    ])
+    source = nbformat.v4.new_notebook(
+        cells=[
+            nbformat.v4.new_code_cell(
+                'figures_dir = "../figures"\nprofile = "quick"', metadata={"tags": ["parameters"]}
+            ),
+            nbformat.v4.new_code_cell(
+                "from pathlib import Path\n"
+                "Path(figures_dir).mkdir(parents=True, exist_ok=True)\n"
+                'Path(figures_dir, profile + ".txt").write_text(profile)'
+            ),
+        ]
+    )
     source.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nbformat.write(source, notebooks / "00_writes.ipynb")
     out = tmp_path / "out"
-    assert main(["regenerate", "--profile", "smoke", "--no-train", "--notebooks", str(notebooks), "--out", str(out)]) == 0
+    assert (
+        main(["regenerate", "--profile", "smoke", "--no-train", "--notebooks", str(notebooks), "--out", str(out)]) == 0
+    )
     assert (out / "figures" / "smoke.txt").read_text() == "smoke"  # the profile reached the notebook as a parameter
     manifest = json.loads((out / "artefacts.json").read_text())
     paths = {a["path"]: a for a in manifest["artefacts"]}
@@ -38,6 +49,7 @@ def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path):
     assert nbformat.read(notebooks / "00_writes.ipynb", as_version=4).cells[1].outputs == []  # the source is left alone
 
 
+@pytest.mark.slow
 def test_execute_notebook_injects_parameters_and_strips_timings(tmp_path):
     path = _notebook(tmp_path / "00_ok.ipynb", "print(x * 2)")
     execute_notebook(path, parameters={"x": 21})
@@ -47,8 +59,9 @@ def test_execute_notebook_injects_parameters_and_strips_timings(tmp_path):
     assert all("papermill" not in c.metadata and "execution" not in c.metadata for c in nb.cells)
 
 
+@pytest.mark.slow
 def test_failing_notebook_keeps_the_original_and_names_the_cell(tmp_path, capsys):
-    good = _notebook(tmp_path / "00_good.ipynb", "print('fine')")
+    _notebook(tmp_path / "00_good.ipynb", "print('fine')")  # regenerated below
     bad = _notebook(tmp_path / "01_bad.ipynb", "y = 2", "raise RuntimeError('boom')")
     before = bad.read_text()
     with pytest.raises(NotebookFailed) as failure:

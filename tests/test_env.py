@@ -95,7 +95,12 @@ def test_actions_beyond_the_bound_are_clipped():
 
 @pytest.mark.parametrize(
     "bad, message",
-    [([0.1, math.nan, 0.0], "finite"), ([math.inf, 0, 0], "finite"), ([0.1, 0.2], r"shape \(3,\), got shape \(2,\)"), ("abc", "numbers")],
+    [
+        ([0.1, math.nan, 0.0], "finite"),
+        ([math.inf, 0, 0], "finite"),
+        ([0.1, 0.2], r"shape \(3,\), got shape \(2,\)"),
+        ("abc", "numbers"),
+    ],
 )
 def test_bad_actions_raise(bad, message):
     env = ReachEnv()
@@ -116,7 +121,7 @@ def test_seeding_fixes_targets_and_trajectories():
     first.reset(seed=42), second.reset(seed=42), other.reset(seed=43)
     np.testing.assert_array_equal(first.target, second.target)
     assert not np.allclose(first.target, other.target)
-    for x, y in zip(run_episode(first, actions), run_episode(second, actions)):
+    for x, y in zip(run_episode(first, actions), run_episode(second, actions), strict=True):
         np.testing.assert_array_equal(x[0], y[0])
         assert x[1:4] == y[1:4]
 
@@ -219,14 +224,16 @@ def test_episode_end_info_carries_eq7_of_the_final_velocities():
 def test_outcome_classification():
     distance = np.array([0.01, 0.5, 0.01, 0.5])
     omega = np.array([[0.0, 0.01, -0.02], [0.0, 0.0, 0.0], [0.2, 0.0, 0.0], [0.0, -0.3, 0.0]])
-    np.testing.assert_array_equal(episode_outcome(distance, omega, 0.02, 0.05), [SUCCESS, STOPPED_SHORT, STILL_MOVING, STILL_MOVING])
+    np.testing.assert_array_equal(
+        episode_outcome(distance, omega, 0.02, 0.05), [SUCCESS, STOPPED_SHORT, STILL_MOVING, STILL_MOVING]
+    )
 
 
 def test_metrics():
     summary = episode_summary([-1.0, -3.0], [0.3, 0.1], [[0.1, 0.2, 0.3], [-0.01, 0.02, -0.03]], SUCCESS)
     assert summary["average_score"] == -2.0 and summary["final_distance"] == 0.1 and summary["steps"] == 2
     assert summary["omega_elbow"] == -0.03 and summary["abs_omega_elbow"] == 0.03 and summary["success"]
-    signed, absolute = final_joint_velocities([[0.5, -0.5, 0.0]])
+    _, absolute = final_joint_velocities([[0.5, -0.5, 0.0]])
     np.testing.assert_array_equal(absolute, [0.5, 0.5, 0.0])
     assert final_distance([0.4, 0.2]) == 0.2
     with pytest.raises(ValueError, match="non-empty"):
@@ -239,12 +246,12 @@ def test_vector_env_equals_gymnasium_sync_vector_env(target_mode):
     config = EnvConfig(target_mode=target_mode, distance_tolerance=0.06, stop_threshold=0.12)  # loose, so some succeed
     ours = VectorReachEnv(n, config)
     reference = gymnasium.vector.SyncVectorEnv([lambda: ReachEnv(config) for _ in range(n)])
-    obs_a, info_a = ours.reset(seed=9)
-    obs_b, info_b = reference.reset(seed=9)
+    obs_a, _ = ours.reset(seed=9)
+    obs_b, _ = reference.reset(seed=9)
     np.testing.assert_allclose(obs_a, obs_b, atol=1e-6)
     rng = np.random.default_rng(0)
     ended = terminated = 0
-    for t in range(70):
+    for _ in range(70):
         # A mix of random actions and each env's own scripted controller, so that episodes end early too.
         actions = rng.uniform(-0.6, 0.6, (n, 3))
         for i in range(n):
@@ -262,7 +269,9 @@ def test_vector_env_equals_gymnasium_sync_vector_env(target_mode):
         if "outcome" in b[4]:
             np.testing.assert_array_equal(a[4]["_outcome"], b[4]["_outcome"])
             np.testing.assert_array_equal(a[4]["outcome"][a[4]["_outcome"]], b[4]["outcome"][b[4]["_outcome"]])
-            np.testing.assert_allclose(a[4]["R_joint_vel"][a[4]["_outcome"]], b[4]["R_joint_vel"][b[4]["_outcome"]], atol=1e-12)
+            np.testing.assert_allclose(
+                a[4]["R_joint_vel"][a[4]["_outcome"]], b[4]["R_joint_vel"][b[4]["_outcome"]], atol=1e-12
+            )
             ended += a[4]["_outcome"].sum()
         terminated += a[2].sum()
     np.testing.assert_allclose(ours.target, [e.unwrapped.target for e in reference.envs], atol=1e-12)
@@ -270,7 +279,7 @@ def test_vector_env_equals_gymnasium_sync_vector_env(target_mode):
 
 
 def test_config_validation_names_the_field():
-    with pytest.raises(ValueError, match="target_mode must be one of.*'sometimes'"):
+    with pytest.raises(ValueError, match=r"target_mode must be one of.*'sometimes'"):
         EnvConfig(target_mode="sometimes")
     with pytest.raises(ValueError, match="stop_threshold must be a positive finite number, got -1"):
         EnvConfig(stop_threshold=-1)

@@ -22,7 +22,7 @@ def test_exports_are_byte_identical_and_dateless(tmp_path):
     first = save_figure(_figure(), "f", tmp_path / "one")
     second = save_figure(_figure(), "f", tmp_path / "two")
     assert [p.suffix for p in first] == [".pdf", ".svg", ".png"]
-    for a, b in zip(first, second):
+    for a, b in zip(first, second, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name
     pdf = first[0].read_bytes()
     assert b"/FontFile2" in pdf  # embedded TrueType (pdf.fonttype 42), not Type 3

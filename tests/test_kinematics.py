@@ -37,7 +37,7 @@ def test_generated_model_equals_independent_product_of_eq1_matrices(dh, poses):
     batched = forward_kinematics(poses, dh)
     reference = np.stack([numeric_dh_product(q, dh) for q in poses])
     assert np.abs(batched - reference).max() <= 1e-12
-    for q, ref in zip(poses[:50], reference[:50]):
+    for q, ref in zip(poses[:50], reference[:50], strict=True):
         assert np.abs(forward_kinematics(q, dh) - ref).max() <= 1e-12
 
 
@@ -59,7 +59,7 @@ def test_home_position_in_closed_form(dh):
 
 def test_paper_table_is_the_manufacturer_table_to_4_digits():
     # Within half a unit of the 4th decimal (the paper rounds 0.10915 up but 0.09465 down).
-    for paper, exact in zip(PAPER_TABLE1.joints, UR5_CB3.joints):
+    for paper, exact in zip(PAPER_TABLE1.joints, UR5_CB3.joints, strict=True):
         assert paper.name == exact.name and paper.alpha == exact.alpha
         assert abs(paper.a - exact.a) <= 5e-5 + 1e-12 and abs(paper.d - exact.d) <= 5e-5 + 1e-12
 
@@ -93,7 +93,9 @@ def test_symbolic_end_effector_transform_is_simplified_and_exact():
 @pytest.mark.parametrize("dh", TABLES, ids=lambda t: t.name)
 def test_rotation_block_is_a_proper_rotation(dh, poses):
     rotations = forward_kinematics(poses, dh)[:, :3, :3]
-    np.testing.assert_allclose(rotations @ np.swapaxes(rotations, -1, -2), np.broadcast_to(np.eye(3), rotations.shape), atol=1e-12)
+    np.testing.assert_allclose(
+        rotations @ np.swapaxes(rotations, -1, -2), np.broadcast_to(np.eye(3), rotations.shape), atol=1e-12
+    )
     np.testing.assert_allclose(np.linalg.det(rotations), 1.0, atol=1e-12)
 
 
@@ -105,7 +107,9 @@ def test_position_jacobian_matches_central_differences(dh, poses):
         for k in range(6):
             step = np.zeros(6)
             step[k] = h
-            numeric[:, k] = (forward_kinematics(q + step, dh)[:3, 3] - forward_kinematics(q - step, dh)[:3, 3]) / (2 * h)
+            numeric[:, k] = (forward_kinematics(q + step, dh)[:3, 3] - forward_kinematics(q - step, dh)[:3, 3]) / (
+                2 * h
+            )
         np.testing.assert_allclose(position_jacobian(q, dh), numeric, atol=1e-9)
     np.testing.assert_allclose(position_jacobian(poses[:40], dh)[7], position_jacobian(poses[7], dh), atol=1e-14)
 
@@ -128,7 +132,10 @@ def test_locked_wrist_functions_agree_with_the_full_model(poses):
     np.testing.assert_allclose(end_effector_position(arm[4], wrist), full[4, :3, 3], atol=1e-14)
     locked_at_zero = forward_kinematics(np.concatenate([arm, np.zeros((30, 3))], axis=-1))
     np.testing.assert_allclose(end_effector_position(arm), locked_at_zero[:, :3, 3], atol=1e-14)
-    np.testing.assert_allclose(arm_position_jacobian(arm, wrist), position_jacobian(np.concatenate([arm, np.broadcast_to(wrist, (30, 3))], -1))[..., :3])
+    np.testing.assert_allclose(
+        arm_position_jacobian(arm, wrist),
+        position_jacobian(np.concatenate([arm, np.broadcast_to(wrist, (30, 3))], -1))[..., :3],
+    )
 
 
 def test_outputs_do_not_alias_internal_state():
@@ -189,9 +196,11 @@ def test_frame_origins_are_the_partial_products(poses):
     for i in range(1, 7):
         # frame i's origin from the independent product of the first i Eq. 1 matrices:
         reference = np.eye(4)
-        for theta, a, d, alpha in list(zip(q, UR5_CB3.a, UR5_CB3.d, UR5_CB3.alpha))[:i]:
+        for theta, a, d, alpha in list(zip(q, UR5_CB3.a, UR5_CB3.d, UR5_CB3.alpha, strict=True))[:i]:
             ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-            reference = reference @ np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0, sa, ca, d], [0, 0, 0, 1]])
+            reference = reference @ np.array(
+                [[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0, sa, ca, d], [0, 0, 0, 1]]
+            )
         np.testing.assert_allclose(origins[i], reference[:3, 3], atol=1e-12)
     np.testing.assert_allclose(origins[6], forward_kinematics(q, UR5_CB3)[:3, 3], atol=1e-12)
 

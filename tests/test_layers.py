@@ -57,7 +57,13 @@ def test_the_import_graph_has_no_cycle():
 @pytest.mark.parametrize(
     "modules",
     [
-        ["replication.analysis", "replication.metrics", "replication.stats", "replication.figures", "replication.tables"],
+        [
+            "replication.analysis",
+            "replication.metrics",
+            "replication.stats",
+            "replication.figures",
+            "replication.tables",
+        ],
         ["replication.runs", "replication.experiment", "replication.configs", "replication.env"],
     ],
 )

@@ -33,7 +33,9 @@ def test_tables_2_and_3_match_the_paper_text():
             table = 3
         elif table and line.split("\t")[0] in ("ATRTD3", "RTD3", "TD3", "DDPG"):
             name, *values = line.split("\t")
-            for joint, (mean, var) in zip(("base", "shoulder", "elbow"), zip(values[::2], values[1::2])):
+            for joint, (mean, var) in zip(
+                ("base", "shoulder", "elbow"), zip(values[::2], values[1::2], strict=True), strict=True
+            ):
                 rows.append((table, table - 1, name.lower(), joint, _number(mean), _number(var)))
     parsed = pd.DataFrame(rows, columns=["table", "group", "algorithm", "joint", "mean", "variance"])
     shipped = pd.read_csv(DATA / "table2_3.csv")

@@ -23,7 +23,9 @@ def _spec(tmp_path, algorithm="atrtd3", group=1, overrides=("episodes=8",)):
 
 
 def test_profiles_and_overrides():
-    config = resolve_config("smoke", ["episodes=7", "env.stop_threshold=0.1", "agent.hidden_sizes=[8, 8]", "env.target_mode=per_episode"])
+    config = resolve_config(
+        "smoke", ["episodes=7", "env.stop_threshold=0.1", "agent.hidden_sizes=[8, 8]", "env.target_mode=per_episode"]
+    )
     assert config.episodes == 7 and config.env.stop_threshold == 0.1 and config.agent.hidden_sizes == (8, 8)
     assert config.env.target_mode == "per_episode"
     assert PROFILES["paper"].episodes >= 3000 and PROFILES["paper"].agent.hidden_sizes == (256, 256)
@@ -65,12 +67,14 @@ def test_a_run_writes_log_manifest_and_timing_and_is_skipped_after(tmp_path):
     assert run_state(spec) == "complete" and train_run(spec) == "complete"
 
 
+@pytest.mark.slow
 def test_the_same_command_twice_gives_identical_logs(tmp_path):
     first, second = _spec(tmp_path / "a", "td3"), _spec(tmp_path / "b", "td3")
     train_run(first), train_run(second)
     assert first.path(".csv").read_bytes() == second.path(".csv").read_bytes()
 
 
+@pytest.mark.slow
 def test_groups_differ_and_algorithms_share_the_start(tmp_path):
     one, two = _spec(tmp_path, "td3", 1), _spec(tmp_path, "td3", 2)
     train_run(one), train_run(two)
@@ -79,11 +83,25 @@ def test_groups_differ_and_algorithms_share_the_start(tmp_path):
     train_run(ddpg)
     # Warm-up episodes use the same random actions in the same group: identical for every algorithm.
     warm = 100 // 20
-    assert read_log(ddpg.path(".csv"))["final_distance"][:warm].equals(read_log(one.path(".csv"))["final_distance"][:warm])
+    assert read_log(ddpg.path(".csv"))["final_distance"][:warm].equals(
+        read_log(one.path(".csv"))["final_distance"][:warm]
+    )
 
 
+@pytest.mark.slow
 def test_a_run_killed_at_any_moment_resumes_to_the_same_log(tmp_path):
-    args = ["--algorithm", "atrtd3", "--group", "3", "--profile", "smoke", "--set", "episodes=150", "--set", "checkpoint_every=10"]
+    args = [
+        "--algorithm",
+        "atrtd3",
+        "--group",
+        "3",
+        "--profile",
+        "smoke",
+        "--set",
+        "episodes=150",
+        "--set",
+        "checkpoint_every=10",
+    ]
     reference = tmp_path / "reference"
     assert main(["train", *args, "--output", str(reference)]) == 0
 
@@ -109,7 +127,9 @@ def test_existing_runs_from_another_config_or_corrupt_are_reported(tmp_path):
     spec = _spec(tmp_path, "td3")
     train_run(spec)
     other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
-    with pytest.raises(ValueError, match=r"made by a different config \(differs in \['agent.tau'\]\); rerun with --force"):
+    with pytest.raises(
+        ValueError, match=r"made by a different config \(differs in \['agent.tau'\]\); rerun with --force"
+    ):
         run_state(other)
     assert train_run(other, force=True) == "trained"
     spec.path(".manifest.json").write_text("{not json")
@@ -139,6 +159,7 @@ def test_cli_rejects_bad_input_before_training(tmp_path, capsys):
     assert not (tmp_path / "data").exists()
 
 
+@pytest.mark.slow
 def test_grid_runs_in_parallel_processes_and_skips_complete_runs(tmp_path):
     specs = [_spec(tmp_path, a, g, ("episodes=6",)) for g in (1, 2) for a in ("ddpg", "atrtd3")]
     train_run(specs[0])
@@ -148,10 +169,29 @@ def test_grid_runs_in_parallel_processes_and_skips_complete_runs(tmp_path):
     assert all(run_state(s) == "complete" for s in specs)
 
 
+@pytest.mark.slow
 def test_killing_the_grid_leaves_no_worker_training(tmp_path):
     output = tmp_path / "runs"
-    command = [sys.executable, "-m", "replication.cli", "grid", "--profile", "smoke", "--groups", "1", "--algorithms", "td3",
-               "--set", "episodes=400", "--set", "checkpoint_every=5", "--jobs", "1", "--output", str(output)]
+    command = [
+        sys.executable,
+        "-m",
+        "replication.cli",
+        "grid",
+        "--profile",
+        "smoke",
+        "--groups",
+        "1",
+        "--algorithms",
+        "td3",
+        "--set",
+        "episodes=400",
+        "--set",
+        "checkpoint_every=5",
+        "--jobs",
+        "1",
+        "--output",
+        str(output),
+    ]
     checkpoint = output / "smoke" / "group1" / "td3.ckpt"
     parent = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
@@ -163,5 +203,8 @@ def test_killing_the_grid_leaves_no_worker_training(tmp_path):
     time.sleep(2.0)
     state = checkpoint.stat().st_mtime_ns, (output / "smoke" / "group1" / "td3.manifest.json").stat().st_mtime_ns
     time.sleep(2.0)
-    assert (checkpoint.stat().st_mtime_ns, (output / "smoke" / "group1" / "td3.manifest.json").stat().st_mtime_ns) == state
+    assert (
+        checkpoint.stat().st_mtime_ns,
+        (output / "smoke" / "group1" / "td3.manifest.json").stat().st_mtime_ns,
+    ) == state
     assert not (output / "smoke" / "group1" / "td3.csv").exists()

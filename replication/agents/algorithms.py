@@ -9,12 +9,16 @@ What each adds, in the paper's words:
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 import torch
+from torch import nn
 
 from replication.agents.config import AgentConfig
 from replication.agents.core import TD3
 from replication.agents.networks import linear_parameters, reset_adam_moments
 from replication.agents.plasticity import amnesia, q_value_utilization, rebirth_due, tetanic_stimulation
+from replication.agents.replay import Batch
 
 __all__ = ["ALGORITHMS", "ATRTD3", "DDPG", "RTD3", "TD3", "make_agent"]
 
@@ -33,7 +37,7 @@ class RTD3(TD3):
 
     name = "rtd3"
 
-    def __init__(self, *args, **kwargs) -> None:
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.utilization = torch.zeros(self.config.rebirth_window, self.n_critics)
         self.since_rebirth = 0
@@ -56,17 +60,24 @@ class RTD3(TD3):
         """Rebirth of target critic i (Alg. A1 l. 18/21), by the configured variant."""
         with torch.no_grad():
             if self.config.rebirth_variant == "reinitialize":
-                for w, b in zip(self.critics.weights, self.critics.biases):
+                for w, b in zip(self.critics.weights, self.critics.biases, strict=True):
                     fan_in, fan_out = w.shape[1:]
                     weight, bias = linear_parameters(fan_in, fan_out, self.generators["rebirth"])
                     w[i] = weight.T
                     b[i] = bias[None]
                 reset_adam_moments(self.critic_optimizer, list(self.critics.parameters()), i)
-            for target, online in zip(self.critics_target.member(i), self.critics.member(i)):
+            for target, online in zip(self.critics_target.member(i), self.critics.member(i), strict=True):
                 target.copy_(online)
 
     def state_dict(self) -> dict:
-        return {**super().state_dict(), "rebirth": {"utilization": self.utilization.clone(), "since": self.since_rebirth, "events": list(self.rebirths)}}
+        return {
+            **super().state_dict(),
+            "rebirth": {
+                "utilization": self.utilization.clone(),
+                "since": self.since_rebirth,
+                "events": list(self.rebirths),
+            },
+        }
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
@@ -80,8 +91,8 @@ class ATRTD3(RTD3):
 
     name = "atrtd3"
 
-    def plastic_weights(self) -> list[torch.nn.Parameter]:
-        return [self.actor.layers[name].weight for name in self.config.plastic_layers]
+    def plastic_weights(self) -> list[torch.Tensor]:
+        return [cast(nn.Linear, self.actor.layers[name]).weight for name in self.config.plastic_layers]
 
     def before_action(self) -> None:
         """Amnesia (Alg. 2), once per environment step before the action is chosen (Alg. A1 l. 6).
@@ -93,13 +104,13 @@ class ATRTD3(RTD3):
             for weight in self.plastic_weights():
                 weight.copy_(amnesia(weight, cfg.amnesia_threshold, cfg.amnesia_k, generator))
 
-    def update_actor(self, batch) -> None:
+    def update_actor(self, batch: Batch) -> None:
         """The policy gradient step, then tetanic stimulation of what it strengthened most (Alg. 1; Alg. A1 l. 27)."""
         before = [w.detach().clone() for w in self.plastic_weights()]
         super().update_actor(batch)
         cfg, generator = self.config, self.generators["plasticity"]
         with torch.no_grad():
-            for weight, old in zip(self.plastic_weights(), before):
+            for weight, old in zip(self.plastic_weights(), before, strict=True):
                 weight.copy_(tetanic_stimulation(old, weight, cfg.tetanic_top_t, cfg.tetanic_kappa, generator))
 
 
@@ -107,7 +118,9 @@ ALGORITHMS: dict[str, type[TD3]] = {cls.name: cls for cls in (DDPG, TD3, RTD3, A
 """The four algorithms by name, in the order the paper introduces them (``experiment.ALGORITHM_NAMES``)."""
 
 
-def make_agent(name: str, obs_dim: int, act_dim: int, max_action: float, config: AgentConfig | None = None, seed: int = 0) -> TD3:
+def make_agent(
+    name: str, obs_dim: int, act_dim: int, max_action: float, config: AgentConfig | None = None, seed: int = 0
+) -> TD3:
     """The agent called ``name`` ("ddpg", "td3", "rtd3", "atrtd3"), checked against the problem's sizes.
 
     One ``seed`` gives all four the same initial actor and critics (DDPG takes critic 1; §4.5).
@@ -125,5 +138,8 @@ def make_agent(name: str, obs_dim: int, act_dim: int, max_action: float, config:
         j = config.actor_layer_names.index(layer)
         entries = sizes[j] * sizes[j + 1]
         if config.tetanic_top_t > entries:
-            raise ValueError(f"tetanic_top_t={config.tetanic_top_t} exceeds the {entries} weights of actor layer {layer} ({sizes[j + 1]}×{sizes[j]})")
+            raise ValueError(
+                f"tetanic_top_t={config.tetanic_top_t} exceeds the {entries} weights of actor layer {layer} "
+                f"({sizes[j + 1]}×{sizes[j]})"
+            )
     return ALGORITHMS[name](obs_dim, act_dim, max_action, config, seed)

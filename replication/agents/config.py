@@ -7,9 +7,11 @@ where the paper gives none; "Paper" marks what the ATRTD3 paper fixes, "Interpre
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import Any
 
-__all__ = ["AgentConfig", "REBIRTH_VARIANTS"]
+__all__ = ["REBIRTH_VARIANTS", "AgentConfig"]
 
 REBIRTH_VARIANTS = ("copy_online", "reinitialize")
 
@@ -82,9 +84,17 @@ class AgentConfig:
         for name in ("actor_lr", "critic_lr"):
             _check(name, getattr(self, name), lambda v: v > 0, "a positive number")
         for name in ("batch_size", "policy_delay", "buffer_size", "rebirth_window"):
-            _check(name, getattr(self, name), lambda v: isinstance(v, int) and v >= 1, "a positive integer", numeric=False)
+            _check(
+                name, getattr(self, name), lambda v: isinstance(v, int) and v >= 1, "a positive integer", numeric=False
+            )
         for name in ("warmup_steps", "tetanic_top_t"):
-            _check(name, getattr(self, name), lambda v: isinstance(v, int) and v >= 0, "a non-negative integer", numeric=False)
+            _check(
+                name,
+                getattr(self, name),
+                lambda v: isinstance(v, int) and v >= 0,
+                "a non-negative integer",
+                numeric=False,
+            )
         for name in ("gamma", "tau", "tetanic_kappa", "amnesia_threshold", "amnesia_k", "rebirth_threshold"):
             _check(name, getattr(self, name), lambda v: 0 <= v <= 1, "a probability or fraction in [0, 1]")
         for name in ("exploration_noise", "target_noise", "noise_clip"):
@@ -94,7 +104,10 @@ class AgentConfig:
         layers = self.actor_layer_names
         unknown = [name for name in self.plastic_layers if name not in layers]
         if unknown or not self.plastic_layers:
-            raise ValueError(f"plastic_layers must be a non-empty list of actor layers among {list(layers)}, got {list(self.plastic_layers)}")
+            raise ValueError(
+                f"plastic_layers must be a non-empty list of actor layers among {list(layers)}, "
+                f"got {list(self.plastic_layers)}"
+            )
 
     @property
     def actor_layer_names(self) -> tuple[str, ...]:
@@ -105,7 +118,7 @@ class AgentConfig:
         return asdict(self)
 
 
-def _check(name: str, value, ok, expected: str, numeric: bool = True) -> None:
+def _check(name: str, value: Any, ok: Callable[[Any], bool], expected: str, numeric: bool = True) -> None:
     valid = not isinstance(value, bool) and isinstance(value, (int, float))
     if numeric:
         valid = valid and math.isfinite(value)

@@ -11,6 +11,7 @@ chosen (ATRTD3's amnesia, l. 6).
 from __future__ import annotations
 
 import copy
+from typing import TypeVar
 
 import numpy as np
 import torch
@@ -20,6 +21,8 @@ from replication.agents.networks import Actor, Critics
 from replication.agents.replay import Batch, ReplayBuffer
 
 __all__ = ["TD3", "random_streams"]
+
+_Module = TypeVar("_Module", bound=torch.nn.Module)
 
 STREAMS = ("init", "exploration", "sampling", "smoothing", "plasticity", "rebirth")
 
@@ -31,7 +34,10 @@ def random_streams(seed: int) -> dict[str, torch.Generator]:
     initial weights, warm-up actions, exploration noise, mini-batch indices.
     """
     children = np.random.SeedSequence(seed).spawn(len(STREAMS))
-    return {name: torch.Generator().manual_seed(int(child.generate_state(1, np.uint64)[0])) for name, child in zip(STREAMS, children)}
+    return {
+        name: torch.Generator().manual_seed(int(child.generate_state(1, np.uint64)[0]))
+        for name, child in zip(STREAMS, children, strict=True)
+    }
 
 
 class TD3:
@@ -45,7 +51,9 @@ class TD3:
     policy_delay: int | None = None
     """d of l. 24, when the algorithm fixes it (DDPG: 1); None takes ``AgentConfig.policy_delay``."""
 
-    def __init__(self, obs_dim: int, act_dim: int, max_action: float, config: AgentConfig | None = None, seed: int = 0) -> None:
+    def __init__(
+        self, obs_dim: int, act_dim: int, max_action: float, config: AgentConfig | None = None, seed: int = 0
+    ) -> None:
         self.config = config = config if config is not None else AgentConfig()
         self.obs_dim, self.act_dim, self.max_action = obs_dim, act_dim, float(max_action)
         self.generators = random_streams(seed)
@@ -73,7 +81,9 @@ class TD3:
             action = self.actor(torch.as_tensor(obs, dtype=torch.float32)[None])[0]
             if explore:
                 noise = torch.randn(self.act_dim, generator=self.generators["exploration"])
-                action = (action + self.config.exploration_noise * self.max_action * noise).clamp(-self.max_action, self.max_action)
+                action = (action + self.config.exploration_noise * self.max_action * noise).clamp(
+                    -self.max_action, self.max_action
+                )
         return action.numpy()
 
     def random_action(self) -> np.ndarray:
@@ -135,7 +145,10 @@ class TD3:
         """Everything needed to resume exactly: networks, optimisers, replay buffer, random states, counters."""
         return {
             "algorithm": self.name,
-            "networks": {name: getattr(self, name).state_dict() for name in ("actor", "critics", "actor_target", "critics_target")},
+            "networks": {
+                name: getattr(self, name).state_dict()
+                for name in ("actor", "critics", "actor_target", "critics_target")
+            },
             "optimizers": {"actor": self.actor_optimizer.state_dict(), "critic": self.critic_optimizer.state_dict()},
             "buffer": self.buffer.state_dict(),
             "generators": {name: g.get_state() for name, g in self.generators.items()},
@@ -156,7 +169,7 @@ class TD3:
         self.updates, self.env_steps = state["updates"], state["env_steps"]
 
 
-def _frozen_copy(module: torch.nn.Module) -> torch.nn.Module:
+def _frozen_copy(module: _Module) -> _Module:
     target = copy.deepcopy(module)
     target.requires_grad_(False)
     return target

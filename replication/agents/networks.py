@@ -7,6 +7,8 @@ then critic 2. One seed thus gives every algorithm the same initial actor and cr
 
 from __future__ import annotations
 
+import itertools
+
 import torch
 from torch import nn
 
@@ -24,11 +26,13 @@ def linear_parameters(fan_in: int, fan_out: int, generator: torch.Generator) -> 
 class Actor(nn.Module):
     """π_φ(s) = max_action · tanh(MLP(s)); layers fc1 … fc{L+1}, fc_i.weight of shape (out, in): row i is neuron i."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], max_action: float, generator: torch.Generator):
+    def __init__(
+        self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], max_action: float, generator: torch.Generator
+    ):
         super().__init__()
         sizes = (obs_dim, *hidden, act_dim)
         self.layers = nn.ModuleDict()
-        for i, (fan_in, fan_out) in enumerate(zip(sizes, sizes[1:]), start=1):
+        for i, (fan_in, fan_out) in enumerate(itertools.pairwise(sizes), start=1):
             layer = nn.Linear(fan_in, fan_out)
             weight, bias = linear_parameters(fan_in, fan_out, generator)
             with torch.no_grad():
@@ -55,7 +59,7 @@ class Critics(nn.Module):
     def __init__(self, n: int, obs_dim: int, act_dim: int, hidden: tuple[int, ...], generator: torch.Generator):
         super().__init__()
         sizes = (obs_dim + act_dim, *hidden, 1)
-        drawn = [[linear_parameters(a, b, generator) for a, b in zip(sizes, sizes[1:])] for _ in range(n)]
+        drawn = [[linear_parameters(a, b, generator) for a, b in itertools.pairwise(sizes)] for _ in range(n)]
         self.weights = nn.ParameterList(
             [nn.Parameter(torch.stack([member[j][0].T for member in drawn])) for j in range(len(sizes) - 1)]
         )
@@ -68,7 +72,7 @@ class Critics(nn.Module):
         """All critics: Q values of shape (n, batch, 1)."""
         x = torch.cat([obs, action], dim=-1).expand(self.n, -1, -1)
         last = len(self.weights) - 1
-        for j, (w, b) in enumerate(zip(self.weights, self.biases)):
+        for j, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = torch.baddbmm(b, x, w)
             if j < last:
                 x = torch.relu_(x)  # in place: ReLU's backward needs only its output
@@ -79,7 +83,7 @@ class Critics(nn.Module):
         (Alg. A1 l. 26) differentiates through the action only."""
         x = torch.cat([obs, action], dim=-1)
         last = len(self.weights) - 1
-        for j, (w, b) in enumerate(zip(self.weights, self.biases)):
+        for j, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = torch.addmm(b[0].detach(), x, w[0].detach())
             if j < last:
                 x = torch.relu_(x)
@@ -87,7 +91,7 @@ class Critics(nn.Module):
 
     def member(self, i: int) -> list[torch.Tensor]:
         """The parameters of critic i (views), layer by layer: weight, bias, weight, bias, …"""
-        return [t[i] for pair in zip(self.weights, self.biases) for t in pair]
+        return [t[i] for pair in zip(self.weights, self.biases, strict=True) for t in pair]
 
 
 def reset_adam_moments(optimizer: torch.optim.Optimizer, parameters: list[torch.Tensor], member: int) -> None:

@@ -10,10 +10,10 @@ from __future__ import annotations
 import torch
 
 __all__ = [
-    "tetanic_stimulation",
     "amnesia",
     "q_value_utilization",
     "rebirth_due",
+    "tetanic_stimulation",
 ]
 
 
@@ -29,9 +29,14 @@ def tetanic_stimulation(
     r ~ U(0, 0.01): positive weights grow in magnitude, negative ones shrink towards 0.
     """
     if weight_before.shape != weight_after.shape:
-        raise ValueError(f"weight shapes differ: {tuple(weight_before.shape)} before, {tuple(weight_after.shape)} after")
+        raise ValueError(
+            f"weight shapes differ: {tuple(weight_before.shape)} before, {tuple(weight_after.shape)} after"
+        )
     if not 0 <= top_t <= weight_after.numel():
-        raise ValueError(f"top_t must be in [0, {weight_after.numel()}] for a weight of shape {tuple(weight_after.shape)}, got {top_t}")
+        raise ValueError(
+            f"top_t must be in [0, {weight_after.numel()}] for a weight of shape {tuple(weight_after.shape)}, "
+            f"got {top_t}"
+        )
     flat = weight_after.detach().flatten().clone()
     chosen = torch.topk((weight_after - weight_before).detach().flatten(), top_t).indices
     stimulate = torch.rand(top_t, generator=generator, dtype=flat.dtype) < kappa
@@ -63,7 +68,9 @@ def q_value_utilization(target_q: torch.Tensor) -> torch.Tensor:
     return (is_min / is_min.sum(dim=0, keepdim=True)).mean(dim=1)
 
 
-def rebirth_due(mean_utilization: torch.Tensor, updates_since_reset: int, window: int, threshold: float) -> torch.Tensor:
+def rebirth_due(
+    mean_utilization: torch.Tensor, updates_since_reset: int, window: int, threshold: float
+) -> torch.Tensor:
     """Which target critics are to be reborn (Alg. A1 l. 17–22): once a full ``window`` of updates has
     passed since the last reset, those whose mean utilization ratio is below ``threshold`` (Mini_utilization)."""
     if updates_since_reset < window:

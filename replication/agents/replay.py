@@ -6,18 +6,21 @@ they get the rewrite of Eq. 7–8 (l. 9) and enter the buffer (l. 10).
 
 from __future__ import annotations
 
+from typing import SupportsFloat
+
 import numpy as np
 import torch
+from numpy.typing import ArrayLike
 
 from replication.env.task import rewrite_episode_rewards
 
-__all__ = ["ReplayBuffer", "Batch"]
+__all__ = ["Batch", "ReplayBuffer"]
 
 
 class Batch:
     """A sampled mini-batch: views into one gathered tensor."""
 
-    __slots__ = ("obs", "action", "reward", "next_obs", "not_done")
+    __slots__ = ("action", "next_obs", "not_done", "obs", "reward")
 
     def __init__(self, rows: torch.Tensor, obs_dim: int, act_dim: int) -> None:
         o, a = obs_dim, act_dim
@@ -47,10 +50,20 @@ class ReplayBuffer:
         """Transitions of the current episode, not yet in the buffer."""
         return len(self._staged)
 
-    def stage(self, obs, action, reward: float, next_obs, terminated: bool) -> None:
+    def stage(
+        self, obs: ArrayLike, action: ArrayLike, reward: SupportsFloat, next_obs: ArrayLike, terminated: bool
+    ) -> None:
         """Hold one transition of the running episode (Alg. A1 l. 8)."""
         self._staged.append(
-            np.concatenate([np.asarray(obs, np.float32).ravel(), np.asarray(action, np.float32).ravel(), [reward], np.asarray(next_obs, np.float32).ravel(), [0.0 if terminated else 1.0]])
+            np.concatenate(
+                [
+                    np.asarray(obs, np.float32).ravel(),
+                    np.asarray(action, np.float32).ravel(),
+                    [reward],
+                    np.asarray(next_obs, np.float32).ravel(),
+                    [0.0 if terminated else 1.0],
+                ]
+            )
         )
 
     def end_episode(self, r_joint_vel: float | None = None, weight: float = 1.0) -> None:

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, fields
 
 from replication.kinematics import DH_TABLES, LOCKED_WRIST
 
-__all__ = ["EnvConfig", "TARGET_MODES"]
+__all__ = ["TARGET_MODES", "EnvConfig"]
 
 TARGET_MODES = ("fixed", "per_episode")
 
@@ -81,7 +81,9 @@ class EnvConfig:
                 raise ValueError(f"EnvConfig.{name} must be 3 finite numbers, got {value!r}")
             object.__setattr__(self, name, value)  # lists (from JSON or --set) become hashable tuples
         if any(w <= 0 for w in self.joint_velocity_weights):
-            raise ValueError(f"EnvConfig.joint_velocity_weights must be > 0 (Eq. 7), got {self.joint_velocity_weights!r}")
+            raise ValueError(
+                f"EnvConfig.joint_velocity_weights must be > 0 (Eq. 7), got {self.joint_velocity_weights!r}"
+            )
         for name in ("step_reward_weight", "joint_velocity_reward_weight", "progress_weight"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"EnvConfig.{name} must be finite, got {getattr(self, name)!r}")

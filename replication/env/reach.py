@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import Any
 
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+from numpy.typing import ArrayLike
 
 from replication.env.config import EnvConfig
 from replication.env.task import (
@@ -21,7 +23,7 @@ from replication.env.task import (
 )
 from replication.kinematics import GeneratedFunction, compiled_model, dh_table_by_name
 
-__all__ = ["ReachEnv", "observation_space", "action_space", "draw_target", "validated_actions"]
+__all__ = ["ReachEnv", "action_space", "draw_target", "observation_space", "validated_actions"]
 
 _MAX_TARGET_TRIES = 10_000
 
@@ -52,7 +54,9 @@ def position_function(config: EnvConfig) -> GeneratedFunction:
     return compiled_model(dh_table_by_name(config.dh)).position
 
 
-def draw_target(rng: np.random.Generator, config: EnvConfig, position: GeneratedFunction) -> tuple[np.ndarray, np.ndarray]:
+def draw_target(
+    rng: np.random.Generator, config: EnvConfig, position: GeneratedFunction
+) -> tuple[np.ndarray, np.ndarray]:
     """A target FK(home + δ) reachable and stoppable within one episode, at least
     ``min_target_distance`` from the home position. Returns (δ, target position)."""
     home = np.asarray(config.home)
@@ -68,7 +72,7 @@ def draw_target(rng: np.random.Generator, config: EnvConfig, position: Generated
     )
 
 
-def validated_actions(action, shape: tuple[int, ...]) -> np.ndarray:
+def validated_actions(action: ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
     """``action`` as a float64 array of ``shape``, or a ValueError naming what was received."""
     try:
         arr = np.asarray(action, dtype=np.float64)
@@ -91,13 +95,14 @@ class ReachEnv(gymnasium.Env):
     (``info["R_joint_vel"]`` at the last step). Success (Case 1) terminates; ``max_steps`` truncate.
     """
 
-    metadata = {"render_modes": []}
+    # Typed as gymnasium's Env declares it (an instance attribute), so not ClassVar.
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
 
-    def __init__(self, config: EnvConfig | None = None, **overrides) -> None:
+    def __init__(self, config: EnvConfig | None = None, **overrides: Any) -> None:
         config = config if config is not None else EnvConfig()
         self.config = replace(config, **overrides) if overrides else config
-        self.observation_space = observation_space(self.config)
-        self.action_space = action_space(self.config)
+        self.observation_space: spaces.Box = observation_space(self.config)
+        self.action_space: spaces.Box = action_space(self.config)
         self._position = position_function(self.config)
         assert self._position.varying == [0, 1, 2], "the fast path below assumes no constant position entry"
         self._wrist = list(self.config.wrist)
@@ -115,7 +120,11 @@ class ReachEnv(gymnasium.Env):
 
     def get_state(self) -> dict:
         """What carries over between episodes (the target and the random generator), for checkpoints."""
-        return {"target": self.target, "target_offset": self.target_offset, "np_random": self.np_random.bit_generator.state}
+        return {
+            "target": self.target,
+            "target_offset": self.target_offset,
+            "np_random": self.np_random.bit_generator.state,
+        }
 
     def set_state(self, state: dict) -> None:
         """Restore :meth:`get_state`; the next ``reset()`` (without a seed) continues as the saved env would have."""
@@ -123,7 +132,9 @@ class ReachEnv(gymnasium.Env):
         generator.bit_generator.state = state["np_random"]
         self.np_random = generator
         self.target = None if state["target"] is None else np.array(state["target"], dtype=np.float64)
-        self.target_offset = None if state["target_offset"] is None else np.array(state["target_offset"], dtype=np.float64)
+        self.target_offset = (
+            None if state["target_offset"] is None else np.array(state["target_offset"], dtype=np.float64)
+        )
         self._done = True
 
     def end_effector(self, theta: np.ndarray) -> np.ndarray:
@@ -133,7 +144,9 @@ class ReachEnv(gymnasium.Env):
     def _observation(self, offset: np.ndarray) -> np.ndarray:
         return np.concatenate([offset, self.omega, self.theta]).astype(np.float32)
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         target_offset = (options or {}).get("target_offset")
         if target_offset is not None:
@@ -149,7 +162,7 @@ class ReachEnv(gymnasium.Env):
         self._done = False
         return self._observation(offset), {"distance": self.distance, "target": self.target.copy()}
 
-    def step(self, action):
+    def step(self, action: ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._done:
             raise RuntimeError("the episode has ended; call reset() before step()")
         cfg = self.config
@@ -162,10 +175,17 @@ class ReachEnv(gymnasium.Env):
         terminated = bool(is_success(self.distance, self.omega, cfg.distance_tolerance, cfg.stop_threshold))
         truncated = not terminated and self.steps >= cfg.max_steps
         progress = cfg.progress_weight * (previous - self.distance)
-        info = {"distance": self.distance, "r_distance": -self.distance, "r_progress": progress, "r_step": r_step}
+        info: dict[str, Any] = {
+            "distance": self.distance,
+            "r_distance": -self.distance,
+            "r_progress": progress,
+            "r_step": r_step,
+        }
         if terminated or truncated:
             self._done = True
-            info["outcome"] = int(episode_outcome(self.distance, self.omega, cfg.distance_tolerance, cfg.stop_threshold))
+            info["outcome"] = int(
+                episode_outcome(self.distance, self.omega, cfg.distance_tolerance, cfg.stop_threshold)
+            )
             info["T_stop"] = self.steps
             info["R_joint_vel"] = float(joint_velocity_reward(self.omega, self.steps, cfg.joint_velocity_weights))
             info["final_omega"] = self.omega.copy()

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import Any
 
+import gymnasium
 import numpy as np
 
 from replication.env.config import EnvConfig
@@ -16,7 +18,9 @@ from replication.metrics import episode_summary
 __all__ = ["bang_bang_accelerations", "rollout"]
 
 
-def bang_bang_accelerations(offset: np.ndarray, config: EnvConfig, travel: float = 1.0, brake: bool = True) -> np.ndarray:
+def bang_bang_accelerations(
+    offset: np.ndarray, config: EnvConfig, travel: float = 1.0, brake: bool = True
+) -> np.ndarray:
     """Accelerations (steps, 3) that move each joint by ``travel · offset`` and stop, in the fewest steps.
 
     Each joint accelerates at a_i for n steps and decelerates at −a_i for n steps; with constant
@@ -34,7 +38,7 @@ def bang_bang_accelerations(offset: np.ndarray, config: EnvConfig, travel: float
     return profile
 
 
-def rollout(env, accelerations: np.ndarray, hold: bool = True) -> list[dict]:
+def rollout(env: gymnasium.Env[Any, Any], accelerations: np.ndarray, hold: bool = True) -> list[dict]:
     """Step ``env`` (already reset) through ``accelerations``, then zero accelerations while ``hold``,
     until the episode ends. Returns one record per step: observation, reward and info."""
     records = []
@@ -48,19 +52,27 @@ def rollout(env, accelerations: np.ndarray, hold: bool = True) -> list[dict]:
             return records
 
 
-def case_rollouts(env, seed: int | None = None) -> dict[int, list[dict]]:
+def case_rollouts(env: ReachEnv, seed: int | None = None) -> dict[int, list[dict]]:
     """The three outcomes of Fig. 5 on one target: a scripted success (Case 1), a pass through the
     target without braking (Case 2), and a stop at 30% of the way (Case 3)."""
     cases = {}
-    for case, kwargs in [(SUCCESS, {}), (STILL_MOVING, {"brake": False}), (STOPPED_SHORT, {"travel": 0.3})]:
+    variants: list[tuple[int, dict[str, Any]]] = [
+        (SUCCESS, {}),
+        (STILL_MOVING, {"brake": False}),
+        (STOPPED_SHORT, {"travel": 0.3}),
+    ]
+    for case, kwargs in variants:
         env.reset(seed=seed)
+        assert env.target_offset is not None  # set by reset()
         cases[case] = rollout(env, bang_bang_accelerations(env.target_offset, env.config, **kwargs))
     return cases
 
 
 def summarize(records: list[dict], config: EnvConfig) -> dict:
     """The per-episode metrics (§4.5) of a rollout, with the rewards rewritten by Eq. 7–8."""
-    rewards = rewrite_episode_rewards([r["reward"] for r in records], records[-1]["R_joint_vel"], config.joint_velocity_reward_weight)
+    rewards = rewrite_episode_rewards(
+        [r["reward"] for r in records], records[-1]["R_joint_vel"], config.joint_velocity_reward_weight
+    )
     omegas = [r["observation"][3:6] for r in records]
     return episode_summary(rewards, [r["distance"] for r in records], omegas, records[-1]["outcome"])
 
@@ -72,5 +84,6 @@ def scripted_success_rate(config: EnvConfig, n_targets: int, seed: int) -> float
     successes = 0
     for _ in range(n_targets):
         env.reset()
+        assert env.target_offset is not None  # set by reset()
         successes += rollout(env, bang_bang_accelerations(env.target_offset, env.config))[-1]["outcome"] == SUCCESS
     return successes / n_targets

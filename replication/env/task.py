@@ -6,25 +6,31 @@ there is one), so the scalar and the vectorised environment share them.
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = [
-    "SUCCESS",
     "STILL_MOVING",
     "STOPPED_SHORT",
+    "SUCCESS",
     "clip_acceleration",
+    "episode_outcome",
     "integrate_joints",
-    "step_by_step_reward",
+    "is_success",
     "joint_velocity_reward",
     "rewrite_episode_rewards",
-    "is_success",
-    "episode_outcome",
     "sample_target_offset",
+    "step_by_step_reward",
 ]
 
 SUCCESS, STILL_MOVING, STOPPED_SHORT = 1, 2, 3
 """The three outcomes of Fig. 5: Case 1 (reached and stopped), Case 2 (joints still moving, or a
 pass through the target), Case 3 (stopped away from the target)."""
+
+_Distance = TypeVar("_Distance", float, np.ndarray)
+"""A distance: one float (the scalar environment) or an array of them (the vectorised one)."""
 
 
 def clip_acceleration(acceleration: np.ndarray, max_acceleration: float) -> np.ndarray:
@@ -32,7 +38,9 @@ def clip_acceleration(acceleration: np.ndarray, max_acceleration: float) -> np.n
     return np.clip(acceleration, -max_acceleration, max_acceleration)
 
 
-def integrate_joints(theta: np.ndarray, omega: np.ndarray, acceleration: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+def integrate_joints(
+    theta: np.ndarray, omega: np.ndarray, acceleration: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Eq. 4–6: one interval of constant angular acceleration, integrated exactly.
 
     Δθ = ω·t + ½·ω̇·t² (Eq. 4), θ ← θ + Δθ (Eq. 5), ω ← ω + ω̇·t (Eq. 6). Returns new (θ, ω).
@@ -40,7 +48,7 @@ def integrate_joints(theta: np.ndarray, omega: np.ndarray, acceleration: np.ndar
     return theta + omega * dt + 0.5 * acceleration * dt * dt, omega + acceleration * dt
 
 
-def step_by_step_reward(distance: np.ndarray, previous_distance: np.ndarray, progress_weight: float) -> np.ndarray:
+def step_by_step_reward(distance: _Distance, previous_distance: _Distance, progress_weight: float) -> _Distance:
     """r_step = −d_t + λ_p·(d_{t−1} − d_t): minus the distance to the target plus the progress of this step.
 
     The "step-by-step" reward of the authors' earlier work, described but not written in §4.4; this
@@ -49,7 +57,7 @@ def step_by_step_reward(distance: np.ndarray, previous_distance: np.ndarray, pro
     return -distance + progress_weight * (previous_distance - distance)
 
 
-def joint_velocity_reward(final_omega: np.ndarray, steps: np.ndarray | int, weights) -> np.ndarray:
+def joint_velocity_reward(final_omega: np.ndarray, steps: np.ndarray | int, weights: ArrayLike) -> np.ndarray:
     """Eq. 7: R_joint_vel = −(λ1|ω_base| + λ2|ω_shoulder| + λ3|ω_elbow|) / T_stop.
 
     ``final_omega`` (..., 3) are the joint velocities when the episode stops after ``steps`` = T_stop steps.
@@ -57,7 +65,7 @@ def joint_velocity_reward(final_omega: np.ndarray, steps: np.ndarray | int, weig
     return -(np.abs(final_omega) @ np.asarray(weights, dtype=np.float64)) / steps
 
 
-def rewrite_episode_rewards(rewards: np.ndarray, r_joint_vel: float, weight: float) -> np.ndarray:
+def rewrite_episode_rewards(rewards: ArrayLike, r_joint_vel: float, weight: float) -> np.ndarray:
     """Rewriting experience replay (Alg. A1 l. 8–10, Fig. 6, Eq. 8): once the episode stops, every one of its
     transitions gets λ5·R_joint_vel added to the reward the environment gave (λ4·r_step).
 
@@ -66,12 +74,14 @@ def rewrite_episode_rewards(rewards: np.ndarray, r_joint_vel: float, weight: flo
     return np.asarray(rewards, dtype=np.float64) + weight * r_joint_vel
 
 
-def is_success(distance: np.ndarray, omega: np.ndarray, tolerance: float, stop_threshold: float) -> np.ndarray:
+def is_success(distance: np.ndarray | float, omega: np.ndarray, tolerance: float, stop_threshold: float) -> np.ndarray:
     """Case 1 of Fig. 5: within ``tolerance`` of the target with every |ω_i| < ξ."""
     return (distance <= tolerance) & (np.abs(omega) < stop_threshold).all(axis=-1)
 
 
-def episode_outcome(distance: np.ndarray, omega: np.ndarray, tolerance: float, stop_threshold: float) -> np.ndarray:
+def episode_outcome(
+    distance: np.ndarray | float, omega: np.ndarray, tolerance: float, stop_threshold: float
+) -> np.ndarray:
     """The case of Fig. 5 in which an episode ends: 1 success, 2 still moving, 3 stopped short."""
     stopped = (np.abs(omega) < stop_threshold).all(axis=-1)
     reached = distance <= tolerance

@@ -4,11 +4,13 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+from numpy.typing import ArrayLike
 
 from replication.env.config import EnvConfig
 from replication.env.reach import action_space, draw_target, observation_space, position_function, validated_actions
@@ -27,9 +29,10 @@ __all__ = ["VectorReachEnv"]
 class VectorReachEnv(VectorEnv):
     """``num_envs`` copies of the reaching task in arrays: same equations, same random streams."""
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+    # Typed as gymnasium's VectorEnv declares it (an instance attribute), so not ClassVar.
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}  # noqa: RUF012
 
-    def __init__(self, num_envs: int, config: EnvConfig | None = None, **overrides) -> None:
+    def __init__(self, num_envs: int, config: EnvConfig | None = None, **overrides: Any) -> None:
         if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
         config = config if config is not None else EnvConfig()
@@ -74,9 +77,12 @@ class VectorReachEnv(VectorEnv):
     def _observations(self, offset: np.ndarray) -> np.ndarray:
         return np.concatenate([offset, self.omega, self.theta], axis=-1).astype(np.float32)
 
-    def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         if options:
             raise ValueError(f"VectorReachEnv.reset takes no options, got {options!r}")
+        seeds: list[int | None]
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, (int, np.integer)):
@@ -90,7 +96,7 @@ class VectorReachEnv(VectorEnv):
         offset = self.end_effector(self.theta) - self.target
         return self._observations(offset), {"distance": self.distance.copy(), "_distance": np.ones(self.num_envs, bool)}
 
-    def step(self, actions):
+    def step(self, actions: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         cfg = self.config
         acceleration = clip_acceleration(validated_actions(actions, (self.num_envs, 3)), cfg.max_acceleration)
         resetting = self._autoreset.copy()
@@ -104,7 +110,7 @@ class VectorReachEnv(VectorEnv):
         truncated = (self.steps >= cfg.max_steps) & ~terminated & ~resetting
         ended = terminated | truncated
         stepped = ~resetting
-        infos = {
+        infos: dict[str, Any] = {
             "distance": self.distance.copy(),
             "_distance": np.ones(self.num_envs, bool),
             "r_distance": -self.distance,
@@ -116,11 +122,15 @@ class VectorReachEnv(VectorEnv):
         }
         if ended.any():
             infos.update(
-                outcome=np.where(ended, episode_outcome(self.distance, self.omega, cfg.distance_tolerance, cfg.stop_threshold), 0),
+                outcome=np.where(
+                    ended, episode_outcome(self.distance, self.omega, cfg.distance_tolerance, cfg.stop_threshold), 0
+                ),
                 _outcome=ended,
                 T_stop=np.where(ended, self.steps, 0),
                 _T_stop=ended,
-                R_joint_vel=np.where(ended, joint_velocity_reward(self.omega, self.steps, cfg.joint_velocity_weights), 0.0),
+                R_joint_vel=np.where(
+                    ended, joint_velocity_reward(self.omega, self.steps, cfg.joint_velocity_weights), 0.0
+                ),
                 _R_joint_vel=ended,
             )
         if resetting.any():
