@@ -1,12 +1,14 @@
 """Gradient-update speed of the four algorithms against the machine's float32 matrix-multiply rate.
 
-    python benchmarks/bench_agents.py [--updates 300] [--threads 1 2]
+    python benchmarks/bench_agents.py [--updates 300] [--threads 1 2] [--batch 1 4]
 
 For each thread count: the float32 matmul rate at the update's dominant shape (a 256 × 256 by
-256 × 256 product, torch.mm) measured in the same run; then updates per second of each algorithm
-at the default config (256-256 networks, batch 256, reaching-task sizes), the FLOPs of one update
-counted from the layer shapes, and the share of the matmul rate the update reaches. Also one
-training step (act + update) to include ATRTD3's per-step amnesia.
+256 × 256 product, torch.mm) measured in the same run; then, for each batch size S (seeds trained
+by one agent), updates per second of each algorithm at the default config (256-256 networks,
+batch 256, reaching-task sizes), each update being one update of every seed of the batch; the FLOPs
+of one update counted from the layer shapes (S times one seed's), the share of the matmul rate the
+update reaches, and the time per seed. Also one training step (act + update) to include ATRTD3's
+per-step amnesia.
 Targets (issue 4): TD3 at ≥ 60% of the matmul rate; ATRTD3's overhead over TD3 ≤ 10%.
 """
 
@@ -57,15 +59,21 @@ def matmul_gflops(n: int = 256, seconds: float = 0.5) -> float:
     return best
 
 
-def filled_agent(name: str, seed: int = 0):
-    agent = make_agent(name, OBS, ACT, 0.5, AgentConfig(), seed)
-    rng = np.random.default_rng(seed)
+def filled_agent(name: str, seeds: int = 1):
+    """An agent of seeds 0 … seeds − 1 whose buffers hold 500 episodes of 20 random transitions each."""
+    agent = make_agent(name, OBS, ACT, 0.5, AgentConfig(), seeds=list(range(seeds)))
+    rng = np.random.default_rng(0)
     for _ in range(500):
         for _ in range(20):
             agent.buffer.stage(
-                rng.normal(size=OBS), rng.uniform(-0.5, 0.5, ACT), -rng.uniform(), rng.normal(size=OBS), False
+                rng.normal(size=(seeds, OBS)),
+                rng.uniform(-0.5, 0.5, (seeds, ACT)),
+                -rng.uniform(size=seeds),
+                rng.normal(size=(seeds, OBS)),
+                np.zeros(seeds, dtype=bool),
             )
-        agent.buffer.end_episode(-0.1, 1.0)
+        for k in range(seeds):
+            agent.buffer.end_episode(k, -0.1, 1.0)
     return agent
 
 
@@ -83,40 +91,50 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--updates", type=int, default=300)
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--batch", type=int, nargs="+", default=[1], help="seeds per agent (batch sizes to time)")
     args = parser.parse_args()
-    obs = np.zeros(OBS, np.float32)
+    if any(b < 1 for b in args.batch) or args.updates < 2:
+        parser.error("--batch sizes must be positive and --updates at least 2")
     for threads in args.threads:
         torch.set_num_threads(threads)
         limit = matmul_gflops()
         print(f"\n{threads} thread(s): float32 matmul 256x256x256 = {limit:.1f} GFLOP/s")
-        print(
-            f"{'algorithm':<8} {'updates/s':>10} {'ms/update':>10} {'GFLOP/s':>8} {'share':>6} "
-            f"{'ms/step (act+update)':>21}"
-        )
-        update_time, step_time = {}, {}
-        for name in ALGORITHMS:
-            agent = filled_agent(name)
-            for _ in range(20):
-                agent.update()
-            update_time[name] = seconds_per(agent.update, args.updates)
+        for seeds in args.batch:
+            bench_batch(seeds, args.updates, limit)
 
-            def step(agent=agent):  # bind this iteration's agent
-                agent.act(obs)
-                agent.update()
 
-            step_time[name] = seconds_per(step, args.updates // 2)
-            flops = update_flops(agent.config, agent.n_critics, agent.delay)
-            rate = flops / update_time[name] / 1e9
-            print(
-                f"{name:<8} {1 / update_time[name]:>10.0f} {1e3 * update_time[name]:>10.2f} {rate:>8.1f} "
-                f"{rate / limit:>6.0%} {1e3 * step_time[name]:>21.2f}"
-            )
+def bench_batch(seeds: int, updates: int, limit: float) -> None:
+    """One table: each algorithm's update and training step for an agent of ``seeds`` seeds."""
+    obs = np.zeros((seeds, OBS), np.float32)
+    print(f"batch of {seeds} seed(s)")
+    print(
+        f"{'algorithm':<8} {'updates/s':>10} {'ms/update':>10} {'ms/seed':>8} {'GFLOP/s':>8} {'share':>6} "
+        f"{'ms/step (act+update)':>21}"
+    )
+    update_time, step_time = {}, {}
+    for name in ALGORITHMS:
+        agent = filled_agent(name, seeds)
+        for _ in range(20):
+            agent.update()
+        update_time[name] = seconds_per(agent.update, updates)
+
+        def step(agent=agent):  # bind this iteration's agent
+            agent.act(obs)
+            agent.update()
+
+        step_time[name] = seconds_per(step, updates // 2)
+        flops = seeds * update_flops(agent.config, agent.n_critics, agent.delay)
+        rate = flops / update_time[name] / 1e9
         print(
-            f"ATRTD3 overhead over TD3: update {update_time['atrtd3'] / update_time['td3'] - 1:+.1%}, "
-            f"training step {step_time['atrtd3'] / step_time['td3'] - 1:+.1%}   (target ≤ +10%)"
+            f"{name:<8} {1 / update_time[name]:>10.0f} {1e3 * update_time[name]:>10.2f} "
+            f"{1e3 * update_time[name] / seeds:>8.2f} {rate:>8.1f} {rate / limit:>6.0%} {1e3 * step_time[name]:>21.2f}"
         )
-        td3_share = update_flops(AgentConfig(), 2, 2) / update_time["td3"] / 1e9 / limit
-        print(f"TD3 share of the matmul rate: {td3_share:.0%}   (target ≥ 60%)")
+    print(
+        f"ATRTD3 overhead over TD3: update {update_time['atrtd3'] / update_time['td3'] - 1:+.1%}, "
+        f"training step {step_time['atrtd3'] / step_time['td3'] - 1:+.1%}   (target ≤ +10%)"
+    )
+    td3_share = seeds * update_flops(AgentConfig(), 2, 2) / update_time["td3"] / 1e9 / limit
+    print(f"TD3 share of the matmul rate: {td3_share:.0%}   (target ≥ 60%)")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,9 @@
 """The ``replicate`` command.
 
-    replicate train --algorithm A --group G [--profile P] [--output DIR] [--set field=value ...] [--force]
-    replicate grid [--profile P] [--groups G ...] [--algorithms A ...] [--jobs N] [--set ...] [--force]
-    replicate sensitivity [--groups G ...] [--episodes N] [--jobs N]
-    replicate regenerate [--profile P] [--out DIR] [--only NAME ...] [--no-train]
+    replicate train --algorithm A (--group G | --seeds N ...) [--profile P] [--output DIR] [--set field=value ...]
+    replicate grid [--profile P] [--seeds N ... | --groups G ...] [--algorithms A ...] [--jobs N] [--batch-size S]
+    replicate sensitivity [--groups G ...] [--episodes N] [--jobs N] [--batch-size S]
+    replicate regenerate [--profile P] [--seeds N ...] [--out DIR] [--only NAME ...] [--no-train]
 
 ``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
 runs are skipped unless ``--force``; partial ones resume from their checkpoint), and ``regenerate``
@@ -30,11 +30,12 @@ from replication.experiment import (
     SENSITIVITY_GROUPS,
     check_grid,
     resolve_config,
+    seed_list,
     sensitivity_specs,
 )
 from replication.files import check_writable
 from replication.regenerate import regenerate
-from replication.runner import run_grid, run_state, train_run
+from replication.runner import run_grid, run_state, train_batch
 from replication.runs import RunSpec
 
 
@@ -46,29 +47,34 @@ def _specs(args: argparse.Namespace, groups: Iterable[int], algorithms: Iterable
 
 
 def _train(args: argparse.Namespace) -> int:
-    (spec,) = _specs(args, [args.group], [args.algorithm])
+    specs = _specs(args, [args.group] if args.group is not None else seed_list(args.seeds), [args.algorithm])
     if not args.force:
-        run_state(spec)  # a corrupt or foreign run is reported before anything starts
+        for spec in specs:
+            run_state(spec)  # a corrupt or foreign run is reported before anything starts
     start = time.perf_counter()
-    with tqdm(
-        total=spec.config.episodes, desc=spec.name, unit="ep", disable=None
-    ) as bar:  # in this process: kill -9 stops it
+    total = sum(spec.config.episodes for spec in specs)
+    name = specs[0].name if len(specs) == 1 else f"{args.algorithm}, a batch of {len(specs)} seeds"
+    done: dict[str, int] = {}
+    with tqdm(total=total, desc=name, unit="ep", disable=None) as bar:  # in this process: kill -9 stops it
 
-        def progress(name: str, episode: int, row: dict) -> None:
-            bar.update(episode - bar.n)
+        def progress(run: str, episode: int, row: dict) -> None:
+            done[run] = episode
+            bar.update(sum(done.values()) - bar.n)
             bar.set_postfix_str(
-                f"score {row['average_score']:.3f}, final distance {row['final_distance']:.3f} m", refresh=False
+                f"{run}: score {row['average_score']:.3f}, final distance {row['final_distance']:.3f} m", refresh=False
             )
 
-        result = train_run(spec, force=args.force, progress=progress)
-    print(f"{spec.name}: {result} ({time.perf_counter() - start:.1f} s)")
+        results = train_batch(specs, force=args.force, progress=progress)
+    for spec in specs:
+        print(f"{spec.name}: {results[spec.name]}")
+    print(f"({time.perf_counter() - start:.1f} s)")
     return 0
 
 
 def _run_all(specs: Sequence[RunSpec], args: argparse.Namespace) -> int:
     """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
     start = time.perf_counter()
-    results = run_grid(specs, jobs=args.jobs, force=args.force)
+    results = run_grid(specs, jobs=args.jobs, force=args.force, batch_size=args.batch_size)
     trained = sum(r == "trained" for r in results.values())
     print(
         f"{len(specs)} runs: {trained} trained, {len(specs) - trained} already complete "
@@ -77,8 +83,12 @@ def _run_all(specs: Sequence[RunSpec], args: argparse.Namespace) -> int:
     return 0
 
 
+def _seeds(args: argparse.Namespace) -> list[int]:
+    return seed_list(args.seeds) if args.seeds is not None else list(args.groups or GROUPS)
+
+
 def _grid(args: argparse.Namespace) -> int:
-    return _run_all(_specs(args, args.groups, args.algorithms), args)
+    return _run_all(_specs(args, _seeds(args), args.algorithms), args)
 
 
 def _sensitivity(args: argparse.Namespace) -> int:
@@ -89,8 +99,18 @@ def _sensitivity(args: argparse.Namespace) -> int:
 
 def _regenerate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
+    seeds = _seeds(args)
+    check_grid(seeds, ALGORITHM_NAMES)
     status = regenerate(
-        args.profile, args.notebooks, Path(args.output), args.out, args.only, args.jobs, train=not args.no_train
+        args.profile,
+        args.notebooks,
+        Path(args.output),
+        args.out,
+        args.only,
+        args.jobs,
+        train=not args.no_train,
+        seeds=seeds,
+        batch_size=args.batch_size,
     )
     print(f"regenerate --profile {args.profile}: {time.perf_counter() - start:.1f} s")
     return status
@@ -110,6 +130,17 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true", help="retrain runs that are already complete")
 
 
+SEEDS_HELP = "seeds: a count N for seeds 1…N, or a list; seed k ≤ 4 is the paper's Group k"
+BATCH_HELP = "seeds per batch of one algorithm (default: as many as keep the workers busy, at most 32)"
+
+
+def _seed_options(parser: argparse.ArgumentParser) -> None:
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + f" (default: {len(GROUPS)})")
+    which.add_argument("--groups", nargs="+", type=int, metavar="G", help="these seeds (groups), by number")
+    parser.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="replicate", description="Train and regenerate the ATRTD3 replication's artefacts."
@@ -118,14 +149,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = commands.add_parser("train", help="train one algorithm in one group")
     train.add_argument("--algorithm", required=True, help=f"one of {list(ALGORITHM_NAMES)}")
-    train.add_argument("--group", required=True, type=int, help=f"one of {list(GROUPS)}")
+    which = train.add_mutually_exclusive_group(required=True)
+    which.add_argument("--group", type=int, help=f"one seed (group); the paper's are {list(GROUPS)}")
+    which.add_argument("--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + ", trained as one batch")
     _run_options(train)
     train.set_defaults(run=_train)
 
     grid = commands.add_parser("grid", help="train the groups × algorithms grid in parallel")
-    grid.add_argument("--groups", nargs="+", type=int, default=list(GROUPS))
+    _seed_options(grid)
     grid.add_argument("--algorithms", nargs="+", default=list(ALGORITHM_NAMES))
-    grid.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs (default: one per core)")
+    grid.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
+    )
     _run_options(grid)
     grid.set_defaults(run=_grid)
 
@@ -139,6 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sensitivity.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     sensitivity.add_argument("--force", action="store_true")
+    sensitivity.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
     sensitivity.set_defaults(run=_sensitivity)
 
     regenerate = commands.add_parser(
@@ -165,12 +201,16 @@ def build_parser() -> argparse.ArgumentParser:
     regenerate.add_argument(
         "--no-train", action="store_true", help="only execute the notebooks (fails where runs are missing)"
     )
+    _seed_options(regenerate)
     regenerate.set_defaults(run=_regenerate)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if getattr(args, "batch_size", None) is not None and args.batch_size < 1:
+        print(f"replicate: error: --batch-size must be at least 1, got {args.batch_size}", file=sys.stderr)
+        return 2
     if getattr(args, "jobs", 1) < 1:
         print(f"replicate: error: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
         return 2

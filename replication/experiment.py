@@ -30,6 +30,7 @@ __all__ = [
     "group_seed",
     "parse_override",
     "resolve_config",
+    "seed_list",
     "sensitivity_specs",
 ]
 
@@ -48,8 +49,23 @@ BASELINES = ("ddpg", "td3", "rtd3")
 
 
 def group_seed(group: int) -> int:
-    """The seed of Group ``group``: initial weights, target and random streams all derive from it."""
+    """The seed of Group ``group``: initial weights, target and random streams all derive from it.
+
+    Groups beyond the paper's four are further seeds of the same kind (seed k is Group k)."""
     return 2021 + group
+
+
+def seed_list(values: Iterable[int]) -> list[int]:
+    """The seeds (groups) a command names: one number N means seeds 1 … N, several are a list.
+
+    ``--seeds 20`` is seeds 1–20, ``--seeds 3 5 8`` those three; seed k ≤ 4 is the paper's Group k."""
+    values = list(values)
+    if any(isinstance(v, bool) or not isinstance(v, int) or v < 1 for v in values) or not values:
+        raise ValueError(f"seeds must be positive integers (a count N for seeds 1…N, or a list), got {values}")
+    seeds = list(range(1, values[0] + 1)) if len(values) == 1 else values
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"seeds must be distinct, got {seeds}")
+    return seeds
 
 
 PROFILES: dict[str, RunConfig] = {
@@ -121,11 +137,12 @@ def resolve_config(profile: str, overrides: list[str] | tuple[str, ...] = ()) ->
 
 
 def check_grid(groups: Iterable[int], algorithms: Iterable[str]) -> tuple[list[int], list[str]]:
-    """Validated lists of groups and algorithms (before any training starts)."""
-    groups = [int(g) for g in groups]
-    bad_groups = [g for g in groups if g not in GROUPS]
-    if bad_groups:
-        raise ValueError(f"unknown group(s) {bad_groups}; expected some of {list(GROUPS)}")
+    """Validated lists of groups (seeds: any positive integers, the paper's are 1–4) and algorithms
+    (before any training starts)."""
+    groups = list(groups)
+    bad_groups = [g for g in groups if isinstance(g, bool) or not isinstance(g, int) or g < 1]
+    if bad_groups or len(set(groups)) != len(groups):
+        raise ValueError(f"groups (seeds) must be distinct positive integers, got {groups}")
     algorithms = list(algorithms)
     bad = [a for a in algorithms if a not in ALGORITHM_NAMES]
     if bad:

@@ -7,6 +7,7 @@ import hashlib
 import json
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import papermill
@@ -46,8 +47,11 @@ def regenerate(
     only: list[str] | None = None,
     jobs: int = 1,
     train: bool = True,
+    seeds: Sequence[int] = GROUPS,
+    batch_size: int | None = None,
 ) -> int:
-    """Train missing runs of ``profile``, execute the notebooks, write ``<out>/artefacts.json``.
+    """Train missing runs of ``profile`` (``seeds``; the notebooks read the paper's four groups), execute
+    the notebooks, write ``<out>/artefacts.json``.
 
     The reference profile works in place (``notebooks/``, ``figures/``, ``data/tables/``); any other
     writes under ``out`` (default ``results/<profile>``), leaving the committed artefacts alone.
@@ -69,9 +73,9 @@ def regenerate(
         check_writable(folder)
 
     if train:
-        specs = [RunSpec(profile, g, a, config, runs) for g in GROUPS for a in ALGORITHM_NAMES]
-        run_grid(specs, jobs=jobs)
-        run_grid(sensitivity_specs(), jobs=jobs)  # notebook 09's runs
+        specs = [RunSpec(profile, g, a, config, runs) for g in seeds for a in ALGORITHM_NAMES]
+        run_grid(specs, jobs=jobs, batch_size=batch_size)
+        run_grid(sensitivity_specs(), jobs=jobs, batch_size=batch_size)  # notebook 09's runs
 
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())

@@ -16,6 +16,7 @@ import threading
 import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
@@ -23,21 +24,33 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import pandas as pd
 import torch
+from gymnasium.vector import AutoresetMode
 from tqdm import tqdm
 
 from replication.agents.algorithms import make_agent
 from replication.agents.core import TD3
-from replication.env import ReachEnv
+from replication.env import VectorReachEnv
+from replication.env.reach import action_space, observation_space
 from replication.experiment import group_seed
 from replication.files import atomic_write_bytes, atomic_write_text
 from replication.metrics import episode_summary
-from replication.runs import LOG_COLUMNS, RunSpec, config_hash, read_log
-from replication.training import EpisodeResult, train_episode
+from replication.runs import LOG_COLUMNS, RunConfig, RunSpec, config_hash, read_log
+from replication.training import BatchTraining, EpisodeResult
 
 if TYPE_CHECKING:
     from multiprocessing.queues import Queue
 
-__all__ = ["Executor", "LocalProcessExecutor", "run_grid", "run_state", "train_run"]
+__all__ = [
+    "MAX_AUTO_BATCH",
+    "Executor",
+    "LocalProcessExecutor",
+    "check_batch",
+    "plan_batches",
+    "run_grid",
+    "run_state",
+    "train_batch",
+    "train_run",
+]
 
 _REPO = Path(__file__).resolve().parents[1]
 
@@ -128,7 +141,13 @@ def _now() -> str:
 
 
 def _write_manifest(
-    spec: RunSpec, status: str, started: str, episodes_done: int, history: list[dict], agent: TD3
+    spec: RunSpec,
+    status: str,
+    started: str,
+    episodes_done: int,
+    history: list[dict],
+    agent: TD3,
+    checkpoint_env_steps: int | None = None,
 ) -> None:
     manifest = {
         "run": spec.name,
@@ -138,6 +157,7 @@ def _write_manifest(
         "seed": group_seed(spec.group),
         "status": status,
         "episodes_done": episodes_done,
+        "checkpoint_env_steps": checkpoint_env_steps,  # where a partial run resumes (batches group by it)
         "config_hash": config_hash(spec.config),
         "config": spec.config.to_dict(),
         "effective": {  # what the algorithm actually uses where it overrides the config (DDPG)
@@ -161,7 +181,7 @@ def _frame(rows: list[dict]) -> str:
 def _episode_row(episode: int, result: EpisodeResult, agent: TD3, rebirths: int) -> dict[str, Any]:
     info = result.final_info
     row: dict[str, Any] = {"episode": episode}
-    row.update(episode_summary(result.rewritten, result.distances, [info["final_omega"]], info["outcome"]))
+    row.update(episode_summary(result.rewritten, [info["distance"]], [info["final_omega"]], info["outcome"]))
     row.update(
         episode_return=result.episode_return, rebirths=rebirths, env_steps=agent.env_steps, updates=agent.updates
     )
@@ -171,73 +191,186 @@ def _episode_row(episode: int, result: EpisodeResult, agent: TD3, rebirths: int)
 ProgressCallback = Callable[[str, int, dict], None]
 
 
+def _rebirth_count(agent: TD3, k: int) -> int:
+    events = getattr(agent, "rebirths", None)
+    return len(events[k]) if events is not None else 0
+
+
+def _checkpoint_every_steps(config: RunConfig) -> int:
+    """Environment steps between checkpoints of a batch: ``checkpoint_every`` episodes of the longest length."""
+    return config.checkpoint_every * config.env.max_steps
+
+
+def check_batch(specs: list[RunSpec]) -> None:
+    """ValueError unless ``specs`` can train as one batch: distinct seeds of one algorithm and one config."""
+    if not specs:
+        raise ValueError("a batch needs at least one run")
+    first = specs[0]
+    for spec in specs[1:]:
+        if spec.algorithm != first.algorithm or config_hash(spec.config) != config_hash(first.config):
+            raise ValueError(f"{spec.name} and {first.name} differ in algorithm or config; they cannot share a batch")
+    groups = [s.group for s in specs]
+    if len(set(groups)) != len(groups):
+        raise ValueError(f"a batch trains each seed once, got seeds {groups}")
+
+
 def train_run(spec: RunSpec, force: bool = False, progress: ProgressCallback | None = None) -> str:
-    """Train one run to completion, resuming from its checkpoint if it has one. Returns "complete"
-    if it was already complete (and not ``force``), else "trained"."""
+    """Train one run: the batch of one (:func:`train_batch`)."""
+    return train_batch([spec], force=force, progress=progress)[spec.name]
+
+
+@dataclass
+class _Run:
+    """One seed's bookkeeping in a batch: its log so far and what its manifest and checkpoint record."""
+
+    spec: RunSpec
+    rows: list[dict] = field(default_factory=list)
+    timing: list[dict] = field(default_factory=list)
+    started: str = field(default_factory=lambda: _now())
+    history: list[dict] = field(default_factory=list)
+    seconds: float = 0.0
+    """Wall-clock share of the running episode."""
+    rebirths: int = 0
+    """The agent's rebirth count for this seed when its running episode started."""
+
+    @property
+    def done(self) -> bool:
+        return len(self.rows) >= self.spec.config.episodes
+
+    def saved(self) -> dict[str, Any]:
+        return {"rows": self.rows, "timing": self.timing, "started": self.started, "history": self.history}
+
+
+def train_batch(specs: list[RunSpec], force: bool = False, progress: ProgressCallback | None = None) -> dict[str, str]:
+    """Train runs that differ only in their seed as one batch, each to completion, resuming from their
+    checkpoints. Returns each run's result: "complete" if it already was (and not ``force``), else "trained".
+
+    The seeds train in lockstep on stacked networks (:mod:`replication.agents`); each writes its own
+    episode log, timing and manifest, exactly as if it had trained alone (tested). A seed that
+    finishes first keeps stepping, without logging, until the batch's last seed is done. Checkpoints
+    (one file per seed) are written every ``checkpoint_every × max_steps`` environment steps; a batch
+    resumes when all its partial seeds were checkpointed at the same step. A seed's timing is its
+    share (1/S) of the batch's wall-clock time over its episode.
+    """
+    check_batch(specs)
     if force:
+        _remove_runs(specs)
+    results = {spec.name: "complete" for spec in specs if run_state(spec) == "complete"}
+    runs = [_Run(spec) for spec in specs if spec.name not in results]
+    if not runs:
+        return results
+    cfg = runs[0].spec.config
+    torch.set_num_threads(cfg.torch_threads)
+    seeds = [group_seed(run.spec.group) for run in runs]
+    env = VectorReachEnv(len(runs), cfg.env, autoreset_mode=AutoresetMode.SAME_STEP)
+    obs_dim, act_dim = observation_space(cfg.env).shape[0], action_space(cfg.env).shape[0]
+    agent = make_agent(runs[0].spec.algorithm, obs_dim, act_dim, cfg.env.max_acceleration, cfg.agent, seeds=seeds)
+    # the task's reward (Eq. 8) for the metrics; the agent's config decides what it learns from
+    loop = BatchTraining(env, agent, rewrite_weight=cfg.env.joint_velocity_reward_weight, reset_seeds=seeds)
+    for run, state in zip(runs, _resume([r.spec for r in runs], agent, loop, env), strict=False):
+        run.rows, run.timing, run.started, run.history = (
+            state["rows"],
+            state["timing"],
+            state["started"],
+            state["history"],
+        )
+    provenance = _provenance()
+    for k, run in enumerate(runs):
+        session = {"from_episode": len(run.rows) + 1, "at": _now(), "batch": [r.spec.group for r in runs]}
+        run.history.append({**session, "git_commit": provenance["git_commit"], "git_dirty": provenance["git_dirty"]})
+        run.rebirths = _rebirth_count(agent, k)
+        run.spec.directory.mkdir(parents=True, exist_ok=True)
+        _write_manifest(run.spec, "partial", run.started, len(run.rows), run.history, agent)
+    every = _checkpoint_every_steps(cfg)
+    while not all(run.done for run in runs):
+        start = time.perf_counter()
+        ended = loop.step()
+        share = (time.perf_counter() - start) / len(runs)
+        for run in runs:
+            run.seconds += share
+        for k, result in ended:
+            run = runs[k]
+            rebirths, run.rebirths = _rebirth_count(agent, k) - run.rebirths, _rebirth_count(agent, k)
+            seconds, run.seconds = run.seconds, 0.0
+            if run.done:
+                continue  # this seed only keeps the batch in lockstep now
+            episode = len(run.rows) + 1
+            run.rows.append(_episode_row(episode, result, agent, rebirths))
+            run.timing.append({"episode": episode, "seconds": seconds})
+            if progress is not None:
+                progress(run.spec.name, episode, run.rows[-1])
+            if run.done:
+                _complete(run.spec, run.rows, run.timing, run.started, run.history, agent)
+                results[run.spec.name] = "trained"
+        if agent.env_steps % every == 0:
+            for k, run in enumerate(runs):
+                if not run.done:
+                    _write_checkpoint(run.spec, k, agent, loop, env, run.saved())
+    return results
+
+
+def _remove_runs(specs: list[RunSpec]) -> None:
+    for spec in specs:
         for suffix in (".csv", ".timing.csv", ".manifest.json", ".ckpt"):
             spec.path(suffix).unlink(missing_ok=True)
-    state = run_state(spec)
-    if state == "complete":
-        return "complete"
-    cfg = spec.config
-    torch.set_num_threads(cfg.torch_threads)
-    seed = group_seed(spec.group)
-    env = ReachEnv(cfg.env)
-    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
-    agent = make_agent(spec.algorithm, obs_dim, act_dim, cfg.env.max_acceleration, cfg.agent, seed=seed)
-    rows, timing, started, history = [], [], _now(), []
-    checkpoint = spec.path(".ckpt")
-    if checkpoint.exists():
-        saved = torch.load(checkpoint, weights_only=False)
-        if saved["config_hash"] != config_hash(cfg):
-            raise ValueError(f"{checkpoint} was made by a different config; rerun with --force")
-        agent.load_state_dict(saved["agent"])
-        env.set_state(saved["env"])
-        rows, timing, started, history = saved["rows"], saved["timing"], saved["started"], saved.get("history", [])
-    provenance = _provenance()
-    history.append(
-        {
-            "from_episode": len(rows) + 1,
-            "at": _now(),
-            "git_commit": provenance["git_commit"],
-            "git_dirty": provenance["git_dirty"],
-        }
-    )
-    spec.directory.mkdir(parents=True, exist_ok=True)
-    _write_manifest(spec, "partial", started, len(rows), history, agent)
-    rewrite = (
-        cfg.env.joint_velocity_reward_weight
-    )  # the task's reward (Eq. 8) for the metrics; the agent decides what it learns from
-    for episode in range(len(rows) + 1, cfg.episodes + 1):
-        before = len(getattr(agent, "rebirths", ()))
-        start = time.perf_counter()
-        result = train_episode(env, agent, rewrite_weight=rewrite, reset_seed=seed if episode == 1 else None)
-        rows.append(_episode_row(episode, result, agent, len(getattr(agent, "rebirths", ())) - before))
-        timing.append({"episode": episode, "seconds": time.perf_counter() - start})
-        if progress is not None:
-            progress(spec.name, episode, rows[-1])
-        if episode % cfg.checkpoint_every == 0 and episode < cfg.episodes:
-            buffer = io.BytesIO()
-            snapshot = {
-                "config_hash": config_hash(cfg),
-                "agent": agent.state_dict(),
-                "env": env.get_state(),
-                "rows": rows,
-                "timing": timing,
-                "started": started,
-                "history": history,
-            }
-            torch.save(snapshot, buffer)
-            atomic_write_bytes(checkpoint, buffer.getvalue())
-            _write_manifest(spec, "partial", started, episode, history, agent)
+
+
+def _write_checkpoint(
+    spec: RunSpec, k: int, agent: TD3, loop: BatchTraining, env: VectorReachEnv, saved: dict[str, Any]
+) -> None:
+    """Seed number ``k``'s checkpoint (its own file, so that it can resume in any batch at this step)."""
+    state = {
+        "config_hash": config_hash(spec.config),
+        "env_steps": agent.env_steps,
+        "agent": agent.seed_state(k),
+        "loop": loop.seed_state(k),
+        "env": env.env_state(k),
+        **saved,
+    }
+    buffer = io.BytesIO()
+    torch.save(state, buffer)
+    atomic_write_bytes(spec.path(".ckpt"), buffer.getvalue())
+    _write_manifest(spec, "partial", saved["started"], len(saved["rows"]), saved["history"], agent, agent.env_steps)
+
+
+def _resume(todo: list[RunSpec], agent: TD3, loop: BatchTraining, env: VectorReachEnv) -> list[dict[str, Any]]:
+    """Load the batch's checkpoints, if it has any; returns each seed's saved bookkeeping."""
+    saved = [_load_checkpoint(spec) for spec in todo]
+    if all(s is None for s in saved):
+        return []
+    steps = {None if s is None else s["env_steps"] for s in saved}
+    if len(steps) != 1:
+        raise ValueError(
+            f"the runs {[s.name for s in todo]} were checkpointed at different steps ({sorted(map(str, steps))}); "
+            "train them in separate batches (replicate grid plans this) or rerun with --force"
+        )
+    states = [s for s in saved if s is not None]
+    agent.load_seed_states([s["agent"] for s in states])
+    loop.load_seed_states([s["loop"] for s in states])
+    for k, state in enumerate(states):
+        env.set_env_state(k, state["env"])
+    return states
+
+
+def _load_checkpoint(spec: RunSpec) -> dict[str, Any] | None:
+    path = spec.path(".ckpt")
+    if not path.exists():
+        return None
+    saved = torch.load(path, weights_only=False)
+    if saved["config_hash"] != config_hash(spec.config):
+        raise ValueError(f"{path} was made by a different config; rerun with --force")
+    return saved
+
+
+def _complete(
+    spec: RunSpec, rows: list[dict], timing: list[dict], started: str, history: list[dict], agent: TD3
+) -> None:
+    """Write a finished run's log, timing and complete manifest, and drop its checkpoint."""
     atomic_write_text(spec.path(".csv"), _frame(rows))
-    atomic_write_text(
-        spec.path(".timing.csv"), pd.DataFrame(timing).to_csv(index=False, float_format="%.6f", lineterminator="\n")
-    )
+    seconds = pd.DataFrame(timing).to_csv(index=False, float_format="%.6f", lineterminator="\n")
+    atomic_write_text(spec.path(".timing.csv"), seconds)
     _write_manifest(spec, "complete", started, len(rows), history, agent)
-    checkpoint.unlink(missing_ok=True)
-    return "trained"
+    spec.path(".ckpt").unlink(missing_ok=True)
 
 
 # --- the grid ----------------------------------------------------------------------------------
@@ -295,12 +428,35 @@ def _init_worker(queue: Queue[Any], parent: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
-def _run_in_worker(spec: RunSpec, force: bool) -> str:
+def _run_in_worker(specs: list[RunSpec], force: bool) -> dict[str, str]:
     def report(name: str, episode: int, row: dict) -> None:
         if _progress_queue is not None:
             _progress_queue.put((name, episode, row["average_score"], row["final_distance"]))
 
-    return train_run(spec, force=force, progress=report)
+    return train_batch(specs, force=force, progress=report)
+
+
+MAX_AUTO_BATCH = 32
+"""The largest batch :func:`plan_batches` forms by itself (a batch's memory and its idle seeds grow with it)."""
+
+
+def plan_batches(specs: list[RunSpec], jobs: int, batch_size: int | None = None) -> list[list[RunSpec]]:
+    """The units of work of a grid: runs that can share a batch (one algorithm, one config, partial
+    runs checkpointed at the same step), in batches of ``batch_size`` seeds, or by default as large
+    as keeps ``jobs`` workers busy (at most :data:`MAX_AUTO_BATCH`)."""
+    if batch_size is not None and (isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size < 1):
+        raise ValueError(f"batch size must be a positive integer, got {batch_size!r}")
+    families: dict[tuple, list[RunSpec]] = {}
+    for spec in specs:
+        manifest = _read_manifest(spec)
+        step = manifest.get("checkpoint_env_steps") if manifest and spec.path(".ckpt").exists() else None
+        key = (spec.algorithm, config_hash(spec.config), str(spec.output), spec.profile, step)
+        families.setdefault(key, []).append(spec)
+    units = []
+    for members in families.values():
+        size = batch_size or min(MAX_AUTO_BATCH, -(-len(members) // max(1, -(-jobs // len(families)))))
+        units += [members[i : i + size] for i in range(0, len(members), size)]
+    return units
 
 
 def run_grid(
@@ -309,11 +465,13 @@ def run_grid(
     force: bool = False,
     executor: Executor | None = None,
     show_progress: bool = True,
+    batch_size: int | None = None,
 ) -> dict[str, str]:
-    """Train every run of ``specs`` (skipping complete ones unless ``force``), ``jobs`` at a time.
+    """Train every run of ``specs`` (skipping complete ones unless ``force``) in batches of seeds
+    (:func:`plan_batches`), ``jobs`` batches at a time.
 
     Shows one progress bar over all episodes of the grid, with the latest average score and final
-    distance. Returns each run's result ("complete", "trained"); a failed run raises after the others finish.
+    distance. Returns each run's result ("complete", "trained"); a failed batch raises after the others finish.
     """
     specs = list(specs)
     states = {spec.name: ("missing" if force else run_state(spec)) for spec in specs}  # checks every run first
@@ -321,12 +479,17 @@ def run_grid(
     results = {s.name: "complete" for s in specs if states[s.name] == "complete"}
     if not todo:
         return results
+    units = plan_batches(todo, jobs, batch_size)
+    for unit in units:
+        check_batch(unit)
     executor = executor or LocalProcessExecutor(jobs)
     total = sum(s.config.episodes for s in todo)
-    bar = tqdm(total=total, desc=f"grid ({len(todo)} runs)", unit="ep", disable=not show_progress, smoothing=0.05)
+    largest = max(len(u) for u in units)
+    description = f"grid ({len(todo)} runs in {len(units)} batches of up to {largest} seeds)"
+    bar = tqdm(total=total, desc=description, unit="ep", disable=not show_progress, smoothing=0.05)
     done_episodes: dict[str, int] = {}
     try:
-        futures = {executor.submit(_run_in_worker, spec, force): spec for spec in todo}
+        futures = {executor.submit(_run_in_worker, unit, force): unit for unit in units}
         pending = set(futures)
         failures = []
         while pending:
@@ -336,11 +499,11 @@ def run_grid(
                 bar.set_postfix_str(f"{name}: score {score:.3f}, final distance {distance:.3f} m", refresh=False)
             for future in [f for f in pending if f.done()]:
                 pending.discard(future)
-                spec = futures[future]
+                unit = futures[future]
                 try:
-                    results[spec.name] = future.result()
+                    results.update(future.result())
                 except Exception as err:
-                    failures.append(f"{spec.name}: {type(err).__name__}: {err}")
+                    failures.append(f"{', '.join(s.name for s in unit)}: {type(err).__name__}: {err}")
             time.sleep(0.1)
     finally:
         bar.close()

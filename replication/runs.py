@@ -50,6 +50,13 @@ class RunConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"RunConfig.{name} must be a positive integer, got {value!r}")
+        needed = self.agent.batch_size + self.env.max_steps - 1
+        if self.agent.warmup_steps < needed:
+            raise ValueError(
+                f"agent.warmup_steps={self.agent.warmup_steps} must be at least agent.batch_size + env.max_steps − 1 "
+                f"= {needed}, so that every seed of a batch holds a mini-batch when learning starts (seeds learn "
+                "in lockstep)"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -299,3 +299,71 @@ def test_extreme_actions_stay_inside_the_observation_space():
         env.reset()
         for obs, *_ in run_episode(env, np.full((20, 3), 0.5 * sign, np.float32)):
             assert env.observation_space.contains(obs)
+
+
+@pytest.mark.parametrize("target_mode", ["fixed", "per_episode"])
+def test_same_step_autoreset_equals_gymnasium_and_keeps_every_env_in_step(target_mode):
+    """SAME_STEP (the batched trainer's mode): an ended sub-environment restarts within the step, its last
+    observation in info["final_obs"], exactly as gymnasium's SyncVectorEnv in that mode."""
+    n = 4
+    config = EnvConfig(target_mode=target_mode, distance_tolerance=0.06, stop_threshold=0.12)
+    ours = VectorReachEnv(n, config, autoreset_mode=gymnasium.vector.AutoresetMode.SAME_STEP)
+    reference = gymnasium.vector.SyncVectorEnv(
+        [lambda: ReachEnv(config) for _ in range(n)], autoreset_mode=gymnasium.vector.AutoresetMode.SAME_STEP
+    )
+    seeds = [11, 3, 8, 5]
+    obs_a, _ = ours.reset(seed=seeds)
+    obs_b, _ = reference.reset(seed=seeds)
+    np.testing.assert_allclose(obs_a, obs_b, atol=1e-6)
+    rng = np.random.default_rng(1)
+    ended = 0
+    for _ in range(90):
+        actions = rng.uniform(-0.6, 0.6, (n, 3))
+        for i in range(n):
+            profile = bang_bang_accelerations(reference.envs[i].unwrapped.target_offset, config)
+            k = reference.envs[i].unwrapped.steps
+            if i % 2 == 0 and k < len(profile):
+                actions[i] = profile[k]
+        a, b = ours.step(actions), reference.step(actions)
+        np.testing.assert_allclose(a[0], b[0], atol=1e-6)
+        np.testing.assert_allclose(a[1], b[1], atol=1e-12)
+        np.testing.assert_array_equal(a[2] | a[3], b[2] | b[3])
+        done = a[2] | a[3]
+        for i in np.flatnonzero(done):
+            np.testing.assert_allclose(a[4]["final_obs"][i], b[4]["final_obs"][i], atol=1e-6)
+            assert a[4]["outcome"][i] == b[4]["final_info"]["outcome"][i]
+            np.testing.assert_allclose(a[4]["final_omega"][i], b[4]["final_info"]["final_omega"][i], atol=1e-12)
+        ended += done.sum()
+    assert ended >= n
+
+
+def test_a_sub_environments_state_restores_mid_episode():
+    config = EnvConfig(target_mode="per_episode")
+    mode = gymnasium.vector.AutoresetMode.SAME_STEP
+    env = VectorReachEnv(3, config, autoreset_mode=mode)
+    env.reset(seed=[1, 2, 3])
+    rng = np.random.default_rng(0)
+    for _ in range(27):
+        env.step(rng.uniform(-0.5, 0.5, (3, 3)))
+    saved = env.env_state(1)
+    other = VectorReachEnv(2, config, autoreset_mode=mode)
+    other.reset(seed=[7, 8])
+    other.set_env_state(0, saved)
+    np.testing.assert_array_equal(other.observations()[0], env.observations()[1])
+    for _ in range(45):  # through episode ends: the restored random stream draws the same targets
+        actions = rng.uniform(-0.5, 0.5, (3, 3))
+        a, b = env.step(actions), other.step(actions[1:])
+        np.testing.assert_array_equal(a[0][1], b[0][0])
+        assert a[1][1] == b[1][0]
+
+
+def test_a_poses_kinematics_do_not_depend_on_its_batch():
+    """A pose's batched FK is bitwise the same in a batch of any size, first or last (the tail of a
+    vectorised loop included), so that a seed's environment does not depend on its batch."""
+    from replication.kinematics import forward_kinematics
+
+    q = np.random.default_rng(2).uniform(-np.pi, np.pi, (200, 6))
+    for size in (2, 7, 15, 16, 17, 31, 33, 63, 64, 65, 100, 200):
+        batch = forward_kinematics(q[:size])
+        for i in (0, size - 1):
+            np.testing.assert_array_equal(batch[i], forward_kinematics(q[i : i + 2])[0])

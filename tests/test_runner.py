@@ -8,13 +8,14 @@ import subprocess
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from replication.cli import main
 from replication.experiment import PROFILES, parse_override, resolve_config
-from replication.runner import run_grid, run_state, train_run
+from replication.runner import plan_batches, run_grid, run_state, train_batch, train_run
 from replication.runs import LOG_COLUMNS, RunSpec, config_hash, read_log
 
 
@@ -147,7 +148,11 @@ def test_cli_rejects_bad_input_before_training(tmp_path, capsys):
     blocked.write_text("")
     cases = [
         (["train", "--algorithm", "sac", "--group", "1"], "unknown algorithm(s) ['sac']"),
-        (["train", "--algorithm", "td3", "--group", "5"], "unknown group(s) [5]"),
+        (["train", "--algorithm", "td3", "--group", "0"], "groups (seeds) must be distinct positive integers, got [0]"),
+        (["grid", "--profile", "smoke", "--seeds", "2", "2"], "seeds must be distinct, got [2, 2]"),
+        (["grid", "--profile", "smoke", "--seeds", "0"], "seeds must be positive integers"),
+        (["grid", "--profile", "smoke", "--batch-size", "0"], "--batch-size must be at least 1, got 0"),
+        (["grid", "--profile", "smoke", "--set", "agent.warmup_steps=10"], "agent.warmup_steps=10 must be at least"),
         (["grid", "--profile", "tiny"], "unknown profile 'tiny'"),
         (["grid", "--profile", "smoke", "--set", "agent.lr=1"], "unknown field agent.lr"),
         (["grid", "--profile", "smoke", "--output", str(blocked / "runs")], "cannot be written"),
@@ -208,3 +213,61 @@ def test_killing_the_grid_leaves_no_worker_training(tmp_path):
         (output / "smoke" / "group1" / "td3.manifest.json").stat().st_mtime_ns,
     ) == state
     assert not (output / "smoke" / "group1" / "td3.csv").exists()
+
+
+# --- batches of seeds ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("algorithm", ["atrtd3", "ddpg"])
+def test_a_seeds_log_is_byte_identical_alone_or_in_a_batch_at_any_position(tmp_path, algorithm):
+    """Issue 10's independence: the same seed, alone, first of three, and last of three, per-episode targets."""
+    overrides = ("episodes=10", "env.target_mode=per_episode")
+    logs = {}
+    for label, groups in (("alone", [2]), ("first", [2, 5, 7]), ("last", [6, 1, 2])):
+        specs = [_spec(tmp_path / label, algorithm, g, overrides) for g in groups]
+        train_batch(specs)
+        logs[label] = specs[groups.index(2)].path(".csv").read_bytes()
+        manifest = json.loads(specs[0].path(".manifest.json").read_text())
+        assert manifest["sessions"][-1]["batch"] == groups
+    assert logs["alone"] == logs["first"] == logs["last"]
+    assert len(read_log(tmp_path / "alone" / "smoke" / "group2" / f"{algorithm}.csv")) == 10
+
+
+def test_batches_are_planned_by_algorithm_config_and_checkpoint(tmp_path):
+    specs = [_spec(tmp_path, a, g) for a in ("td3", "ddpg") for g in range(1, 9)]
+    units = plan_batches(specs, jobs=2)
+    assert [len(u) for u in units] == [8, 8] and all(len({s.algorithm for s in u}) == 1 for u in units)
+    assert [len(u) for u in plan_batches(specs, jobs=4)] == [4, 4, 4, 4]
+    assert [len(u) for u in plan_batches(specs, jobs=2, batch_size=3)] == [3, 3, 2, 3, 3, 2]
+    other = [_spec(tmp_path, "td3", g, ("episodes=8", "agent.tau=0.01")) for g in (1, 2)]
+    assert len(plan_batches(specs[:2] + other, jobs=1)) == 2  # another config, another batch
+    with pytest.raises(ValueError, match="batch size must be a positive integer, got 0"):
+        plan_batches(specs, jobs=1, batch_size=0)
+    with pytest.raises(ValueError, match="differ in algorithm or config"):
+        train_batch([specs[0], specs[8]])
+    with pytest.raises(ValueError, match=r"trains each seed once, got seeds \[1, 1\]"):
+        train_batch([specs[0], specs[0]])
+
+
+@pytest.mark.slow
+def test_a_batch_killed_mid_way_resumes_to_the_same_logs(tmp_path):
+    args = ["--algorithm", "rtd3", "--seeds", "2", "--profile", "smoke", "--set", "episodes=120"]
+    args += ["--set", "checkpoint_every=10"]
+    reference = tmp_path / "reference"
+    assert main(["train", *args, "--output", str(reference)]) == 0
+    killed = tmp_path / "killed"
+    command = [sys.executable, "-m", "replication.cli", "train", *args, "--output", str(killed)]
+    checkpoints = [killed / "smoke" / f"group{g}" / "rtd3.ckpt" for g in (1, 2)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not all(c.exists() for c in checkpoints) and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.02)
+    time.sleep(0.3)  # somewhere between checkpoints, mid-episode for both seeds
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    assert all(c.exists() for c in checkpoints), "the batch should have been killed mid-way"
+    assert subprocess.run(command, capture_output=True).returncode == 0
+    for g in (1, 2):
+        path = Path("smoke") / f"group{g}" / "rtd3.csv"
+        assert (killed / path).read_bytes() == (reference / path).read_bytes()
+        assert not (killed / "smoke" / f"group{g}" / "rtd3.ckpt").exists()

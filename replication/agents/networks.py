@@ -1,18 +1,45 @@
-"""Actor and critics (TD3 architecture: ReLU MLPs, tanh-bounded actor).
+"""Actor and critics of a batch of independent seeds (TD3 architecture: ReLU MLPs, tanh-bounded actor).
 
-Weights are drawn from an explicit generator with the scheme of :class:`torch.nn.Linear`
+Every layer carries a leading *seed* dimension: seed s's networks are slice s of each weight, and a
+batch of S seeds is evaluated with batched matrix products (``torch.baddbmm``) in one call. The
+per-seed maths is that of one network; no statistic is shared across the seed dimension. A single
+seed is the batch of one.
+
+Layout: layer j of the actor has a weight (S, fan_out, fan_in) — row i is neuron i, as in
+:class:`torch.nn.Linear` and in the paper's Alg. 1–2 — and a bias (S, 1, fan_out). The critics of
+seed s are members s·n … s·n + n − 1 of tensors (S·n, fan_out, fan_in), n = 1 (DDPG) or 2.
+
+A seed's numbers must not depend on how many seeds share its batch. Two kinds of kernel would make
+them depend on it (``benchmarks/probe_batch_independence.py`` measures both):
+
+- a matrix-vector-shaped product in a batch of one goes to another kernel than the batched one
+  (:func:`stacked_linear` evaluates it as a batch of two);
+- vectorised elementwise kernels (AVX-512 here) compute the last ``n mod 32`` elements of a tensor
+  of ``n`` in a scalar loop, and for tanh and for the fused multiply-adds of Adam and of the soft
+  target update the scalar loop rounds differently. So every network keeps all its parameters in
+  one flat tensor padded to a multiple of :data:`ALIGN` elements (its layers are views of it), and
+  the actor's tanh runs on a padded copy: no element is ever in a scalar tail.
+
+Weights are drawn from each seed's own generator with the scheme of :class:`torch.nn.Linear`
 (U(−1/√fan_in, 1/√fan_in) for weights and biases), in a fixed order: actor layers, then critic 1,
 then critic 2. One seed thus gives every algorithm the same initial actor and critic 1 (§4.5).
 """
 
 from __future__ import annotations
 
-import itertools
+import math
+from collections.abc import Sequence
+from itertools import pairwise
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
-__all__ = ["Actor", "Critics", "linear_parameters", "reset_adam_moments"]
+__all__ = ["ALIGN", "Actor", "Critics", "linear_parameters", "padded_tanh", "reset_adam_moments", "stacked_linear"]
+
+ALIGN = 64
+"""Elements to which flat parameter tensors and tanh's input are padded: a multiple of the widest
+vectorised loop step (2 × 16 float32 lanes with AVX-512), so that no element falls in a scalar tail."""
 
 
 def linear_parameters(fan_in: int, fan_out: int, generator: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
@@ -23,81 +50,159 @@ def linear_parameters(fan_in: int, fan_out: int, generator: torch.Generator) -> 
     return weight, bias
 
 
-class Actor(nn.Module):
-    """π_φ(s) = max_action · tanh(MLP(s)); layers fc1 … fc{L+1}, fc_i.weight of shape (out, in): row i is neuron i."""
+def stacked_linear(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+    """x (M, rows, in) @ weight (M, out, in)ᵀ + bias (M, 1, out) for M independent layers.
 
-    def __init__(
-        self, obs_dim: int, act_dim: int, hidden: tuple[int, ...], max_action: float, generator: torch.Generator
-    ):
-        super().__init__()
-        sizes = (obs_dim, *hidden, act_dim)
-        self.layers = nn.ModuleDict()
-        for i, (fan_in, fan_out) in enumerate(itertools.pairwise(sizes), start=1):
-            layer = nn.Linear(fan_in, fan_out)
-            weight, bias = linear_parameters(fan_in, fan_out, generator)
-            with torch.no_grad():
-                layer.weight.copy_(weight)
-                layer.bias.copy_(bias)
-            self.layers[f"fc{i}"] = layer
-        self.max_action = float(max_action)
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        *hidden, last = self.layers.values()
-        x = obs
-        for layer in hidden:
-            x = torch.relu(layer(x))
-        return self.max_action * torch.tanh(last(x))
+    With M = 1 and a vector-shaped product (one output or one row), torch hands the product to a
+    matrix-vector kernel whose summation order differs from the batched one. Such a product is
+    evaluated as a batch of two equal members.
+    """
+    if weight.shape[0] == 1 and (weight.shape[1] == 1 or x.shape[1] == 1):
+        pair = torch.baddbmm(bias.expand(2, -1, -1), x.expand(2, -1, -1), weight.expand(2, -1, -1).mT)
+        return pair[:1]
+    return torch.baddbmm(bias, x, weight.mT)
 
 
-class Critics(nn.Module):
-    """n independent Q networks Q_θi(s, a), stored as stacked weights and evaluated in one batched matmul.
+def padded_tanh(x: torch.Tensor) -> torch.Tensor:
+    """tanh(x), computed (forward and backward) on a copy padded to a multiple of :data:`ALIGN` elements."""
+    n = x.numel()
+    return torch.tanh(F.pad(x.reshape(-1), (0, -n % ALIGN)))[:n].view_as(x)
 
-    Layer j holds ``weights[j]`` of shape (n, fan_in, fan_out) and ``biases[j]`` of shape (n, 1, fan_out);
-    member i is exactly a ReLU MLP with nn.Linear layers whose weights are ``weights[j][i].T``.
+
+class StackedMLP(nn.Module):
+    """M independent ReLU MLPs whose parameters live in one flat, padded tensor (``flat``).
+
+    Members are drawn by ``drawn[member][layer] = (weight, bias)``. ``weight(j)`` (M, fan_out, fan_in)
+    and ``bias(j)`` (M, 1, fan_out) alias ``flat``; after :meth:`train_flat`, they are leaf tensors
+    whose gradients alias ``flat.grad``, so that the optimiser steps the one flat tensor while
+    backward costs no more than with separate parameters (a slice of ``flat`` in the graph would
+    cost a full-size zero tensor per layer in backward).
     """
 
-    def __init__(self, n: int, obs_dim: int, act_dim: int, hidden: tuple[int, ...], generator: torch.Generator):
+    def __init__(self, drawn: Sequence[Sequence[tuple[torch.Tensor, torch.Tensor]]]) -> None:
         super().__init__()
-        sizes = (obs_dim + act_dim, *hidden, 1)
-        drawn = [[linear_parameters(a, b, generator) for a, b in itertools.pairwise(sizes)] for _ in range(n)]
-        self.weights = nn.ParameterList(
-            [nn.Parameter(torch.stack([member[j][0].T for member in drawn])) for j in range(len(sizes) - 1)]
-        )
-        self.biases = nn.ParameterList(
-            [nn.Parameter(torch.stack([member[j][1][None] for member in drawn])) for j in range(len(sizes) - 1)]
-        )
-        self.n = n
+        self.members = len(drawn)
+        self.shapes = [shape for w, b in drawn[0] for shape in ((self.members, *w.shape), (self.members, 1, b.numel()))]
+        self.offsets = [0, *torch.tensor([math.prod(s) for s in self.shapes]).cumsum(0).tolist()]
+        self.flat = nn.Parameter(torch.zeros(self.offsets[-1] + (-self.offsets[-1] % ALIGN)))
+        self._leaves: list[torch.Tensor] | None = None
+        with torch.no_grad():
+            for j, t in enumerate(self.tensors()):
+                t.copy_(torch.stack([m[j // 2][j % 2].reshape(t.shape[1:]) for m in drawn]))
 
-    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """All critics: Q values of shape (n, batch, 1)."""
-        x = torch.cat([obs, action], dim=-1).expand(self.n, -1, -1)
-        last = len(self.weights) - 1
-        for j, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            x = torch.baddbmm(b, x, w)
-            if j < last:
+    @property
+    def depth(self) -> int:
+        return len(self.shapes) // 2
+
+    def views(self, flat: torch.Tensor) -> list[torch.Tensor]:
+        """Layer-shaped views of any tensor of ``flat``'s layout (the parameters, their gradient, Adam's
+        moments): weight, bias, weight, bias, … input to output."""
+        return [flat[a:b].view(shape) for (a, b), shape in zip(pairwise(self.offsets), self.shapes, strict=False)]
+
+    def train_flat(self) -> None:
+        """Make the layers leaf tensors with gradients in ``flat.grad`` (for the online networks)."""
+        self.flat.grad = torch.zeros_like(self.flat)
+        self._leaves = [t.requires_grad_() for t in self.views(self.flat.data)]
+        for leaf, grad in zip(self._leaves, self.views(self.flat.grad), strict=True):
+            leaf.grad = grad
+
+    def zero_grad_flat(self) -> None:
+        """Zero the gradients in place (the layers' gradients are views of ``flat.grad``)."""
+        if self.flat.grad is not None:
+            self.flat.grad.zero_()
+
+    def tensors(self) -> list[torch.Tensor]:
+        """Every layer's weight and bias, input to output (weight, bias, weight, bias, …)."""
+        return self._leaves if self._leaves is not None else self.views(self.flat.data)
+
+    def weight(self, j: int) -> torch.Tensor:
+        return self.tensors()[2 * j]
+
+    def bias(self, j: int) -> torch.Tensor:
+        return self.tensors()[2 * j + 1]
+
+    def __deepcopy__(self, memo: dict[int, object]) -> StackedMLP:
+        copy = self.__class__.__new__(self.__class__)
+        nn.Module.__init__(copy)
+        for key, value in self.__dict__.items():
+            if key not in ("_parameters", "_buffers", "_modules", "_leaves"):
+                copy.__dict__[key] = value
+        copy.flat = nn.Parameter(self.flat.detach().clone())
+        copy._leaves = None
+        return copy
+
+    def run(self, x: torch.Tensor, detach: bool = False, every: int = 1) -> torch.Tensor:
+        """The MLPs of members 0, every, 2·every, … on x (members, rows, in); ReLU between layers."""
+        tensors = self.tensors()
+        for j in range(self.depth):
+            w, b = tensors[2 * j][::every], tensors[2 * j + 1][::every]
+            if detach:
+                w, b = w.detach(), b.detach()
+            x = stacked_linear(x, w, b)
+            if j < self.depth - 1:
                 x = torch.relu_(x)  # in place: ReLU's backward needs only its output
         return x
 
-    def q1(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        """Q_θ1(s, a) (batch, 1) with the critic's parameters held constant: the actor's objective
-        (Alg. A1 l. 26) differentiates through the action only."""
+
+class Actor(StackedMLP):
+    """π_φ(s) = max_action · tanh(MLP(s)) for each seed; layers fc1 … fc{L+1}."""
+
+    def __init__(
+        self,
+        obs_dim: int,
+        act_dim: int,
+        hidden: tuple[int, ...],
+        max_action: float,
+        generators: Sequence[torch.Generator],
+    ) -> None:
+        sizes = (obs_dim, *hidden, act_dim)
+        super().__init__([[linear_parameters(a, b, g) for a, b in pairwise(sizes)] for g in generators])
+        self.names = tuple(f"fc{i}" for i in range(1, len(sizes)))
+        self.max_action = float(max_action)
+
+    def layer_weight(self, name: str) -> torch.Tensor:
+        """The weight (S, fan_out, fan_in) of layer ``name`` ("fc1" …), a view of the flat parameters."""
+        return self.weight(self.names.index(name))
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """Actions (S, rows, act_dim) for observations (S, rows, obs_dim)."""
+        return self.max_action * padded_tanh(self.run(obs))
+
+
+class Critics(StackedMLP):
+    """n independent Q networks Q_θi(s, a) per seed, all evaluated in one batched matmul per layer."""
+
+    def __init__(
+        self, n: int, obs_dim: int, act_dim: int, hidden: tuple[int, ...], generators: Sequence[torch.Generator]
+    ) -> None:
+        sizes = (obs_dim + act_dim, *hidden, 1)
+        super().__init__(
+            [[linear_parameters(a, b, g) for a, b in pairwise(sizes)] for g in generators for _ in range(n)]
+        )
+        self.n, self.seeds = n, len(generators)
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """All critics: Q values (S, n, rows, 1) for observations (S, rows, ·) and actions (S, rows, ·)."""
         x = torch.cat([obs, action], dim=-1)
-        last = len(self.weights) - 1
-        for j, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            x = torch.addmm(b[0].detach(), x, w[0].detach())
-            if j < last:
-                x = torch.relu_(x)
-        return x
+        x = x[:, None].expand(-1, self.n, -1, -1).reshape(self.seeds * self.n, *x.shape[1:])
+        return self.run(x).view(self.seeds, self.n, *x.shape[1:-1], 1)
 
-    def member(self, i: int) -> list[torch.Tensor]:
-        """The parameters of critic i (views), layer by layer: weight, bias, weight, bias, …"""
-        return [t[i] for pair in zip(self.weights, self.biases, strict=True) for t in pair]
+    def q1(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """Q_θ1(s, a) (S, rows, 1) of each seed, with the critics' parameters held constant: the
+        actor's objective (Alg. A1 l. 26) differentiates through the action only."""
+        return self.run(torch.cat([obs, action], dim=-1), detach=True, every=self.n)
+
+    def member(self, seed: int, i: int) -> list[torch.Tensor]:
+        """The parameters of critic i of seed number ``seed`` (views), layer by layer."""
+        k = seed * self.n + i
+        return [t[k] for t in self.tensors()]
 
 
-def reset_adam_moments(optimizer: torch.optim.Optimizer, parameters: list[torch.Tensor], member: int) -> None:
-    """Zero Adam's first and second moments of member ``member`` (index along dim 0) of stacked
-    ``parameters``: a critic drawn afresh starts without the old one's gradient history."""
-    for p in parameters:
-        for moment in optimizer.state.get(p, {}).values():
-            if torch.is_tensor(moment) and moment.shape == p.shape:  # exp_avg, exp_avg_sq (not the step count)
+def reset_adam_moments(optimizer: torch.optim.Optimizer, module: StackedMLP, member: int) -> None:
+    """Zero Adam's first and second moments of member ``member`` of ``module``: a critic drawn afresh
+    starts without the old one's gradient history."""
+    state = optimizer.state.get(module.flat, {})
+    for key in ("exp_avg", "exp_avg_sq"):
+        if key in state:
+            for moment in module.views(state[key]):
                 moment[member] = 0

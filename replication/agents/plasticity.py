@@ -59,13 +59,13 @@ def amnesia(weight: torch.Tensor, threshold: float, k: float, generator: torch.G
 def q_value_utilization(target_q: torch.Tensor) -> torch.Tensor:
     """Q-value utilization ratio of each target critic (RTD3; Alg. A1 l. 16), our interpretation.
 
-    ``target_q`` (n_critics, batch, ...) are the target critics' values in the clipped double-Q
-    target; critic i's ratio is the share of the mini-batch in which it gives the minimum, ties split
-    evenly. The ratios sum to 1.
+    ``target_q`` (..., n_critics, batch, 1) are the target critics' values in the clipped double-Q
+    target (any leading dimensions, e.g. seeds); critic i's ratio is the share of the mini-batch in
+    which it gives the minimum, ties split evenly. Returns (..., n_critics); the ratios sum to 1.
     """
-    values = target_q.detach().flatten(start_dim=1)
-    is_min = (values == values.min(dim=0, keepdim=True).values).to(values.dtype)
-    return (is_min / is_min.sum(dim=0, keepdim=True)).mean(dim=1)
+    values = target_q.detach().flatten(start_dim=-2)
+    is_min = (values == values.min(dim=-2, keepdim=True).values).to(values.dtype)
+    return (is_min / is_min.sum(dim=-2, keepdim=True)).mean(dim=-1)
 
 
 def rebirth_due(

@@ -1,5 +1,10 @@
 """N reaching environments stepped at once, with the semantics of N :class:`ReachEnv` in gymnasium's
-``SyncVectorEnv`` (next-step autoreset, sub-environment i seeded with seed + i)."""
+``SyncVectorEnv`` (sub-environment i seeded with seed + i, or with its own seed from a list), with
+next-step autoreset (gymnasium's default) or same-step autoreset (the batched trainer: every
+sub-environment takes one step per call, so that a batch of seeds stays in lockstep).
+
+A sub-environment's numbers do not depend on how many share the vector (tested): the batched
+kinematics give a pose the same result in a batch of any size, and everything else is per row."""
 
 from __future__ import annotations
 
@@ -32,9 +37,18 @@ class VectorReachEnv(VectorEnv):
     # Typed as gymnasium's VectorEnv declares it (an instance attribute), so not ClassVar.
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}  # noqa: RUF012
 
-    def __init__(self, num_envs: int, config: EnvConfig | None = None, **overrides: Any) -> None:
+    def __init__(
+        self,
+        num_envs: int,
+        config: EnvConfig | None = None,
+        autoreset_mode: AutoresetMode = AutoresetMode.NEXT_STEP,
+        **overrides: Any,
+    ) -> None:
         if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if autoreset_mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {autoreset_mode!r}")
+        self.metadata = {"autoreset_mode": autoreset_mode}
         config = config if config is not None else EnvConfig()
         self.config = replace(config, **overrides) if overrides else config
         self.num_envs = int(num_envs)
@@ -55,6 +69,29 @@ class VectorReachEnv(VectorEnv):
         self.distance = np.full(n, np.nan)
         self._autoreset = np.zeros(n, dtype=bool)
         self._has_target = np.zeros(n, dtype=bool)
+
+    _STATE = ("target", "target_offset", "theta", "omega", "steps", "distance", "_autoreset", "_has_target")
+
+    def env_state(self, i: int) -> dict[str, Any]:
+        """Everything of sub-environment ``i``, mid-episode included (for checkpoints of a batch of seeds)."""
+        rng = self.rngs[i]
+        state = {name: np.copy(getattr(self, name)[i]) for name in self._STATE}
+        return {**state, "rng": None if rng is None else rng.bit_generator.state}
+
+    def set_env_state(self, i: int, state: dict[str, Any]) -> None:
+        """Restore :meth:`env_state` into sub-environment ``i``."""
+        for name in self._STATE:
+            getattr(self, name)[i] = state[name]
+        if state["rng"] is None:
+            self.rngs[i] = None
+        else:
+            generator = np.random.Generator(np.random.PCG64())
+            generator.bit_generator.state = state["rng"]
+            self.rngs[i] = generator
+
+    def observations(self) -> np.ndarray:
+        """The current observation of every sub-environment (n, 9)."""
+        return self._observations(self.end_effector(self.theta) - self.target)
 
     def end_effector(self, theta: np.ndarray) -> np.ndarray:
         """End-effector positions (n, 3) for joint angles ``theta`` (n, 3), wrists locked."""
@@ -132,7 +169,18 @@ class VectorReachEnv(VectorEnv):
                     ended, joint_velocity_reward(self.omega, self.steps, cfg.joint_velocity_weights), 0.0
                 ),
                 _R_joint_vel=ended,
+                final_omega=np.where(ended[:, None], self.omega, 0.0),
+                _final_omega=ended,
             )
+        if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
+            observations = self._observations(offset)
+            if ended.any():
+                index = np.flatnonzero(ended)
+                infos["final_obs"], infos["_final_obs"] = observations.copy(), ended
+                self._reset_envs(index)
+                offset = self.end_effector(self.theta[index]) - self.target[index]
+                observations[index] = np.concatenate([offset, self.omega[index], self.theta[index]], axis=-1)
+            return observations, rewards, terminated, truncated, infos
         if resetting.any():
             index = np.flatnonzero(resetting)
             self._reset_envs(index)
