@@ -1,9 +1,11 @@
 """Which torch kernels give a seed's numbers independently of how many seeds share its batch (issue 10)?
 
 For the shapes of the TD3 networks (16-16, 64-64, 256-256; mini-batch 32 or 256; one row when acting),
-compares member k of a batched operation over S members with the same operation on member k alone or
-in another batch, bit for bit: ``baddbmm`` forward, its two backward products, the bias reduction,
-and fused Adam. Prints one line per (operation, shape) that differs, with the largest difference.
+compares member 0 of a batched operation over S members with the same operation in a batch of two,
+bit for bit: ``baddbmm`` forward, its two backward products, the bias reduction, and fused Adam with
+the soft update. Prints one line per (operation, shape) that differs, with the largest difference.
+What it finds on this machine is why ``replication.agents.networks`` evaluates a matrix-vector-shaped
+product of a batch of one as a batch of two, and keeps each network's parameters in one padded tensor.
 
     python benchmarks/probe_batch_independence.py
 """
@@ -46,23 +48,27 @@ def probe_products() -> list[str]:
 
 
 def probe_adam() -> list[str]:
+    """Fused Adam and the soft update (lerp) on stacked tensors, member 0 alone and in batches; the small
+    per-member shapes (an output bias: 3 or 1 elements) put a member in the kernels' scalar tail or not."""
     generator = torch.Generator().manual_seed(1)
     found = []
-    for shape in [(64, 64), (13, 64), (64, 1), (1, 64), (64, 3)]:
+    for shape in [(64, 64), (13, 64), (64, 1), (1, 64), (64, 3), (1, 3), (1, 1), (2, 1)]:
         start = torch.randn(7, *shape, generator=generator)
         grads = [torch.randn(7, *shape, generator=generator) for _ in range(5)]
         results = {}
-        for size in (1, 2, 7):
+        for size in (1, 2, 3, 5, 7):
             p = torch.nn.Parameter(start[:size].clone())
             optimizer = torch.optim.Adam([p], lr=3e-4, fused=True)
+            target = start[:size].clone()
             for grad in grads:
                 p.grad = grad[:size].clone()
                 optimizer.step()
-            results[size] = p.detach()[:1]
+                torch._foreach_lerp_([target], [p.detach()], 0.005)
+            results[size] = torch.cat([p.detach()[:1].flatten(), target[:1].flatten()])
         for size, value in results.items():
             gap = (value - results[1]).abs().max().item()
             if gap:
-                found.append(f"fused Adam {shape} batch of {size}: {gap:.2e}")
+                found.append(f"fused Adam + lerp, member {shape}, batch of {size}: {gap:.2e}")
     return found
 
 

@@ -9,16 +9,21 @@ Layout: layer j of the actor has a weight (S, fan_out, fan_in) — row i is neur
 :class:`torch.nn.Linear` and in the paper's Alg. 1–2 — and a bias (S, 1, fan_out). The critics of
 seed s are members s·n … s·n + n − 1 of tensors (S·n, fan_out, fan_in), n = 1 (DDPG) or 2.
 
-A seed's numbers must not depend on how many seeds share its batch. Two kinds of kernel would make
-them depend on it (``benchmarks/probe_batch_independence.py`` measures both):
+A seed's numbers must not depend on how many seeds share its batch (tests/test_batched_agents.py).
+Two kernels would make them depend on it here (torch 2.13, AVX-512):
 
-- a matrix-vector-shaped product in a batch of one goes to another kernel than the batched one
-  (:func:`stacked_linear` evaluates it as a batch of two);
-- vectorised elementwise kernels (AVX-512 here) compute the last ``n mod 32`` elements of a tensor
-  of ``n`` in a scalar loop, and for tanh and for the fused multiply-adds of Adam and of the soft
-  target update the scalar loop rounds differently. So every network keeps all its parameters in
-  one flat tensor padded to a multiple of :data:`ALIGN` elements (its layers are views of it), and
-  the actor's tanh runs on a padded copy: no element is ever in a scalar tail.
+- a matrix-vector-shaped product (one output) in a batch of one goes to another kernel than the
+  batched one, with another summation order (``benchmarks/probe_batch_independence.py`` shows it):
+  :func:`stacked_linear` evaluates it as a batch of two;
+- fused Adam over a tensor whose length is not a multiple of :data:`ALIGN`: without padding, seeds
+  trained together drift apart from the same seeds alone by 1e-9 after about 100 updates, and not
+  with a plain (unfused) Adam. Found by elimination in the training loop; probes of the kernel alone
+  on random data do not reproduce it, so its exact trigger is not pinned down. Each network keeps
+  all its parameters in one flat tensor padded to a multiple of :data:`ALIGN` (its layers are views
+  of it), which the optimiser steps as one tensor.
+
+The actor's tanh also runs on a padded copy (:func:`padded_tanh`): its vectorised and scalar loops
+agree on this machine, the padding is insurance for one where they do not.
 
 Weights are drawn from each seed's own generator with the scheme of :class:`torch.nn.Linear`
 (U(−1/√fan_in, 1/√fan_in) for weights and biases), in a fixed order: actor layers, then critic 1,
