@@ -39,6 +39,7 @@ __all__ = [
     "load_study",
     "paper_fig11",
     "paper_joint_table",
+    "seed_spread",
     "sensitivity_summary",
     "smoothed",
 ]
@@ -70,6 +71,14 @@ def smoothed(grid: pd.DataFrame, column: str, window: int) -> pd.Series:
     return grid.groupby(["group", "algorithm"], sort=False)[column].transform(
         lambda s: s.rolling(window, min_periods=1, center=True).mean()
     )
+
+
+def seed_spread(grid: pd.DataFrame, column: str, window: int) -> pd.DataFrame:
+    """Per algorithm and episode, the median and interquartile range over seeds (groups) of the
+    smoothed ``column`` (:func:`smoothed`): the spread behind the per-group curves of Fig. 7."""
+    values = grid.assign(value=smoothed(grid, column, window))
+    quantiles = values.groupby(["algorithm", "episode"])["value"].quantile([0.25, 0.5, 0.75]).unstack()
+    return quantiles.rename(columns={0.25: "q25", 0.5: "median", 0.75: "q75"}).reset_index()
 
 
 def late_episodes(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:

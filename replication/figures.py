@@ -14,9 +14,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import seaborn as sns
 
-from replication.analysis import smoothed
+from replication.analysis import seed_spread, smoothed
 from replication.env.config import EnvConfig
-from replication.experiment import BASELINES, PAPER_TABLE_GROUPS
+from replication.experiment import BASELINES, GROUPS, PAPER_TABLE_GROUPS
 from replication.files import atomic_write_bytes
 from replication.kinematics import dh_table_by_name, frame_origins
 from replication.metrics import JOINTS, late_window_width
@@ -173,20 +173,27 @@ def _curves(ax: Axes, grid: pd.DataFrame, group: int, column: str, smoothing: in
 
 
 def plot_fig7(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
-    """Fig. 7: per group, (a) average score and (b) final distance against episode, four algorithms."""
-    groups = sorted(grid["group"].unique())
-    fig, axes = plt.subplots(
-        2, len(groups), figsize=(3.2 * len(groups), 5.2), sharex=True, squeeze=False, layout="constrained"
-    )
-    for k, group in enumerate(groups):
-        for row, column in enumerate(("average_score", "final_distance")):
-            ax = axes[row, k]
-            _curves(ax, grid, group, column, smoothing)
-            ax.set_title(f"({'ab'[row]}) Group{group}", fontsize=9)
-            if k == 0:
-                ax.set_ylabel(_METRIC_LABELS[column])
-            if row == 1:
-                ax.set_xlabel("episode")
+    """Fig. 7: per group, (a) average score and (b) final distance against episode, four algorithms;
+    the paper's four groups as panels, then the median and interquartile band over all seeds."""
+    groups = [g for g in sorted(grid["group"].unique()) if g in GROUPS]
+    seeds = grid["group"].nunique()
+    columns = len(groups) + 1
+    fig, axes = plt.subplots(2, columns, figsize=(3.2 * columns, 5.2), sharex=True, squeeze=False, layout="constrained")
+    for row, column in enumerate(("average_score", "final_distance")):
+        for k, group in enumerate(groups):
+            _curves(axes[row, k], grid, group, column, smoothing)
+            axes[row, k].set_title(f"({'ab'[row]}) Group{group}", fontsize=9)
+        ax = axes[row, -1]
+        spread = seed_spread(grid, column, smoothing)
+        for algorithm, color in ALGORITHM_COLORS.items():
+            band = spread[spread["algorithm"] == algorithm]
+            if not band.empty:
+                ax.fill_between(band["episode"], band["q25"], band["q75"], color=color, alpha=0.2, linewidth=0)
+                ax.plot(band["episode"], band["median"], color=color, linewidth=1.2, label=ALGORITHM_LABELS[algorithm])
+        ax.set_title(f"({'ab'[row]}) all {seeds} seeds: median, interquartile band", fontsize=9)
+        axes[row, 0].set_ylabel(_METRIC_LABELS[column])
+    for ax in axes[1]:
+        ax.set_xlabel("episode")
     axes[0, -1].legend(fontsize=7)
     fig.suptitle(
         f"Average score and final distance during training (rolling mean over {smoothing} episodes)", fontsize=10
@@ -195,8 +202,8 @@ def plot_fig7(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
 
 
 def plot_fig8(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
-    """Fig. 8: the four groups stacked, (a) final distance and (b) average score."""
-    groups = sorted(grid["group"].unique())
+    """Fig. 8: the paper's four groups stacked, (a) final distance and (b) average score."""
+    groups = [g for g in sorted(grid["group"].unique()) if g in GROUPS]
     fig, axes = plt.subplots(
         len(groups), 2, figsize=(8, 1.9 * len(groups)), sharex=True, squeeze=False, layout="constrained"
     )

@@ -33,7 +33,7 @@ def _snapshot(folders: list[Path]) -> dict[Path, int]:
     return {p: p.stat().st_mtime_ns for folder in folders if folder.exists() for p in folder.rglob("*") if p.is_file()}
 
 
-def _parameters(path: Path, wanted: dict[str, str]) -> dict[str, str]:
+def _parameters(path: Path, wanted: dict[str, object]) -> dict[str, object]:
     """The wanted parameters that the notebook declares and that differ from its defaults."""
     declared = papermill.inspect_notebook(str(path))
     return {k: v for k, v in wanted.items() if k in declared and declared[k]["default"] not in (repr(v), json.dumps(v))}
@@ -80,7 +80,8 @@ def regenerate(
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())
 
-    wanted = {
+    wanted: dict[str, object] = {
+        "seeds": list(seeds),
         "profile": profile,
         "runs_dir": relative(runs),
         "figures_dir": relative(figures),

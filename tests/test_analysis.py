@@ -134,6 +134,28 @@ def test_curves_show_the_smoothed_data():
     plt.close("all")
 
 
+def test_seed_spread_panel_is_the_median_and_quartiles_over_seeds():
+    grid = synthetic_grid(episodes=30)
+    extra = grid[grid["group"] == 4].assign(group=9)  # a fifth seed: a spread panel, but no panel of its own
+    extra["average_score"] += 0.5
+    grid = pd.concat([grid, extra], ignore_index=True)
+    spread = analysis.seed_spread(grid, "average_score", 5)
+    curves = {
+        g: run["average_score"].rolling(5, min_periods=1, center=True).mean().to_numpy()
+        for g, run in grid[grid["algorithm"] == "atrtd3"].groupby("group")
+    }
+    stacked = np.stack(list(curves.values()))
+    ours = spread[spread["algorithm"] == "atrtd3"]
+    np.testing.assert_allclose(ours["median"], np.median(stacked, axis=0))
+    np.testing.assert_allclose(ours["q25"], np.quantile(stacked, 0.25, axis=0))
+    np.testing.assert_allclose(ours["q75"], np.quantile(stacked, 0.75, axis=0))
+    fig = figures.plot_fig7(grid, 5)
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles[:5] == [f"(a) Group{g}" for g in (1, 2, 3, 4)] + ["(a) all 5 seeds: median, interquartile band"]
+    np.testing.assert_allclose(fig.axes[4].lines[0].get_ydata(), np.median(stacked, axis=0))
+    plt.close("all")
+
+
 def test_claims_report_flags_ill_conditioned_and_duplicate_comparisons():
     grid = synthetic_grid()
     others = grid["algorithm"] != "atrtd3"
