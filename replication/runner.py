@@ -253,13 +253,15 @@ def train_batch(specs: list[RunSpec], force: bool = False, progress: ProgressCal
     share (1/S) of the batch's wall-clock time over its episode.
     """
     check_batch(specs)
+    cfg = specs[0].config
+    seeds = [group_seed(spec.group) for spec in specs]
+    VectorReachEnv(len(specs), cfg.env).reset(seed=seeds)  # a task that cannot be set up fails before any file goes
     if force:
         _remove_runs(specs)
     results = {spec.name: "complete" for spec in specs if run_state(spec) == "complete"}
     runs = [_Run(spec) for spec in specs if spec.name not in results]
     if not runs:
         return results
-    cfg = runs[0].spec.config
     torch.set_num_threads(cfg.torch_threads)
     seeds = [group_seed(run.spec.group) for run in runs]
     env = VectorReachEnv(len(runs), cfg.env, autoreset_mode=AutoresetMode.SAME_STEP)

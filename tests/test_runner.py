@@ -271,3 +271,13 @@ def test_a_batch_killed_mid_way_resumes_to_the_same_logs(tmp_path):
         path = Path("smoke") / f"group{g}" / "rtd3.csv"
         assert (killed / path).read_bytes() == (reference / path).read_bytes()
         assert not (killed / "smoke" / f"group{g}" / "rtd3.ckpt").exists()
+
+
+def test_force_with_a_task_that_cannot_be_set_up_leaves_the_runs_as_they_were(tmp_path):
+    spec = _spec(tmp_path, "td3", 1)
+    train_run(spec)
+    before = {p.name: p.read_bytes() for p in spec.directory.iterdir()}
+    impossible = replace(spec, config=resolve_config("smoke", ["episodes=8", "env.min_target_distance=10"]))
+    with pytest.raises(ValueError, match="min_target_distance=10"):
+        train_batch([impossible], force=True)
+    assert {p.name: p.read_bytes() for p in spec.directory.iterdir()} == before

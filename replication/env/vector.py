@@ -8,6 +8,7 @@ kinematics give a pose the same result in a batch of any size, and everything el
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -115,7 +116,7 @@ class VectorReachEnv(VectorEnv):
         return np.concatenate([offset, self.omega, self.theta], axis=-1).astype(np.float32)
 
     def reset(
-        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+        self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         if options:
             raise ValueError(f"VectorReachEnv.reset takes no options, got {options!r}")
