@@ -240,6 +240,17 @@ def test_metrics():
         average_score([])
 
 
+def _mixed_actions(rng: np.random.Generator, reference, config: EnvConfig) -> np.ndarray:
+    """Random actions, and each even sub-environment's own scripted controller, so that episodes end early too."""
+    actions = rng.uniform(-0.6, 0.6, (reference.num_envs, 3))
+    for i in range(0, reference.num_envs, 2):
+        profile = bang_bang_accelerations(reference.envs[i].unwrapped.target_offset, config)
+        k = reference.envs[i].unwrapped.steps
+        if k < len(profile):
+            actions[i] = profile[k]
+    return actions
+
+
 @pytest.mark.parametrize("target_mode", ["fixed", "per_episode"])
 def test_vector_env_equals_gymnasium_sync_vector_env(target_mode):
     n = 5
@@ -252,13 +263,7 @@ def test_vector_env_equals_gymnasium_sync_vector_env(target_mode):
     rng = np.random.default_rng(0)
     ended = terminated = 0
     for _ in range(70):
-        # A mix of random actions and each env's own scripted controller, so that episodes end early too.
-        actions = rng.uniform(-0.6, 0.6, (n, 3))
-        for i in range(n):
-            profile = bang_bang_accelerations(reference.envs[i].unwrapped.target_offset, config)
-            k = reference.envs[i].unwrapped.steps
-            if i % 2 == 0 and k < len(profile):
-                actions[i] = profile[k]
+        actions = _mixed_actions(rng, reference, config)
         a = ours.step(actions)
         b = reference.step(actions)
         np.testing.assert_allclose(a[0], b[0], atol=1e-6)
@@ -318,12 +323,7 @@ def test_same_step_autoreset_equals_gymnasium_and_keeps_every_env_in_step(target
     rng = np.random.default_rng(1)
     ended = 0
     for _ in range(90):
-        actions = rng.uniform(-0.6, 0.6, (n, 3))
-        for i in range(n):
-            profile = bang_bang_accelerations(reference.envs[i].unwrapped.target_offset, config)
-            k = reference.envs[i].unwrapped.steps
-            if i % 2 == 0 and k < len(profile):
-                actions[i] = profile[k]
+        actions = _mixed_actions(rng, reference, config)
         a, b = ours.step(actions), reference.step(actions)
         np.testing.assert_allclose(a[0], b[0], atol=1e-6)
         np.testing.assert_allclose(a[1], b[1], atol=1e-12)

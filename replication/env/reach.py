@@ -118,25 +118,6 @@ class ReachEnv(gymnasium.Env):
         self.distance = math.nan
         self._done = True
 
-    def get_state(self) -> dict:
-        """What carries over between episodes (the target and the random generator), for checkpoints."""
-        return {
-            "target": self.target,
-            "target_offset": self.target_offset,
-            "np_random": self.np_random.bit_generator.state,
-        }
-
-    def set_state(self, state: dict) -> None:
-        """Restore :meth:`get_state`; the next ``reset()`` (without a seed) continues as the saved env would have."""
-        generator = np.random.Generator(np.random.PCG64())
-        generator.bit_generator.state = state["np_random"]
-        self.np_random = generator
-        self.target = None if state["target"] is None else np.array(state["target"], dtype=np.float64)
-        self.target_offset = (
-            None if state["target_offset"] is None else np.array(state["target_offset"], dtype=np.float64)
-        )
-        self._done = True
-
     def end_effector(self, theta: np.ndarray) -> np.ndarray:
         """End-effector position (3,) for base, shoulder, elbow angles ``theta`` (wrists locked)."""
         return np.array(self._position.scalar(*theta.tolist(), *self._wrist))
