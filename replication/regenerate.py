@@ -104,6 +104,11 @@ def regenerate(
             artefacts.append(
                 {"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": sorted(data) if uses_runs else []}
             )
+    listing = out / "artefacts.json" if not in_place else Path("data") / "artefacts.json"
+    if only and listing.exists():  # the other notebooks' artefacts stay listed as they were
+        executed_now = {p.name for p in paths}
+        kept = [a for a in json.loads(listing.read_text())["artefacts"] if a["notebook"] not in executed_now]
+        artefacts = sorted(kept + artefacts, key=lambda a: (a["notebook"], a["path"]))
     manifest = {
         "profile": profile,
         "config_of_runs": config.to_dict(),
@@ -111,9 +116,6 @@ def regenerate(
         "artefacts": artefacts,
         "failed": [str(f) for f in failures],
     }
-    atomic_write_text(
-        out / "artefacts.json" if not in_place else Path("data") / "artefacts.json",
-        json.dumps(manifest, indent=2) + "\n",
-    )
+    atomic_write_text(listing, json.dumps(manifest, indent=2) + "\n")
     print(f"{len(paths) - len(failures)} of {len(paths)} notebooks executed; {len(artefacts)} artefacts listed")
     return 1 if failures else 0

@@ -48,6 +48,14 @@ def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path):
     assert str(out / "notebooks" / "00_writes.ipynb") in paths
     assert nbformat.read(notebooks / "00_writes.ipynb", as_version=4).cells[1].outputs == []  # the source is left alone
 
+    # --only re-lists its own notebook's artefacts and keeps the others' entries
+    nbformat.write(source, notebooks / "01_also.ipynb")
+    regenerate = ["regenerate", "--profile", "smoke", "--no-train", "--notebooks", str(notebooks), "--out", str(out)]
+    assert main(regenerate) == 0
+    assert main([*regenerate, "--only", "01_also"]) == 0
+    listed = {a["notebook"] for a in json.loads((out / "artefacts.json").read_text())["artefacts"]}
+    assert listed == {"00_writes.ipynb", "01_also.ipynb"}
+
 
 @pytest.mark.slow
 def test_execute_notebook_injects_parameters_and_strips_timings(tmp_path):
