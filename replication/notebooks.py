@@ -84,5 +84,6 @@ def execute_notebook(
     notebook = nbformat.read(tmp, as_version=4)
     _strip_volatile_metadata(notebook)
     nbformat.write(notebook, tmp)
+    os.chmod(tmp, 0o644)  # mkstemp's 0600 is for secrets, not for a report
     os.replace(tmp, output)
     return output

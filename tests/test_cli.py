@@ -65,6 +65,7 @@ def test_execute_notebook_injects_parameters_and_strips_timings(tmp_path):
     assert nb.cells[-1].outputs[0]["text"] == "42\n"
     assert nb.metadata["papermill"] == {"parameters": {"x": 21}}
     assert all("papermill" not in c.metadata and "execution" not in c.metadata for c in nb.cells)
+    assert path.stat().st_mode & 0o777 == 0o644  # readable by all, like the committed notebooks
 
 
 @pytest.mark.slow
