@@ -1,7 +1,7 @@
 """Speed of the batched trainer (issue 10): many seeds on stacked networks against one seed alone,
 against the machine's matrix-multiply rates, and against Stable-Baselines3's TD3 when installed.
 
-    python benchmarks/bench_batched.py [--seconds 3] [--skip-sb3]
+    python benchmarks/bench_batched.py [--seconds 3] [--skip-sb3] [--profile]
 
 All at one torch thread, as the runs use, every rate measured in the same run:
 - the float32 rates of a 256³ ``torch.mm`` and of a 16 × (256×64 @ 64×64) ``torch.bmm``;
@@ -71,8 +71,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=3.0, help="measuring time per figure (default 3)")
     parser.add_argument("--skip-sb3", action="store_true", help="leave out the Stable-Baselines3 comparison")
+    parser.add_argument("--profile", action="store_true", help="only: where the 16-seed 64-64 update's time goes")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    if args.profile:
+        profile_update()
+        return
     mm, bmm = matmul_rates(args.seconds)
     print(f"torch {torch.__version__}, 1 thread: 256³ mm {mm:.0f} GFLOP/s, 16 × (256×64 @ 64×64) bmm {bmm:.0f} GFLOP/s")
 
@@ -96,6 +100,19 @@ def main() -> None:
         print(f"256-256, {seeds} seed(s): update {gflops:5.1f} GFLOP/s = {share} (target ≥ 70%)")
     if not args.skip_sb3:
         compare_sb3(args.seconds, small, large)
+
+
+def profile_update() -> None:
+    """torch.profiler's table of 20 updates of 16 seeds at 64-64, by self CPU time."""
+    from torch.profiler import ProfilerActivity, profile
+
+    _, agent = warm_loop(AgentConfig(hidden_sizes=(64, 64), warmup_steps=300), 16)
+    for _ in range(5):
+        agent.update()
+    with profile(activities=[ProfilerActivity.CPU]) as prof:
+        for _ in range(20):
+            agent.update()
+    print(prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=12))
 
 
 def compare_sb3(seconds: float, small: AgentConfig, large: AgentConfig) -> None:
