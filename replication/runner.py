@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import math
 import multiprocessing
 import os
 import subprocess
@@ -454,9 +455,10 @@ def plan_batches(specs: list[RunSpec], jobs: int, batch_size: int | None = None)
         step = manifest.get("checkpoint_env_steps") if manifest and spec.path(".ckpt").exists() else None
         key = (spec.algorithm, config_hash(spec.config), str(spec.output), spec.profile, step)
         families.setdefault(key, []).append(spec)
+    batches_per_family = math.ceil(jobs / len(families))  # enough units to keep every worker busy
     units = []
     for members in families.values():
-        size = batch_size or min(MAX_AUTO_BATCH, -(-len(members) // max(1, -(-jobs // len(families)))))
+        size = batch_size or min(MAX_AUTO_BATCH, math.ceil(len(members) / batches_per_family))
         units += [members[i : i + size] for i in range(0, len(members), size)]
     return units
 

@@ -84,7 +84,7 @@ class BatchTraining:
         actions = agent.act(self.obs) if warm else agent.random_action()
         next_obs, reward, terminated, truncated, info = self.env.step(actions)
         ended = [int(k) for k in np.flatnonzero(np.asarray(terminated) | np.asarray(truncated))]
-        stored_next = np.array(next_obs, copy=True)
+        stored_next = np.array(next_obs, copy=True) if ended else next_obs
         for k in ended:  # the transition's s' is the episode's last observation, not the next one's first
             stored_next[k] = np.asarray(info["final_obs"][k])
         agent.buffer.stage(self.obs, actions, np.asarray(reward, np.float64), stored_next, np.asarray(terminated))
