@@ -5,6 +5,9 @@
     replicate sensitivity [--groups G ...] [--episodes N] [--jobs N] [--batch-size S]
     replicate regenerate [--profile P] [--seeds N ...] [--out DIR] [--only NAME ...] [--no-train]
 
+``grid``, ``sensitivity`` and ``regenerate`` train on local processes, or on a Ray cluster with
+``--executor ray [--address HOST:PORT]`` (:mod:`replication.ray_executor`).
+
 ``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
 runs are skipped unless ``--force``; partial ones resume from their checkpoint), and ``regenerate``
 trains what is missing and re-executes every report notebook with papermill (in place for the
@@ -17,7 +20,8 @@ import argparse
 import os
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 from tqdm import tqdm
@@ -35,7 +39,7 @@ from replication.experiment import (
 )
 from replication.files import check_writable
 from replication.regenerate import regenerate
-from replication.runner import run_grid, run_state, train_batch
+from replication.runner import Executor, run_grid, run_state, train_batch
 from replication.runs import RunSpec
 
 
@@ -71,10 +75,28 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+@contextmanager
+def _executor(args: argparse.Namespace) -> Iterator[Executor | None]:
+    """The executor ``--executor`` names (None: run_grid's local processes), shut down afterwards."""
+    if args.executor == "local":
+        if args.address is not None:
+            raise ValueError(f"--address {args.address} joins a Ray cluster; it needs --executor ray")
+        yield None
+        return
+    from replication.ray_executor import RayExecutor  # Ray is optional; its absence is reported here
+
+    executor = RayExecutor(address=args.address, num_cpus=args.jobs)
+    try:
+        yield executor
+    finally:
+        executor.shutdown()
+
+
 def _run_all(specs: Sequence[RunSpec], args: argparse.Namespace) -> int:
     """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
     start = time.perf_counter()
-    results = run_grid(specs, jobs=args.jobs, force=args.force, batch_size=args.batch_size)
+    with _executor(args) as executor:
+        results = run_grid(specs, jobs=args.jobs, force=args.force, batch_size=args.batch_size, executor=executor)
     trained = sum(r == "trained" for r in results.values())
     print(
         f"{len(specs)} runs: {trained} trained, {len(specs) - trained} already complete "
@@ -101,17 +123,19 @@ def _regenerate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     seeds = _seeds(args)
     check_grid(seeds, ALGORITHM_NAMES)
-    status = regenerate(
-        args.profile,
-        args.notebooks,
-        Path(args.output),
-        args.out,
-        args.only,
-        args.jobs,
-        train=not args.no_train,
-        seeds=seeds,
-        batch_size=args.batch_size,
-    )
+    with _executor(args) as executor:
+        status = regenerate(
+            args.profile,
+            args.notebooks,
+            Path(args.output),
+            args.out,
+            args.only,
+            args.jobs,
+            train=not args.no_train,
+            seeds=seeds,
+            batch_size=args.batch_size,
+            executor=executor,
+        )
     print(f"regenerate --profile {args.profile}: {time.perf_counter() - start:.1f} s")
     return status
 
@@ -132,6 +156,20 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
 
 SEEDS_HELP = "seeds: a count N for seeds 1…N, or a list; seed k ≤ 4 is the paper's Group k"
 BATCH_HELP = "seeds per batch of one algorithm (default: as many as keep the workers busy, at most 32)"
+
+
+def _executor_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--executor",
+        choices=("local", "ray"),
+        default="local",
+        help="where batches train: local processes (default), or Ray tasks (pip install -e '.[ray]')",
+    )
+    parser.add_argument(
+        "--address",
+        metavar="HOST:PORT",
+        help="the Ray cluster to join (default: $RAY_ADDRESS, else a local Ray of --jobs CPUs)",
+    )
 
 
 def _seed_options(parser: argparse.ArgumentParser) -> None:
@@ -162,6 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
     )
     _run_options(grid)
+    _executor_options(grid)
     grid.set_defaults(run=_grid)
 
     sensitivity = commands.add_parser("sensitivity", help="train ATRTD3's sensitivity study (T, κ, τ_a, k)")
@@ -175,6 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
     sensitivity.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     sensitivity.add_argument("--force", action="store_true")
     sensitivity.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
+    _executor_options(sensitivity)
     sensitivity.set_defaults(run=_sensitivity)
 
     regenerate = commands.add_parser(
@@ -202,6 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--no-train", action="store_true", help="only execute the notebooks (fails where runs are missing)"
     )
     _seed_options(regenerate)
+    _executor_options(regenerate)
     regenerate.set_defaults(run=_regenerate)
     return parser
 

@@ -16,7 +16,7 @@ from tqdm import tqdm
 from replication.experiment import ALGORITHM_NAMES, GROUPS, resolve_config, sensitivity_specs
 from replication.files import atomic_write_text, check_writable
 from replication.notebooks import NotebookFailed, execute_notebook, notebook_paths
-from replication.runner import run_grid
+from replication.runner import Executor, run_grid
 from replication.runs import RunSpec
 
 __all__ = ["REFERENCE_PROFILE", "regenerate"]
@@ -49,9 +49,10 @@ def regenerate(
     train: bool = True,
     seeds: Sequence[int] = GROUPS,
     batch_size: int | None = None,
+    executor: Executor | None = None,
 ) -> int:
     """Train missing runs of ``profile`` (``seeds``; the notebooks read the paper's four groups), execute
-    the notebooks, write ``<out>/artefacts.json``.
+    the notebooks, write ``<out>/artefacts.json``. Training runs on ``executor`` (default: local processes).
 
     The reference profile works in place (``notebooks/``, ``figures/``, ``data/tables/``); any other
     writes under ``out`` (default ``results/<profile>``), leaving the committed artefacts alone.
@@ -74,8 +75,8 @@ def regenerate(
 
     if train:
         specs = [RunSpec(profile, g, a, config, runs) for g in seeds for a in ALGORITHM_NAMES]
-        run_grid(specs, jobs=jobs, batch_size=batch_size)
-        run_grid(sensitivity_specs(), jobs=jobs, batch_size=batch_size)  # notebook 09's runs
+        run_grid(specs, jobs=jobs, batch_size=batch_size, executor=executor)
+        run_grid(sensitivity_specs(), jobs=jobs, batch_size=batch_size, executor=executor)  # notebook 09's runs
 
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())

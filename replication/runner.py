@@ -15,8 +15,9 @@ import os
 import subprocess
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from importlib import metadata
@@ -33,9 +34,9 @@ from replication.agents.core import TD3
 from replication.env import VectorReachEnv
 from replication.env.reach import action_space, observation_space
 from replication.experiment import group_seed
-from replication.files import atomic_write_bytes, atomic_write_text
+from replication.files import atomic_write_bytes
 from replication.metrics import episode_summary
-from replication.runs import LOG_COLUMNS, RunConfig, RunSpec, config_hash, read_log
+from replication.runs import LOG_COLUMNS, RUN_FILES, RunConfig, RunSpec, config_hash, read_log
 from replication.training import BatchTraining, EpisodeResult
 
 if TYPE_CHECKING:
@@ -44,8 +45,10 @@ if TYPE_CHECKING:
 __all__ = [
     "MAX_AUTO_BATCH",
     "Executor",
+    "FileListener",
     "LocalProcessExecutor",
     "check_batch",
+    "file_listener",
     "plan_batches",
     "run_grid",
     "run_state",
@@ -54,6 +57,35 @@ __all__ = [
 ]
 
 _REPO = Path(__file__).resolve().parents[1]
+
+FileListener = Callable[[Path, "bytes | None"], None]
+"""Told of every change to a run's files: (path, its new bytes), or (path, None) when it is removed."""
+
+_listener: FileListener | None = None
+
+
+@contextmanager
+def file_listener(listener: FileListener) -> Iterator[None]:
+    """Within this block, every file the runner writes or removes is also reported to ``listener``,
+    after the change (a remote executor forwards them to the machine that holds the results)."""
+    global _listener
+    previous, _listener = _listener, listener
+    try:
+        yield
+    finally:
+        _listener = previous
+
+
+def _write_file(path: Path, data: bytes) -> None:
+    atomic_write_bytes(path, data)
+    if _listener is not None:
+        _listener(path, data)
+
+
+def _remove_file(path: Path) -> None:
+    path.unlink(missing_ok=True)
+    if _listener is not None:
+        _listener(path, None)
 
 
 def _read_manifest(spec: RunSpec) -> dict | None:
@@ -172,7 +204,7 @@ def _write_manifest(
         "sessions": history,  # one entry per start or resume: from which episode, with which code
         **_provenance(),
     }
-    atomic_write_text(spec.path(".manifest.json"), json.dumps(manifest, indent=2, sort_keys=False) + "\n")
+    _write_file(spec.path(".manifest.json"), (json.dumps(manifest, indent=2, sort_keys=False) + "\n").encode())
 
 
 def _frame(rows: list[dict]) -> str:
@@ -314,8 +346,8 @@ def train_batch(specs: list[RunSpec], force: bool = False, progress: ProgressCal
 
 def _remove_runs(specs: list[RunSpec]) -> None:
     for spec in specs:
-        for suffix in (".csv", ".timing.csv", ".manifest.json", ".ckpt"):
-            spec.path(suffix).unlink(missing_ok=True)
+        for suffix in RUN_FILES:
+            _remove_file(spec.path(suffix))
 
 
 def _write_checkpoint(
@@ -332,7 +364,7 @@ def _write_checkpoint(
     }
     buffer = io.BytesIO()
     torch.save(state, buffer)
-    atomic_write_bytes(spec.path(".ckpt"), buffer.getvalue())
+    _write_file(spec.path(".ckpt"), buffer.getvalue())
     _write_manifest(spec, "partial", saved["started"], len(saved["rows"]), saved["history"], agent, agent.env_steps)
 
 
@@ -369,21 +401,24 @@ def _complete(
     spec: RunSpec, rows: list[dict], timing: list[dict], started: str, history: list[dict], agent: TD3
 ) -> None:
     """Write a finished run's log, timing and complete manifest, and drop its checkpoint."""
-    atomic_write_text(spec.path(".csv"), _frame(rows))
+    _write_file(spec.path(".csv"), _frame(rows).encode())
     seconds = pd.DataFrame(timing).to_csv(index=False, float_format="%.6f", lineterminator="\n")
-    atomic_write_text(spec.path(".timing.csv"), seconds)
+    _write_file(spec.path(".timing.csv"), seconds.encode())
     _write_manifest(spec, "complete", started, len(rows), history, agent)
-    spec.path(".ckpt").unlink(missing_ok=True)
+    _remove_file(spec.path(".ckpt"))
 
 
 # --- the grid ----------------------------------------------------------------------------------
 
 
 class Executor(Protocol):
-    """Runs independent tasks; a distributed engine only has to provide this (``drain_progress()``,
-    returning (run, episode, score, distance) tuples, is optional: without it no progress is shown)."""
+    """Runs the grid's units of work; a distributed engine only has to provide this (``drain_progress()``,
+    returning (run, episode, score, distance) tuples, is optional: without it no progress is shown).
 
-    def submit(self, fn: Callable, *args: Any) -> Future: ...
+    ``submit(fn, specs, *args)`` runs ``fn(specs, *args)`` somewhere and returns its future: ``specs``
+    is one unit (a batch of :class:`RunSpec`), whose files an executor without a shared disk moves."""
+
+    def submit(self, fn: Callable, specs: list[RunSpec], *args: Any) -> Future: ...
 
     def shutdown(self) -> None: ...
 
@@ -402,8 +437,8 @@ class LocalProcessExecutor:
             max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(self.queue, os.getpid())
         )
 
-    def submit(self, fn: Callable, *args: Any) -> Future:
-        return self._pool.submit(fn, *args)
+    def submit(self, fn: Callable, specs: list[RunSpec], *args: Any) -> Future:
+        return self._pool.submit(fn, specs, *args)
 
     def drain_progress(self) -> list[tuple]:
         messages = []
@@ -415,13 +450,22 @@ class LocalProcessExecutor:
         self._pool.shutdown(cancel_futures=True)
 
 
-_progress_queue: Queue[Any] | None = None
+class _ProgressQueue(Protocol):
+    def put(self, message: tuple) -> None: ...
+
+
+_progress_queue: _ProgressQueue | None = None
+
+
+def _set_progress_queue(queue: _ProgressQueue) -> None:
+    """Where :func:`_run_in_worker` sends (run, episode, score, distance) in this worker process."""
+    global _progress_queue
+    _progress_queue = queue
 
 
 def _init_worker(queue: Queue[Any], parent: int) -> None:
     """In each worker: keep the progress queue, and exit as soon as the parent process is gone."""
-    global _progress_queue
-    _progress_queue = queue
+    _set_progress_queue(queue)
 
     def watch() -> None:
         while os.getppid() == parent:
@@ -472,7 +516,8 @@ def run_grid(
     batch_size: int | None = None,
 ) -> dict[str, str]:
     """Train every run of ``specs`` (skipping complete ones unless ``force``) in batches of seeds
-    (:func:`plan_batches`), ``jobs`` batches at a time.
+    (:func:`plan_batches`), ``jobs`` batches at a time, on ``executor`` (the caller's, which the caller
+    shuts down; by default a :class:`LocalProcessExecutor` of ``jobs`` processes, shut down here).
 
     Shows one progress bar over all episodes of the grid, with the latest average score and final
     distance. Returns each run's result ("complete", "trained"); a failed batch raises after the others finish.
@@ -486,6 +531,7 @@ def run_grid(
     units = plan_batches(todo, jobs, batch_size)
     for unit in units:
         check_batch(unit)
+    owned = executor is None
     executor = executor or LocalProcessExecutor(jobs)
     total = sum(s.config.episodes for s in todo)
     largest = max(len(u) for u in units)
@@ -511,7 +557,8 @@ def run_grid(
             time.sleep(0.1)
     finally:
         bar.close()
-        executor.shutdown()
+        if owned:
+            executor.shutdown()
     if failures:
         raise RuntimeError("runs failed:\n  " + "\n  ".join(failures))
     return results

@@ -26,7 +26,10 @@ import pandas as pd
 from replication.agents.config import AgentConfig
 from replication.env.config import EnvConfig
 
-__all__ = ["LOG_COLUMNS", "RESULT_NEUTRAL_FIELDS", "RunConfig", "RunSpec", "config_hash", "read_log"]
+RUN_FILES = (".csv", ".timing.csv", ".manifest.json", ".ckpt")
+"""The suffixes of one run's files (above), after ``<algorithm>``."""
+
+__all__ = ["LOG_COLUMNS", "RESULT_NEUTRAL_FIELDS", "RUN_FILES", "RunConfig", "RunSpec", "config_hash", "read_log"]
 
 
 @dataclass(frozen=True)
