@@ -3,9 +3,11 @@
     replicate train --algorithm A (--group G | --seeds N ...) [--profile P] [--output DIR] [--set field=value ...]
     replicate grid [--profile P] [--seeds N ... | --groups G ...] [--algorithms A ...] [--jobs N] [--batch-size S]
     replicate sensitivity [--groups G ...] [--episodes N] [--jobs N] [--batch-size S]
+    replicate study [--readings NAME ...] [--seeds N ...] [--jobs N] [--batch-size S]
     replicate regenerate [--profile P] [--seeds N ...] [--out DIR] [--only NAME ...] [--no-train]
 
-``grid``, ``sensitivity`` and ``regenerate`` train on local processes, or on a Ray cluster with
+``study`` trains the readings study (``experiment.READINGS``). ``grid``, ``sensitivity``, ``study``
+and ``regenerate`` train on local processes, or on a Ray cluster with
 ``--executor ray [--address HOST:PORT]`` (:mod:`replication.ray_executor`).
 
 ``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
@@ -30,12 +32,14 @@ from replication.experiment import (
     ALGORITHM_NAMES,
     GROUPS,
     PROFILES,
+    READINGS,
     SENSITIVITY_EPISODES,
     SENSITIVITY_GROUPS,
     check_grid,
     resolve_config,
     seed_list,
     sensitivity_specs,
+    study_specs,
 )
 from replication.files import check_writable
 from replication.regenerate import regenerate
@@ -115,6 +119,12 @@ def _grid(args: argparse.Namespace) -> int:
 
 def _sensitivity(args: argparse.Namespace) -> int:
     specs = sensitivity_specs(args.groups, args.episodes, args.output)
+    check_writable(args.output)
+    return _run_all(specs, args)
+
+
+def _study(args: argparse.Namespace) -> int:
+    specs = study_specs(args.readings, seed_list(args.seeds) if args.seeds else None, args.output)
     check_writable(args.output)
     return _run_all(specs, args)
 
@@ -216,6 +226,28 @@ def build_parser() -> argparse.ArgumentParser:
     sensitivity.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
     _executor_options(sensitivity)
     sensitivity.set_defaults(run=_sensitivity)
+
+    study = commands.add_parser(
+        "study",
+        help="train the readings study: each reading of the paper × its algorithms × its seeds",
+        description="Train the readings study (profile study): "
+        + "; ".join(f"{name}: {reading.doc}" for name, reading in READINGS.items())
+        + ". Complete runs are skipped, partial ones resume.",
+    )
+    study.add_argument(
+        "--readings", nargs="+", metavar="NAME", help=f"these readings (default: all of {list(READINGS)})"
+    )
+    study.add_argument(
+        "--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + " (default: each reading's, 20 or 10)"
+    )
+    study.add_argument("--output", default="data/studies", help="root of the study's runs (default: data/studies)")
+    study.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
+    )
+    study.add_argument("--force", action="store_true", help="retrain runs that are already complete")
+    study.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
+    _executor_options(study)
+    study.set_defaults(run=_study)
 
     regenerate = commands.add_parser(
         "regenerate", help="train what is missing, then re-execute every notebook with papermill"

@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections.abc import Iterable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from replication.agents.config import AgentConfig
@@ -23,15 +23,18 @@ __all__ = [
     "GROUPS",
     "PAPER_TABLE_GROUPS",
     "PROFILES",
+    "READINGS",
     "SENSITIVITY",
     "SENSITIVITY_EPISODES",
     "SENSITIVITY_GROUPS",
+    "Reading",
     "check_grid",
     "group_seed",
     "parse_override",
     "resolve_config",
     "seed_list",
     "sensitivity_specs",
+    "study_specs",
 ]
 
 GROUPS = (1, 2, 3, 4)
@@ -85,6 +88,14 @@ PROFILES: dict[str, RunConfig] = {
     ),
     # Paper scale: the default (TD3 reference) networks and 3,000 episodes (60,000 steps) per run.
     "paper": RunConfig(episodes=3000, checkpoint_every=250),
+    # The readings study (READINGS): quick's networks, longer runs, evaluation episodes every 50
+    # episodes' worth of steps; sized so that the whole study trains in about two hours on 2 cores.
+    "study": RunConfig(
+        episodes=1500,
+        agent=replace(AgentConfig(), hidden_sizes=(64, 64), tetanic_top_t=16),
+        checkpoint_every=250,
+        eval_every=50,
+    ),
 }
 """Named run configurations. The paper gives no training length; these are ours."""
 
@@ -191,3 +202,76 @@ def sensitivity_specs(
         for name, overrides in SENSITIVITY.items()
         for g in groups
     ]
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One reading of the paper where it is silent or contradicts itself: overrides of the ``study``
+    profile, the algorithms it concerns and its default number of seeds."""
+
+    overrides: tuple[str, ...]
+    doc: str
+    seeds: int = 10
+    algorithms: tuple[str, ...] = ALGORITHM_NAMES
+
+
+READINGS: dict[str, Reading] = {
+    "base": Reading((), "today's defaults: one fixed target per run, ξ = 0.05, success ends the episode, λ_p = 10", 20),
+    "paper_like": Reading(
+        ("env.target_mode=per_episode", "env.terminate_on_success=false"),
+        "the most paper-like combination: a new target every episode (§4.3), every episode 20 steps (T_stop = 20)",
+        20,
+    ),
+    "per_episode_targets": Reading(("env.target_mode=per_episode",), "a new target every episode (§4.3)"),
+    "wide_targets": Reading(("env.target_fraction=1.0",), "targets spread twice as far (target_fraction 1.0)"),
+    "strict_stop": Reading(("env.stop_threshold=0.005",), "ξ = 0.005 rad/s: stopping must be ten times stricter"),
+    "no_early_end": Reading(
+        ("env.terminate_on_success=false",), "no early termination: every episode 20 steps, judged at step 20"
+    ),
+    "no_progress_reward": Reading(("env.progress_weight=0",), "λ_p = 0: the step reward is −d_t alone"),
+    "frequent_rebirth": Reading(
+        ("agent.rebirth_threshold=0.4",),
+        "Mini_utilization 0.4 instead of 0.2, so that RTD3's rebirth fires regularly",
+        algorithms=("rtd3", "atrtd3"),
+    ),
+    "no_tetanic": Reading(("agent.tetanic_kappa=0",), "ATRTD3 without tetanic stimulation", algorithms=("atrtd3",)),
+    "no_amnesia": Reading(("agent.amnesia_threshold=0",), "ATRTD3 without amnesia", algorithms=("atrtd3",)),
+    "no_plasticity": Reading(
+        ("agent.tetanic_kappa=0", "agent.amnesia_threshold=0"),
+        "ATRTD3 without either mechanism: RTD3 with ATRTD3's random streams",
+        algorithms=("atrtd3",),
+    ),
+    "sham_tetanic": Reading(
+        ("agent.tetanic_selection=random",),
+        "a sham: tetanic stimulation on T uniformly random weights instead of the most strengthened "
+        "(amnesia's rows are uniformly random in Alg. 2 already)",
+        algorithms=("atrtd3",),
+    ),
+}
+"""The readings study (issue 11): a base reading, one-factor-at-a-time changes, the most paper-like
+combination, and ATRTD3's controls. Each is a set of ``--set`` overrides of the ``study`` profile;
+the base and paper-like readings have 20 seeds, the others 10. All of it is our design."""
+
+STUDY_PROFILE = "study"
+
+
+def study_specs(
+    readings: Iterable[str] | None = None, seeds: list[int] | None = None, output: str | Path = "data/studies"
+) -> list[RunSpec]:
+    """The study's runs: for each reading (default: all, in :data:`READINGS`' order), its algorithms
+    and seeds (its default count, or ``seeds``), compressed logs under ``<output>/<reading>/``."""
+    names = list(READINGS) if readings is None else list(readings)
+    unknown = [n for n in names if n not in READINGS]
+    if unknown:
+        raise ValueError(f"unknown reading(s) {unknown}; expected some of {list(READINGS)}")
+    specs = []
+    for name in names:
+        reading = READINGS[name]
+        config = resolve_config(STUDY_PROFILE, list(reading.overrides))
+        groups, algorithms = check_grid(seeds or range(1, reading.seeds + 1), reading.algorithms)
+        specs += [
+            RunSpec(STUDY_PROFILE, g, a, config, Path(output) / name, study=name, compressed=True)
+            for a in algorithms
+            for g in groups
+        ]
+    return specs

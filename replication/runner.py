@@ -6,6 +6,7 @@ Every file is written atomically (temporary file, then rename).
 
 from __future__ import annotations
 
+import gzip
 import hashlib
 import io
 import json
@@ -24,6 +25,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
+import numpy as np
 import pandas as pd
 import torch
 from gymnasium.vector import AutoresetMode
@@ -33,10 +35,11 @@ from replication.agents.algorithms import make_agent
 from replication.agents.core import TD3
 from replication.env import VectorReachEnv
 from replication.env.reach import action_space, observation_space
+from replication.evaluation import evaluate, evaluation_targets
 from replication.experiment import group_seed
 from replication.files import atomic_write_bytes
 from replication.metrics import episode_summary
-from replication.runs import LOG_COLUMNS, RUN_FILES, RunConfig, RunSpec, config_hash, read_log
+from replication.runs import EVAL_COLUMNS, LOG_COLUMNS, RUN_FILES, RunConfig, RunSpec, config_hash, read_log
 from replication.training import BatchTraining, EpisodeResult
 
 if TYPE_CHECKING:
@@ -77,6 +80,8 @@ def file_listener(listener: FileListener) -> Iterator[None]:
 
 
 def _write_file(path: Path, data: bytes) -> None:
+    if path.suffix == ".gz":  # no file name or time in the header: the same bytes on every rerun
+        data = gzip.compress(data, compresslevel=9, mtime=0)
     atomic_write_bytes(path, data)
     if _listener is not None:
         _listener(path, data)
@@ -207,8 +212,8 @@ def _write_manifest(
     _write_file(spec.path(".manifest.json"), (json.dumps(manifest, indent=2, sort_keys=False) + "\n").encode())
 
 
-def _frame(rows: list[dict]) -> str:
-    return pd.DataFrame(rows, columns=list(LOG_COLUMNS)).to_csv(index=False, float_format="%.9g", lineterminator="\n")
+def _frame(rows: list[dict], columns: dict[str, str] = LOG_COLUMNS) -> str:
+    return pd.DataFrame(rows, columns=list(columns)).to_csv(index=False, float_format="%.9g", lineterminator="\n")
 
 
 def _episode_row(episode: int, result: EpisodeResult, agent: TD3, rebirths: int) -> dict[str, Any]:
@@ -265,13 +270,31 @@ class _Run:
     """Wall-clock share of the running episode."""
     rebirths: int = 0
     """The agent's rebirth count for this seed when its running episode started."""
+    evaluations: list[dict] = field(default_factory=list)
+    """Rows of the evaluation log so far (:data:`~replication.runs.EVAL_COLUMNS`)."""
 
     @property
     def done(self) -> bool:
         return len(self.rows) >= self.spec.config.episodes
 
+    def restore(self, saved: dict[str, Any]) -> None:
+        """Take back what :meth:`saved` gave a checkpoint."""
+        self.rows, self.timing, self.started, self.history = (
+            saved["rows"],
+            saved["timing"],
+            saved["started"],
+            saved["history"],
+        )
+        self.evaluations = saved.get("evaluations", [])
+
     def saved(self) -> dict[str, Any]:
-        return {"rows": self.rows, "timing": self.timing, "started": self.started, "history": self.history}
+        return {
+            "rows": self.rows,
+            "timing": self.timing,
+            "started": self.started,
+            "history": self.history,
+            "evaluations": self.evaluations,
+        }
 
 
 def train_batch(specs: list[RunSpec], force: bool = False, progress: ProgressCallback | None = None) -> dict[str, str]:
@@ -303,12 +326,8 @@ def train_batch(specs: list[RunSpec], force: bool = False, progress: ProgressCal
     # the task's reward (Eq. 8) for the metrics; the agent's config decides what it learns from
     loop = BatchTraining(env, agent, rewrite_weight=cfg.env.joint_velocity_reward_weight, reset_seeds=seeds)
     for run, state in zip(runs, _resume([r.spec for r in runs], agent, loop, env), strict=False):
-        run.rows, run.timing, run.started, run.history = (
-            state["rows"],
-            state["timing"],
-            state["started"],
-            state["history"],
-        )
+        run.restore(state)
+    targets = np.stack([evaluation_targets(cfg.env, seed, cfg.eval_targets) for seed in seeds])
     provenance = _provenance()
     for k, run in enumerate(runs):
         session = {"from_episode": len(run.rows) + 1, "at": _now(), "batch": [r.spec.group for r in runs]}
@@ -335,13 +354,23 @@ def train_batch(specs: list[RunSpec], force: bool = False, progress: ProgressCal
             if progress is not None:
                 progress(run.spec.name, episode, run.rows[-1])
             if run.done:
-                _complete(run.spec, run.rows, run.timing, run.started, run.history, agent)
+                _complete(run, agent)
                 results[run.spec.name] = "trained"
+        if cfg.eval_every and agent.env_steps % (cfg.eval_every * cfg.env.max_steps) == 0:
+            _evaluate(runs, agent, targets)
         if agent.env_steps % every == 0:
             for k, run in enumerate(runs):
                 if not run.done:
                     _write_checkpoint(run.spec, k, agent, loop, env, run.saved())
     return results
+
+
+def _evaluate(runs: list[_Run], agent: TD3, targets: np.ndarray) -> None:
+    """Evaluation episodes of every seed on its ``targets`` (S, M, 3), logged for the unfinished runs."""
+    for run, rows in zip(runs, evaluate(agent.policy, runs[0].spec.config.env, targets), strict=True):
+        if not run.done:
+            steps = {"env_steps": agent.env_steps, "episodes": len(run.rows)}
+            run.evaluations += [{**steps, **row} for row in rows]
 
 
 def _remove_runs(specs: list[RunSpec]) -> None:
@@ -397,14 +426,15 @@ def _load_checkpoint(spec: RunSpec) -> dict[str, Any] | None:
     return saved
 
 
-def _complete(
-    spec: RunSpec, rows: list[dict], timing: list[dict], started: str, history: list[dict], agent: TD3
-) -> None:
-    """Write a finished run's log, timing and complete manifest, and drop its checkpoint."""
-    _write_file(spec.path(".csv"), _frame(rows).encode())
-    seconds = pd.DataFrame(timing).to_csv(index=False, float_format="%.6f", lineterminator="\n")
+def _complete(run: _Run, agent: TD3) -> None:
+    """Write a finished run's log, timing, evaluations and complete manifest, and drop its checkpoint."""
+    spec = run.spec
+    _write_file(spec.path(".csv"), _frame(run.rows).encode())
+    seconds = pd.DataFrame(run.timing).to_csv(index=False, float_format="%.6f", lineterminator="\n")
     _write_file(spec.path(".timing.csv"), seconds.encode())
-    _write_manifest(spec, "complete", started, len(rows), history, agent)
+    if spec.config.eval_every:
+        _write_file(spec.path(".eval.csv"), _frame(run.evaluations, EVAL_COLUMNS).encode())
+    _write_manifest(spec, "complete", run.started, len(run.rows), run.history, agent)
     _remove_file(spec.path(".ckpt"))
 
 

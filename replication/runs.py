@@ -8,8 +8,11 @@ Files of one run, under ``<output>/<profile>/group<G>/``:
 - ``<algorithm>.csv`` — the episode log (:data:`LOG_COLUMNS`), one row per training episode;
 - ``<algorithm>.timing.csv`` — wall-clock seconds per episode, kept apart so that the log itself is
   identical from run to run;
+- ``<algorithm>.eval.csv`` — the evaluation episodes (:data:`EVAL_COLUMNS`), when the run has them;
 - ``<algorithm>.manifest.json`` — resolved config, seeds, code and environment versions, status;
 - ``<algorithm>.ckpt`` — the last checkpoint while the run is partial (removed when it completes).
+
+A compressed run's CSV files are gzipped (``.csv.gz``, byte-reproducible: no name or time in the header).
 """
 
 from __future__ import annotations
@@ -26,10 +29,20 @@ import pandas as pd
 from replication.agents.config import AgentConfig
 from replication.env.config import EnvConfig
 
-RUN_FILES = (".csv", ".timing.csv", ".manifest.json", ".ckpt")
+RUN_FILES = (".csv", ".timing.csv", ".eval.csv", ".manifest.json", ".ckpt")
 """The suffixes of one run's files (above), after ``<algorithm>``."""
 
-__all__ = ["LOG_COLUMNS", "RESULT_NEUTRAL_FIELDS", "RUN_FILES", "RunConfig", "RunSpec", "config_hash", "read_log"]
+__all__ = [
+    "ADDED_FIELDS",
+    "EVAL_COLUMNS",
+    "LOG_COLUMNS",
+    "RESULT_NEUTRAL_FIELDS",
+    "RUN_FILES",
+    "RunConfig",
+    "RunSpec",
+    "config_hash",
+    "read_log",
+]
 
 
 @dataclass(frozen=True)
@@ -47,12 +60,23 @@ class RunConfig:
     torch_threads: int = 1
     """Threads of each run's torch. One per run, so that the grid runs one run per core and a run's
     numbers do not depend on how many runs share the machine."""
+    eval_every: int = 0
+    """Evaluation episodes (no exploration noise, no amnesia; logged in ``<algorithm>.eval.csv``,
+    apart from training) every ``eval_every × env.max_steps`` environment steps; 0: none. Ours: the
+    paper logs only training episodes. Steps, not episodes, so that every algorithm is evaluated
+    after the same experience and the seeds of a batch together."""
+    eval_targets: int = 10
+    """Targets of each evaluation when targets are drawn per episode: held-out targets drawn once
+    from the seed (the same for every algorithm). With one fixed target per run, the evaluation is
+    one episode on that target (the start is fixed and the policy deterministic). Ours."""
 
     def __post_init__(self) -> None:
-        for name in ("episodes", "checkpoint_every", "torch_threads"):
+        for name in ("episodes", "checkpoint_every", "torch_threads", "eval_targets"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"RunConfig.{name} must be a positive integer, got {value!r}")
+        if isinstance(self.eval_every, bool) or not isinstance(self.eval_every, int) or self.eval_every < 0:
+            raise ValueError(f"RunConfig.eval_every must be a non-negative integer, got {self.eval_every!r}")
         needed = self.agent.batch_size + self.env.max_steps - 1
         if self.agent.warmup_steps < needed:
             raise ValueError(
@@ -68,11 +92,28 @@ class RunConfig:
 RESULT_NEUTRAL_FIELDS = ("checkpoint_every",)
 """RunConfig fields that do not change a run's results (left out of :func:`config_hash`)."""
 
+ADDED_FIELDS: dict[str, object] = {
+    "eval_every": 0,
+    "eval_targets": 10,
+    "env.terminate_on_success": True,
+    "agent.tetanic_selection": "top_delta",
+}
+"""Fields added after runs were committed, each with the value that does what the code did before:
+at that value a field is left out of :func:`config_hash`, so that the committed runs keep their hash."""
+
 
 def config_hash(config: RunConfig) -> str:
     """A short, stable digest of what a run's results depend on: the resolved configuration, less
-    :data:`RESULT_NEUTRAL_FIELDS` (``torch_threads`` stays in: thread counts change float reductions)."""
+    :data:`RESULT_NEUTRAL_FIELDS` (``torch_threads`` stays in: thread counts change float reductions)
+    and less :data:`ADDED_FIELDS` at their former behaviour."""
     fields = {k: v for k, v in config.to_dict().items() if k not in RESULT_NEUTRAL_FIELDS}
+    for path, former in ADDED_FIELDS.items():
+        *sections, name = path.split(".")
+        where = fields
+        for section in sections:
+            where = where[section]
+        if where.get(name) == former:
+            del where[name]
     canonical = json.dumps(fields, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canonical.encode()).hexdigest()[:16]
 
@@ -88,13 +129,17 @@ class RunSpec:
     output: Path = Path("data/runs")
     study: str = ""
     """A label for runs outside the grid (a sensitivity setting), part of the run's name."""
+    compressed: bool = False
+    """Write the run's CSV files gzip-compressed (``.csv.gz``; the studies' many runs)."""
 
     @property
     def directory(self) -> Path:
         return Path(self.output) / self.profile / f"group{self.group}"
 
     def path(self, suffix: str) -> Path:
-        return self.directory / f"{self.algorithm}{suffix}"
+        """The run's file with ``suffix`` (:data:`RUN_FILES`); a compressed run's CSV files end in ``.gz``."""
+        gz = ".gz" if self.compressed and suffix.endswith(".csv") else ""
+        return self.directory / f"{self.algorithm}{suffix}{gz}"
 
     @property
     def name(self) -> str:
@@ -121,6 +166,20 @@ LOG_COLUMNS = {
     "updates": "gradient updates so far",
 }
 """The episode log's columns and their meaning."""
+
+EVAL_COLUMNS = {
+    "env_steps": "environment steps of training when the evaluation ran",
+    "episodes": "training episodes the seed had finished by then",
+    "target": "index of the evaluation target (0 with one fixed target per run)",
+    "steps": "steps of the evaluation episode (T_stop)",
+    "final_distance": "distance end effector – target at the last step (m)",
+    "abs_omega_base": "|ω| of the base at the last step (rad/s)",
+    "abs_omega_shoulder": "same, shoulder",
+    "abs_omega_elbow": "same, elbow",
+    "outcome": "case of Fig. 5",
+    "success": "outcome == 1",
+}
+"""The evaluation log's columns: one row per (evaluation, target), greedy policy, no amnesia."""
 
 
 def read_log(path: str | Path) -> pd.DataFrame:

@@ -367,3 +367,38 @@ def test_a_poses_kinematics_do_not_depend_on_its_batch():
         batch = forward_kinematics(q[:size])
         for i in (0, size - 1):
             np.testing.assert_array_equal(batch[i], forward_kinematics(q[i : i + 2])[0])
+
+
+def test_without_early_termination_a_reached_target_is_held_to_step_20_and_judged_there():
+    env = ReachEnv(terminate_on_success=False)
+    env.reset(seed=11)
+    records = rollout(env, bang_bang_accelerations(env.target_offset, env.config))
+    assert len(records) == 20 and records[-1]["T_stop"] == 20  # the same plan ends by step ≤ 20 with termination
+    assert records[-1]["outcome"] == SUCCESS
+    assert records[-1]["R_joint_vel"] == pytest.approx(0.0, abs=1e-12)  # held at rest after the brake
+    early = ReachEnv()
+    early.reset(seed=11)
+    assert len(rollout(early, bang_bang_accelerations(early.target_offset, early.config))) < 20
+
+
+@pytest.mark.parametrize("terminate", [True, False])
+def test_vector_env_follows_terminate_on_success(terminate):
+    config = EnvConfig(terminate_on_success=terminate, distance_tolerance=0.06, stop_threshold=0.12)
+    ours = VectorReachEnv(4, config)
+    reference = gymnasium.vector.SyncVectorEnv([lambda: ReachEnv(config) for _ in range(4)])
+    ours.reset(seed=3)
+    reference.reset(seed=3)
+    rng = np.random.default_rng(1)
+    terminated = 0
+    for _ in range(45):
+        actions = _mixed_actions(rng, reference, config)
+        a, b = ours.step(actions), reference.step(actions)
+        np.testing.assert_array_equal(a[2], b[2])
+        np.testing.assert_array_equal(a[3], b[3])
+        terminated += a[2].sum()
+    assert (terminated > 0) == terminate
+
+
+def test_terminate_on_success_must_be_a_bool():
+    with pytest.raises(ValueError, match="terminate_on_success must be true or false, got 'no'"):
+        EnvConfig(terminate_on_success="no")

@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 import torch
+from scipy import stats
 
-from replication.agents.plasticity import amnesia, q_value_utilization, rebirth_due, tetanic_stimulation
+from replication.agents.plasticity import (
+    amnesia,
+    q_value_utilization,
+    rebirth_due,
+    sham_tetanic_stimulation,
+    tetanic_stimulation,
+)
 
 
 def _weights(shape=(64, 32), seed=0):
@@ -30,6 +37,27 @@ def test_tetanic_stimulation_changes_only_the_top_t_by_the_stated_factor():
     assert torch.all(step > 0) and torch.all(step <= 0.01 + 1e-6)
     ratio = new / w
     assert torch.all(torch.where(w > 0, ratio >= 1, ratio <= 1))
+
+
+def test_sham_stimulation_perturbs_t_uniform_entries_by_the_same_factor():
+    _, after = _weights((16, 8))
+    counts = np.zeros(after.numel())
+    generator = torch.Generator().manual_seed(3)
+    for _ in range(2000):
+        out = sham_tetanic_stimulation(after, 10, kappa=1.0, generator=generator)
+        changed = (out != after).flatten()
+        assert changed.sum() <= 10  # κ = 1: T entries (one may round to itself when r ≈ 0)
+        w, new = after.flatten()[changed], out.flatten()[changed]
+        step = (new - w) / w.abs()
+        assert torch.all(step > 0) and torch.all(step <= 0.01 + 1e-6)  # Alg. 1's factor, as in the real one
+        counts += changed.numpy()
+    assert counts.sum() >= 0.999 * 2000 * 10  # distinct entries, nearly all visibly moved
+    # every entry equally likely (T / 128 per call): a chi-square test of uniformity
+    assert stats.chisquare(counts).pvalue > 1e-3
+    # the real selection is concentrated on the most strengthened entries; the sham ignores ΔW
+    before = after - torch.linspace(-1, 1, after.numel()).view_as(after)
+    real = tetanic_stimulation(before, after, 10, 1.0, torch.Generator().manual_seed(0))
+    assert set(torch.nonzero((real != after).flatten()).flatten().tolist()) == set(range(118, 128))
 
 
 def test_tetanic_stimulation_probability_kappa():

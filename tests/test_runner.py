@@ -37,7 +37,7 @@ def test_profiles_and_overrides():
 @pytest.mark.parametrize(
     "profile, overrides, message",
     [
-        ("huge", [], r"unknown profile 'huge'; expected one of \['smoke', 'quick', 'paper'\]"),
+        ("huge", [], r"unknown profile 'huge'; expected one of \['smoke', 'quick', 'paper', 'study'\]"),
         ("smoke", ["agent.kappa=0.3"], r"unknown field agent.kappa; expected one of \[.*'tetanic_kappa'"),
         ("smoke", ["critic.lr=0.1"], r"unknown section 'critic'"),
         ("smoke", ["episodes"], r"--set expects field=value"),
@@ -252,7 +252,7 @@ def test_batches_are_planned_by_algorithm_config_and_checkpoint(tmp_path):
 @pytest.mark.slow
 def test_a_batch_killed_mid_way_resumes_to_the_same_logs(tmp_path):
     args = ["--algorithm", "rtd3", "--seeds", "2", "--profile", "smoke", "--set", "episodes=120"]
-    args += ["--set", "checkpoint_every=10"]
+    args += ["--set", "checkpoint_every=10", "--set", "eval_every=7", "--set", "env.target_mode=per_episode"]
     reference = tmp_path / "reference"
     assert main(["train", *args, "--output", str(reference)]) == 0
     killed = tmp_path / "killed"
@@ -268,8 +268,9 @@ def test_a_batch_killed_mid_way_resumes_to_the_same_logs(tmp_path):
     assert all(c.exists() for c in checkpoints), "the batch should have been killed mid-way"
     assert subprocess.run(command, capture_output=True).returncode == 0
     for g in (1, 2):
-        path = Path("smoke") / f"group{g}" / "rtd3.csv"
-        assert (killed / path).read_bytes() == (reference / path).read_bytes()
+        for name in ("rtd3.csv", "rtd3.eval.csv"):  # the evaluations before the kill travel in the checkpoint
+            path = Path("smoke") / f"group{g}" / name
+            assert (killed / path).read_bytes() == (reference / path).read_bytes()
         assert not (killed / "smoke" / f"group{g}" / "rtd3.ckpt").exists()
 
 

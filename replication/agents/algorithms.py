@@ -20,7 +20,13 @@ import torch
 from replication.agents.config import AgentConfig
 from replication.agents.core import TD3
 from replication.agents.networks import linear_parameters, reset_adam_moments
-from replication.agents.plasticity import amnesia, q_value_utilization, rebirth_due, tetanic_stimulation
+from replication.agents.plasticity import (
+    amnesia,
+    q_value_utilization,
+    rebirth_due,
+    sham_tetanic_stimulation,
+    tetanic_stimulation,
+)
 from replication.agents.replay import Batch
 
 __all__ = ["ALGORITHMS", "ATRTD3", "DDPG", "RTD3", "TD3", "make_agent"]
@@ -121,7 +127,12 @@ class ATRTD3(RTD3):
         with torch.no_grad():
             for weight, old in zip(self.plastic_weights(), before, strict=True):
                 for k, generator in enumerate(self.streams("plasticity")):
-                    weight[k] = tetanic_stimulation(old[k], weight[k], cfg.tetanic_top_t, cfg.tetanic_kappa, generator)
+                    if cfg.tetanic_selection == "random":  # the sham control: no selection
+                        weight[k] = sham_tetanic_stimulation(weight[k], cfg.tetanic_top_t, cfg.tetanic_kappa, generator)
+                    else:
+                        weight[k] = tetanic_stimulation(
+                            old[k], weight[k], cfg.tetanic_top_t, cfg.tetanic_kappa, generator
+                        )
 
 
 ALGORITHMS: dict[str, type[TD3]] = {cls.name: cls for cls in (DDPG, TD3, RTD3, ATRTD3)}

@@ -11,9 +11,10 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
-__all__ = ["REBIRTH_VARIANTS", "AgentConfig"]
+__all__ = ["REBIRTH_VARIANTS", "TETANIC_SELECTIONS", "AgentConfig"]
 
 REBIRTH_VARIANTS = ("copy_online", "reinitialize")
+TETANIC_SELECTIONS = ("top_delta", "random")
 
 
 @dataclass(frozen=True)
@@ -66,6 +67,10 @@ class AgentConfig:
     """T of Alg. 1: number of most-strengthened weights considered for stimulation. Interpretation."""
     tetanic_kappa: float = 0.5
     """κ of Alg. 1: probability that each of the T weights is stimulated. Interpretation."""
+    tetanic_selection: str = "top_delta"
+    """Which T weights Alg. 1 considers: "top_delta" (the paper: the most strengthened by the update)
+    or "random" (a sham control of ours: T entries drawn uniformly, the same number and size of
+    perturbations without the selection)."""
     amnesia_threshold: float = 0.001
     """τ of Alg. 2: probability per environment step (after warm-up) that a neuron (weight row) is
     weakened. Interpretation."""
@@ -99,6 +104,10 @@ class AgentConfig:
             _check(name, getattr(self, name), lambda v: 0 <= v <= 1, "a probability or fraction in [0, 1]")
         for name in ("exploration_noise", "target_noise", "noise_clip"):
             _check(name, getattr(self, name), lambda v: v >= 0, "a non-negative number")
+        if self.tetanic_selection not in TETANIC_SELECTIONS:
+            raise ValueError(
+                f"tetanic_selection must be one of {list(TETANIC_SELECTIONS)}, got {self.tetanic_selection!r}"
+            )
         if self.rebirth_variant not in REBIRTH_VARIANTS:
             raise ValueError(f"rebirth_variant must be one of {list(REBIRTH_VARIANTS)}, got {self.rebirth_variant!r}")
         layers = self.actor_layer_names

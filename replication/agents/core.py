@@ -107,6 +107,12 @@ class TD3:
                 action = (action + scale * noise).clamp(-self.max_action, self.max_action)
         return action.numpy()
 
+    def policy(self, obs: np.ndarray) -> np.ndarray:
+        """Greedy actions (S, rows, act_dim) for observations (S, rows, obs_dim): no noise, no amnesia
+        (evaluation episodes)."""
+        with torch.no_grad():
+            return self.actor(torch.as_tensor(obs, dtype=torch.float32)).numpy()
+
     def random_action(self) -> np.ndarray:
         """Uniform random actions (S, act_dim) (warm-up)."""
         u = torch.stack([torch.rand(self.act_dim, generator=g) for g in self.streams("exploration")])

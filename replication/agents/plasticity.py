@@ -13,6 +13,7 @@ __all__ = [
     "amnesia",
     "q_value_utilization",
     "rebirth_due",
+    "sham_tetanic_stimulation",
     "tetanic_stimulation",
 ]
 
@@ -37,13 +38,31 @@ def tetanic_stimulation(
             f"top_t must be in [0, {weight_after.numel()}] for a weight of shape {tuple(weight_after.shape)}, "
             f"got {top_t}"
         )
-    flat = weight_after.detach().flatten().clone()
     chosen = torch.topk((weight_after - weight_before).detach().flatten(), top_t).indices
-    stimulate = torch.rand(top_t, generator=generator, dtype=flat.dtype) < kappa
-    r = 0.01 * torch.rand(top_t, generator=generator, dtype=flat.dtype)
+    return _stimulate(weight_after, chosen, kappa, generator)
+
+
+def sham_tetanic_stimulation(
+    weight_after: torch.Tensor, top_t: int, kappa: float, generator: torch.Generator
+) -> torch.Tensor:
+    """A sham control of Algorithm 1 (ours): the same perturbation as :func:`tetanic_stimulation`
+    (each of ``top_t`` entries, with probability κ, w ← w + r·|w|, r ~ U(0, 0.01)), on ``top_t``
+    entries drawn uniformly without replacement instead of the most strengthened ones. It separates
+    the effect of the selection from that of perturbing the weights at all."""
+    if not 0 <= top_t <= weight_after.numel():
+        raise ValueError(f"top_t must be in [0, {weight_after.numel()}], got {top_t}")
+    chosen = torch.randperm(weight_after.numel(), generator=generator)[:top_t]
+    return _stimulate(weight_after, chosen, kappa, generator)
+
+
+def _stimulate(weight: torch.Tensor, chosen: torch.Tensor, kappa: float, generator: torch.Generator) -> torch.Tensor:
+    """Alg. 1 l. 7–13 on the entries ``chosen`` of ``weight`` (a new tensor)."""
+    flat = weight.detach().flatten().clone()
+    stimulate = torch.rand(len(chosen), generator=generator, dtype=flat.dtype) < kappa
+    r = 0.01 * torch.rand(len(chosen), generator=generator, dtype=flat.dtype)
     w = flat[chosen]
     flat[chosen] = torch.where(stimulate, torch.where(w > 0, (1 + r) * w, (1 - r) * w), w)
-    return flat.view_as(weight_after)
+    return flat.view_as(weight)
 
 
 def amnesia(weight: torch.Tensor, threshold: float, k: float, generator: torch.Generator) -> torch.Tensor:

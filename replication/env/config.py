@@ -45,6 +45,10 @@ class EnvConfig:
     """Case 1 needs the end effector within this distance (m) of the target. Interpretation."""
     stop_threshold: float = 0.05
     """ξ of Fig. 5: a joint counts as stopped when |ω| < ξ (rad/s). Interpretation."""
+    terminate_on_success: bool = True
+    """True: Case 1 ends the episode at once (T_stop = the step it is reached). False: every episode
+    lasts ``max_steps`` and its case (Fig. 5) is judged at the last step, T_stop = max_steps.
+    Interpretation: the paper says both ("stop" on success, T_stop = 20 in Eq. 7)."""
     joint_velocity_weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     """λ1, λ2, λ3 of Eq. 7 (base, shoulder, elbow). Interpretation (the paper only says λ_i > 0)."""
     step_reward_weight: float = 1.0
@@ -63,6 +67,8 @@ class EnvConfig:
                 raise ValueError(f"EnvConfig.{name} must be a positive finite number, got {value!r}")
         if not (isinstance(self.max_steps, int) and self.max_steps >= 1):
             raise ValueError(f"EnvConfig.max_steps must be a positive integer, got {self.max_steps!r}")
+        if not isinstance(self.terminate_on_success, bool):
+            raise ValueError(f"EnvConfig.terminate_on_success must be true or false, got {self.terminate_on_success!r}")
         if self.dh not in DH_TABLES:
             raise ValueError(f"EnvConfig.dh must be one of {sorted(DH_TABLES)}, got {self.dh!r}")
         if self.target_mode not in TARGET_MODES:

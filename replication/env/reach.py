@@ -153,7 +153,9 @@ class ReachEnv(gymnasium.Env):
         offset = self.end_effector(self.theta) - self.target
         previous, self.distance = self.distance, math.hypot(*offset)
         r_step = float(step_by_step_reward(self.distance, previous, cfg.progress_weight))
-        terminated = bool(is_success(self.distance, self.omega, cfg.distance_tolerance, cfg.stop_threshold))
+        terminated = cfg.terminate_on_success and bool(
+            is_success(self.distance, self.omega, cfg.distance_tolerance, cfg.stop_threshold)
+        )
         truncated = not terminated and self.steps >= cfg.max_steps
         progress = cfg.progress_weight * (previous - self.distance)
         info: dict[str, Any] = {

@@ -98,12 +98,14 @@ class VectorReachEnv(VectorEnv):
         """End-effector positions (n, 3) for joint angles ``theta`` (n, 3), wrists locked."""
         return self._position(np.concatenate([theta, self._wrist[: len(theta)]], axis=-1))[..., 0]
 
-    def _reset_envs(self, index: np.ndarray, seeds: list[int | None] | None = None) -> None:
-        """Reset sub-environments ``index`` exactly as ``ReachEnv.reset`` would."""
+    def _reset_envs(self, index: np.ndarray, seeds: list[int | None] | None = None, draw: bool = True) -> None:
+        """Reset sub-environments ``index`` exactly as ``ReachEnv.reset`` would (``draw=False``: keep the targets)."""
         for k, i in enumerate(index):
             seed = None if seeds is None else seeds[k]
             if seed is not None or self.rngs[i] is None:
                 self.rngs[i], _ = seeding.np_random(seed)
+            if not draw:
+                continue
             if not self._has_target[i] or seed is not None or self.config.target_mode == "per_episode":
                 self.target_offset[i], self.target[i] = draw_target(self.rngs[i], self.config, self._position)
                 self._has_target[i] = True
@@ -118,8 +120,10 @@ class VectorReachEnv(VectorEnv):
     def reset(
         self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        options = dict(options or {})
+        offsets = options.pop("target_offset", None)
         if options:
-            raise ValueError(f"VectorReachEnv.reset takes no options, got {options!r}")
+            raise ValueError(f"VectorReachEnv.reset takes only the option target_offset, got {sorted(options)}")
         seeds: list[int | None]
         if seed is None:
             seeds = [None] * self.num_envs
@@ -129,7 +133,11 @@ class VectorReachEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"reset needs {self.num_envs} seeds, got {len(seeds)}")
-        self._reset_envs(np.arange(self.num_envs), seeds)
+        if offsets is not None:  # given targets, as ReachEnv's option of that name (one per sub-environment)
+            self.target_offset[:] = validated_actions(offsets, (self.num_envs, 3))
+            self.target[:] = self.end_effector(self.home + self.target_offset)
+            self._has_target[:] = True
+        self._reset_envs(np.arange(self.num_envs), seeds, draw=offsets is None)
         self._autoreset[:] = False
         offset = self.end_effector(self.theta) - self.target
         return self._observations(offset), {"distance": self.distance.copy(), "_distance": np.ones(self.num_envs, bool)}
@@ -144,7 +152,8 @@ class VectorReachEnv(VectorEnv):
         previous, self.distance = self.distance, np.linalg.norm(offset, axis=-1)
         r_step = step_by_step_reward(self.distance, previous, cfg.progress_weight)
         rewards = cfg.step_reward_weight * r_step
-        terminated = is_success(self.distance, self.omega, cfg.distance_tolerance, cfg.stop_threshold) & ~resetting
+        success = is_success(self.distance, self.omega, cfg.distance_tolerance, cfg.stop_threshold)
+        terminated = success & ~resetting & cfg.terminate_on_success
         truncated = (self.steps >= cfg.max_steps) & ~terminated & ~resetting
         ended = terminated | truncated
         stepped = ~resetting

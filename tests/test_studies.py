@@ -1,0 +1,127 @@
+"""Issue 11's instruments: evaluation episodes, the readings study, compressed logs, and the config
+hash that keeps committed runs valid when fields are added."""
+
+import gzip
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from replication.env import EnvConfig, VectorReachEnv
+from replication.evaluation import evaluate, evaluation_targets
+from replication.experiment import READINGS, resolve_config, study_specs
+from replication.runner import train_batch
+from replication.runs import EVAL_COLUMNS, RunSpec, config_hash, read_log
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _spec(output, group=1, algorithm="atrtd3", overrides=(), **fields):
+    config = resolve_config("smoke", ["episodes=10", *overrides])
+    return RunSpec("smoke", group, algorithm, config, output, **fields)
+
+
+def test_evaluation_targets_are_the_run_target_or_held_out_draws():
+    fixed = EnvConfig()
+    env = VectorReachEnv(1, fixed)
+    env.reset(seed=[2022])
+    np.testing.assert_array_equal(evaluation_targets(fixed, 2022, 10), env.target_offset)  # one: the run's target
+    per_episode = EnvConfig(target_mode="per_episode")
+    held_out = evaluation_targets(per_episode, 2022, 10)
+    assert held_out.shape == (10, 3)
+    np.testing.assert_array_equal(held_out, evaluation_targets(per_episode, 2022, 10))  # from the seed alone
+    assert np.abs(held_out).max() <= per_episode.max_target_offset
+    training = VectorReachEnv(1, per_episode)
+    training.reset(seed=[2022])
+    drawn = [training.target_offset[0].copy()]
+    for _ in range(30):  # the training targets of the first episodes are none of the held-out ones
+        training._reset_envs(np.array([0]))
+        drawn.append(training.target_offset[0].copy())
+    assert not any(np.allclose(t, h) for t in drawn for h in held_out)
+
+
+def test_evaluate_runs_one_greedy_episode_per_target_as_the_environment_scores_it():
+    config = EnvConfig(target_mode="per_episode")
+    offsets = np.stack([evaluation_targets(config, s, 4) for s in (1, 2)])
+    rows = evaluate(lambda obs: np.zeros((*obs.shape[:2], 3)), config, offsets)  # a policy that never moves
+    assert [len(r) for r in rows] == [4, 4]
+    for row in rows[0]:
+        assert list(row) == [c for c in EVAL_COLUMNS if c not in ("env_steps", "episodes")]
+        assert row["steps"] == 20 and row["outcome"] == 3 and row["success"] == 0  # stopped short at home
+        assert row["abs_omega_base"] == row["abs_omega_shoulder"] == row["abs_omega_elbow"] == 0
+    home_distance = np.linalg.norm(
+        VectorReachEnv(1, config).end_effector(np.array([config.home])) - _target(config, offsets[0, 2])
+    )
+    assert rows[0][2]["final_distance"] == pytest.approx(home_distance, abs=1e-12)
+
+
+def _target(config, offset):
+    env = VectorReachEnv(1, config)
+    env.reset(seed=0, options={"target_offset": offset[None]})
+    return env.target[0]
+
+
+@pytest.mark.slow
+def test_evaluations_leave_the_training_log_unchanged_and_do_not_depend_on_the_batch(tmp_path):
+    per_episode = ("env.target_mode=per_episode",)
+    plain = _spec(tmp_path / "plain", 2, overrides=per_episode)
+    train_batch([plain])
+    evaluated = [_spec(tmp_path / "eval", g, overrides=(*per_episode, "eval_every=3")) for g in (5, 2)]
+    train_batch(evaluated)
+    assert evaluated[1].path(".csv").read_bytes() == plain.path(".csv").read_bytes()
+    alone = _spec(tmp_path / "alone", 2, overrides=(*per_episode, "eval_every=3"))
+    train_batch([alone])
+    assert alone.path(".eval.csv").read_bytes() == evaluated[1].path(".eval.csv").read_bytes()
+    log = pd.read_csv(alone.path(".eval.csv"))
+    assert list(log.columns) == list(EVAL_COLUMNS)
+    assert (log["env_steps"] % 60 == 0).all() and set(log["target"]) == set(range(10))
+    assert log.groupby("env_steps").size().eq(10).all() and len(log) >= 20
+    assert log["episodes"].is_monotonic_increasing and log["episodes"].max() < 10
+    assert not plain.path(".eval.csv").exists()
+
+
+@pytest.mark.slow
+def test_a_compressed_run_holds_the_same_bytes_gzipped_reproducibly(tmp_path):
+    plain = _spec(tmp_path / "plain", overrides=("eval_every=4",))
+    train_batch([plain])
+    packed = _spec(tmp_path / "packed", overrides=("eval_every=4",), compressed=True)
+    train_batch([packed])
+    for suffix in (".csv", ".timing.csv", ".eval.csv"):
+        assert packed.path(suffix).name.endswith(f"{suffix}.gz")
+        if suffix != ".timing.csv":  # wall-clock seconds differ from run to run
+            assert gzip.decompress(packed.path(suffix).read_bytes()) == plain.path(suffix).read_bytes()
+    again = replace(packed, output=tmp_path / "again")
+    train_batch([again])
+    assert again.path(".csv").read_bytes() == packed.path(".csv").read_bytes()  # no time or name in the header
+    pd.testing.assert_frame_equal(read_log(packed.path(".csv")), read_log(plain.path(".csv")))
+    assert train_batch([packed]) == {packed.name: "complete"}
+
+
+def test_the_study_is_its_readings_seeds_and_algorithms():
+    specs = study_specs()
+    by_reading = {name: [s for s in specs if s.study == name] for name in READINGS}
+    assert len(by_reading["base"]) == len(by_reading["paper_like"]) == 4 * 20
+    assert len(by_reading["strict_stop"]) == 4 * 10 and len(by_reading["sham_tetanic"]) == 10
+    assert {s.algorithm for s in by_reading["frequent_rebirth"]} == {"rtd3", "atrtd3"}
+    paper_like = by_reading["paper_like"][0].config
+    assert paper_like.env.target_mode == "per_episode" and paper_like.env.terminate_on_success is False
+    assert by_reading["sham_tetanic"][0].config.agent.tetanic_selection == "random"
+    assert all(s.compressed and s.config.eval_every == 50 and s.config.episodes == 1500 for s in specs)
+    assert all(s.directory == Path("data/studies") / s.study / "study" / f"group{s.group}" for s in specs)
+    assert len(study_specs(["base"], seeds=[3, 4])) == 8
+    with pytest.raises(ValueError, match=r"unknown reading\(s\) \['nope'\]"):
+        study_specs(["nope"])
+
+
+def test_added_fields_at_their_former_value_keep_the_committed_runs_hash():
+    manifests = sorted((REPO / "data" / "runs").rglob("*.manifest.json"))
+    assert len(manifests) >= 32
+    for path in manifests:
+        manifest = json.loads(path.read_text())
+        assert config_hash(resolve_config(manifest["profile"])) == manifest["config_hash"], path
+    quick = resolve_config("quick")
+    assert config_hash(replace(quick, eval_every=5)) != config_hash(quick)
+    assert config_hash(replace(quick, env=replace(quick.env, terminate_on_success=False))) != config_hash(quick)
