@@ -214,6 +214,12 @@ class Reading:
     seeds: int = 10
     algorithms: tuple[str, ...] = ALGORITHM_NAMES
 
+    @property
+    def agent_only(self) -> bool:
+        """Whether it changes only the agent: an algorithm it does not train (e.g. TD3 for an ATRTD3
+        control) is then exactly that algorithm in the base reading, the same runs."""
+        return all(o.startswith("agent.") for o in self.overrides)
+
 
 READINGS: dict[str, Reading] = {
     "base": Reading((), "today's defaults: one fixed target per run, ξ = 0.05, success ends the episode, λ_p = 10", 20),

@@ -355,3 +355,45 @@ def plot_sensitivity(summary: pd.DataFrame) -> plt.Figure:
         ax.set_ylabel(label)
         ax.legend(fontsize=7)
     return fig
+
+
+def plot_forest(evidence: pd.DataFrame, claims: Sequence[str], column: str = "poi") -> plt.Figure:
+    """The readings study as a forest plot: one panel per claim, one row per reading, ATRTD3's
+    probability of improvement over each baseline (marker) with its 95% interval over seeds (bar).
+    0.5 (dashed) is no difference; right of it, ATRTD3 is better."""
+    readings = list(dict.fromkeys(evidence["reading"]))
+    columns = 3
+    rows = -(-len(claims) // columns)
+    fig, axes = plt.subplots(
+        rows, columns, figsize=(7, 0.25 * len(readings) * rows + 1.2), sharey=True, layout="constrained", squeeze=False
+    )
+    offsets = dict(zip(BASELINES, (-0.22, 0.0, 0.22), strict=True))
+    for ax, claim in zip(axes.flat, claims, strict=False):
+        part = evidence[evidence["claim"] == claim]
+        for versus, rows_of in part.groupby("versus", sort=False):
+            y = np.array([readings.index(r) for r in rows_of["reading"]]) + offsets[versus]
+            low, high = rows_of[f"{column}_low"].to_numpy(), rows_of[f"{column}_high"].to_numpy()
+            value = rows_of[column].to_numpy()
+            ax.errorbar(
+                value,
+                y,
+                xerr=[value - low, high - value],
+                fmt="o",
+                ms=3,
+                lw=0.8,
+                color=ALGORITHM_COLORS[versus],
+                label=f"vs {ALGORITHM_LABELS[versus]}",
+            )
+        ax.axvline(0.5, color="0.4", ls="--", lw=0.8)
+        ax.set_xlim(-0.02, 1.02)
+        ax.set_title(claim, fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.set_yticks(range(len(readings)), readings)
+    axes.flat[0].invert_yaxis()  # the first reading on top (the axes share y)
+    for ax in list(axes.flat)[len(claims) :]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("P(ATRTD3 better)", fontsize=7)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=7, frameon=False)
+    return fig

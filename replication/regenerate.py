@@ -13,7 +13,7 @@ from pathlib import Path
 import papermill
 from tqdm import tqdm
 
-from replication.experiment import ALGORITHM_NAMES, GROUPS, resolve_config, sensitivity_specs
+from replication.experiment import ALGORITHM_NAMES, GROUPS, resolve_config, sensitivity_specs, study_specs
 from replication.files import atomic_write_text, check_writable
 from replication.notebooks import NotebookFailed, execute_notebook, notebook_paths
 from replication.runner import Executor, run_grid
@@ -27,6 +27,15 @@ REFERENCE_PROFILE = "quick"
 
 def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _study_digest(root: Path) -> str:
+    """One SHA-256 over the study's episode and evaluation logs (their paths and contents, in order)."""
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.csv.gz")):
+        if not path.name.endswith(".timing.csv.gz"):
+            digest.update(f"{path.relative_to(root)} {_sha256(path)}\n".encode())
+    return digest.hexdigest()
 
 
 def _snapshot(folders: list[Path]) -> dict[Path, int]:
@@ -50,9 +59,12 @@ def regenerate(
     seeds: Sequence[int] = GROUPS,
     batch_size: int | None = None,
     executor: Executor | None = None,
+    studies: Path = Path("data/studies"),
 ) -> int:
     """Train missing runs of ``profile`` (``seeds``; the notebooks read the paper's four groups), execute
-    the notebooks, write ``<out>/artefacts.json``. Training runs on ``executor`` (default: local processes).
+    the notebooks, write ``<out>/artefacts.json``. Training runs on ``executor`` (default: local processes);
+    the sensitivity study (notebook 09) and the readings study under ``studies`` (notebook 10) are
+    trained only when those notebooks are among the ones executed.
 
     The reference profile works in place (``notebooks/``, ``figures/``, ``data/tables/``); any other
     writes under ``out`` (default ``results/<profile>``), leaving the committed artefacts alone.
@@ -73,10 +85,14 @@ def regenerate(
     for folder in (figures, tables, executed):
         check_writable(folder)
 
-    if train:
+    if train:  # what the chosen notebooks read and is not trained yet
         specs = [RunSpec(profile, g, a, config, runs) for g in seeds for a in ALGORITHM_NAMES]
         run_grid(specs, jobs=jobs, batch_size=batch_size, executor=executor)
-        run_grid(sensitivity_specs(), jobs=jobs, batch_size=batch_size, executor=executor)  # notebook 09's runs
+        stems = {p.stem for p in paths}
+        if any(stem.startswith("09_") for stem in stems):
+            run_grid(sensitivity_specs(), jobs=jobs, batch_size=batch_size, executor=executor)
+        if any(stem.startswith("10_") for stem in stems):
+            run_grid(study_specs(output=studies), jobs=jobs, batch_size=batch_size, executor=executor)
 
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())
@@ -87,6 +103,7 @@ def regenerate(
         "runs_dir": relative(runs),
         "figures_dir": relative(figures),
         "tables_dir": relative(tables),
+        "studies_dir": relative(studies),
     }
     data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
     artefacts, failures = [], []
@@ -100,11 +117,13 @@ def regenerate(
             tqdm.write(f"FAILED {failure}", file=sys.stderr)
             continue
         written = sorted(p for p, t in _snapshot([figures, tables]).items() if before.get(p) != t)
-        uses_runs = "runs_dir" in papermill.inspect_notebook(str(path))
+        declared = papermill.inspect_notebook(str(path))
+        inputs = sorted(data) if "runs_dir" in declared else []
+        if "studies_dir" in declared:
+            data[str(studies)] = _study_digest(studies)
+            inputs.append(str(studies))
         for p in [target, *written]:
-            artefacts.append(
-                {"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": sorted(data) if uses_runs else []}
-            )
+            artefacts.append({"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": inputs})
     listing = out / "artefacts.json" if not in_place else Path("data") / "artefacts.json"
     if only and listing.exists():  # the other notebooks' artefacts stay listed as they were
         executed_now = {p.name for p in paths}

@@ -8,9 +8,18 @@ from __future__ import annotations
 from collections.abc import Callable, Hashable, Mapping, Sequence
 
 import numpy as np
-from scipy.stats import bootstrap
+from numpy.typing import ArrayLike
+from scipy.stats import bootstrap, trim_mean
 
-__all__ = ["CLAIM_KINDS", "EQUALS_TOLERANCE", "bootstrap_interval", "episode_bootstrap", "verdict"]
+__all__ = [
+    "CLAIM_KINDS",
+    "EQUALS_TOLERANCE",
+    "bootstrap_interval",
+    "episode_bootstrap",
+    "iqm",
+    "probability_of_improvement",
+    "verdict",
+]
 
 
 def bootstrap_interval(
@@ -19,14 +28,17 @@ def bootstrap_interval(
     n_resamples: int = 2000,
     confidence: float = 0.95,
     seed: int = 0,
+    vectorized: bool = False,
 ) -> tuple[float, float]:
     """Percentile bootstrap interval of ``statistic(*resampled)`` (scipy.stats.bootstrap, paired resampling).
 
-    ``samples`` is a sequence of equally long arrays resampled together (e.g. the groups).
+    ``samples`` is a sequence of equally long arrays resampled together (e.g. the groups, or the
+    seeds of two algorithms). ``vectorized``: ``statistic`` takes an ``axis`` keyword and reduces
+    along it (much faster; scipy passes all resamples at once).
     """
     data = tuple(np.asarray(s, dtype=np.float64) for s in samples)
-    if len(data[0]) < 2 or all(np.ptp(d) == 0 for d in data):  # nothing to resample
-        value = float(statistic(*data))
+    if len(data[0]) < 2 or all(np.all(d == d[0]) for d in data):  # nothing to resample
+        value = float(statistic(*data, axis=-1) if vectorized else statistic(*data))
         return value, value
     result = bootstrap(
         data,
@@ -35,10 +47,26 @@ def bootstrap_interval(
         confidence_level=confidence,
         method="percentile",
         paired=True,
-        vectorized=False,
+        vectorized=vectorized,
         rng=np.random.default_rng(seed),
     )
     return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def iqm(values: ArrayLike) -> float:
+    """Interquartile mean (Agarwal et al., NeurIPS 2021; rliable's ``aggregate_iqm``): the mean of the
+    middle 50% of the values, ``scipy.stats.trim_mean(values, 0.25)``."""
+    return float(trim_mean(np.asarray(values, dtype=np.float64), 0.25, axis=None))
+
+
+def probability_of_improvement(x: ArrayLike, y: ArrayLike) -> float:
+    """P(X > Y) of Agarwal et al. (rliable's ``probability_of_improvement`` for one task): the share of
+    pairs (x_i, y_j) with x_i > y_j, ties counting one half; the Mann–Whitney U statistic / (n·m).
+    Higher is better; ±inf values (e.g. a threshold never reached) compare as numbers do."""
+    x, y = np.asarray(x, dtype=np.float64)[:, None], np.asarray(y, dtype=np.float64)[None, :]
+    if x.size == 0 or y.size == 0:
+        raise ValueError("probability_of_improvement needs at least one value on each side")
+    return float(((x > y) + 0.5 * (x == y)).mean())
 
 
 def episode_bootstrap(
