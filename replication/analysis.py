@@ -198,8 +198,9 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
     distinct resamples: a rough interval). The 89.27% "stability" claim is read two ways (variance and
     mean of the final distance), each its own row. Fig. 11 claims are within Group1 and Group2: our
     value is the smallest improvement over the comparisons the claim covers; the interval resamples
-    the late-window episodes of each run once per replicate (within-seed uncertainty only).
-    A relative change whose reference values cross zero is undefined: its verdict is inconclusive.
+    the late-window episodes of each run once per replicate (within-seed uncertainty only), and their
+    verdicts say "(one seed per group)". A relative change whose reference values cross zero is
+    undefined: its verdict is inconclusive.
     """
     claims = pd.read_csv(_PAPER / "claims.csv").set_index("id")
     summary = late_summary(grid, fraction)
@@ -292,7 +293,7 @@ def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 
         if dropped:
             notes.append(f"{dropped} of {n_resamples} resamples dropped (zero reference)")
         notes += [t for t in twins if t.startswith(tuple(f"Group{g}:" for g in PAPER_TABLE_GROUPS))]
-        rows.append(_claim_row(claims, claim_id, claim_id, value, low, high, how, notes))
+        rows.append(_claim_row(claims, claim_id, claim_id, value, low, high, how, notes, one_seed=True))
     return pd.DataFrame(rows).set_index("claim")
 
 
@@ -320,9 +321,14 @@ def _claim_row(
     how: str,
     notes: list[str],
     force_inconclusive: bool = False,
+    one_seed: bool = False,
 ) -> dict[str, Any]:
+    """One row of the claims report; a verdict that rests on one seed per group says so."""
     claim = claims.loc[claim_id]
     degenerate = not low < high
+    judged = (
+        "inconclusive" if force_inconclusive or degenerate else verdict(claim["kind"], float(claim["value"]), low, high)
+    )
     return {
         "claim": label,
         "artefact": claim["artefact"],
@@ -331,9 +337,7 @@ def _claim_row(
         "reproduced (%)": value,
         "95% CI low": low,
         "95% CI high": high,
-        "verdict": "inconclusive"
-        if force_inconclusive or degenerate
-        else verdict(claim["kind"], float(claim["value"]), low, high),
+        "verdict": f"{judged} (one seed per group)" if one_seed else judged,
         "how": how,
         "notes": "; ".join(notes),
     }

@@ -5,6 +5,7 @@
     replicate sensitivity [--groups G ...] [--episodes N] [--jobs N] [--batch-size S]
     replicate study [--readings NAME ...] [--seeds N ...] [--jobs N] [--batch-size S]
     replicate regenerate [--profile P] [--seeds N ...] [--out DIR] [--only NAME ...] [--no-train]
+    replicate readme [--check]
 
 ``study`` trains the readings study (``experiment.READINGS``). ``grid``, ``sensitivity``, ``study``
 and ``regenerate`` train on local processes, or on a Ray cluster with
@@ -41,7 +42,7 @@ from replication.experiment import (
     sensitivity_specs,
     study_specs,
 )
-from replication.files import check_writable
+from replication.files import atomic_write_text, check_writable
 from replication.regenerate import regenerate
 from replication.runner import Executor, run_grid, run_state, train_batch
 from replication.runs import RunSpec
@@ -127,6 +128,26 @@ def _study(args: argparse.Namespace) -> int:
     specs = study_specs(args.readings, seed_list(args.seeds) if args.seeds else None, args.output)
     check_writable(args.output)
     return _run_all(specs, args)
+
+
+def _readme(args: argparse.Namespace) -> int:
+    from replication.readme import render_readme
+
+    path = Path(args.readme)
+    if not path.is_file():
+        raise ValueError(f"no README at {str(path)!r}; run from the repository root or pass --readme")
+    text = path.read_text()
+    rendered = render_readme(text, path.resolve().parent)
+    if args.check:
+        if rendered != text:
+            print(f"{path}: its results tables differ from the data; run: replicate readme", file=sys.stderr)
+            return 1
+        print(f"{path}: its results tables equal the data")
+        return 0
+    if rendered != text:
+        atomic_write_text(path, rendered)
+    print(f"{path}: results tables {'rewritten' if rendered != text else 'already up to date'}")
+    return 0
 
 
 def _regenerate(args: argparse.Namespace) -> int:
@@ -248,6 +269,18 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
     _executor_options(study)
     study.set_defaults(run=_study)
+
+    readme = commands.add_parser(
+        "readme",
+        help="rewrite the README's results tables from data/tables and results/ (or check them)",
+        description="Rewrite every <!-- results:NAME --> block of the README from the exported tables, "
+        "so that no number in them is copied by hand.",
+    )
+    readme.add_argument("--readme", default="README.md", help="the README to rewrite (default: README.md)")
+    readme.add_argument(
+        "--check", action="store_true", help="change nothing; exit 1 if the tables differ from the data"
+    )
+    readme.set_defaults(run=_readme)
 
     regenerate = commands.add_parser(
         "regenerate", help="train what is missing, then re-execute every notebook with papermill"

@@ -309,6 +309,10 @@ def evidence_table(
                         "verdict": _verdict(kind, claimed, row) + (" (one seed)" if len(paired) == 1 else ""),
                     }
                 )
+    if not rows:
+        raise ValueError(
+            "no reading has complete runs of ATRTD3 and a baseline to compare; train them: replicate study"
+        )
     return pd.DataFrame(rows)
 
 

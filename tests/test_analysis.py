@@ -106,8 +106,8 @@ def test_claims_report_on_a_grid_where_atrtd3_is_clearly_better():
     ]
     assert report.loc["score_improvement", "verdict"] == "reproduced"  # ≈ 90% ≥ 49.89%
     assert report.loc["stability_improvement", "verdict"] == "reproduced"  # ≈ 99% ≥ 89.27%
-    assert report.loc["skill_level_improvement", "verdict"] == "reproduced"
-    assert report.loc["td3_group2_stability", "verdict"] == "not reproduced"  # ≈ +99%, not −5.54%
+    assert report.loc["skill_level_improvement", "verdict"] == "reproduced (one seed per group)"
+    assert report.loc["td3_group2_stability", "verdict"] == "not reproduced (one seed per group)"  # ≈ +99%
     assert (report["95% CI low"] <= report["reproduced (%)"] + 1e-9).all()
     assert (report["reproduced (%)"] <= report["95% CI high"] + 1e-9).all()
 

@@ -1,0 +1,105 @@
+"""The README's result tables, written from the exported tables (no hand-copied number).
+
+Each table sits between ``<!-- results:NAME -->`` and ``<!-- /results:NAME -->`` in README.md and is
+rewritten from its source by ``replicate readme``; ``replicate readme --check`` (and a test) fails
+when the README and the data disagree.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from pathlib import Path
+
+import pandas as pd
+
+from replication.evidence import VERDICT_CODES
+
+__all__ = ["CLAIM_LABELS", "TABLES", "render_readme"]
+
+CLAIM_LABELS = {
+    "score_improvement": "Fig. 9: average score, at least …",
+    "stability_improvement": "Fig. 9: stability (final-distance variance), at least …",
+    "stability_improvement (reading 2)": "the same, read as the mean final distance",
+    "skill_level_improvement": "Fig. 11: skill level (Σ\\|mean ω\\|), more than …",
+    "joint_stability_improvement": "Fig. 11: stability (Σ var ω), more than …",
+    "td3_group2_stability": "Fig. 11: against TD3 in Group2, stability",
+}
+"""Short labels of the claims, in the README's tables."""
+
+_BLOCK = re.compile(r"(<!-- results:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results:(?P=name) -->)", re.S)
+
+
+def _number(value: float, digits: int = 1) -> str:
+    return f"{value:.{digits}f}".replace("-", "−")
+
+
+def _claims(path: Path) -> str:
+    """The claims report (notebook 08) of one profile: paper, reproduced, 95% interval, verdict."""
+    report = pd.read_csv(path)
+    lines = ["| claim (paper) | paper | reproduced | 95% CI | verdict |", "|---|---|---|---|---|"]
+    for row in report.to_dict("records"):
+        interval = f"[{_number(row['95% CI low'])}, {_number(row['95% CI high'])}]"
+        undefined = "cross zero" in str(row["notes"])
+        verdict = row["verdict"] + (
+            " (the reference values cross zero: the relative change is undefined)" if undefined else ""
+        )
+        lines.append(
+            f"| {CLAIM_LABELS[row['claim']]} | {_number(row['paper (%)'], 2)}% | {_number(row['reproduced (%)'])}% "
+            f"| {interval} | {verdict} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _study(path: Path, readings: tuple[str, ...] = ("base", "paper_like")) -> str:
+    """The readings study (notebook 10) in its two main readings: per claim and baseline, ATRTD3's
+    probability of improvement with its interval over seeds, the paper's percentage form beside it."""
+    table = pd.read_csv(path)
+    table = table[table["reading"].isin(readings)]
+    lines = [
+        "| claim | reading | versus | seeds | P(ATRTD3 better) [95% CI] | change of seed means, % [95% CI] | verdict |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for v in table.to_dict("records"):
+        poi = f"{v['poi']:.2f} [{v['poi_low']:.2f}, {v['poi_high']:.2f}]"
+        percent = (
+            f"{_number(v['percent'])} [{_number(v['percent_low'])}, {_number(v['percent_high'])}]"
+            if pd.notna(v["percent"])
+            else "—"
+        )
+        lines.append(
+            f"| {v['claim']} | {v['reading']} | {v['versus'].upper()} | {v['seeds']} | {poi} | {percent} "
+            f"| {v['verdict']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _verdict_grid(path: Path) -> str:
+    """Claims × readings, the verdicts against DDPG, TD3, RTD3 as one character each."""
+    grid = pd.read_csv(path, index_col=0, keep_default_na=False)
+    lines = ["| claim | " + " | ".join(grid.columns) + " |", "|---" * (len(grid.columns) + 1) + "|"]
+    lines += [f"| {claim} | " + " | ".join(f"`{c}`" for c in row) + " |" for claim, row in grid.iterrows()]
+    legend = ", ".join(f"`{code}` {name}" for name, code in VERDICT_CODES.items())
+    return "\n".join(lines) + f"\n\nAgainst DDPG, TD3, RTD3 in that order: {legend}; `·` no such comparison.\n"
+
+
+TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
+    "claims-quick": ("data/tables/claims.csv", _claims),
+    "claims-paper": ("results/paper/tables/claims.csv", _claims),
+    "study": ("data/tables/robustness.csv", _study),
+    "study-verdicts": ("data/tables/robustness_verdicts.csv", _verdict_grid),
+}
+"""Each README table: its source (relative to the repository) and how it is written."""
+
+
+def render_readme(text: str, root: Path) -> str:
+    """``text`` (the README) with every results block rewritten from the data under ``root``."""
+
+    def replace(match: re.Match[str]) -> str:
+        name = match["name"]
+        if name not in TABLES:
+            raise ValueError(f"README block results:{name} has no table; expected one of {list(TABLES)}")
+        source, write = TABLES[name]
+        return match[1] + "\n" + write(root / source) + "\n" + match[4]
+
+    return _BLOCK.sub(replace, text)
