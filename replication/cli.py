@@ -5,6 +5,7 @@
     replicate sensitivity [--groups G ...] [--episodes N] [--jobs N] [--batch-size S]
     replicate study [--readings NAME ...] [--seeds N ...] [--jobs N] [--batch-size S]
     replicate regenerate [--profile P] [--seeds N ...] [--out DIR] [--only NAME ...] [--no-train]
+    replicate peer [--readings NAME ...] [--seeds N ...]
     replicate readme [--check]
 
 ``study`` trains the readings study (``experiment.READINGS``). ``grid``, ``sensitivity``, ``study``
@@ -128,6 +129,19 @@ def _study(args: argparse.Namespace) -> int:
     specs = study_specs(args.readings, seed_list(args.seeds) if args.seeds else None, args.output)
     check_writable(args.output)
     return _run_all(specs, args)
+
+
+def _peer(args: argparse.Namespace) -> int:
+    from replication.peer import peer_specs, train_peer
+
+    specs = peer_specs(args.readings, seed_list(args.seeds), args.output)
+    check_writable(args.output)
+    start = time.perf_counter()
+    results = [train_peer(spec, force=args.force) for spec in tqdm(specs, desc="SB3 TD3 (peer)", unit="run")]
+    trained = results.count("trained")
+    print(f"{len(specs)} peer runs: {trained} trained, {len(specs) - trained} already complete "
+          f"({time.perf_counter() - start:.1f} s)")  # fmt: skip
+    return 0
 
 
 def _readme(args: argparse.Namespace) -> int:
@@ -269,6 +283,18 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
     _executor_options(study)
     study.set_defaults(run=_study)
+
+    peer = commands.add_parser(
+        "peer",
+        help="train Stable-Baselines3's TD3 beside ours on the study's task, readings and seeds",
+        description="Train SB3's TD3 (pip install -e '.[peer]') in the study's readings, logged like ours "
+        "under data/studies/<reading>/study/group<G>/sb3_td3.*; notebook 10 compares it with our TD3.",
+    )
+    peer.add_argument("--readings", nargs="+", default=["base"], metavar="NAME", help="readings (default: base)")
+    peer.add_argument("--seeds", nargs="+", type=int, default=[10], metavar="N", help=SEEDS_HELP + " (default: 10)")
+    peer.add_argument("--output", default="data/studies", help="root of the study's runs (default: data/studies)")
+    peer.add_argument("--force", action="store_true", help="retrain runs that are already complete")
+    peer.set_defaults(run=_peer)
 
     readme = commands.add_parser(
         "readme",

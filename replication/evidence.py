@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 
 from replication.experiment import ALGORITHM_NAMES, BASELINES, READINGS, study_specs
 from replication.metrics import improvement, joint_stability, joint_velocity_statistics, late_window, skill_level
+from replication.peer import PEER, PEER_READINGS, peer_specs
 from replication.runs import read_log
 from replication.stats import bootstrap_interval, iqm, probability_of_improvement, verdict
 
@@ -35,6 +36,7 @@ __all__ = [
     "episodes_to_share",
     "evidence_table",
     "load_study_runs",
+    "peer_table",
     "seed_table",
     "summary_text",
     "verdict_grid",
@@ -95,7 +97,8 @@ def load_study_runs(
 
     A run not trained yet is left out (:func:`seed_table` counts the seeds each comparison has)."""
     logs, evaluations = [], []
-    for spec in study_specs(readings, seeds, root):
+    names = list(readings or READINGS)
+    for spec in study_specs(names, seeds, root) + peer_specs([r for r in PEER_READINGS if r in names], seeds, root):
         if not spec.path(".csv").exists():
             continue
         keys = {"reading": spec.study, "algorithm": spec.algorithm, "group": spec.group}
@@ -265,6 +268,29 @@ def control_table(seeds: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -
                         "verdict": _verdict("better", None, row).replace("ATRTD3", "full ATRTD3"),
                     }
                 )
+    return pd.DataFrame(rows)
+
+
+def peer_table(seeds: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """Our TD3 against Stable-Baselines3's (:mod:`replication.peer`, base reading), paired by seed, on
+    every measure: ours without the reward rewrite (the ``no_rewrite`` reading: what SB3 learns from)
+    and ours as the study trains it. ``poi`` is P(our TD3 better than SB3's)."""
+    rows: list[dict[str, Any]] = []
+    if ("base", PEER) not in seeds.index.droplevel("group"):
+        return pd.DataFrame(rows)
+    theirs = seeds.xs(("base", PEER), level=("reading", "algorithm"))
+    for reading, label in (("no_rewrite", "ours, no rewrite"), ("base", "ours, with the rewrite")):
+        if (reading, "td3") not in seeds.index.droplevel("group"):
+            continue
+        ours = seeds.xs((reading, "td3"), level=("reading", "algorithm"))
+        paired = pd.merge(ours, theirs, left_index=True, right_index=True, suffixes=("_ours", "_other"))
+        for column, measure in MEASURES.items():
+            if f"{column}_ours" in paired and f"{column}_other" in paired:
+                row = compare(
+                    paired[f"{column}_ours"], paired[f"{column}_other"], measure.higher_is_better, n_resamples, seed
+                )
+                verdict_text = _verdict("better", None, row).replace("ATRTD3", "our TD3")
+                rows.append({"ours": label, "measure": measure.label, **row, "verdict": verdict_text})
     return pd.DataFrame(rows)
 
 

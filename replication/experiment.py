@@ -247,6 +247,12 @@ READINGS: dict[str, Reading] = {
         "ATRTD3 without either mechanism: RTD3 with ATRTD3's random streams",
         algorithms=("atrtd3",),
     ),
+    "no_rewrite": Reading(
+        ("agent.reward_rewrite=false",),
+        "TD3 learning from the environment's reward alone, without the rewrite of Eq. 7–8 (as Stable-Baselines3's "
+        "TD3, the peer, does)",
+        algorithms=("td3",),
+    ),
     "sham_tetanic": Reading(
         ("agent.tetanic_selection=random",),
         "a sham: tetanic stimulation on T uniformly random weights instead of the most strengthened "

@@ -3,11 +3,12 @@ file), and a check that an output folder can be written before long work starts.
 
 from __future__ import annotations
 
+import gzip
 import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "check_writable"]
+__all__ = ["atomic_write_bytes", "atomic_write_maybe_gzipped", "atomic_write_text", "check_writable"]
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -26,6 +27,15 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def atomic_write_maybe_gzipped(path: str | Path, data: bytes) -> Path:
+    """:func:`atomic_write_bytes`, gzip-compressed when ``path`` ends in ``.gz``; no name or time in the
+    gzip header, so that the same data give the same bytes on every rerun."""
+    path = Path(path)
+    if path.suffix == ".gz":
+        data = gzip.compress(data, compresslevel=9, mtime=0)
+    return atomic_write_bytes(path, data)
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

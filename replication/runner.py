@@ -6,7 +6,6 @@ Every file is written atomically (temporary file, then rename).
 
 from __future__ import annotations
 
-import gzip
 import hashlib
 import io
 import json
@@ -37,7 +36,7 @@ from replication.env import VectorReachEnv
 from replication.env.reach import action_space, observation_space
 from replication.evaluation import evaluate, evaluation_targets
 from replication.experiment import group_seed
-from replication.files import atomic_write_bytes
+from replication.files import atomic_write_maybe_gzipped
 from replication.metrics import episode_summary
 from replication.runs import EVAL_COLUMNS, LOG_COLUMNS, RUN_FILES, RunConfig, RunSpec, config_hash, read_log
 from replication.training import BatchTraining, EpisodeResult
@@ -80,11 +79,9 @@ def file_listener(listener: FileListener) -> Iterator[None]:
 
 
 def _write_file(path: Path, data: bytes) -> None:
-    if path.suffix == ".gz":  # no file name or time in the header: the same bytes on every rerun
-        data = gzip.compress(data, compresslevel=9, mtime=0)
-    atomic_write_bytes(path, data)
+    atomic_write_maybe_gzipped(path, data)
     if _listener is not None:
-        _listener(path, data)
+        _listener(path, path.read_bytes() if path.suffix == ".gz" else data)
 
 
 def _remove_file(path: Path) -> None:
