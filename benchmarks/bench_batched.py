@@ -126,7 +126,7 @@ def compare_sb3(seconds: float, small: AgentConfig, large: AgentConfig) -> None:
 
     def sb3(config: AgentConfig) -> SB3TD3:
         kwargs = {"net_arch": list(config.hidden_sizes)}
-        noise = NormalActionNoise(np.zeros(ACT), config.exploration_noise * 0.5 * np.ones(ACT))
+        noise = NormalActionNoise(np.zeros(ACT), config.exploration_noise * np.ones(ACT))  # SB3: [−1, 1] units
         model = SB3TD3("MlpPolicy", ReachEnv(), learning_rate=config.actor_lr, batch_size=config.batch_size,
                        learning_starts=300, action_noise=noise, policy_kwargs=kwargs, device="cpu", seed=0)  # fmt: skip
         model.learn(400)
