@@ -8,7 +8,7 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_write_bytes", "atomic_write_maybe_gzipped", "atomic_write_text", "check_writable"]
+__all__ = ["atomic_write_bytes", "atomic_write_maybe_gzipped", "atomic_write_text", "check_writable", "stored_bytes"]
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -29,13 +29,15 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     return path
 
 
+def stored_bytes(path: str | Path, data: bytes) -> bytes:
+    """The bytes that hold ``data`` at ``path``: gzip-compressed when it ends in ``.gz``, with no name
+    or time in the gzip header, so that the same data give the same bytes on every rerun."""
+    return gzip.compress(data, compresslevel=9, mtime=0) if Path(path).suffix == ".gz" else data
+
+
 def atomic_write_maybe_gzipped(path: str | Path, data: bytes) -> Path:
-    """:func:`atomic_write_bytes`, gzip-compressed when ``path`` ends in ``.gz``; no name or time in the
-    gzip header, so that the same data give the same bytes on every rerun."""
-    path = Path(path)
-    if path.suffix == ".gz":
-        data = gzip.compress(data, compresslevel=9, mtime=0)
-    return atomic_write_bytes(path, data)
+    """:func:`atomic_write_bytes` of :func:`stored_bytes` (gzip-compressed when ``path`` ends in ``.gz``)."""
+    return atomic_write_bytes(path, stored_bytes(path, data))
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

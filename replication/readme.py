@@ -14,6 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from replication.evidence import VERDICT_CODES
+from replication.experiment import READINGS
 
 __all__ = ["CLAIM_LABELS", "TABLES", "render_readme"]
 
@@ -83,7 +84,21 @@ def _verdict_grid(path: Path) -> str:
     return "\n".join(lines) + f"\n\nAgainst DDPG, TD3, RTD3 in that order: {legend}; `·` no such comparison.\n"
 
 
+def _readings(_: Path) -> str:
+    """The readings of the study, from :data:`replication.experiment.READINGS` (the code, not a copy)."""
+    lines = [
+        "| reading | overrides of the `study` profile | algorithms | seeds | what it asks |",
+        "|---|---|---|---|---|",
+    ]
+    for name, reading in READINGS.items():
+        overrides = ", ".join(f"`{o}`" for o in reading.overrides) or "(none)"
+        algorithms = ", ".join(a.upper() for a in reading.algorithms)
+        lines.append(f"| {name} | {overrides} | {algorithms} | {reading.seeds} | {reading.doc} |")
+    return "\n".join(lines) + "\n"
+
+
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
+    "readings": ("replication/experiment.py", _readings),
     "claims-quick": ("data/tables/claims.csv", _claims),
     "claims-paper": ("results/paper/tables/claims.csv", _claims),
     "study": ("data/tables/robustness.csv", _study),

@@ -36,7 +36,7 @@ from replication.env import VectorReachEnv
 from replication.env.reach import action_space, observation_space
 from replication.evaluation import evaluate, evaluation_targets
 from replication.experiment import group_seed
-from replication.files import atomic_write_maybe_gzipped
+from replication.files import atomic_write_bytes, stored_bytes
 from replication.metrics import episode_summary
 from replication.runs import EVAL_COLUMNS, LOG_COLUMNS, RUN_FILES, RunConfig, RunSpec, config_hash, read_log
 from replication.training import BatchTraining, EpisodeResult
@@ -79,9 +79,10 @@ def file_listener(listener: FileListener) -> Iterator[None]:
 
 
 def _write_file(path: Path, data: bytes) -> None:
-    atomic_write_maybe_gzipped(path, data)
+    stored = stored_bytes(path, data)  # gzipped for a compressed run's .csv.gz
+    atomic_write_bytes(path, stored)
     if _listener is not None:
-        _listener(path, path.read_bytes() if path.suffix == ".gz" else data)
+        _listener(path, stored)
 
 
 def _remove_file(path: Path) -> None:
