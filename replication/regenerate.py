@@ -107,7 +107,11 @@ def regenerate(
     }
     data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
     artefacts, failures = [], []
-    for path in tqdm(paths, desc="notebooks", unit="nb", disable=None):
+    bar = tqdm(paths, desc="notebooks", unit="nb", disable=None)  # disabled when not on a terminal
+    for path in bar:
+        bar.set_postfix_str(path.name)
+        if bar.disable:
+            print(f"executing {path.name}", flush=True)  # plain lines in logs and pipes
         before = _snapshot([figures, tables])
         target = executed / path.name
         try:

@@ -19,7 +19,7 @@ def _notebook(path, *sources):
 
 
 @pytest.mark.slow
-def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path):
+def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path, capsys):
     notebooks = tmp_path / "nb"
     notebooks.mkdir()
     source = nbformat.v4.new_notebook(
@@ -41,6 +41,7 @@ def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path):
         main(["regenerate", "--profile", "smoke", "--no-train", "--notebooks", str(notebooks), "--out", str(out)]) == 0
     )
     assert (out / "figures" / "smoke.txt").read_text() == "smoke"  # the profile reached the notebook as a parameter
+    assert "executing 00_writes.ipynb" in capsys.readouterr().out  # not a terminal: a plain line per notebook
     manifest = json.loads((out / "artefacts.json").read_text())
     paths = {a["path"]: a for a in manifest["artefacts"]}
     figure = paths[str(out / "figures" / "smoke.txt")]
