@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
-from replication.experiment import ALGORITHM_NAMES, BASELINES, READINGS, study_specs
+from replication.experiment import ALGORITHM_NAMES, BASELINES, READINGS, TRAINED_READINGS, study_specs
 from replication.metrics import improvement, joint_stability, joint_velocity_statistics, late_window, skill_level
 from replication.peer import PEER, PEER_READINGS, peer_specs
 from replication.runs import read_log
@@ -93,11 +93,12 @@ def load_study_runs(
     root: str | Path = "data/studies", readings: Iterable[str] | None = None, seeds: list[int] | None = None
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The study's episode logs and evaluation logs (two long frames with reading, algorithm and
-    group columns), of every complete run of ``readings`` (default: all) under ``root``.
+    group columns), of every complete run of ``readings`` (default: the trained ones,
+    :data:`~replication.experiment.TRAINED_READINGS`) under ``root``.
 
     A run not trained yet is left out (:func:`seed_table` counts the seeds each comparison has)."""
     logs, evaluations = [], []
-    names = list(readings or READINGS)
+    names = list(readings or TRAINED_READINGS)
     for spec in study_specs(names, seeds, root) + peer_specs([r for r in PEER_READINGS if r in names], seeds, root):
         if not spec.path(".csv").exists():
             continue

@@ -27,6 +27,8 @@ __all__ = [
     "SENSITIVITY",
     "SENSITIVITY_EPISODES",
     "SENSITIVITY_GROUPS",
+    "STUDY_PROFILE",
+    "TRAINED_READINGS",
     "Reading",
     "check_grid",
     "group_seed",
@@ -265,6 +267,11 @@ combination, and ATRTD3's controls. Each is a set of ``--set`` overrides of the 
 the base and paper-like readings have 20 seeds, the others 10. All of it is our design."""
 
 STUDY_PROFILE = "study"
+
+TRAINED_READINGS: tuple[str, ...] = tuple(READINGS)
+"""The readings whose runs are committed under ``data/studies`` (``replicate regenerate`` trains what
+is missing of these, and notebook 10 reads them); the others are defined and are trained with
+``replicate study``. Every run of these is complete (tested)."""
 
 
 def study_specs(

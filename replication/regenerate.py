@@ -13,7 +13,14 @@ from pathlib import Path
 import papermill
 from tqdm import tqdm
 
-from replication.experiment import ALGORITHM_NAMES, GROUPS, resolve_config, sensitivity_specs, study_specs
+from replication.experiment import (
+    ALGORITHM_NAMES,
+    GROUPS,
+    TRAINED_READINGS,
+    resolve_config,
+    sensitivity_specs,
+    study_specs,
+)
 from replication.files import atomic_write_text, check_writable
 from replication.notebooks import NotebookFailed, execute_notebook, notebook_paths
 from replication.runner import Executor, run_grid
@@ -92,7 +99,8 @@ def regenerate(
         if any(stem.startswith("09_") for stem in stems):
             run_grid(sensitivity_specs(), jobs=jobs, batch_size=batch_size, executor=executor)
         if any(stem.startswith("10_") for stem in stems):
-            run_grid(study_specs(output=studies), jobs=jobs, batch_size=batch_size, executor=executor)
+            study = study_specs(TRAINED_READINGS, output=studies)
+            run_grid(study, jobs=jobs, batch_size=batch_size, executor=executor)
 
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())

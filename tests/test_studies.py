@@ -125,3 +125,14 @@ def test_added_fields_at_their_former_value_keep_the_committed_runs_hash():
     quick = resolve_config("quick")
     assert config_hash(replace(quick, eval_every=5)) != config_hash(quick)
     assert config_hash(replace(quick, env=replace(quick.env, terminate_on_success=False))) != config_hash(quick)
+
+
+def test_every_run_of_the_trained_readings_is_committed_and_complete():
+    """So that replicate regenerate (the Quick start's main job) trains nothing."""
+    from replication.experiment import TRAINED_READINGS
+    from replication.runner import run_state
+
+    specs = study_specs(TRAINED_READINGS, output=REPO / "data" / "studies")
+    assert len(specs) >= 80 and "base" in TRAINED_READINGS
+    missing = [s.name for s in specs if run_state(s) != "complete"]
+    assert not missing, f"{len(missing)} runs of the trained readings are not complete, e.g. {missing[:3]}"
