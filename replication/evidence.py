@@ -33,6 +33,7 @@ __all__ = [
     "Measure",
     "compare",
     "control_table",
+    "controls_text",
     "episodes_to_share",
     "evidence_table",
     "load_study_runs",
@@ -386,6 +387,27 @@ def summary_text(evidence: pd.DataFrame) -> str:
         f"On convergence speed and precision (our measures, {len(ours)} comparisons), ATRTD3 was better in "
         f"{better.get('ATRTD3 better', 0)}, worse in {better.get('ATRTD3 worse', 0)}, and not shown different in "
         f"{better.get('no difference shown', 0)} (whether the 95% interval of the probability of improvement "
-        "excludes 0.5).",
+        f"excludes 0.5). {_chance(len(ours))}",
     ]
     return "\n\n".join(lines)
+
+
+def _chance(comparisons: int) -> str:
+    return (
+        f"The intervals are not corrected for multiple comparisons: of {comparisons} comparisons with no true "
+        f"difference, about {0.05 * comparisons:.0f} would exclude 0.5 by chance alone."
+    )
+
+
+def controls_text(controls: pd.DataFrame) -> str:
+    """What ATRTD3's controls show, in words computed from :func:`control_table`."""
+    counts = controls["verdict"].value_counts()
+    better = controls[controls["verdict"] == "full ATRTD3 better"]
+    where = "; ".join(f"{r.control}: {r.measure}" for r in better.itertuples()) or "none"
+    return (
+        f"Against its {controls['control'].nunique()} controls, on {controls['measure'].nunique()} measures each "
+        f"({len(controls)} comparisons, {controls['seeds'].min()}–{controls['seeds'].max()} seeds), the full "
+        f"ATRTD3 was better in {counts.get('full ATRTD3 better', 0)} ({where}), worse in "
+        f"{counts.get('full ATRTD3 worse', 0)}, and not shown different in {counts.get('no difference shown', 0)}. "
+        + _chance(len(controls))
+    )

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from replication.evidence import compare, episodes_to_share, evidence_table, seed_table
+from replication.evidence import compare, episodes_to_share, evidence_table, seed_table, summary_text
 from replication.stats import iqm, probability_of_improvement
 
 
@@ -86,5 +86,10 @@ def test_seed_table_and_the_verdicts_on_a_made_up_study():
     score = table.loc[("score_improvement", "td3")]
     assert score["percent"] == pytest.approx(100 * 1 / 4.5)  # seed means 5.5 vs 4.5
     assert score["verdict"] == "not reproduced"  # the whole interval is below 49.89%
+    text = summary_text(table)
+    paper_rows = table["paper (%)"].notna().sum()
+    assert f"tested {paper_rows} times" in text and "by chance alone" in text
+    better = (table["verdict"] == "ATRTD3 better").sum()
+    assert f"ATRTD3 was better in {better}," in text
     one = evidence_table(seeds.loc[(slice(None), slice(None), [1]), :], n_resamples=100)
     assert all(v.endswith("(one seed)") for v in one["verdict"])
