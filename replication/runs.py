@@ -183,9 +183,18 @@ EVAL_COLUMNS = {
 
 
 def read_log(path: str | Path) -> pd.DataFrame:
-    """An episode log, checked against :data:`LOG_COLUMNS`."""
+    """An episode log, checked against :data:`LOG_COLUMNS`: every column present and numeric (a
+    ValueError names the file, the column, the first bad row and its value)."""
     log = pd.read_csv(path)
     missing = [c for c in LOG_COLUMNS if c not in log.columns]
     if missing:
         raise ValueError(f"{path} lacks the columns {missing}")
+    for column in LOG_COLUMNS:
+        if not (pd.api.types.is_numeric_dtype(log[column]) or pd.api.types.is_bool_dtype(log[column])):
+            numbers = pd.to_numeric(log[column], errors="coerce")
+            bad = int(numbers.isna().to_numpy().argmax())
+            raise ValueError(
+                f"{path}: column {column!r} must hold numbers, but row {bad + 1} (episode "
+                f"{log['episode'].iloc[bad]}) holds {log[column].iloc[bad]!r}"
+            )
     return log

@@ -282,3 +282,17 @@ def test_force_with_a_task_that_cannot_be_set_up_leaves_the_runs_as_they_were(tm
     with pytest.raises(ValueError, match="min_target_distance=10"):
         train_batch([impossible], force=True)
     assert {p.name: p.read_bytes() for p in spec.directory.iterdir()} == before
+
+
+def test_a_log_with_a_non_numeric_value_names_the_file_column_and_row(tmp_path):
+    lines = (Path(__file__).resolve().parents[1] / "data/runs/quick/group1/td3.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    row = lines[6].split(",")
+    row[header.index("final_distance")] = "oops"
+    lines[6] = ",".join(row)
+    path = tmp_path / "td3.csv"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(
+        ValueError, match=r"td3.csv: column 'final_distance' must hold numbers, but row 6 \(episode 6\) holds 'oops'"
+    ):
+        read_log(path)
