@@ -89,8 +89,8 @@ def regenerate(
     out = Path(".") if in_place else Path(out or Path("results") / profile)
     figures, tables = (Path("figures"), Path("data/tables")) if in_place else (out / "figures", out / "tables")
     executed = notebooks if in_place else out / "notebooks"
-    for folder in (figures, tables, executed):
-        check_writable(folder)
+    for folder in (figures, tables, executed, runs):
+        check_writable(folder)  # before any training or notebook: a file in the way is reported now
 
     if train:  # what the chosen notebooks read and is not trained yet
         specs = [RunSpec(profile, g, a, config, runs) for g in seeds for a in ALGORITHM_NAMES]

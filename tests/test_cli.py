@@ -89,6 +89,13 @@ def test_failing_notebook_keeps_the_original_and_names_the_cell(tmp_path, capsys
     assert [a["notebook"] for a in manifest["artefacts"]] == ["00_good.ipynb"] and len(manifest["failed"]) == 1
 
 
+def test_regenerate_rejects_an_output_that_is_a_file_before_running(tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert main(["regenerate", "--output", str(blocker), "--out", str(tmp_path / "out")]) == 2
+    assert f"output directory {str(blocker)!r} cannot be written" in capsys.readouterr().err
+
+
 def test_regenerate_rejects_unknown_input_before_running(tmp_path, capsys):
     assert main(["regenerate", "--notebooks", str(tmp_path / "missing")]) == 2
     assert "does not exist" in capsys.readouterr().err
