@@ -96,9 +96,14 @@ def _read_manifest(spec: RunSpec) -> dict | None:
     if not path.exists():
         return None
     try:
-        return json.loads(path.read_text())
+        manifest = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise ValueError(f"{path} is corrupt ({err}); delete it or rerun with --force") from None
+    if not isinstance(manifest, dict):
+        raise ValueError(
+            f"{path} is corrupt (a JSON {type(manifest).__name__}, not an object); delete it or rerun with --force"
+        )
+    return manifest
 
 
 def run_state(spec: RunSpec) -> str:

@@ -402,3 +402,10 @@ def test_vector_env_follows_terminate_on_success(terminate):
 def test_terminate_on_success_must_be_a_bool():
     with pytest.raises(ValueError, match="terminate_on_success must be true or false, got 'no'"):
         EnvConfig(terminate_on_success="no")
+
+
+def test_a_bad_target_offset_option_is_named_as_such():
+    with pytest.raises(ValueError, match=r"options\['target_offset'\] must be finite, got \[nan, 0.0, 0.0\]"):
+        ReachEnv().reset(seed=0, options={"target_offset": [float("nan"), 0.0, 0.0]})
+    with pytest.raises(ValueError, match=r"options\['target_offset'\] must have shape \(2, 3\)"):
+        VectorReachEnv(2).reset(seed=0, options={"target_offset": [0.0, 0.0, 0.0]})

@@ -136,6 +136,9 @@ def test_existing_runs_from_another_config_or_corrupt_are_reported(tmp_path):
     spec.path(".manifest.json").write_text("{not json")
     with pytest.raises(ValueError, match=r"td3.manifest.json is corrupt"):
         run_state(spec)
+    spec.path(".manifest.json").write_text("[1, 2]")
+    with pytest.raises(ValueError, match=r"td3.manifest.json is corrupt \(a JSON list, not an object\)"):
+        run_state(spec)
     spec.path(".manifest.json").unlink()
     train_run(other, force=True)
     spec.path(".csv").write_text("episode\n1\n")

@@ -72,16 +72,16 @@ def draw_target(
     )
 
 
-def validated_actions(action: ArrayLike, shape: tuple[int, ...]) -> np.ndarray:
-    """``action`` as a float64 array of ``shape``, or a ValueError naming what was received."""
+def validated_actions(action: ArrayLike, shape: tuple[int, ...], what: str = "action") -> np.ndarray:
+    """``action`` as a float64 array of ``shape``, or a ValueError naming ``what`` it is and what was received."""
     try:
         arr = np.asarray(action, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"action must be numbers of shape {shape}, got {action!r}") from None
+        raise ValueError(f"{what} must be numbers of shape {shape}, got {action!r}") from None
     if arr.shape != shape:
-        raise ValueError(f"action must have shape {shape}, got shape {arr.shape}")
+        raise ValueError(f"{what} must have shape {shape}, got shape {arr.shape}")
     if not np.isfinite(arr).all():
-        raise ValueError(f"action must be finite, got {arr.tolist()}")
+        raise ValueError(f"{what} must be finite, got {arr.tolist()}")
     return arr
 
 
@@ -131,7 +131,7 @@ class ReachEnv(gymnasium.Env):
         super().reset(seed=seed)
         target_offset = (options or {}).get("target_offset")
         if target_offset is not None:
-            self.target_offset = validated_actions(target_offset, (3,)).copy()
+            self.target_offset = validated_actions(target_offset, (3,), "options['target_offset']").copy()
             self.target = self.end_effector(self.home + self.target_offset)
         elif self.target is None or seed is not None or self.config.target_mode == "per_episode":
             self.target_offset, self.target = draw_target(self.np_random, self.config, self._position)

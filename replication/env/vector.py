@@ -134,7 +134,7 @@ class VectorReachEnv(VectorEnv):
             if len(seeds) != self.num_envs:
                 raise ValueError(f"reset needs {self.num_envs} seeds, got {len(seeds)}")
         if offsets is not None:  # given targets, as ReachEnv's option of that name (one per sub-environment)
-            self.target_offset[:] = validated_actions(offsets, (self.num_envs, 3))
+            self.target_offset[:] = validated_actions(offsets, (self.num_envs, 3), "options['target_offset']")
             self.target[:] = self.end_effector(self.home + self.target_offset)
             self._has_target[:] = True
         self._reset_envs(np.arange(self.num_envs), seeds, draw=offsets is None)
