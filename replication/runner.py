@@ -35,7 +35,7 @@ from replication.agents.core import TD3
 from replication.env import VectorReachEnv
 from replication.env.reach import action_space, observation_space
 from replication.evaluation import evaluate, evaluation_targets
-from replication.experiment import group_seed
+from replication.experiment import READINGS, group_seed
 from replication.files import atomic_write_bytes, stored_bytes
 from replication.metrics import episode_summary
 from replication.runs import EVAL_COLUMNS, LOG_COLUMNS, RUN_FILES, RunConfig, RunSpec, config_hash, read_log
@@ -98,19 +98,34 @@ def _read_manifest(spec: RunSpec) -> dict | None:
     try:
         manifest = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
-        raise ValueError(f"{path} is corrupt ({err}); delete it or rerun with --force") from None
+        raise ValueError(f"{path} is corrupt ({err}); delete it or {_retrain_hint(spec)}") from None
     if not isinstance(manifest, dict):
         raise ValueError(
-            f"{path} is corrupt (a JSON {type(manifest).__name__}, not an object); delete it or rerun with --force"
+            f"{path} is corrupt (a JSON {type(manifest).__name__}, not an object); delete it or {_retrain_hint(spec)}"
         )
     return manifest
+
+
+def _retrain_hint(spec: RunSpec) -> str:
+    """The command that replaces ``spec``'s files (for messages about files in the way)."""
+    output = "" if spec.output in (Path("data/runs"), Path("data/sensitivity")) else f" --output {spec.output}"
+    if spec.study in READINGS:
+        output = "" if Path(spec.output).parent == Path("data/studies") else f" --output {Path(spec.output).parent}"
+        return f"retrain it with: replicate study --readings {spec.study} --force{output}"
+    if spec.study:
+        return "retrain it with: replicate sensitivity --force"
+    train = f"replicate train --algorithm {spec.algorithm} --group {spec.group} --profile {spec.profile}"
+    return f"retrain it with: {train} --force{output}"
 
 
 def run_state(spec: RunSpec) -> str:
     """ "complete", "partial" or "missing"; ValueError if the run's files are corrupt or were made by another config."""
     manifest = _read_manifest(spec)
+    checkpointed = spec.path(".ckpt").exists()
     if manifest is None:
-        return "partial" if spec.path(".ckpt").exists() else "missing"
+        return "partial" if checkpointed else "missing"
+    if manifest.get("status") != "complete" and manifest.get("episodes_done") == 0 and not checkpointed:
+        return "missing"  # a start that failed or was killed before its first checkpoint left nothing to keep
     expected = config_hash(spec.config)
     if manifest.get("config_hash") != expected:
         differing = _differences(manifest.get("config", {}), spec.config.to_dict())
@@ -120,18 +135,18 @@ def run_state(spec: RunSpec) -> str:
             else "older code (same config, another config hash)"
         )
         raise ValueError(
-            f"{spec.path('.manifest.json')} was made by {what}; "
-            "rerun with --force to replace it, or choose another --output"
+            f"{spec.path('.manifest.json')} was made by {what}; {_retrain_hint(spec)} (replacing it), "
+            "or choose another --output"
         )
     if manifest.get("status") == "complete":
         try:
             log = read_log(spec.path(".csv"))
         except (OSError, ValueError, pd.errors.ParserError) as err:
-            raise ValueError(f"{spec.path('.csv')} is missing or corrupt ({err}); rerun with --force") from None
+            raise ValueError(f"{spec.path('.csv')} is missing or corrupt ({err}); {_retrain_hint(spec)}") from None
         if len(log) != spec.config.episodes:
             raise ValueError(
                 f"{spec.path('.csv')} has {len(log)} episodes, "
-                f"its manifest says complete with {spec.config.episodes}; rerun with --force"
+                f"its manifest says complete with {spec.config.episodes}; {_retrain_hint(spec)}"
             )
         return "complete"
     return "partial"
@@ -409,7 +424,7 @@ def _resume(todo: list[RunSpec], agent: TD3, loop: BatchTraining, env: VectorRea
     if len(steps) != 1:
         raise ValueError(
             f"the runs {[s.name for s in todo]} were checkpointed at different steps ({sorted(map(str, steps))}); "
-            "train them in separate batches (replicate grid plans this) or rerun with --force"
+            "train them in separate batches (replicate grid plans this) or retrain them with --force"
         )
     states = [s for s in saved if s is not None]
     agent.load_seed_states([s["agent"] for s in states])
@@ -425,7 +440,7 @@ def _load_checkpoint(spec: RunSpec) -> dict[str, Any] | None:
         return None
     saved = torch.load(path, weights_only=False)
     if saved["config_hash"] != config_hash(spec.config):
-        raise ValueError(f"{path} was made by a different config; rerun with --force")
+        raise ValueError(f"{path} was made by a different config; {_retrain_hint(spec)}")
     return saved
 
 

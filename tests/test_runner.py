@@ -129,7 +129,9 @@ def test_existing_runs_from_another_config_or_corrupt_are_reported(tmp_path):
     train_run(spec)
     other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
     with pytest.raises(
-        ValueError, match=r"made by a different config \(differs in \['agent.tau'\]\); rerun with --force"
+        ValueError,
+        match=r"made by a different config \(differs in \['agent.tau'\]\); retrain it with: replicate train "
+        r"--algorithm td3 --group 1 --profile smoke --force --output",
     ):
         run_state(other)
     assert train_run(other, force=True) == "trained"
@@ -299,3 +301,15 @@ def test_a_log_with_a_non_numeric_value_names_the_file_column_and_row(tmp_path):
         ValueError, match=r"td3.csv: column 'final_distance' must hold numbers, but row 6 \(episode 6\) holds 'oops'"
     ):
         read_log(path)
+
+
+def test_a_start_that_left_only_a_zero_episode_manifest_does_not_block(tmp_path):
+    spec = _spec(tmp_path, "td3")
+    train_run(spec)
+    manifest = json.loads(spec.path(".manifest.json").read_text())
+    for suffix in (".csv", ".timing.csv"):
+        spec.path(suffix).unlink()
+    spec.path(".manifest.json").write_text(json.dumps({**manifest, "status": "partial", "episodes_done": 0}))
+    other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
+    assert run_state(other) == "missing"  # not "made by a different config": there is nothing to keep
+    assert train_run(other) == "trained"
