@@ -71,7 +71,6 @@ def _run_measures(log: pd.DataFrame, evaluations: pd.DataFrame | None, fraction:
     joints = joint_velocity_statistics(late)
     row = {
         "late_score": float(late["average_score"].mean()),
-        "late_score_variance": float(late["average_score"].var(ddof=0)),
         "late_final_distance": float(late["final_distance"].mean()),
         "late_final_distance_variance": float(late["final_distance"].var(ddof=0)),
         "late_success": float(late["success"].mean()),
@@ -146,6 +145,7 @@ MEASURES = {
         Measure("episodes_to_50", False, "episodes to a rolling Case-1 share of 50%"),
         Measure("episodes_to_90", False, "episodes to a rolling Case-1 share of 90%"),
         Measure("success_auc", True, "Case-1 share over all training episodes (area under the curve)"),
+        Measure("distance_auc", False, "mean final distance over all training episodes (m)"),
         Measure("eval_success", True, "Case-1 share of the last evaluations"),
         Measure("eval_final_distance", False, "final distance of the last evaluations (m)"),
     )
