@@ -397,3 +397,26 @@ def plot_forest(evidence: pd.DataFrame, claims: Sequence[str], column: str = "po
     handles, labels = axes.flat[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=7, frameon=False)
     return fig
+
+
+def plot_study_curves(logs: pd.DataFrame, readings: Sequence[str], smoothing: int = 100) -> plt.Figure:
+    """The readings study's learning curves: per reading, the rolling Case-1 share (``smoothing``
+    episodes) of each algorithm, median and interquartile band over its seeds."""
+    fig, axes = plt.subplots(
+        1, len(readings), figsize=(3.5 * len(readings), 3.0), sharey=True, squeeze=False, layout="constrained"
+    )
+    for ax, reading in zip(axes[0], readings, strict=True):
+        runs = logs[(logs["reading"] == reading) & logs["algorithm"].isin(list(ALGORITHM_COLORS))]
+        spread = seed_spread(runs.assign(success=runs["success"].astype(float)), "success", smoothing)
+        for algorithm, color in ALGORITHM_COLORS.items():
+            band = spread[spread["algorithm"] == algorithm]
+            if not band.empty:
+                ax.fill_between(band["episode"], band["q25"], band["q75"], color=color, alpha=0.15, linewidth=0)
+                ax.plot(band["episode"], band["median"], color=color, linewidth=1.2, label=ALGORITHM_LABELS[algorithm])
+        seeds = runs["group"].nunique()
+        ax.set_title(f"{reading} ({seeds} seeds)", fontsize=9)
+        ax.set_xlabel("episode")
+    axes[0, 0].set_ylabel(f"Case-1 share (rolling {smoothing})")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside right center", fontsize=7, frameon=False)
+    return fig

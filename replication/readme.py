@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from replication.evidence import VERDICT_CODES
+from replication.evidence import VERDICT_CODES, controls_text, summary_text
 from replication.experiment import READINGS
 
 __all__ = ["CLAIM_LABELS", "TABLES", "render_readme"]
@@ -97,12 +97,44 @@ def _readings(_: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _study_summary(path: Path) -> str:
+    """The study's verdicts in words (notebook 10's), computed from its exported tables."""
+    controls = path.with_name("robustness_controls.csv")
+    text = summary_text(pd.read_csv(path))
+    if controls.exists():
+        text += "\n\n" + controls_text(pd.read_csv(controls))
+    return text + "\n"
+
+
+PEER_MEASURES = (
+    "late-window Case-1 share",
+    "episodes to a rolling Case-1 share of 90%",
+    "Case-1 share over all training episodes (area under the curve)",
+    "final distance of the last evaluations (m)",
+)
+"""The measures of the peer comparison shown in the README (notebook 10 has all of them)."""
+
+
+def _peer(path: Path) -> str:
+    """Our TD3 against Stable-Baselines3's on the base reading (notebook 10)."""
+    table = pd.read_csv(path)
+    lines = ["| our TD3 | measure | seeds | P(our TD3 better) [95% CI] | verdict |", "|---" * 5 + "|"]
+    for v in table[table["measure"].isin(PEER_MEASURES)].to_dict("records"):
+        lines.append(
+            f"| {v['ours']} | {v['measure']} | {v['seeds']} | {v['poi']:.2f} [{v['poi_low']:.2f}, "
+            f"{v['poi_high']:.2f}] | {v['verdict']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "readings": ("replication/experiment.py", _readings),
     "claims-quick": ("data/tables/claims.csv", _claims),
     "claims-paper": ("results/paper/tables/claims.csv", _claims),
     "study": ("data/tables/robustness.csv", _study),
     "study-verdicts": ("data/tables/robustness_verdicts.csv", _verdict_grid),
+    "study-summary": ("data/tables/robustness.csv", _study_summary),
+    "study-peer": ("data/tables/robustness_peer.csv", _peer),
 }
 """Each README table: its source (relative to the repository) and how it is written."""
 

@@ -136,3 +136,12 @@ def test_every_run_of_the_trained_readings_is_committed_and_complete():
     assert len(specs) >= 80 and "base" in TRAINED_READINGS
     missing = [s.name for s in specs if run_state(s) != "complete"]
     assert not missing, f"{len(missing)} runs of the trained readings are not complete, e.g. {missing[:3]}"
+
+
+def test_atrtd3_with_both_mechanisms_off_is_rtd3_byte_for_byte():
+    """The committed controls: ATRTD3's only difference from RTD3 is its two mechanisms (and their own
+    random stream, which nothing else draws from)."""
+    for group in range(1, 11):
+        control = REPO / f"data/studies/no_plasticity/study/group{group}/atrtd3.csv.gz"
+        rtd3 = REPO / f"data/studies/base/study/group{group}/rtd3.csv.gz"
+        assert gzip.decompress(control.read_bytes()) == gzip.decompress(rtd3.read_bytes()), group
