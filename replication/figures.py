@@ -37,11 +37,14 @@ __all__ = [
     "plot_fig8",
     "plot_fig10",
     "plot_fig11",
+    "plot_forest",
     "plot_improvement_bars",
     "plot_outcome_cases",
     "plot_reward_decomposition",
     "plot_sensitivity",
+    "plot_study_curves",
     "save_figure",
+    "show",
 ]
 
 FORMATS = ("pdf", "svg", "png")
@@ -79,6 +82,18 @@ def save_figure(
             fig.savefig(buffer, format=fmt, dpi=dpi, metadata=_METADATA[fmt])
         paths.append(atomic_write_bytes(Path(directory) / f"{stem}.{fmt}", buffer.getvalue()))
     return paths
+
+
+def show(fig: plt.Figure, dpi: int = 100) -> None:
+    """Show ``fig`` in the notebook as a PNG image, stored in the executed notebook (the same bytes on
+    every run: no metadata), then close it. The Agg backend alone would store nothing."""
+    from IPython.display import Image, display
+
+    buffer = io.BytesIO()
+    with plt.rc_context(_RC):
+        fig.savefig(buffer, format="png", dpi=dpi, metadata=_METADATA["png"])
+    display(Image(data=buffer.getvalue()))
+    plt.close(fig)
 
 
 def _arm_points(theta: Sequence[float], config: EnvConfig) -> np.ndarray:

@@ -52,3 +52,19 @@ def test_environment_plots_draw_the_rollouts():
     fig = plot_arm({"home": config.home}, env.target, config)
     np.testing.assert_allclose(fig.axes[0].lines[0].get_data_3d()[2][-1], env.home_position[2], atol=1e-12)
     plt.close("all")
+
+
+def test_show_stores_the_figure_in_the_notebook_as_the_same_png_every_time(monkeypatch):
+    import IPython.display
+
+    from replication.figures import show
+
+    shown = []
+    monkeypatch.setattr(IPython.display, "display", shown.append)
+    for _ in range(2):
+        fig, ax = plt.subplots(figsize=(2, 2))
+        ax.plot([0, 1], [1, 0])
+        show(fig)
+        assert not plt.fignum_exists(fig.number)  # closed once shown
+    first, second = (image.data for image in shown)
+    assert first[:8] == b"\x89PNG\r\n\x1a\n" and first == second
