@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import pandas as pd
 
-from replication.experiment import BASELINES
+from replication.experiment import BASELINES, resolve_config
 
-__all__ = ["claims_words", "fig7_words", "fig9_words", "fig11_words", "sensitivity_words"]
+__all__ = ["claims_words", "fig7_words", "fig9_words", "fig11_words", "ours_not_the_papers", "sensitivity_words"]
 
 _NAMES = {"atrtd3": "ATRTD3", "td3": "TD3", "rtd3": "RTD3", "ddpg": "DDPG"}
 
@@ -81,4 +81,16 @@ def sensitivity_words(summary: pd.DataFrame) -> str:
         + f"; the best setting on average is {best!r} ("
         + ", ".join(f"Group{g} {_percent(success.loc[best, g])}" for g in success.columns)
         + "). Two seeds: read only large differences."
+    )
+
+
+def ours_not_the_papers(profile: str, smoothing: int, late_fraction: float) -> str:
+    """The paragraph every grid notebook shares: which of its choices are ours, with their values."""
+    config = resolve_config(profile)
+    hidden = "-".join(str(h) for h in config.agent.hidden_sizes)
+    return (
+        f"**Ours, not the paper's:** the training length (profile `{profile}`: {config.episodes:,} episodes per "
+        f"run, {hidden} networks), the smoothing of the curves ({smoothing} episodes) and the late window "
+        f"(the last {late_fraction:.0%} of episodes). The runs come from `replicate grid --profile {profile}`; "
+        "see the README for every interpretation of the task and the algorithms."
     )

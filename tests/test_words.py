@@ -57,3 +57,9 @@ def test_fig9_and_fig11_words_count_the_comparisons():
     text = words.fig11_words(ours, paper)
     assert "skill level: ATRTD3 improves on 1 of 2 comparisons, the paper's sign in 1" in text
     assert "stability: ATRTD3 improves on 0 of 2 comparisons, the paper's sign in 1" in text
+
+
+def test_the_shared_paragraph_states_the_profiles_own_values():
+    text = words.ours_not_the_papers("paper", 25, 0.2)
+    assert "profile `paper`: 3,000 episodes per run, 256-256 networks" in text
+    assert "(25 episodes)" in text and "the last 20% of episodes" in text
