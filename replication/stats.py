@@ -19,6 +19,7 @@ __all__ = [
     "iqm",
     "probability_of_improvement",
     "verdict",
+    "verdict_rule",
 ]
 
 
@@ -99,6 +100,17 @@ EQUALS_TOLERANCE = 5.0
 
 CLAIM_KINDS = ("at_least", "more_than", "equals")
 """How a claim of the paper is phrased: "at least X", "more than X", or "X" (equals)."""
+
+
+def verdict_rule() -> str:
+    """:func:`verdict`'s rule in words (the claims report prints it, so that text and code agree)."""
+    return (
+        'A claim "at least X" or "more than X" is *reproduced* when the whole 95% interval reaches X, *not '
+        'reproduced* when it lies wholly below X, *inconclusive* otherwise. A claim "equals X" is *not '
+        f"reproduced* when the interval excludes X, *reproduced* when it lies within ±{EQUALS_TOLERANCE:g} "
+        "percentage points of X, *inconclusive* when it contains X but is wider. An interval with an undefined "
+        "bound is inconclusive."
+    )
 
 
 def verdict(kind: str, claimed: float, low: float, high: float) -> str:

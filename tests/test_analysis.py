@@ -197,3 +197,16 @@ def test_sensitivity_study_specs_and_summary(tmp_path):
     )
     with pytest.raises(ValueError, match="replicate sensitivity"):
         analysis.load_study(tmp_path, ["defaults"], [1])
+
+
+def test_the_verdict_rule_in_words_matches_the_function():
+    from replication.stats import EQUALS_TOLERANCE, verdict_rule
+
+    text = verdict_rule()
+    assert f"within ±{EQUALS_TOLERANCE:g} percentage points" in text
+    # each sentence's case, checked against verdict() itself
+    assert verdict("at_least", 10.0, 12.0, 20.0) == "reproduced" and "reaches X" in text
+    assert (
+        verdict("equals", -5.54, -9.0, -1.0) == "reproduced" and verdict("equals", -5.54, -20.0, 10.0) == "inconclusive"
+    )
+    assert "contains X but is wider" in text and "excludes X" in text
