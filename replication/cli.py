@@ -194,7 +194,9 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
         "--set",
         action="append",
         metavar="FIELD=VALUE",
-        help="override a field: episodes=100, env.stop_threshold=0.1, agent.tetanic_kappa=0.3",
+        help="override a field: episodes=100, env.stop_threshold=0.1, agent.tetanic_kappa=0.3 (the fields, "
+        "documented: RunConfig in replication/runs.py, EnvConfig in replication/env/config.py, AgentConfig in "
+        "replication/agents/config.py; the README's 'Our interpretations' lists the choices)",
     )
     parser.add_argument("--force", action="store_true", help="retrain runs that are already complete")
 
@@ -230,7 +232,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     commands = parser.add_subparsers(dest="command", required=True)
 
-    train = commands.add_parser("train", help="train one algorithm in one group")
+    train = commands.add_parser(
+        "train",
+        help="train one algorithm in one group",
+        description="Train one algorithm for one seed (--group) or a batch of seeds (--seeds) of a profile; a "
+        "complete run is skipped unless --force, a partial one resumes from its checkpoint.",
+    )
     train.add_argument("--algorithm", required=True, help=f"one of {list(ALGORITHM_NAMES)}")
     which = train.add_mutually_exclusive_group(required=True)
     which.add_argument("--group", type=int, help=f"one seed (group); the paper's are {list(GROUPS)}")
@@ -238,9 +245,20 @@ def build_parser() -> argparse.ArgumentParser:
     _run_options(train)
     train.set_defaults(run=_train)
 
-    grid = commands.add_parser("grid", help="train the groups × algorithms grid in parallel")
+    grid = commands.add_parser(
+        "grid",
+        help="train the groups × algorithms grid in parallel",
+        description="Train the groups (seeds) × algorithms grid of §4.5 for a profile, in batches of seeds on "
+        "--jobs local processes or on Ray; complete runs are skipped unless --force, partial ones resume.",
+    )
     _seed_options(grid)
-    grid.add_argument("--algorithms", nargs="+", default=list(ALGORITHM_NAMES))
+    grid.add_argument(
+        "--algorithms",
+        nargs="+",
+        default=list(ALGORITHM_NAMES),
+        metavar="A",
+        help=f"some of {list(ALGORITHM_NAMES)} (default: all four)",
+    )
     grid.add_argument(
         "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
     )
@@ -248,16 +266,30 @@ def build_parser() -> argparse.ArgumentParser:
     _executor_options(grid)
     grid.set_defaults(run=_grid)
 
-    sensitivity = commands.add_parser("sensitivity", help="train ATRTD3's sensitivity study (T, κ, τ_a, k)")
-    sensitivity.add_argument("--groups", nargs="+", type=int, default=list(SENSITIVITY_GROUPS))
+    sensitivity = commands.add_parser(
+        "sensitivity",
+        help="train ATRTD3's sensitivity study (T, κ, τ_a, k)",
+        description="Train ATRTD3 under each setting of experiment.SENSITIVITY (each mechanism off, both off, "
+        "each ten times stronger), profile quick; complete runs are skipped, partial ones resume.",
+    )
+    sensitivity.add_argument(
+        "--groups",
+        nargs="+",
+        type=int,
+        default=list(SENSITIVITY_GROUPS),
+        metavar="G",
+        help=f"seeds (groups) to train (default: {list(SENSITIVITY_GROUPS)})",
+    )
     sensitivity.add_argument(
         "--episodes", type=int, default=SENSITIVITY_EPISODES, help=f"episodes per run (default {SENSITIVITY_EPISODES})"
     )
     sensitivity.add_argument(
         "--output", default="data/sensitivity", help="root of the study's runs (default: data/sensitivity)"
     )
-    sensitivity.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
-    sensitivity.add_argument("--force", action="store_true")
+    sensitivity.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
+    )
+    sensitivity.add_argument("--force", action="store_true", help="retrain runs that are already complete")
     sensitivity.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
     _executor_options(sensitivity)
     sensitivity.set_defaults(run=_sensitivity)
@@ -309,7 +341,11 @@ def build_parser() -> argparse.ArgumentParser:
     readme.set_defaults(run=_readme)
 
     regenerate = commands.add_parser(
-        "regenerate", help="train what is missing, then re-execute every notebook with papermill"
+        "regenerate",
+        help="train what is missing, then re-execute every notebook with papermill",
+        description="Train the runs the notebooks read that are missing (a profile's grid, the sensitivity "
+        "study, the readings study's trained readings), then execute every notebook with papermill: in place "
+        "for the quick profile, under results/<profile> for the others; list the artefacts in artefacts.json.",
     )
     regenerate.add_argument(
         "--profile",

@@ -104,3 +104,16 @@ def test_regenerate_rejects_unknown_input_before_running(tmp_path, capsys):
     assert "unknown notebook(s) ['99_nope']" in capsys.readouterr().err
     assert main(["regenerate", "--profile", "huge", "--notebooks", str(tmp_path)]) == 2
     assert "unknown profile 'huge'" in capsys.readouterr().err
+
+
+def test_every_subcommand_has_a_description_and_every_option_a_help():
+    import argparse
+
+    from replication.cli import build_parser
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, command in commands.choices.items():
+        assert command.description, f"replicate {name} has no description"
+        bare = [a.option_strings for a in command._actions if a.option_strings and not a.help]
+        assert not bare, f"replicate {name}: options without help {bare}"
