@@ -11,7 +11,7 @@ from typing import Any
 import nbformat
 import papermill
 
-__all__ = ["NotebookFailed", "execute_notebook", "notebook_paths"]
+__all__ = ["NotebookFailed", "execute_notebook", "merged_streams", "notebook_paths"]
 
 KERNEL = "python3"
 
@@ -50,6 +50,27 @@ def _strip_volatile_metadata(notebook: nbformat.NotebookNode) -> None:
     for cell in notebook.cells:
         cell.metadata.pop("papermill", None)
         cell.metadata.pop("execution", None)
+        if cell.cell_type == "code":
+            cell.outputs = merged_streams(cell.outputs)
+
+
+def merged_streams(outputs: list) -> list:
+    """``outputs`` with adjacent stream outputs of the same stream joined into one: how a kernel splits
+    its stdout into messages depends on timing (under load, one print can arrive in two), so that a
+    rerun on the same data stores the same notebook."""
+    merged: list = []
+    for output in outputs:
+        previous = merged[-1] if merged else None
+        if (
+            previous is not None
+            and output.get("output_type") == "stream"
+            and previous.get("output_type") == "stream"
+            and previous.get("name") == output.get("name")
+        ):
+            previous["text"] = "".join(previous["text"]) + "".join(output["text"])
+        else:
+            merged.append(output)
+    return merged
 
 
 def execute_notebook(

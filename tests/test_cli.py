@@ -117,3 +117,21 @@ def test_every_subcommand_has_a_description_and_every_option_a_help():
         assert command.description, f"replicate {name} has no description"
         bare = [a.option_strings for a in command._actions if a.option_strings and not a.help]
         assert not bare, f"replicate {name}: options without help {bare}"
+
+
+def test_adjacent_stream_outputs_are_merged_so_reruns_store_the_same_notebook():
+    from nbformat.v4 import new_output
+
+    from replication.notebooks import merged_streams
+
+    split = [
+        new_output("stream", name="stdout", text="16 runs, 1200 "),
+        new_output("stream", name="stdout", text="episodes each\n"),
+        new_output("stream", name="stderr", text="warning\n"),
+        new_output("display_data", data={"text/plain": "x"}),
+        new_output("stream", name="stdout", text="after\n"),
+    ]
+    merged = merged_streams(split)
+    assert [o.get("name") for o in merged] == ["stdout", "stderr", None, "stdout"]
+    assert merged[0]["text"] == "16 runs, 1200 episodes each\n"
+    assert merged_streams([new_output("stream", name="stdout", text="16 runs, 1200 episodes each\n")]) == merged[:1]
