@@ -83,6 +83,8 @@ def execute_notebook(
     """
     path = Path(path).resolve()
     output = Path(output).resolve() if output is not None else path
+    for stale in output.parent.glob(f".{output.stem}.*.ipynb"):  # left by a regenerate killed with -9
+        stale.unlink(missing_ok=True)
     fd, tmp_name = tempfile.mkstemp(suffix=".ipynb", dir=output.parent, prefix=f".{output.stem}.")
     os.close(fd)
     tmp = Path(tmp_name)

@@ -37,9 +37,13 @@ def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path, caps
     source.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nbformat.write(source, notebooks / "00_writes.ipynb")
     out = tmp_path / "out"
+    stale = out / "notebooks" / ".00_writes.abc123.ipynb"  # what a regenerate killed with -9 leaves
+    stale.parent.mkdir(parents=True)
+    stale.write_text("{}")
     assert (
         main(["regenerate", "--profile", "smoke", "--no-train", "--notebooks", str(notebooks), "--out", str(out)]) == 0
     )
+    assert not stale.exists() and not list((out / "notebooks").glob(".*.ipynb"))
     assert (out / "figures" / "smoke.txt").read_text() == "smoke"  # the profile reached the notebook as a parameter
     assert "executing 00_writes.ipynb" in capsys.readouterr().out  # not a terminal: a plain line per notebook
     manifest = json.loads((out / "artefacts.json").read_text())
