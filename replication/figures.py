@@ -13,6 +13,7 @@ matplotlib.use("Agg")  # files only; the notebooks display the returned figures 
 import matplotlib.pyplot as plt
 import numpy as np
 import seaborn as sns
+from matplotlib import ticker
 
 from replication.analysis import seed_spread, smoothed
 from replication.env.config import EnvConfig
@@ -270,15 +271,23 @@ def plot_improvement_bars(
         ax.set_xticks(np.arange(len(others)), [f"vs {ALGORITHM_LABELS[o]}" for o in others])
         ax.set_ylabel("ATRTD3 improvement (%)")
         ax.set_title(title, fontsize=9)
-        ax.legend(fontsize=7)
+    handles: dict[str, Any] = {}
+    for ax in axes[0]:  # one legend for all panels, below them: none covers a bar
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=len(handles), fontsize=7)
     return fig
 
 
 def _percent_scale(ax: Axes, values: ArrayLike) -> None:
     """Linear up to ±150%; beyond, symmetric-log (relative changes against near-zero references run to
-    thousands of %), linear within ±100%."""
+    thousands of %), linear within ±100%, with ticks at 1, 2 and 5 times each power of ten labelled as
+    plain percentages."""
     if np.nanmax(np.abs(np.asarray(values, dtype=np.float64))) > 150:
         ax.set_yscale("symlog", linthresh=100)
+        ax.yaxis.set_major_locator(ticker.SymmetricalLogLocator(base=10, linthresh=100, subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_major_formatter(ticker.FuncFormatter(lambda value, _: f"{value:,.0f}".replace("-", "−")))
+        ax.yaxis.set_minor_locator(ticker.NullLocator())
 
 
 def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Figure:
