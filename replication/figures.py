@@ -177,7 +177,9 @@ ALGORITHM_LABELS = {"atrtd3": "ATRTD3", "rtd3": "RTD3", "td3": "TD3", "ddpg": "D
 _METRIC_LABELS = {"average_score": "average score", "final_distance": "final distance (m)"}
 
 
-def _curves(ax: Axes, grid: pd.DataFrame, group: int, column: str, smoothing: int) -> None:
+def _curves(ax: Axes, grid: pd.DataFrame, group: int, column: str, smoothing: int) -> str:
+    """The group's smoothed ``column`` of each algorithm on ``ax``; returns a note naming the curves drawn
+    exactly under another (identical runs, e.g. RTD3 without a rebirth is TD3), "" if none."""
     runs = grid[grid["group"] == group]
     values = smoothed(runs, column, smoothing)
     for algorithm, color in ALGORITHM_COLORS.items():
@@ -186,6 +188,20 @@ def _curves(ax: Axes, grid: pd.DataFrame, group: int, column: str, smoothing: in
             ax.plot(
                 runs.loc[mask, "episode"], values[mask], color=color, label=ALGORITHM_LABELS[algorithm], linewidth=1.2
             )
+    return "; ".join(_coinciding(runs, column))
+
+
+def _coinciding(runs: pd.DataFrame, column: str) -> list[str]:
+    """ "B = A (identical runs)" for each algorithm whose ``column`` equals an earlier one's, episode by episode
+    (e.g. RTD3 without a single rebirth is TD3)."""
+    series = {a: r[column].to_numpy() for a, r in runs.groupby("algorithm", sort=False)}
+    names = [a for a in ALGORITHM_COLORS if a in series]
+    notes = []
+    for i, later in enumerate(names):
+        for earlier in names[i + 1 :]:
+            if np.array_equal(series[later], series[earlier]):
+                notes.append(f"{ALGORITHM_LABELS[later]} = {ALGORITHM_LABELS[earlier]} (identical runs)")
+    return notes
 
 
 def plot_fig7(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
@@ -197,8 +213,8 @@ def plot_fig7(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
     fig, axes = plt.subplots(2, columns, figsize=(3.2 * columns, 5.2), sharex=True, squeeze=False, layout="constrained")
     for row, column in enumerate(("average_score", "final_distance")):
         for k, group in enumerate(groups):
-            _curves(axes[row, k], grid, group, column, smoothing)
-            axes[row, k].set_title(f"({'ab'[row]}) Group{group}", fontsize=9)
+            twins = _curves(axes[row, k], grid, group, column, smoothing)
+            axes[row, k].set_title(f"({'ab'[row]}) Group{group}" + (f"\n{twins}" if twins else ""), fontsize=9)
         ax = axes[row, -1]
         spread = seed_spread(grid, column, smoothing)
         for algorithm, color in ALGORITHM_COLORS.items():
@@ -226,7 +242,9 @@ def plot_fig8(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
     for row, group in enumerate(groups):
         for k, column in enumerate(("final_distance", "average_score")):
             ax = axes[row, k]
-            _curves(ax, grid, group, column, smoothing)
+            twins = _curves(ax, grid, group, column, smoothing)
+            if twins:  # a curve drawn exactly under another is otherwise invisible
+                ax.text(0.99, 0.97, twins, transform=ax.transAxes, ha="right", va="top", fontsize=6)
             ax.set_ylabel(f"Group{group}", fontsize=8)
             if row == 0:
                 ax.set_title(f"({'ab'[k]}) {_METRIC_LABELS[column]}", fontsize=9)

@@ -68,3 +68,18 @@ def test_show_stores_the_figure_in_the_notebook_as_the_same_png_every_time(monke
         assert not plt.fignum_exists(fig.number)  # closed once shown
     first, second = (image.data for image in shown)
     assert first[:8] == b"\x89PNG\r\n\x1a\n" and first == second
+
+
+def test_a_curve_drawn_exactly_under_another_is_named():
+    import pandas as pd
+
+    from replication.figures import _coinciding
+
+    runs = pd.DataFrame(
+        {
+            "algorithm": ["td3"] * 3 + ["rtd3"] * 3 + ["atrtd3"] * 3,
+            "final_distance": [0.3, 0.2, 0.1, 0.3, 0.2, 0.1, 0.3, 0.2, 0.05],
+        }
+    )
+    assert _coinciding(runs, "final_distance") == ["RTD3 = TD3 (identical runs)"]
+    assert _coinciding(runs[runs["algorithm"] != "rtd3"], "final_distance") == []
