@@ -309,36 +309,42 @@ def _percent_scale(ax: Axes, values: ArrayLike) -> None:
 
 
 def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Figure:
-    """Fig. 10: final angular velocity of each joint against episode, with the late window magnified in an inset."""
-    fig, axes = plt.subplots(len(groups), 3, figsize=(11, 3.4 * len(groups)), squeeze=False, layout="constrained")
+    """Fig. 10: final angular velocity of each joint against episode; under each panel, the late window
+    (grey band) magnified in its own panel, where the paper has an inset (an inset would cover curves)."""
+    fig, axes = plt.subplots(
+        2 * len(groups),
+        3,
+        figsize=(11, 2.3 * 2 * len(groups)),
+        squeeze=False,
+        layout="constrained",
+        gridspec_kw={"height_ratios": [3, 2] * len(groups)},
+    )
     for row, group in enumerate(groups):
         runs = grid[grid["group"] == group]
         last = runs["episode"].max()
         start = last - int(late_window_width(runs["episode"].nunique(), fraction)) + 1
         for k, joint in enumerate(JOINTS):
-            ax = axes[row, k]
-            inset = ax.inset_axes([0.5, 0.5, 0.47, 0.45])  # the late window (grey band), magnified
+            ax, late = axes[2 * row, k], axes[2 * row + 1, k]
             for algorithm, color in ALGORITHM_COLORS.items():
                 run = runs[runs["algorithm"] == algorithm]
                 if run.empty:
                     continue
-                ax.plot(
-                    run["episode"],
-                    run[f"omega_{joint}"],
-                    color=color,
-                    linewidth=0.5,
-                    alpha=0.8,
-                    label=ALGORITHM_LABELS[algorithm],
-                )
+                label = ALGORITHM_LABELS[algorithm]
+                ax.plot(run["episode"], run[f"omega_{joint}"], color=color, linewidth=0.5, alpha=0.8, label=label)
                 window = run[run["episode"] >= start]
-                inset.plot(window["episode"], window[f"omega_{joint}"], color=color, linewidth=0.6)
+                late.plot(window["episode"], window[f"omega_{joint}"], color=color, linewidth=0.6)
             ax.axvspan(start, last, color="grey", alpha=0.15)
-            inset.tick_params(labelsize=6)
-            ax.set_title(f"({'ab'[row]}) Group{group}, {joint}", fontsize=9)
-            ax.set_xlabel("episode")
+            late.set_facecolor((0.5, 0.5, 0.5, 0.06))
+            late.tick_params(labelsize=7)
+            twins = "; ".join(_coinciding(runs, f"omega_{joint}"))  # a curve exactly under another
+            ax.set_title(f"({'ab'[row]}) Group{group}, {joint}" + (f"\n{twins}" if twins else ""), fontsize=9)
+            late.set_title(f"episodes {start}–{last} magnified", fontsize=7)
+            late.set_xlabel("episode", fontsize=8)
             if k == 0:
                 ax.set_ylabel("final ω (rad/s)")
-    axes[0, 0].legend(fontsize=7, loc="lower left")
+                late.set_ylabel("final ω (rad/s)", fontsize=7)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=7)
     return fig
 
 
