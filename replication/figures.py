@@ -372,7 +372,8 @@ def plot_fig11(ours: pd.DataFrame, paper: pd.DataFrame) -> plt.Figure:
         ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
         ax.set_ylabel("ATRTD3 improvement (%)")
         ax.set_title(title, fontsize=9)
-        ax.legend(fontsize=7)
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="outside lower center", ncols=len(names), fontsize=7)  # below: covers no bar
     return fig
 
 
