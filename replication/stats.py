@@ -5,11 +5,12 @@ The per-episode and late-window indexes themselves are in :mod:`replication.metr
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Hashable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.stats import bootstrap, trim_mean
+from scipy.stats import DegenerateDataWarning, bootstrap, trim_mean
 
 __all__ = [
     "CLAIM_KINDS",
@@ -41,16 +42,19 @@ def bootstrap_interval(
     if len(data[0]) < 2 or all(np.all(d == d[0]) for d in data):  # nothing to resample
         value = float(statistic(*data, axis=-1) if vectorized else statistic(*data))
         return value, value
-    result = bootstrap(
-        data,
-        statistic,
-        n_resamples=n_resamples,
-        confidence_level=confidence,
-        method="percentile",
-        paired=True,
-        vectorized=vectorized,
-        rng=np.random.default_rng(seed),
-    )
+    with warnings.catch_warnings():
+        # all resamples alike (e.g. one side censored throughout): the percentile interval is that value
+        warnings.simplefilter("ignore", DegenerateDataWarning)
+        result = bootstrap(
+            data,
+            statistic,
+            n_resamples=n_resamples,
+            confidence_level=confidence,
+            method="percentile",
+            paired=True,
+            vectorized=vectorized,
+            rng=np.random.default_rng(seed),
+        )
     return float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 
