@@ -50,6 +50,8 @@ def _strip_volatile_metadata(notebook: nbformat.NotebookNode) -> None:
     for cell in notebook.cells:
         cell.metadata.pop("papermill", None)
         cell.metadata.pop("execution", None)
+        if "injected-parameters" in cell.metadata.get("tags", []):
+            cell.id = "injected-parameters"  # papermill draws a random id for the cell it adds
         if cell.cell_type == "code":
             cell.outputs = merged_streams(cell.outputs)
 
