@@ -56,7 +56,10 @@ def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path, caps
     # --only re-lists its own notebook's artefacts and keeps the others' entries
     nbformat.write(source, notebooks / "01_also.ipynb")
     regenerate = ["regenerate", "--profile", "smoke", "--no-train", "--notebooks", str(notebooks), "--out", str(out)]
+    first = (out / "notebooks" / "00_writes.ipynb").read_bytes()
     assert main(regenerate) == 0
+    assert (out / "notebooks" / "00_writes.ipynb").read_bytes() == first  # a rerun stores the same notebook
+    assert '"id": "injected-parameters"' in first.decode()  # papermill's random id made fixed
     assert main([*regenerate, "--only", "01_also"]) == 0
     listed = {a["notebook"] for a in json.loads((out / "artefacts.json").read_text())["artefacts"]}
     assert listed == {"00_writes.ipynb", "01_also.ipynb"}
