@@ -219,6 +219,16 @@ def _executor_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _study_options(parser: argparse.ArgumentParser) -> None:
+    """--jobs, --force, --batch-size and the executor, as a study (sensitivity, readings) takes them."""
+    parser.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
+    )
+    parser.add_argument("--force", action="store_true", help="retrain runs that are already complete")
+    parser.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
+    _executor_options(parser)
+
+
 def _seed_options(parser: argparse.ArgumentParser) -> None:
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + f" (default: {len(GROUPS)})")
@@ -286,12 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     sensitivity.add_argument(
         "--output", default="data/sensitivity", help="root of the study's runs (default: data/sensitivity)"
     )
-    sensitivity.add_argument(
-        "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
-    )
-    sensitivity.add_argument("--force", action="store_true", help="retrain runs that are already complete")
-    sensitivity.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
-    _executor_options(sensitivity)
+    _study_options(sensitivity)
     sensitivity.set_defaults(run=_sensitivity)
 
     study = commands.add_parser(
@@ -308,12 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + " (default: each reading's, 20 or 10)"
     )
     study.add_argument("--output", default="data/studies", help="root of the study's runs (default: data/studies)")
-    study.add_argument(
-        "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
-    )
-    study.add_argument("--force", action="store_true", help="retrain runs that are already complete")
-    study.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
-    _executor_options(study)
+    _study_options(study)
     study.set_defaults(run=_study)
 
     peer = commands.add_parser(

@@ -11,7 +11,7 @@ its headline ("convergence speed and precision") but defines no measure of eithe
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -256,21 +256,21 @@ def control_table(seeds: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -
         if spec.algorithms != ("atrtd3",) or (reading, "atrtd3") not in seeds.index.droplevel("group"):
             continue
         control = seeds.xs((reading, "atrtd3"), level=("reading", "algorithm"))
-        paired = pd.merge(base, control, left_index=True, right_index=True, suffixes=("_ours", "_other"))
-        for column, measure in MEASURES.items():
-            if f"{column}_ours" in paired:
-                row = compare(
-                    paired[f"{column}_ours"], paired[f"{column}_other"], measure.higher_is_better, n_resamples, seed
-                )
-                rows.append(
-                    {
-                        "control": reading,
-                        "measure": measure.label,
-                        **row,
-                        "verdict": _verdict("better", None, row).replace("ATRTD3", "full ATRTD3"),
-                    }
-                )
+        for measure, row in _every_measure(base, control, n_resamples, seed):
+            verdict_text = _verdict("better", None, row).replace("ATRTD3", "full ATRTD3")
+            rows.append({"control": reading, "measure": measure.label, **row, "verdict": verdict_text})
     return pd.DataFrame(rows)
+
+
+def _every_measure(
+    ours: pd.DataFrame, other: pd.DataFrame, n_resamples: int, seed: int
+) -> Iterator[tuple[Measure, dict[str, Any]]]:
+    """:func:`compare` of two seed tables (index group) on every measure both have, paired by seed."""
+    paired = pd.merge(ours, other, left_index=True, right_index=True, suffixes=("_ours", "_other"))
+    for column, measure in MEASURES.items():
+        if f"{column}_ours" in paired and f"{column}_other" in paired:
+            mine, theirs = paired[f"{column}_ours"], paired[f"{column}_other"]
+            yield measure, compare(mine, theirs, measure.higher_is_better, n_resamples, seed)
 
 
 def peer_table(seeds: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
@@ -285,14 +285,9 @@ def peer_table(seeds: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -> p
         if (reading, "td3") not in seeds.index.droplevel("group"):
             continue
         ours = seeds.xs((reading, "td3"), level=("reading", "algorithm"))
-        paired = pd.merge(ours, theirs, left_index=True, right_index=True, suffixes=("_ours", "_other"))
-        for column, measure in MEASURES.items():
-            if f"{column}_ours" in paired and f"{column}_other" in paired:
-                row = compare(
-                    paired[f"{column}_ours"], paired[f"{column}_other"], measure.higher_is_better, n_resamples, seed
-                )
-                verdict_text = _verdict("better", None, row).replace("ATRTD3", "our TD3")
-                rows.append({"ours": label, "measure": measure.label, **row, "verdict": verdict_text})
+        for measure, row in _every_measure(ours, theirs, n_resamples, seed):
+            verdict_text = _verdict("better", None, row).replace("ATRTD3", "our TD3")
+            rows.append({"ours": label, "measure": measure.label, **row, "verdict": verdict_text})
     return pd.DataFrame(rows)
 
 
