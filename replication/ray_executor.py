@@ -99,9 +99,10 @@ def _run_task(fn: Callable, specs: list[RunSpec], args: tuple, sink: Any) -> Any
     try:
         local = [replace(spec, output=scratch / str(i)) for i, spec in enumerate(specs)]
         to_driver = {
-            str(mine.path(suffix)): str(theirs.path(suffix))
+            str(mine.path(suffix, replaced)): str(theirs.path(suffix, replaced))
             for mine, theirs in zip(local, specs, strict=True)
             for suffix in RUN_FILES
+            for replaced in (False, True)  # with the files a --force keeps until its run completes
         }
         for path, data in ray.get(sink.read.remote(list(to_driver.values()))).items():
             if data is not None:

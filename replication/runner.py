@@ -79,7 +79,11 @@ def file_listener(listener: FileListener) -> Iterator[None]:
 
 
 def _write_file(path: Path, data: bytes) -> None:
-    stored = stored_bytes(path, data)  # gzipped for a compressed run's .csv.gz
+    _write_stored(path, stored_bytes(path, data))  # gzipped for a compressed run's .csv.gz
+
+
+def _write_stored(path: Path, stored: bytes) -> None:
+    """Write bytes as they are to lie on disk (a copy of a file, compressed or not)."""
     atomic_write_bytes(path, stored)
     if _listener is not None:
         _listener(path, stored)
@@ -315,7 +319,16 @@ class _Run:
         }
 
 
-def train_batch(specs: list[RunSpec], force: bool = False, progress: ProgressCallback | None = None) -> dict[str, str]:
+CompletionCallback = Callable[[RunSpec, TD3, int], None]
+"""Told when a run completes: (its spec, the batch's agent, the run's seed number in the batch)."""
+
+
+def train_batch(
+    specs: list[RunSpec],
+    force: bool = False,
+    progress: ProgressCallback | None = None,
+    on_complete: CompletionCallback | None = None,
+) -> dict[str, str]:
     """Train runs that differ only in their seed as one batch, each to completion, resuming from their
     checkpoints. Returns each run's result: "complete" if it already was (and not ``force``), else "trained".
 
@@ -324,14 +337,29 @@ def train_batch(specs: list[RunSpec], force: bool = False, progress: ProgressCal
     finishes first keeps stepping, without logging, until the batch's last seed is done. Checkpoints
     (one file per seed) are written every ``checkpoint_every × max_steps`` environment steps; a batch
     resumes when all its partial seeds were checkpointed at the same step. A seed's timing is its
-    share (1/S) of the batch's wall-clock time over its episode.
+    share (1/S) of the batch's wall-clock time over its episode. ``on_complete`` sees the agent when a
+    run completes: that seed's networks are then its run's final ones (:mod:`replication.animation`).
     """
     check_batch(specs)
     cfg = specs[0].config
     seeds = [group_seed(spec.group) for spec in specs]
     VectorReachEnv(len(specs), cfg.env).reset(seed=seeds)  # a task that cannot be set up fails before any file goes
-    if force:
-        _remove_runs(specs)
+    if not force:
+        return _train_batch(specs, progress, on_complete)
+    try:
+        for spec in specs:
+            _set_aside(spec)
+        return _train_batch(specs, progress, on_complete)
+    except BaseException:  # an error or an interrupt: the replaced runs come back as they were
+        for spec in specs:
+            _restore_replaced(spec)
+        raise
+
+
+def _train_batch(
+    specs: list[RunSpec], progress: ProgressCallback | None, on_complete: CompletionCallback | None
+) -> dict[str, str]:
+    cfg = specs[0].config
     results = {spec.name: "complete" for spec in specs if run_state(spec) == "complete"}
     runs = [_Run(spec) for spec in specs if spec.name not in results]
     if not runs:
@@ -374,6 +402,8 @@ def train_batch(specs: list[RunSpec], force: bool = False, progress: ProgressCal
             if run.done:
                 _complete(run, agent)
                 results[run.spec.name] = "trained"
+                if on_complete is not None:
+                    on_complete(run.spec, agent, k)
         if cfg.eval_every and agent.env_steps % (cfg.eval_every * cfg.env.max_steps) == 0:
             _evaluate(runs, agent, targets)
         if agent.env_steps % every == 0:
@@ -391,10 +421,37 @@ def _evaluate(runs: list[_Run], agent: TD3, targets: np.ndarray) -> None:
             run.evaluations += [{**steps, **row} for row in rows]
 
 
-def _remove_runs(specs: list[RunSpec]) -> None:
-    for spec in specs:
-        for suffix in RUN_FILES:
-            _remove_file(spec.path(suffix))
+def _set_aside(spec: RunSpec) -> None:
+    """``--force``: the run's files move aside (:meth:`RunSpec.path` with ``replaced``) until the new run
+    completes, so that nothing is lost if it does not. Copies left by a forced start that was killed
+    stay: they hold the last complete run, and the files beside them are that start's partial ones."""
+    _remove_file(spec.path(".ckpt"))  # a retrain starts afresh
+    keep = not any(spec.path(suffix, replaced=True).exists() for suffix in RUN_FILES)
+    for suffix in RUN_FILES:
+        path = spec.path(suffix)
+        if path.exists():
+            if keep:
+                _write_stored(spec.path(suffix, replaced=True), path.read_bytes())
+            _remove_file(path)
+
+
+def _restore_replaced(spec: RunSpec) -> None:
+    """Undo :func:`_set_aside` for a run that did not complete: its partial files go, the old ones return."""
+    if not any(spec.path(suffix, replaced=True).exists() for suffix in RUN_FILES):
+        return  # nothing was set aside, or the new run completed
+    for suffix in RUN_FILES:
+        _remove_file(spec.path(suffix))
+        aside = spec.path(suffix, replaced=True)
+        if aside.exists():
+            _write_stored(spec.path(suffix), aside.read_bytes())
+            _remove_file(aside)
+
+
+def _drop_replaced(spec: RunSpec) -> None:
+    for suffix in RUN_FILES:
+        aside = spec.path(suffix, replaced=True)
+        if aside.exists():
+            _remove_file(aside)
 
 
 def _write_checkpoint(
@@ -454,6 +511,7 @@ def _complete(run: _Run, agent: TD3) -> None:
         _write_file(spec.path(".eval.csv"), _frame(run.evaluations, EVAL_COLUMNS).encode())
     _write_manifest(spec, "complete", run.started, len(run.rows), run.history, agent)
     _remove_file(spec.path(".ckpt"))
+    _drop_replaced(spec)  # the run that --force replaced
 
 
 # --- the grid ----------------------------------------------------------------------------------

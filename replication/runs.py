@@ -136,10 +136,13 @@ class RunSpec:
     def directory(self) -> Path:
         return Path(self.output) / self.profile / f"group{self.group}"
 
-    def path(self, suffix: str) -> Path:
-        """The run's file with ``suffix`` (:data:`RUN_FILES`); a compressed run's CSV files end in ``.gz``."""
+    def path(self, suffix: str, replaced: bool = False) -> Path:
+        """The run's file with ``suffix`` (:data:`RUN_FILES`); a compressed run's CSV files end in ``.gz``.
+        With ``replaced``, where ``--force`` keeps that file of the run it replaces until the new run
+        completes (``.<name>.replaced``, hidden)."""
         gz = ".gz" if self.compressed and suffix.endswith(".csv") else ""
-        return self.directory / f"{self.algorithm}{suffix}{gz}"
+        name = f"{self.algorithm}{suffix}{gz}"
+        return self.directory / (f".{name}.replaced" if replaced else name)
 
     @property
     def name(self) -> str:

@@ -289,6 +289,62 @@ def test_force_with_a_task_that_cannot_be_set_up_leaves_the_runs_as_they_were(tm
     assert {p.name: p.read_bytes() for p in spec.directory.iterdir()} == before
 
 
+def _files(directory: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in directory.iterdir()}
+
+
+@pytest.mark.parametrize("compressed", [False, True])
+def test_an_interrupted_force_brings_the_replaced_run_back(tmp_path, compressed):
+    spec = replace(_spec(tmp_path, "td3"), compressed=compressed)
+    train_run(spec)
+    before = _files(spec.directory)
+    other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
+
+    def interrupt(name: str, episode: int, row: dict) -> None:
+        assert any(p.name.endswith(".replaced") for p in spec.directory.iterdir()), "the old run should be aside"
+        if episode == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train_batch([other], force=True, progress=interrupt)
+    assert _files(spec.directory) == before  # byte for byte, the gzipped logs too
+    assert train_run(other, force=True) == "trained" and run_state(other) == "complete"
+    assert sorted(_files(spec.directory)) == sorted(before), "no copy of the replaced run is left once it completes"
+    assert spec.path(".csv").read_bytes() != before[spec.path(".csv").name]
+
+
+def test_a_force_killed_with_sigkill_keeps_the_replaced_run_until_one_completes(tmp_path):
+    spec = _spec(tmp_path, "td3")
+    train_run(spec)
+    before = _files(spec.directory)
+    script = f"""
+import os, signal
+from pathlib import Path
+from replication.experiment import resolve_config
+from replication.runner import train_batch
+from replication.runs import RunSpec
+spec = RunSpec("smoke", 1, "td3", resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]), Path({str(tmp_path)!r}))
+def die(name, episode, row):
+    if episode == 3:
+        os.kill(os.getpid(), signal.SIGKILL)
+train_batch([spec], force=True, progress=die)
+"""
+    assert subprocess.run([sys.executable, "-c", script]).returncode == -signal.SIGKILL
+    aside = {n.removeprefix(".").removesuffix(".replaced"): d for n, d in _files(spec.directory).items() if n[0] == "."}
+    assert aside == before, "the replaced run should wait aside"
+    other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
+    with pytest.raises(KeyboardInterrupt):  # a second force, interrupted: the complete run comes back, not the partial
+
+        def interrupt(name: str, episode: int, row: dict) -> None:
+            raise KeyboardInterrupt
+
+        train_batch([other], force=True, progress=interrupt)
+    assert _files(spec.directory) == before
+    subprocess.run([sys.executable, "-c", script])
+    assert train_run(other) == "trained", "a plain rerun finishes the forced one"
+    assert sorted(_files(spec.directory)) == sorted(before)
+
+
 def test_a_log_with_a_non_numeric_value_names_the_file_column_and_row(tmp_path):
     lines = (Path(__file__).resolve().parents[1] / "data/runs/quick/group1/td3.csv").read_text().splitlines()
     header = lines[0].split(",")
