@@ -7,6 +7,8 @@
     replicate regenerate [--profile P] [--seeds N ...] [--out DIR] [--only NAME ...] [--no-train]
     replicate peer [--readings NAME ...] [--seeds N ...]
     replicate readme [--check]
+    replicate report [--out DIR]
+    replicate animate [--profile P] [--group G] [--output FILE]
 
 ``study`` trains the readings study (``experiment.READINGS``). ``grid``, ``sensitivity``, ``study``
 and ``regenerate`` train on local processes, or on a Ray cluster with
@@ -30,6 +32,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from replication.animation import ANIMATION_PATH
 from replication.experiment import (
     ALGORITHM_NAMES,
     GROUPS,
@@ -45,8 +48,14 @@ from replication.experiment import (
 )
 from replication.files import atomic_write_text, check_writable
 from replication.regenerate import regenerate
+from replication.report import REPORT_DIR
 from replication.runner import Executor, run_grid, run_state, train_batch
 from replication.runs import RunSpec
+
+FORCE_HELP = (
+    "retrain runs that are already complete; their files wait aside (.<name>.replaced) until the new run "
+    "completes, and come back if it fails or is interrupted"
+)
 
 
 def _specs(args: argparse.Namespace, groups: Iterable[int], algorithms: Iterable[str]) -> list[RunSpec]:
@@ -164,6 +173,25 @@ def _readme(args: argparse.Namespace) -> int:
     return 0
 
 
+def _report(args: argparse.Namespace) -> int:
+    from replication.report import build_report
+
+    check_writable(args.out)
+    pages = build_report(args.notebooks, args.claims, args.animation, args.out)
+    figures = sum(len(page.images) for page in pages)
+    print(f"{args.out / 'index.html'}: {len(pages)} notebook pages, {figures} figures")
+    return 0
+
+
+def _animate(args: argparse.Namespace) -> int:
+    from replication.animation import write_animation
+
+    check_writable(args.output.parent)
+    path = write_animation(args.profile, args.group, args.algorithms, args.output, args.set)
+    print(f"{path}: {', '.join(args.algorithms)} on group {args.group} of profile {args.profile}")
+    return 0
+
+
 def _regenerate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     seeds = _seeds(args)
@@ -194,13 +222,16 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
         "--set",
         action="append",
         metavar="FIELD=VALUE",
-        help="override a field: episodes=100, env.stop_threshold=0.1, agent.tetanic_kappa=0.3 (the fields, "
-        "documented: RunConfig in replication/runs.py, EnvConfig in replication/env/config.py, AgentConfig in "
-        "replication/agents/config.py; the README's 'Our interpretations' lists the choices)",
+        help=SET_HELP,
     )
-    parser.add_argument("--force", action="store_true", help="retrain runs that are already complete")
+    parser.add_argument("--force", action="store_true", help=FORCE_HELP)
 
 
+SET_HELP = (
+    "override a field: episodes=100, env.stop_threshold=0.1, agent.tetanic_kappa=0.3 (the fields, "
+    "documented: RunConfig in replication/runs.py, EnvConfig in replication/env/config.py, AgentConfig in "
+    "replication/agents/config.py; the README's 'Our interpretations' lists the choices)"
+)
 SEEDS_HELP = "seeds: a count N for seeds 1…N, or a list; seed k ≤ 4 is the paper's Group k"
 BATCH_HELP = "seeds per batch of one algorithm (default: as many as keep the workers busy, at most 32)"
 
@@ -224,7 +255,7 @@ def _study_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
     )
-    parser.add_argument("--force", action="store_true", help="retrain runs that are already complete")
+    parser.add_argument("--force", action="store_true", help=FORCE_HELP)
     parser.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
     _executor_options(parser)
 
@@ -339,6 +370,48 @@ def build_parser() -> argparse.ArgumentParser:
         "--check", action="store_true", help="change nothing; exit 1 if the tables differ from the data"
     )
     readme.set_defaults(run=_readme)
+
+    report = commands.add_parser(
+        "report",
+        help="build the static HTML report from the executed notebooks (results/report/index.html)",
+        description="Write an offline HTML report: an index with the claims table, the animation and every "
+        "figure as a thumbnail, and one page per executed notebook (figures as PNG files beside the pages).",
+    )
+    report.add_argument(
+        "--notebooks", type=Path, default=Path("notebooks"), help="executed notebooks (default: notebooks)"
+    )
+    report.add_argument(
+        "--claims",
+        type=Path,
+        default=Path("data/tables/claims.csv"),
+        help="claims table (default: data/tables/claims.csv)",
+    )
+    report.add_argument(
+        "--animation",
+        type=Path,
+        default=ANIMATION_PATH,
+        help=f"GIF shown on the index, if it exists (default: {ANIMATION_PATH})",
+    )
+    report.add_argument("--out", type=Path, default=REPORT_DIR, help=f"report folder, replaced (default: {REPORT_DIR})")
+    report.set_defaults(run=_report)
+
+    animate = commands.add_parser(
+        "animate",
+        help="train one seed of each algorithm and animate their arms reaching the target (GIF)",
+        description="Train one run of each algorithm (the grid's config and seed, so the committed runs' final "
+        "policies) in a scratch folder, roll out each greedy policy once, and write the arms side by side as an "
+        "animated GIF.",
+    )
+    animate.add_argument(
+        "--profile", default="quick", help=f"named configuration, one of {list(PROFILES)} (default: quick)"
+    )
+    animate.add_argument("--group", type=int, default=1, help="the seed: group G (default: 1)")
+    animate.add_argument(
+        "--algorithms", nargs="+", default=list(ALGORITHM_NAMES), metavar="A", help=f"default: {list(ALGORITHM_NAMES)}"
+    )
+    animate.add_argument("--output", type=Path, default=ANIMATION_PATH, help=f"the GIF (default: {ANIMATION_PATH})")
+    animate.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help=SET_HELP)
+    animate.set_defaults(run=_animate)
 
     regenerate = commands.add_parser(
         "regenerate",

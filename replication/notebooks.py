@@ -14,6 +14,9 @@ import papermill
 __all__ = ["NotebookFailed", "execute_notebook", "merged_streams", "notebook_paths"]
 
 KERNEL = "python3"
+KERNEL_ARGUMENTS = ["--IPKernelApp.log_level=ERROR"]
+"""The kernel's own log at errors only: ipykernel warns on every start that its local TCP connection is
+not encrypted, which a report's reader need not see (the kernel listens on 127.0.0.1 only)."""
 
 
 @dataclass
@@ -98,6 +101,7 @@ def execute_notebook(
             kernel_name=KERNEL,
             cwd=str(path.parent),
             progress_bar=False,
+            extra_arguments=KERNEL_ARGUMENTS,
         )
     except papermill.PapermillExecutionError as err:
         failed = output.with_name(f"{output.stem}.failed.ipynb")

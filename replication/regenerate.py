@@ -13,6 +13,7 @@ from pathlib import Path
 import papermill
 from tqdm import tqdm
 
+from replication.animation import ANIMATION_PATH
 from replication.experiment import (
     ALGORITHM_NAMES,
     GROUPS,
@@ -23,6 +24,7 @@ from replication.experiment import (
 )
 from replication.files import atomic_write_text, check_writable
 from replication.notebooks import NotebookFailed, execute_notebook, notebook_paths
+from replication.report import REPORT_DIR, build_report
 from replication.runner import Executor, run_grid
 from replication.runs import RunSpec
 
@@ -75,7 +77,9 @@ def regenerate(
 
     The reference profile works in place (``notebooks/``, ``figures/``, ``data/tables/``); any other
     writes under ``out`` (default ``results/<profile>``), leaving the committed artefacts alone.
-    Returns the exit status: 1 if a notebook failed (the others still run), else 0.
+    Then the HTML report of the executed notebooks (:mod:`replication.report`) goes to ``results/report``
+    (in place) or ``<out>/report``. Returns the exit status: 1 if a notebook failed (the others still
+    run), else 0.
     """
     paths = notebook_paths(notebooks)
     if only:
@@ -89,7 +93,8 @@ def regenerate(
     out = Path(".") if in_place else Path(out or Path("results") / profile)
     figures, tables = (Path("figures"), Path("data/tables")) if in_place else (out / "figures", out / "tables")
     executed = notebooks if in_place else out / "notebooks"
-    for folder in (figures, tables, executed, runs):
+    report = REPORT_DIR if in_place else out / "report"
+    for folder in (figures, tables, executed, runs, report):
         check_writable(folder)  # before any training or notebook: a file in the way is reported now
 
     if train:  # what the chosen notebooks read and is not trained yet
@@ -150,4 +155,8 @@ def regenerate(
     }
     atomic_write_text(listing, json.dumps(manifest, indent=2) + "\n")
     print(f"{len(paths) - len(failures)} of {len(paths)} notebooks executed; {len(artefacts)} artefacts listed")
+    claims = tables / "claims.csv"
+    if claims.is_file():  # the claims report (notebook 08) has run
+        build_report(executed, claims, figures / ANIMATION_PATH.name, report)
+        print(f"report: {report / 'index.html'}")
     return 1 if failures else 0

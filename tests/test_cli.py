@@ -66,9 +66,10 @@ def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path, caps
 
 
 @pytest.mark.slow
-def test_execute_notebook_injects_parameters_and_strips_timings(tmp_path):
+def test_execute_notebook_injects_parameters_and_strips_timings(tmp_path, capfd):
     path = _notebook(tmp_path / "00_ok.ipynb", "print(x * 2)")
     execute_notebook(path, parameters={"x": 21})
+    assert "without encryption" not in capfd.readouterr().err  # the kernel's start-up warning (its own log)
     nb = nbformat.read(path, as_version=4)
     assert nb.cells[-1].outputs[0]["text"] == "42\n"
     assert nb.metadata["papermill"] == {"parameters": {"x": 21}}
