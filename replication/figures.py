@@ -32,6 +32,7 @@ __all__ = [
     "ALGORITHM_COLORS",
     "ALGORITHM_LABELS",
     "FORMATS",
+    "arm_points",
     "paper_style",
     "plot_arm",
     "plot_fig7",
@@ -57,6 +58,11 @@ _RC: dict[RcKeyType, Any] = {
     "savefig.bbox": "tight",
     "figure.dpi": 100,
 }
+FULL_WIDTH = 7.0
+"""Inches: a figure across both columns of a paper page (every figure is drawn at its print size, so
+that its fonts print at the sizes set here)."""
+COLUMN_WIDTH = 3.5
+"""Inches: a figure in one column."""
 _METADATA = {"pdf": {"CreationDate": None, "ModDate": None}, "svg": {"Date": None}, "png": {}}
 CASE_COLORS = {1: "#2a9d3f", 2: "#d62728", 3: "#1f77b4"}
 CASE_NAMES = {1: "Case 1: reached and stopped", 2: "Case 2: still moving", 3: "Case 3: stopped short"}
@@ -97,7 +103,8 @@ def show(fig: plt.Figure, dpi: int = 100) -> None:
     plt.close(fig)
 
 
-def _arm_points(theta: Sequence[float], config: EnvConfig) -> np.ndarray:
+def arm_points(theta: Sequence[float], config: EnvConfig) -> np.ndarray:
+    """The frame origins (7, 3) of the arm at joint angles ``theta`` (base, shoulder, elbow), the wrist locked."""
     return frame_origins(
         np.concatenate([np.asarray(theta, dtype=np.float64), config.wrist]), dh_table_by_name(config.dh)
     )
@@ -105,11 +112,11 @@ def _arm_points(theta: Sequence[float], config: EnvConfig) -> np.ndarray:
 
 def plot_arm(poses: dict[str, Sequence[float]], target: Sequence[float], config: EnvConfig) -> plt.Figure:
     """The arm (frame origins joined by links) in each labelled pose of base, shoulder, elbow, and the target."""
-    fig = plt.figure(figsize=(5.5, 4.5))
+    fig = plt.figure(figsize=(COLUMN_WIDTH, 3.2))
     ax = fig.add_subplot(projection="3d")
     drawn = [np.asarray(target, dtype=np.float64)[None]]
     for (label, theta), color in zip(poses.items(), sns.color_palette("deep"), strict=False):
-        points = _arm_points(theta, config)
+        points = arm_points(theta, config)
         drawn.append(points)
         ax.plot(*points.T, "-o", color=color, label=label, markersize=3, linewidth=2)
     ax.scatter(*np.asarray(target), color="black", marker="*", s=120, label="target", depthshade=False)
@@ -128,7 +135,7 @@ def plot_arm(poses: dict[str, Sequence[float]], target: Sequence[float], config:
 
 def plot_outcome_cases(cases: dict[int, list[dict]], config: EnvConfig) -> plt.Figure:
     """Fig. 5 on real rollouts: (a) distance to the target and (b) largest |ω_i| against step, one line per case."""
-    fig, (ax_d, ax_w) = plt.subplots(1, 2, figsize=(8, 3.2))
+    fig, (ax_d, ax_w) = plt.subplots(1, 2, figsize=(FULL_WIDTH, 2.8), layout="constrained")
     for case, records in cases.items():
         steps = np.arange(1, len(records) + 1)
         distance = [r["distance"] for r in records]
@@ -150,7 +157,7 @@ def plot_reward_decomposition(records: list[dict], config: EnvConfig) -> plt.Fig
     distance = config.step_reward_weight * np.array([r["r_distance"] for r in records])
     progress = config.step_reward_weight * np.array([r["r_progress"] for r in records])
     velocity = np.full(len(records), config.joint_velocity_reward_weight * records[-1]["R_joint_vel"])
-    fig, ax = plt.subplots(figsize=(6, 3.2))
+    fig, ax = plt.subplots(figsize=(FULL_WIDTH * 0.7, 2.8), layout="constrained")
     colors = sns.color_palette("deep")
     above, below = np.zeros(len(records)), np.zeros(len(records))  # stacked bars of mixed sign
     terms = [
@@ -206,29 +213,33 @@ def _coinciding(runs: pd.DataFrame, column: str) -> list[str]:
 
 def plot_fig7(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
     """Fig. 7: per group, (a) average score and (b) final distance against episode, four algorithms;
-    the paper's four groups as panels, then the median and interquartile band over all seeds."""
+    the paper's four groups as rows of panels, then the median and interquartile band over all seeds."""
     groups = [g for g in sorted(grid["group"].unique()) if g in GROUPS]
     seeds = grid["group"].nunique()
-    columns = len(groups) + 1
-    fig, axes = plt.subplots(2, columns, figsize=(3.2 * columns, 5.2), sharex=True, squeeze=False, layout="constrained")
-    for row, column in enumerate(("average_score", "final_distance")):
-        for k, group in enumerate(groups):
+    rows = len(groups) + 1
+    fig, axes = plt.subplots(
+        rows, 2, figsize=(FULL_WIDTH, 1.45 * rows + 0.8), sharex=True, squeeze=False, layout="constrained"
+    )
+    for k, column in enumerate(("average_score", "final_distance")):
+        for row, group in enumerate(groups):
             twins = _curves(axes[row, k], grid, group, column, smoothing)
-            axes[row, k].set_title(f"({'ab'[row]}) Group{group}" + (f"\n{twins}" if twins else ""), fontsize=9)
-        ax = axes[row, -1]
+            axes[row, k].set_title(f"({'ab'[k]}) Group{group}" + (f": {twins}" if twins else ""), fontsize=8)
+        ax = axes[-1, k]
         spread = seed_spread(grid, column, smoothing)
         for algorithm, color in ALGORITHM_COLORS.items():
             band = spread[spread["algorithm"] == algorithm]
             if not band.empty:
                 ax.fill_between(band["episode"], band["q25"], band["q75"], color=color, alpha=0.2, linewidth=0)
                 ax.plot(band["episode"], band["median"], color=color, linewidth=1.2, label=ALGORITHM_LABELS[algorithm])
-        ax.set_title(f"({'ab'[row]}) all {seeds} seeds: median, interquartile band", fontsize=9)
-        axes[row, 0].set_ylabel(_METRIC_LABELS[column])
-    for ax in axes[1]:
+        ax.set_title(f"({'ab'[k]}) all {seeds} seeds: median, interquartile band", fontsize=8)
         ax.set_xlabel("episode")
-    axes[0, -1].legend(fontsize=7)
+        for row in range(rows):
+            axes[row, k].set_ylabel(_METRIC_LABELS[column], fontsize=7)
+            axes[row, k].tick_params(labelsize=7)
+    handles, labels = axes[-1, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=7)
     fig.suptitle(
-        f"Average score and final distance during training (rolling mean over {smoothing} episodes)", fontsize=10
+        f"Average score and final distance during training (rolling mean over {smoothing} episodes)", fontsize=9
     )
     return fig
 
@@ -237,7 +248,7 @@ def plot_fig8(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
     """Fig. 8: the paper's four groups stacked, (a) final distance and (b) average score."""
     groups = [g for g in sorted(grid["group"].unique()) if g in GROUPS]
     fig, axes = plt.subplots(
-        len(groups), 2, figsize=(8, 1.9 * len(groups)), sharex=True, squeeze=False, layout="constrained"
+        len(groups), 2, figsize=(FULL_WIDTH, 1.6 * len(groups) + 0.4), sharex=True, squeeze=False, layout="constrained"
     )
     for row, group in enumerate(groups):
         for k, column in enumerate(("final_distance", "average_score")):
@@ -261,7 +272,7 @@ def plot_improvement_bars(
     groups as a black mark and the paper's claimed bound as a dashed line (Figs. 9 and 11)."""
     groups = sorted(table["group"].unique())
     others = [o for o in BASELINES if o in set(table["versus"])]
-    fig, axes = plt.subplots(1, len(measures), figsize=(4.2 * len(measures), 3.6), squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(1, len(measures), figsize=(FULL_WIDTH, 3.0), squeeze=False, layout="constrained")
     width = 0.8 / len(groups)
     palette = sns.color_palette("Greys", len(groups) + 2)[2:]
     for ax, (column, title) in zip(axes[0], measures.items(), strict=True):
@@ -299,11 +310,15 @@ def plot_improvement_bars(
 
 def _percent_scale(ax: Axes, values: ArrayLike) -> None:
     """Linear up to ±150%; beyond, symmetric-log (relative changes against near-zero references run to
-    thousands of %), linear within ±100%, with ticks at 1, 2 and 5 times each power of ten labelled as
-    plain percentages."""
-    if np.nanmax(np.abs(np.asarray(values, dtype=np.float64))) > 150:
+    thousands of %), linear within ±100% with ticks every 50%, beyond at 1, 2 and 5 times each power of
+    ten, labelled as plain percentages."""
+    values = np.asarray(values, dtype=np.float64)
+    if np.nanmax(np.abs(values)) > 150:
         ax.set_yscale("symlog", linthresh=100)
-        ax.yaxis.set_major_locator(ticker.SymmetricalLogLocator(base=10, linthresh=100, subs=(1.0, 2.0, 5.0)))
+        low, high = min(np.nanmin(values), 0.0), max(np.nanmax(values), 0.0)
+        beyond = [m * 10.0**e for e in range(2, 9) for m in (1, 2, 5) if m * 10.0**e > 100]
+        ticks = [-t for t in beyond] + [-100.0, -50.0, 0.0, 50.0, 100.0] + beyond
+        ax.yaxis.set_major_locator(ticker.FixedLocator([t for t in ticks if low * 1.2 - 10 <= t <= high * 1.2 + 10]))
         ax.yaxis.set_major_formatter(ticker.FuncFormatter(lambda value, _: f"{value:,.0f}".replace("-", "−")))
         ax.yaxis.set_minor_locator(ticker.NullLocator())
 
@@ -314,7 +329,7 @@ def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, f
     fig, axes = plt.subplots(
         2 * len(groups),
         3,
-        figsize=(11, 2.3 * 2 * len(groups)),
+        figsize=(FULL_WIDTH, 1.6 * 2 * len(groups) + 0.4),
         squeeze=False,
         layout="constrained",
         gridspec_kw={"height_ratios": [3, 2] * len(groups)},
@@ -350,7 +365,7 @@ def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, f
 
 def plot_fig11(ours: pd.DataFrame, paper: pd.DataFrame) -> plt.Figure:
     """Fig. 11: ATRTD3's skill-level and stability improvement (%) per comparison, reproduced beside the paper's."""
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), layout="constrained")
+    fig, axes = plt.subplots(1, 2, figsize=(FULL_WIDTH, 3.2), layout="constrained")
     labels = [f"G{g} vs {ALGORITHM_LABELS[o]}" for g, o in zip(ours["group"], ours["versus"], strict=True)]
     x = np.arange(len(labels))
     for ax, column, title in zip(
@@ -382,7 +397,7 @@ def plot_sensitivity(summary: pd.DataFrame) -> plt.Figure:
     table = summary.reset_index()
     settings = list(dict.fromkeys(table["setting"]))
     groups = sorted(table["group"].unique())
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), layout="constrained")
+    fig, axes = plt.subplots(1, 2, figsize=(FULL_WIDTH, 3.0), layout="constrained")
     width = 0.8 / len(groups)
     palette = sns.color_palette("Reds", len(groups) + 1)[1:]
     for ax, column, label in zip(
@@ -414,7 +429,12 @@ def plot_forest(evidence: pd.DataFrame, claims: Sequence[str], column: str = "po
     columns = 3
     rows = -(-len(claims) // columns)
     fig, axes = plt.subplots(
-        rows, columns, figsize=(7, 0.25 * len(readings) * rows + 1.2), sharey=True, layout="constrained", squeeze=False
+        rows,
+        columns,
+        figsize=(FULL_WIDTH, 0.25 * len(readings) * rows + 1.2),
+        sharey=True,
+        layout="constrained",
+        squeeze=False,
     )
     offsets = dict(zip(BASELINES, (-0.22, 0.0, 0.22), strict=True))
     for ax, claim in zip(axes.flat, claims, strict=False):
@@ -452,7 +472,7 @@ def plot_study_curves(logs: pd.DataFrame, readings: Sequence[str], smoothing: in
     """The readings study's learning curves: per reading, the rolling Case-1 share (``smoothing``
     episodes) of each algorithm, median and interquartile band over its seeds."""
     fig, axes = plt.subplots(
-        1, len(readings), figsize=(3.5 * len(readings), 3.0), sharey=True, squeeze=False, layout="constrained"
+        1, len(readings), figsize=(FULL_WIDTH, 2.8), sharey=True, squeeze=False, layout="constrained"
     )
     for ax, reading in zip(axes[0], readings, strict=True):
         runs = logs[(logs["reading"] == reading) & logs["algorithm"].isin(list(ALGORITHM_COLORS))]

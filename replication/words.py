@@ -3,11 +3,24 @@ when the data change). The notebooks display them as Markdown after the figure o
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from replication.experiment import BASELINES, resolve_config
 
-__all__ = ["claims_words", "fig7_words", "fig9_words", "fig11_words", "ours_not_the_papers", "sensitivity_words"]
+__all__ = [
+    "claims_words",
+    "environment_words",
+    "fig7_words",
+    "fig8_words",
+    "fig9_words",
+    "fig10_words",
+    "fig11_words",
+    "joint_table_words",
+    "ours_not_the_papers",
+    "sensitivity_words",
+    "table1_words",
+]
 
 _NAMES = {"atrtd3": "ATRTD3", "td3": "TD3", "rtd3": "RTD3", "ddpg": "DDPG"}
 
@@ -30,6 +43,89 @@ def fig7_words(summary: pd.DataFrame) -> str:
         f"ATRTD3 {means.loc['atrtd3', 'final_distance']:.3f} m, TD3 {means.loc['td3', 'final_distance']:.3f} m. "
         f"ATRTD3 has the highest late average score in {top} of {len(scores)} groups (the paper reads it as "
         "scoring higher in all of them)."
+    )
+
+
+def fig8_words(spread: pd.DataFrame) -> str:
+    """Fig. 8's late spread (:func:`analysis.late_spread`, index group × algorithm, ``*_std`` columns)."""
+    score = spread["average_score_std"].unstack("algorithm")
+    distance = spread["final_distance_std"].unstack("algorithm")
+    groups = len(score)
+    calmer_score = int((score["atrtd3"] < score["ddpg"]).sum())
+    calmer_distance = int((distance["atrtd3"] < distance["ddpg"]).sum())
+    calmest = int((score["atrtd3"] <= score.min(axis=1)).sum())
+    return (
+        f"Late in training, ATRTD3's average score varies less than DDPG's in {calmer_score} of {groups} groups "
+        f"and its final distance in {calmer_distance} of {groups} (the paper reads ATRTD3's curves as straighter "
+        f"than DDPG's). ATRTD3's score varies least of the four algorithms in {calmest} of {groups} groups. "
+        "Each group is one seed."
+    )
+
+
+def fig10_words(magnitude: pd.DataFrame, stop_threshold: float) -> str:
+    """Fig. 10's late mean |final ω| (index group × algorithm, one column per joint) and the task's ξ."""
+    mean = magnitude.mean(axis=1).unstack("algorithm")
+    lowest = ", ".join(f"Group{g}: {_NAMES[a]}" for g, a in mean.idxmin(axis=1).items())
+    below = int((magnitude < stop_threshold).all(axis=1).sum())
+    return (
+        f"The algorithm with the smallest late mean |final ω| (over the three joints): {lowest}; the paper "
+        f"reads ATRTD3's as the smallest. {below} of the {len(magnitude)} group × algorithm means lie below "
+        f"ξ = {stop_threshold} rad/s on every joint: a successful episode ends as soon as every |ω| < ξ, so "
+        "late in training these values measure the episode's end more than the algorithm (the readings "
+        "study's `no_early_end` reading lifts that cap)."
+    )
+
+
+def joint_table_words(ours: pd.DataFrame, paper: pd.DataFrame, group: int, stop_threshold: float) -> str:
+    """Table 2 or 3 (:func:`analysis.joint_velocity_table` and the paper's, index algorithm): on how many
+    joints ATRTD3 has the smallest |mean| and the smallest variance, ours against the paper's."""
+
+    def smallest(table: pd.DataFrame, kind: str) -> int:
+        values = table[[c for c in table.columns if c.endswith(f"_{kind}")]].abs()
+        return int((values.loc["atrtd3"] <= values.min(axis=0)).sum())
+
+    def magnitude(table: pd.DataFrame) -> int:
+        means = table[[c for c in table.columns if c.endswith("_mean")]].abs().to_numpy()
+        return int(np.floor(np.log10(np.median(means))))
+
+    joints = sum(c.endswith("_mean") for c in ours.columns)
+    return (
+        f"Group{group}: ATRTD3 has the smallest |mean| on {smallest(ours, 'mean')} of {joints} joints and the "
+        f"smallest variance on {smallest(ours, 'variance')} (the paper: {smallest(paper, 'mean')} and "
+        f"{smallest(paper, 'variance')}). Our means are of the order of 10^{magnitude(ours)} rad/s, the "
+        f"paper's of 10^{magnitude(paper)}; "
+        + (
+            f"every |mean| of ours lies below ξ = {stop_threshold} rad/s, the episode's stop threshold (see Fig. 10)."
+            if (ours[[c for c in ours.columns if c.endswith("_mean")]].abs() < stop_threshold).all().all()
+            else f"some of ours reach ξ = {stop_threshold} rad/s, the episode's stop threshold."
+        )
+    )
+
+
+def table1_words(errors: dict[str, float], limits: dict[str, float], gap_mm: float, tolerance_m: float) -> str:
+    """Table 1's notebook: how many of the model's numerical checks pass, and how far the paper's rounded
+    table puts the end effector from the manufacturer's exact one, against the task's distance tolerance."""
+    failed = [name for name, limit in limits.items() if errors[name] > limit]
+    checks = f"{len(limits) - len(failed)} of the {len(limits)} numerical checks of the derived model pass"
+    if failed:
+        checks += f" (failing: {', '.join(failed)})"
+    share = gap_mm / (1000 * tolerance_m)
+    return (
+        f"{checks}. The paper's rounded Table 1 moves the end effector by at most {gap_mm:.2f} mm against the "
+        f"exact UR5 table, {share:.1%} of the task's {100 * tolerance_m:g} cm distance tolerance."
+    )
+
+
+def environment_words(outcomes: pd.Series, rate: float, n_targets: int) -> str:
+    """The environment notebook: the scripted rollouts' cases (index: the case designed) and the
+    scripted controller's Case-1 rate."""
+    as_designed = int((outcomes.astype(int) == outcomes.index.astype(int)).sum())
+    apart = ", so the environment tells the cases of Fig. 5 apart" if as_designed == len(outcomes) else ""
+    return (
+        f"{as_designed} of the {len(outcomes)} scripted rollouts end in the case they were designed for{apart}; "
+        "the braking controller reaches Case 1 on "
+        f"{rate:.1%} of {n_targets:,} targets within 20 steps (the task is solvable when this is at least 95%: "
+        f"{'it is' if rate >= 0.95 else 'it is not'})."
     )
 
 

@@ -150,9 +150,10 @@ def test_seed_spread_panel_is_the_median_and_quartiles_over_seeds():
     np.testing.assert_allclose(ours["q25"], np.quantile(stacked, 0.25, axis=0))
     np.testing.assert_allclose(ours["q75"], np.quantile(stacked, 0.75, axis=0))
     fig = figures.plot_fig7(grid, 5)
-    titles = [ax.get_title() for ax in fig.axes]
-    assert titles[:5] == [f"(a) Group{g}" for g in (1, 2, 3, 4)] + ["(a) all 5 seeds: median, interquartile band"]
-    np.testing.assert_allclose(fig.axes[4].lines[0].get_ydata(), np.median(stacked, axis=0))
+    score_column = fig.axes[0::2]  # rows: the groups, then the spread; columns: score, distance
+    titles = [ax.get_title() for ax in score_column]
+    assert titles == [f"(a) Group{g}" for g in (1, 2, 3, 4)] + ["(a) all 5 seeds: median, interquartile band"]
+    np.testing.assert_allclose(score_column[4].lines[0].get_ydata(), np.median(stacked, axis=0))
     plt.close("all")
 
 

@@ -1,9 +1,13 @@
-"""Figure export: PDF with TrueType fonts, no dates, identical bytes from identical data."""
+"""Figure export: PDF with TrueType fonts, no dates, identical bytes from identical data; print sizes
+and readable scales."""
+
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from replication import figures
 from replication.env import EnvConfig, ReachEnv
 from replication.env.scripted import bang_bang_accelerations, rollout
 from replication.figures import paper_style, plot_arm, plot_outcome_cases, plot_reward_decomposition, save_figure
@@ -83,3 +87,25 @@ def test_a_curve_drawn_exactly_under_another_is_named():
     )
     assert _coinciding(runs, "final_distance") == ["RTD3 = TD3 (identical runs)"]
     assert _coinciding(runs[runs["algorithm"] != "rtd3"], "final_distance") == []
+
+
+def test_percentages_beyond_150_get_a_symlog_scale_ticked_every_50_within_100_and_at_1_2_5_beyond():
+    fig, ax = plt.subplots()
+    ax.bar([0, 1], [-60.0, 3000.0])
+    figures._percent_scale(ax, [-60.0, 3000.0])
+    assert ax.get_yscale() == "symlog"
+    assert list(ax.get_yticks()) == [-50.0, 0.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0]  # none off the data
+    fig.canvas.draw()
+    assert [t.get_text() for t in ax.get_yticklabels()][-1] == "2,000"
+    figures._percent_scale(small := plt.subplots()[1], [-60.0, 120.0])
+    assert small.get_yscale() == "linear"
+    plt.close("all")
+
+
+def test_every_committed_figure_is_drawn_at_the_size_a_paper_prints_it():
+    from PIL import Image
+
+    for path in sorted((Path(__file__).resolve().parents[1] / "figures").glob("*.png")):
+        image = Image.open(path)
+        width = image.size[0] / image.info["dpi"][0]
+        assert width <= figures.FULL_WIDTH + 0.5, f"{path.name} is {width:.1f} in wide, a page holds 7"

@@ -63,3 +63,65 @@ def test_the_shared_paragraph_states_the_profiles_own_values():
     text = words.ours_not_the_papers("paper", 25, 0.2)
     assert "profile `paper`: 3,000 episodes per run, 256-256 networks" in text
     assert "(25 episodes)" in text and "the last 20% of episodes" in text
+
+
+def _by_group_and_algorithm(values: dict[tuple[int, str], dict[str, float]]) -> pd.DataFrame:
+    index = pd.MultiIndex.from_tuples(list(values), names=["group", "algorithm"])
+    return pd.DataFrame(list(values.values()), index=index)
+
+
+def test_fig8_and_fig10_words_compare_the_algorithms_per_group():
+    spread = _by_group_and_algorithm(
+        {
+            (1, "atrtd3"): {"average_score_std": 0.1, "final_distance_std": 0.3},
+            (1, "ddpg"): {"average_score_std": 0.2, "final_distance_std": 0.2},
+            (1, "td3"): {"average_score_std": 0.05, "final_distance_std": 0.2},
+            (2, "atrtd3"): {"average_score_std": 0.1, "final_distance_std": 0.1},
+            (2, "ddpg"): {"average_score_std": 0.3, "final_distance_std": 0.2},
+            (2, "td3"): {"average_score_std": 0.2, "final_distance_std": 0.2},
+        }
+    )
+    text = words.fig8_words(spread)
+    assert "varies less than DDPG's in 2 of 2 groups and its final distance in 1 of 2" in text
+    assert "varies least of the four algorithms in 1 of 2 groups" in text
+    magnitude = _by_group_and_algorithm(
+        {
+            (1, "atrtd3"): {"abs_omega_base": 0.01, "abs_omega_elbow": 0.06},
+            (1, "td3"): {"abs_omega_base": 0.02, "abs_omega_elbow": 0.02},
+            (2, "atrtd3"): {"abs_omega_base": 0.01, "abs_omega_elbow": 0.01},
+            (2, "td3"): {"abs_omega_base": 0.04, "abs_omega_elbow": 0.04},
+        }
+    )
+    text = words.fig10_words(magnitude, 0.05)
+    assert "Group1: TD3, Group2: ATRTD3" in text and "3 of the 4 group × algorithm means lie below ξ = 0.05" in text
+
+
+def test_joint_table_words_count_the_joints_where_atrtd3_is_smallest():
+    def table(rows: dict[str, list[float]]) -> pd.DataFrame:
+        columns = ["base_mean", "base_variance", "elbow_mean", "elbow_variance"]
+        return pd.DataFrame.from_dict(rows, orient="index", columns=columns)
+
+    ours = table({"atrtd3": [-0.01, 1e-4, 0.04, 1e-5], "td3": [0.02, 1e-5, -0.03, 1e-4]})
+    paper = table({"atrtd3": [0.001, 1e-6, 0.002, 1e-6], "td3": [0.003, 1e-5, 0.004, 1e-5]})
+    text = words.joint_table_words(ours, paper, 2, 0.05)
+    assert text.startswith("Group2: ATRTD3 has the smallest |mean| on 1 of 2 joints and the smallest variance on 1")
+    assert "(the paper: 2 and 2)" in text and "10^-2 rad/s, the paper's of 10^-3" in text
+    assert "every |mean| of ours lies below ξ = 0.05" in text
+    assert "some of ours reach ξ = 0.03" in words.joint_table_words(ours, paper, 2, 0.03)
+
+
+def test_environment_words_check_the_cases_and_the_solvability():
+    outcomes = pd.Series([1, 2, 2], index=[1, 2, 3])
+    text = words.environment_words(outcomes, 0.97, 1000)
+    assert text.startswith("2 of the 3 scripted rollouts end in the case they were designed for")
+    assert "97.0% of 1,000 targets" in text and ": it is)" in text
+    assert ": it is not)" in words.environment_words(outcomes, 0.9, 1000)
+    assert "tells the cases of Fig. 5 apart" not in text
+    assert "tells the cases of Fig. 5 apart" in words.environment_words(pd.Series([1, 2], index=[1, 2]), 0.97, 10)
+
+
+def test_table1_words_count_the_checks_and_scale_the_rounding_by_the_tolerance():
+    limits = {"fk_vs_product": 1e-12, "determinant": 1e-12}
+    text = words.table1_words({"fk_vs_product": 1e-15, "determinant": 1e-9}, limits, 0.5, 0.02)
+    assert text.startswith("1 of the 2 numerical checks of the derived model pass (failing: determinant).")
+    assert "at most 0.50 mm against the exact UR5 table, 2.5% of the task's 2 cm distance tolerance" in text
