@@ -31,6 +31,7 @@ __all__ = [
     "ROLLING_WINDOW",
     "STUDY_CLAIMS",
     "Measure",
+    "claims_text",
     "compare",
     "control_table",
     "controls_text",
@@ -385,6 +386,33 @@ def summary_text(evidence: pd.DataFrame) -> str:
         f"excludes 0.5). {_chance(len(ours))}",
     ]
     return "\n\n".join(lines)
+
+
+def claims_text(evidence: pd.DataFrame, shown: tuple[str, ...] = ("base", "paper_like"), versus: str = "td3") -> str:
+    """Per claim, what holds under which reading, in words computed from ``evidence``: how many
+    reading × baseline comparisons gave each verdict, where the claim (or ATRTD3's advantage) holds,
+    and ATRTD3's probability of improvement over ``versus`` with its 95% interval over seeds in the
+    ``shown`` readings."""
+    good = {"reproduced", "ATRTD3 better"}
+    lines = []
+    for claim, rows in evidence.groupby("claim", sort=False):
+        verdicts = rows["verdict"].str.removesuffix(" (one seed)")
+        counts = ", ".join(f"{n} {v}" for v, n in verdicts.value_counts().items())
+        holds = rows[verdicts.isin(good)]
+        where = "; ".join(f"{r.reading} vs {r.versus.upper()}" for r in holds.itertuples()) or "nowhere"
+        column, kind, bound = STUDY_CLAIMS[claim]
+        what = f"paper: {kind.replace('_', ' ')} {bound}%" if bound is not None else f"ours: {MEASURES[column].label}"
+        intervals = ", ".join(
+            f"{r.poi:.2f} [{r.poi_low:.2f}, {r.poi_high:.2f}] in {r.reading} ({r.seeds} seeds)"
+            for r in rows[(rows["versus"] == versus) & rows["reading"].isin(shown)].itertuples()
+        )
+        lines.append(
+            f"- **{claim}** ({what}): {counts} over {len(rows)} comparisons "
+            f"({rows['reading'].nunique()} readings × their baselines); "
+            f"{'reproduced' if bound is not None else 'ATRTD3 better'} {where}. "
+            f"P(ATRTD3 better than {versus.upper()}): {intervals}."
+        )
+    return "\n".join(lines)
 
 
 def _chance(comparisons: int) -> str:

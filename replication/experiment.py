@@ -268,11 +268,9 @@ the base and paper-like readings have 20 seeds, the others 10. All of it is our 
 
 STUDY_PROFILE = "study"
 
-TRAINED_READINGS: tuple[str, ...] = tuple(r for r in READINGS if r not in ("wide_targets", "no_progress_reward"))
+TRAINED_READINGS: tuple[str, ...] = tuple(READINGS)
 """The readings whose runs are committed under ``data/studies`` (``replicate regenerate`` trains what
-is missing of these, and notebook 10 reads them); the others are defined and are trained with
-``replicate study``. Every run of these is complete (tested). Not trained yet: ``wide_targets`` and
-``no_progress_reward``."""
+is missing of these, and notebook 10 reads them): all of them. Every run of these is complete (tested)."""
 
 
 def study_specs(

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from replication.evidence import VERDICT_CODES, controls_text, summary_text
+from replication.evidence import VERDICT_CODES, claims_text, controls_text, summary_text
 from replication.experiment import READINGS
 
 __all__ = ["CLAIM_LABELS", "TABLES", "render_readme"]
@@ -106,6 +106,11 @@ def _study_summary(path: Path) -> str:
     return text + "\n"
 
 
+def _study_claims(path: Path) -> str:
+    """Per claim, what holds under which reading (notebook 10's words), from its exported table."""
+    return claims_text(pd.read_csv(path)) + "\n"
+
+
 PEER_MEASURES = (
     "late-window Case-1 share",
     "episodes to a rolling Case-1 share of 90%",
@@ -134,6 +139,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "study": ("data/tables/robustness.csv", _study),
     "study-verdicts": ("data/tables/robustness_verdicts.csv", _verdict_grid),
     "study-summary": ("data/tables/robustness.csv", _study_summary),
+    "study-claims": ("data/tables/robustness.csv", _study_claims),
     "study-peer": ("data/tables/robustness_peer.csv", _peer),
 }
 """Each README table: its source (relative to the repository) and how it is written."""

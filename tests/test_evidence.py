@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from replication.evidence import compare, episodes_to_share, evidence_table, seed_table, summary_text
+from replication.evidence import claims_text, compare, episodes_to_share, evidence_table, seed_table, summary_text
 from replication.stats import iqm, probability_of_improvement
 
 
@@ -93,3 +93,20 @@ def test_seed_table_and_the_verdicts_on_a_made_up_study():
     assert f"ATRTD3 was better in {better}," in text
     one = evidence_table(seeds.loc[(slice(None), slice(None), [1]), :], n_resamples=100)
     assert all(v.endswith("(one seed)") for v in one["verdict"])
+
+
+def test_claims_text_says_per_claim_where_it_holds_with_the_intervals():
+    rows = [
+        ("score_improvement", "base", "td3", "not reproduced", 0.40, 0.30, 0.50, 20),
+        ("score_improvement", "base", "ddpg", "reproduced", 0.90, 0.80, 0.95, 20),
+        ("score_improvement", "strict_stop", "td3", "reproduced", 0.70, 0.60, 0.80, 10),
+        ("late success", "base", "td3", "no difference shown", 0.55, 0.45, 0.65, 20),
+    ]
+    evidence = pd.DataFrame(
+        rows, columns=["claim", "reading", "versus", "verdict", "poi", "poi_low", "poi_high", "seeds"]
+    )
+    score, late = claims_text(evidence).splitlines()
+    assert score.startswith("- **score_improvement** (paper: at least 49.89%): 2 reproduced, 1 not reproduced over 3")
+    assert "(2 readings × their baselines); reproduced base vs DDPG; strict_stop vs TD3." in score
+    assert score.endswith("P(ATRTD3 better than TD3): 0.40 [0.30, 0.50] in base (20 seeds).")
+    assert "(ours: late-window Case-1 share): 1 no difference shown over 1" in late and "ATRTD3 better nowhere" in late
