@@ -42,8 +42,10 @@ def bootstrap_interval(
     if len(data[0]) < 2 or all(np.all(d == d[0]) for d in data):  # nothing to resample
         value = float(statistic(*data, axis=-1) if vectorized else statistic(*data))
         return value, value
-    with warnings.catch_warnings():
-        # all resamples alike (e.g. one side censored throughout): the percentile interval is that value
+    # All resamples alike (e.g. one side censored throughout): the percentile interval is that value.
+    # Infinite resampled statistics (censored measures) make scipy's standard error invalid (inf − inf),
+    # which the percentile interval does not use. Neither warning may reach a notebook's stderr.
+    with warnings.catch_warnings(), np.errstate(invalid="ignore"):
         warnings.simplefilter("ignore", DegenerateDataWarning)
         result = bootstrap(
             data,

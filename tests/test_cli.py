@@ -1,6 +1,7 @@
 """The ``replicate`` command and papermill execution: failures are reported, nothing is lost."""
 
 import json
+from pathlib import Path
 
 import nbformat
 import pytest
@@ -143,3 +144,14 @@ def test_adjacent_stream_outputs_are_merged_so_reruns_store_the_same_notebook():
     assert [o.get("name") for o in merged] == ["stdout", "stderr", None, "stdout"]
     assert merged[0]["text"] == "16 runs, 1200 episodes each\n"
     assert merged_streams([new_output("stream", name="stdout", text="16 runs, 1200 episodes each\n")]) == merged[:1]
+
+
+def test_no_committed_notebook_stores_stderr():
+    """A warning stored in a checked cell names this checkout's paths (its venv), so nbval fails on any
+    other checkout: the library keeps warnings out of the notebooks."""
+    for path in sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("[0-9]*.ipynb")):
+        cells = nbformat.read(path, as_version=4).cells
+        stderr = [
+            i for i, c in enumerate(cells) if c.cell_type == "code" for o in c.outputs if o.get("name") == "stderr"
+        ]
+        assert not stderr, f"{path.name}: cells {stderr} store stderr"

@@ -110,3 +110,20 @@ def test_claims_text_says_per_claim_where_it_holds_with_the_intervals():
     assert "(2 readings × their baselines); reproduced base vs DDPG; strict_stop vs TD3." in score
     assert score.endswith("P(ATRTD3 better than TD3): 0.40 [0.30, 0.50] in base (20 seeds).")
     assert "(ours: late-window Case-1 share): 1 no difference shown over 1" in late and "ATRTD3 better nowhere" in late
+
+
+def test_bootstrap_of_censored_or_constant_measures_warns_nothing():
+    """A warning in a checked notebook cell names the venv's path, which differs between checkouts."""
+    import warnings
+
+    from replication.stats import bootstrap_interval
+
+    censored = np.array([100.0, np.inf, 300.0, np.inf, 250.0, 120.0])
+    other = np.array([np.inf, 200.0, np.inf, 400.0, 150.0, 90.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        low, high = bootstrap_interval(
+            [censored, other], lambda a, b, axis=-1: np.mean(a - b, axis=axis), vectorized=True
+        )
+        assert np.isnan(low) or low <= high
+        assert bootstrap_interval([np.full(6, np.inf)], lambda a, axis=-1: np.mean(a, axis=axis), vectorized=True)
