@@ -13,7 +13,17 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from replication.experiment import ALGORITHM_NAMES, BASELINES, GROUPS, PAPER_TABLE_GROUPS, SENSITIVITY_GROUPS
+from replication.experiment import (
+    ALGORITHM_NAMES,
+    BASELINES,
+    GROUPS,
+    PAPER_TABLE_GROUPS,
+    READINGS,
+    SENSITIVITY_GROUPS,
+    STUDY_PROFILE,
+    resolve_config,
+    study_specs,
+)
 from replication.metrics import (
     JOINTS,
     improvement,
@@ -24,7 +34,7 @@ from replication.metrics import (
     late_window_width,
     skill_level,
 )
-from replication.runs import read_log
+from replication.runs import RunConfig, read_log
 from replication.stats import bootstrap_interval, episode_bootstrap, verdict
 
 __all__ = [
@@ -36,9 +46,12 @@ __all__ = [
     "late_spread",
     "late_summary",
     "load_grid",
+    "load_reading",
+    "load_runs",
     "load_study",
     "paper_fig11",
     "paper_joint_table",
+    "runs_config",
     "seed_spread",
     "sensitivity_summary",
     "smoothed",
@@ -62,6 +75,45 @@ def load_grid(
                 raise ValueError(f"missing episode log {path}; train it with: replicate grid --profile {profile}")
             frames.append(read_log(path).assign(group=group, algorithm=algorithm))
     return pd.concat(frames, ignore_index=True)
+
+
+def load_reading(studies_dir: str | Path, reading: str, seeds: Iterable[int]) -> pd.DataFrame:
+    """One reading of the readings study as :func:`load_grid` gives a grid (group and algorithm
+    columns): its runs under ``<studies_dir>/<reading>/``; a reading that changes only the agent
+    takes the base reading's runs of the algorithms it does not train (the same runs, as notebook 10)."""
+    specs = study_specs([reading], list(seeds), studies_dir)
+    if READINGS[reading].agent_only:
+        own = {spec.algorithm for spec in specs}
+        specs += [s for s in study_specs(["base"], list(seeds), studies_dir) if s.algorithm not in own]
+    order = {name: i for i, name in enumerate(ALGORITHM_NAMES)}
+    frames = []
+    for spec in sorted(specs, key=lambda s: (s.group, order[s.algorithm])):
+        path = spec.path(".csv")
+        if not path.exists():
+            raise ValueError(f"missing episode log {path}; train it with: replicate study --readings {spec.study}")
+        frames.append(read_log(path).assign(group=spec.group, algorithm=spec.algorithm))
+    return pd.concat(frames, ignore_index=True)
+
+
+def load_runs(
+    runs_dir: str | Path,
+    profile: str,
+    seeds: Iterable[int],
+    reading: str = "",
+    studies_dir: str | Path = "data/studies",
+) -> pd.DataFrame:
+    """What a grid notebook reads: the grid of ``profile`` (:func:`load_grid`), or with ``reading``
+    that reading of the readings study (:func:`load_reading`; ``profile`` and ``runs_dir`` unused)."""
+    if reading:
+        return load_reading(studies_dir, reading, seeds)
+    return load_grid(runs_dir, profile, seeds)
+
+
+def runs_config(profile: str, reading: str = "") -> RunConfig:
+    """The configuration of the runs :func:`load_runs` reads: the profile's, or the reading's."""
+    if reading:
+        return resolve_config(STUDY_PROFILE, list(READINGS[reading].overrides))
+    return resolve_config(profile)
 
 
 def smoothed(grid: pd.DataFrame, column: str, window: int) -> pd.Series:

@@ -33,6 +33,12 @@ def _profiles() -> list[str]:
     return list(PROFILES)
 
 
+def _readings() -> list[str]:
+    from replication.experiment import READINGS
+
+    return list(READINGS)
+
+
 def _formats() -> tuple[str, ...]:
     from replication.figures import FORMATS
 
@@ -58,6 +64,7 @@ _FOLDER = (lambda v: isinstance(v, str) and v != "", "a folder path (text)")
 _RULES: dict[str, tuple[Callable[[Any], bool], Callable[[], str] | str]] = {
     "profile": (lambda v: v in _profiles(), lambda: f"one of {_profiles()}"),
     "seeds": _SEEDS,
+    "reading": (lambda v: v == "" or v in _readings(), lambda: f'"" (the grid) or a reading, one of {_readings()}'),
     "groups": _SEEDS,
     "fig10_groups": _SEEDS,
     "late_fraction": (

@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from replication.experiment import BASELINES, resolve_config
+from replication.analysis import runs_config
+from replication.experiment import BASELINES, READINGS, STUDY_PROFILE
 
 __all__ = [
     "claims_words",
@@ -18,6 +19,7 @@ __all__ = [
     "fig11_words",
     "joint_table_words",
     "ours_not_the_papers",
+    "runs_source",
     "sensitivity_words",
     "table1_words",
 ]
@@ -67,12 +69,16 @@ def fig10_words(magnitude: pd.DataFrame, stop_threshold: float) -> str:
     mean = magnitude.mean(axis=1).unstack("algorithm")
     lowest = ", ".join(f"Group{g}: {_NAMES[a]}" for g, a in mean.idxmin(axis=1).items())
     below = int((magnitude < stop_threshold).all(axis=1).sum())
+    capped = (
+        ": a successful episode ends as soon as every |ω| < ξ, so late in training these values measure the "
+        "episode's end more than the algorithm (the readings study's `no_early_end` reading lifts that cap)."
+        if below == len(magnitude)
+        else ", so the stop threshold does not cap them all."
+    )
     return (
         f"The algorithm with the smallest late mean |final ω| (over the three joints): {lowest}; the paper "
         f"reads ATRTD3's as the smallest. {below} of the {len(magnitude)} group × algorithm means lie below "
-        f"ξ = {stop_threshold} rad/s on every joint: a successful episode ends as soon as every |ω| < ξ, so "
-        "late in training these values measure the episode's end more than the algorithm (the readings "
-        "study's `no_early_end` reading lifts that cap)."
+        f"ξ = {stop_threshold} rad/s on every joint{capped}"
     )
 
 
@@ -180,13 +186,23 @@ def sensitivity_words(summary: pd.DataFrame) -> str:
     )
 
 
-def ours_not_the_papers(profile: str, smoothing: int, late_fraction: float) -> str:
+def runs_source(profile: str, reading: str = "") -> str:
+    """Which runs a grid notebook reads, in words (:func:`analysis.load_runs`)."""
+    return f"reading {reading!r} of the readings study" if reading else f"profile {profile!r}"
+
+
+def ours_not_the_papers(profile: str, smoothing: int, late_fraction: float, reading: str = "") -> str:
     """The paragraph every grid notebook shares: which of its choices are ours, with their values."""
-    config = resolve_config(profile)
+    config = runs_config(profile, reading)
     hidden = "-".join(str(h) for h in config.agent.hidden_sizes)
+    if reading:
+        length = f"profile `{STUDY_PROFILE}`, reading `{reading}` ({READINGS[reading].doc})"
+        command = f"replicate study --readings {reading}"
+    else:
+        length, command = f"profile `{profile}`", f"replicate grid --profile {profile}"
     return (
-        f"**Ours, not the paper's:** the training length (profile `{profile}`: {config.episodes:,} episodes per "
+        f"**Ours, not the paper's:** the training length ({length}: {config.episodes:,} episodes per "
         f"run, {hidden} networks), the smoothing of the curves ({smoothing} episodes) and the late window "
-        f"(the last {late_fraction:.0%} of episodes). The runs come from `replicate grid --profile {profile}`; "
+        f"(the last {late_fraction:.0%} of episodes). The runs come from `{command}`; "
         "see the README for every interpretation of the task and the algorithms."
     )

@@ -1,5 +1,7 @@
 """Grid analysis (Figs. 7–11, Tables 2–3, claims) on hand-made episode logs with known answers."""
 
+from pathlib import Path
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -211,3 +213,42 @@ def test_the_verdict_rule_in_words_matches_the_function():
         verdict("equals", -5.54, -9.0, -1.0) == "reproduced" and verdict("equals", -5.54, -20.0, 10.0) == "inconclusive"
     )
     assert "contains X but is wider" in text and "excludes X" in text
+
+
+STUDIES = Path(__file__).resolve().parents[1] / "data" / "studies"
+
+
+def test_a_reading_is_read_like_a_grid_with_the_base_runs_it_does_not_train():
+    grid = analysis.load_reading(STUDIES, "no_tetanic", [1, 2])
+    assert grid.groupby(["group", "algorithm"]).ngroups == 8
+    assert list(dict.fromkeys(grid["algorithm"])) == ["ddpg", "td3", "rtd3", "atrtd3"]  # the grid's order
+    base = analysis.load_reading(STUDIES, "base", [1, 2])
+    for algorithm in ("ddpg", "td3", "rtd3"):
+        ours, theirs = (g[g["algorithm"] == algorithm].reset_index(drop=True) for g in (grid, base))
+        pd.testing.assert_frame_equal(ours, theirs)  # borrowed from base: the same runs
+    atrtd3 = [g[g["algorithm"] == "atrtd3"]["final_distance"].to_numpy() for g in (grid, base)]
+    assert not np.array_equal(*atrtd3), "ATRTD3 without tetanic stimulation is its own run"
+    assert analysis.load_runs("unused", "quick", [1, 2], "no_tetanic", STUDIES).equals(grid)
+
+
+def test_a_reading_names_what_is_missing_and_its_config_is_the_readings():
+    with pytest.raises(ValueError, match=r"missing episode log .*base/study/group21/ddpg.csv.gz; train it with: "):
+        analysis.load_reading(STUDIES, "base", [21])
+    assert analysis.runs_config("quick", "strict_stop").env.stop_threshold == 0.005
+    assert analysis.runs_config("quick", "strict_stop").episodes == 1500
+    assert analysis.runs_config("quick").env.stop_threshold == 0.05
+
+
+@pytest.mark.slow
+def test_the_claims_report_runs_on_a_reading_with_its_seeds(tmp_path):
+    from replication.notebooks import execute_notebook
+
+    notebook = Path(__file__).resolve().parents[1] / "notebooks" / "08_claims_report.ipynb"
+    out = execute_notebook(
+        notebook,
+        {"reading": "paper_like", "seeds": list(range(1, 21)), "tables_dir": str(tmp_path)},
+        output=tmp_path / "claims.ipynb",
+    )
+    text = out.read_text()
+    assert "80 runs, 1500 episodes each, reading 'paper_like' of the readings study" in text
+    assert (tmp_path / "claims.csv").exists()

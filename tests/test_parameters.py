@@ -14,6 +14,7 @@ REPO = Path(__file__).resolve().parents[1]
 def test_good_parameters_pass():
     check_parameters(profile="quick", seeds=[1, 2, 3, 4], late_fraction=0.1, smoothing=50, formats=["pdf", "png"])
     check_parameters(runs_dir="../data/runs", n_resamples=2000, seed=0, dh_table="paper", target_mode="fixed")
+    check_parameters(reading="", studies_dir="../data/studies"), check_parameters(reading="paper_like")
     check_parameters(anything_else=object())  # names the notebooks do not share are not checked
 
 
@@ -27,6 +28,7 @@ def test_good_parameters_pass():
         ({"late_fraction": 1.5}, r"late_fraction = 1.5 \(float\); expected a fraction in \(0, 1\]"),
         ({"formats": ["gif"]}, r"formats = \['gif'\] \(list\); expected a non-empty list among \['pdf', 'svg'"),
         ({"seed": True}, r"seed = True \(bool\); expected an integer"),
+        ({"reading": "paperlike"}, r"reading = 'paperlike' \(str\); expected \"\" \(the grid\) or a reading, one of"),
     ],
 )
 def test_a_bad_parameter_is_named_with_its_value_and_what_was_expected(parameters, message):

@@ -94,6 +94,8 @@ def test_fig8_and_fig10_words_compare_the_algorithms_per_group():
     )
     text = words.fig10_words(magnitude, 0.05)
     assert "Group1: TD3, Group2: ATRTD3" in text and "3 of the 4 group × algorithm means lie below ξ = 0.05" in text
+    assert text.endswith("so the stop threshold does not cap them all.")
+    assert "measure the episode's end more than the algorithm" in words.fig10_words(magnitude, 0.1)
 
 
 def test_joint_table_words_count_the_joints_where_atrtd3_is_smallest():
@@ -125,3 +127,11 @@ def test_table1_words_count_the_checks_and_scale_the_rounding_by_the_tolerance()
     text = words.table1_words({"fk_vs_product": 1e-15, "determinant": 1e-9}, limits, 0.5, 0.02)
     assert text.startswith("1 of the 2 numerical checks of the derived model pass (failing: determinant).")
     assert "at most 0.50 mm against the exact UR5 table, 2.5% of the task's 2 cm distance tolerance" in text
+
+
+def test_the_shared_paragraph_names_the_reading_its_length_and_its_command():
+    text = words.ours_not_the_papers("quick", 50, 0.1, "strict_stop")
+    assert "(profile `study`, reading `strict_stop` (ξ = 0.005 rad/s" in text and "1,500 episodes per run" in text
+    assert "`replicate study --readings strict_stop`" in text
+    assert words.runs_source("quick", "strict_stop") == "reading 'strict_stop' of the readings study"
+    assert words.runs_source("paper") == "profile 'paper'"
