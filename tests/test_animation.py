@@ -45,7 +45,8 @@ def test_the_same_run_gives_the_same_policy(policies):
 def test_the_gif_shows_every_step_of_the_longest_episode_then_holds(policies):
     config = resolve_config("smoke", list(SMOKE)).env
     rollouts = {name: rollout(policy, config, group_seed(2)) for name, policy in policies.items()}
-    gif = Image.open(io.BytesIO(animate_reaching(rollouts, config)))
+    data = animate_reaching(rollouts, config)
+    gif = Image.open(io.BytesIO(data))
     longest = max(len(r.theta) for r in rollouts.values())
     assert gif.format == "GIF" and gif.n_frames == longest  # Pillow merges the held frames into the last
     durations = []
@@ -57,7 +58,7 @@ def test_the_gif_shows_every_step_of_the_longest_episode_then_holds(policies):
     first = np.asarray(gif.convert("RGB"))
     gif.seek(longest - 1)
     assert not np.array_equal(first, np.asarray(gif.convert("RGB"))), "the arms should move"
-    assert animate_reaching(rollouts, config) == animate_reaching(rollouts, config)  # same bytes each time
+    assert animate_reaching(rollouts, config) == data  # the same bytes each time
 
 
 @pytest.mark.slow
