@@ -76,8 +76,8 @@ def _html_page(title: str, body: str, nav: str = "") -> str:
     )
 
 
-def _export(path: Path, key: str, out: Path) -> tuple[str, nbformat.NotebookNode, tuple[str, ...]]:
-    """``path`` as an HTML fragment, its figures written under ``out/<key>_files/``."""
+def _export(path: Path, out: Path) -> tuple[str, str, tuple[str, ...]]:
+    """``path`` as an HTML fragment, its title and its figures (written under ``out/<stem>_files/``)."""
     try:
         notebook = nbformat.read(path, as_version=4)
     except (OSError, ValueError) as err:  # nbformat's NotJSONError and validation errors are ValueErrors
@@ -89,7 +89,7 @@ def _export(path: Path, key: str, out: Path) -> tuple[str, nbformat.NotebookNode
     exporter.register_preprocessor(
         ExtractOutputPreprocessor(output_filename_template="figure_{cell_index}_{index}{extension}"), enabled=True
     )
-    body, resources = exporter.from_notebook_node(notebook, resources={"output_files_dir": f"{key}_files"})
+    body, resources = exporter.from_notebook_node(notebook, resources={"output_files_dir": f"{path.stem}_files"})
     images = []
     for name, data in sorted(resources.get("outputs", {}).items()):
         (out / name).parent.mkdir(parents=True, exist_ok=True)
@@ -98,7 +98,7 @@ def _export(path: Path, key: str, out: Path) -> tuple[str, nbformat.NotebookNode
             images.append(name)
     title = _title(notebook, path.stem)
     body = body.replace('alt="No description has been provided for this image"', f'alt="{html.escape(title)}"')
-    return body, notebook, tuple(sorted(images, key=lambda n: [int(x) for x in re.findall(r"\d+", n)]))
+    return body, title, tuple(sorted(images, key=lambda n: [int(x) for x in re.findall(r"\d+", n)]))
 
 
 def _claims_table(claims_csv: Path) -> str:
@@ -164,9 +164,8 @@ def build_report(
 
 def _write_pages(paths: list[Path], out: Path) -> list[Page]:
     pages = []
-    exported = [(path, *_export(path, path.stem, out)) for path in paths]
-    for i, (path, body, notebook, images) in enumerate(exported):
-        title = _title(notebook, path.stem)
+    for i, path in enumerate(paths):
+        body, title, images = _export(path, out)
         before = f'<a href="{paths[i - 1].stem}.html">← previous</a>' if i else "<span></span>"
         after = f'<a href="{paths[i + 1].stem}.html">next →</a>' if i + 1 < len(paths) else "<span></span>"
         nav = f'<nav>{before}<a href="index.html">index</a>{after}</nav>'
