@@ -129,6 +129,9 @@ def plot_arm(poses: dict[str, Sequence[float]], target: Sequence[float], config:
     ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_zlim(centre[2] - half, centre[2] + half)
     ax.set_box_aspect((1, 1, 1))  # equal scales: the links keep their true proportions
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # at one column's width, more ticks overlap
+        axis.set_major_locator(ticker.MaxNLocator(4))
+    ax.tick_params(labelsize=7)
     ax.legend(loc="upper left", fontsize=7)
     return fig
 
@@ -146,8 +149,11 @@ def plot_outcome_cases(cases: dict[int, list[dict]], config: EnvConfig) -> plt.F
     ax_w.axhline(config.stop_threshold, color="grey", linestyle=":", linewidth=1, label="stop threshold ξ")
     ax_d.set(xlabel="step", ylabel="distance to target (m)", title="(a) distance")
     ax_w.set(xlabel="step", ylabel="max |ω_i| (rad/s)", title="(b) joint angular velocity")
-    ax_d.legend(fontsize=7)
-    ax_w.legend(fontsize=7)
+    handles: dict[str, Any] = {}
+    for ax in (ax_d, ax_w):  # one legend below the panels: none covers a curve
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=3, fontsize=7)
     return fig
 
 
@@ -172,7 +178,7 @@ def plot_reward_decomposition(records: list[dict], config: EnvConfig) -> plt.Fig
     ax.plot(steps, distance + progress + velocity, "k-o", markersize=3, label="rewritten reward r′ (Eq. 8)")
     ax.axhline(0, color="black", linewidth=0.6)
     ax.set(xlabel="step", ylabel="reward", title="Reward of one episode, term by term")
-    ax.legend(fontsize=7)
+    fig.legend(loc="outside lower center", ncols=2, fontsize=7)  # below the bars, covering none
     return fig
 
 

@@ -35,6 +35,8 @@ th { background: #f4f4f4; }
 pre { background: #f7f7f7; padding: .5rem; overflow-x: auto; font-size: 13px; }
 .input_area pre { font-size: 12px; max-height: 14em; overflow-y: auto; color: #444; }
 .input_prompt, .output_prompt, .prompt { display: none; }
+.anchor-link { visibility: hidden; text-decoration: none; margin-left: .3em; }
+:hover > .anchor-link { visibility: visible; }
 .cards { display: grid; grid-template-columns: repeat(auto-fill, minmax(17rem, 1fr)); gap: 1rem; }
 .card { border: 1px solid #ddd; border-radius: 4px; padding: .5rem; }
 .card img { border: 1px solid #eee; margin: 2px 0; }
