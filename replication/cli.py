@@ -47,6 +47,7 @@ from replication.experiment import (
     study_specs,
 )
 from replication.files import atomic_write_text, check_writable
+from replication.peer import PEER_READINGS
 from replication.regenerate import regenerate
 from replication.report import REPORT_DIR
 from replication.runner import Executor, run_grid, run_state, train_batch
@@ -353,7 +354,13 @@ def build_parser() -> argparse.ArgumentParser:
         description="Train SB3's TD3 (pip install -e '.[peer]') in the study's readings, logged like ours "
         "under data/studies/<reading>/study/group<G>/sb3_td3.*; notebook 10 compares it with our TD3.",
     )
-    peer.add_argument("--readings", nargs="+", default=["base"], metavar="NAME", help="readings (default: base)")
+    peer.add_argument(
+        "--readings",
+        nargs="+",
+        default=list(PEER_READINGS),
+        metavar="NAME",
+        help=f"readings (default: {', '.join(PEER_READINGS)})",
+    )
     peer.add_argument("--seeds", nargs="+", type=int, default=[10], metavar="N", help=SEEDS_HELP + " (default: 10)")
     peer.add_argument("--output", default="data/studies", help="root of the study's runs (default: data/studies)")
     peer.add_argument("--force", action="store_true", help="retrain runs that are already complete")

@@ -39,6 +39,7 @@ __all__ = [
     "evidence_table",
     "load_study_runs",
     "peer_table",
+    "peer_text",
     "seed_table",
     "summary_text",
     "verdict_grid",
@@ -275,20 +276,23 @@ def _every_measure(
 
 
 def peer_table(seeds: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
-    """Our TD3 against Stable-Baselines3's (:mod:`replication.peer`, base reading), paired by seed, on
-    every measure: ours without the reward rewrite (the ``no_rewrite`` reading: what SB3 learns from)
-    and ours as the study trains it. ``poi`` is P(our TD3 better than SB3's)."""
+    """Our TD3 against Stable-Baselines3's (:mod:`replication.peer`) in each reading the peer trained
+    in, paired by seed, on every measure: ours as the study trains it, and in the base reading also
+    ours without the reward rewrite (the ``no_rewrite`` reading: what SB3 learns from). ``poi`` is
+    P(our TD3 better than SB3's)."""
     rows: list[dict[str, Any]] = []
-    if ("base", PEER) not in seeds.index.droplevel("group"):
-        return pd.DataFrame(rows)
-    theirs = seeds.xs(("base", PEER), level=("reading", "algorithm"))
-    for reading, label in (("no_rewrite", "ours, no rewrite"), ("base", "ours, with the rewrite")):
-        if (reading, "td3") not in seeds.index.droplevel("group"):
-            continue
-        ours = seeds.xs((reading, "td3"), level=("reading", "algorithm"))
-        for measure, row in _every_measure(ours, theirs, n_resamples, seed):
-            verdict_text = _verdict("better", None, row).replace("ATRTD3", "our TD3")
-            rows.append({"ours": label, "measure": measure.label, **row, "verdict": verdict_text})
+    trained = seeds.index.droplevel("group")
+    for reading in [r for r in READINGS if (r, PEER) in trained]:
+        theirs = seeds.xs((reading, PEER), level=("reading", "algorithm"))
+        ours_runs = [("no_rewrite", "ours, no rewrite")] if reading == "base" else []
+        for own, label in [*ours_runs, (reading, "ours, with the rewrite")]:
+            if (own, "td3") not in trained:
+                continue
+            ours = seeds.xs((own, "td3"), level=("reading", "algorithm"))
+            for measure, row in _every_measure(ours, theirs, n_resamples, seed):
+                verdict_text = _verdict("better", None, row).replace("ATRTD3", "our TD3")
+                keys = {"reading": reading, "ours": label, "measure": measure.label}
+                rows.append({**keys, **row, "verdict": verdict_text})
     return pd.DataFrame(rows)
 
 
@@ -411,6 +415,26 @@ def claims_text(evidence: pd.DataFrame, shown: tuple[str, ...] = ("base", "paper
             f"({rows['reading'].nunique()} readings × their baselines); "
             f"{'reproduced' if bound is not None else 'ATRTD3 better'} {where}. "
             f"P(ATRTD3 better than {versus.upper()}): {intervals}."
+        )
+    return "\n".join(lines)
+
+
+def peer_text(peer: pd.DataFrame) -> str:
+    """What the peer comparison (:func:`peer_table`) shows, per reading and version of our TD3, in
+    words computed from it: on which measures ours is better or worse than SB3's TD3."""
+    if peer.empty:
+        return "No peer runs yet: train them with replicate peer."
+    lines = []
+    for (reading, ours), rows in peer.groupby(["reading", "ours"], sort=False):
+
+        def where(verdict: str, rows: pd.DataFrame = rows) -> str:
+            measures = rows.loc[rows["verdict"] == verdict, "measure"].tolist()
+            return f"{len(measures)} ({'; '.join(measures)})" if measures else "0"
+
+        lines.append(
+            f"- {reading}, {ours}: better than SB3's TD3 on {where('our TD3 better')}, worse on "
+            f"{where('our TD3 worse')}, not shown different on the other "
+            f"{int((rows['verdict'] == 'no difference shown').sum())} of {len(rows)} measures."
         )
     return "\n".join(lines)
 

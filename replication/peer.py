@@ -36,8 +36,9 @@ __all__ = ["PEER", "PEER_INSTALL_HINT", "PEER_READINGS", "peer_specs", "train_pe
 PEER = "sb3_td3"
 """The peer's name, in place of an algorithm's in its run files."""
 
-PEER_READINGS = ("base",)
-"""The readings the peer trains in (``replicate peer``'s default)."""
+PEER_READINGS = ("base", "paper_like")
+"""The readings the peer trains in (``replicate peer``'s default): today's task and the most
+paper-like one."""
 
 PEER_INSTALL_HINT = "the SB3 peer needs Stable-Baselines3: pip install -e '.[peer]' (or pip install stable-baselines3)"
 

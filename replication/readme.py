@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from replication.evidence import VERDICT_CODES, claims_text, controls_text, summary_text
+from replication.evidence import VERDICT_CODES, claims_text, controls_text, peer_text, summary_text
 from replication.experiment import READINGS
 
 __all__ = ["CLAIM_LABELS", "TABLES", "render_readme"]
@@ -121,15 +121,20 @@ PEER_MEASURES = (
 
 
 def _peer(path: Path) -> str:
-    """Our TD3 against Stable-Baselines3's on the base reading (notebook 10)."""
+    """Our TD3 against Stable-Baselines3's in each reading the peer trained in (notebook 10)."""
     table = pd.read_csv(path)
-    lines = ["| our TD3 | measure | seeds | P(our TD3 better) [95% CI] | verdict |", "|---" * 5 + "|"]
+    lines = ["| reading | our TD3 | measure | seeds | P(our TD3 better) [95% CI] | verdict |", "|---" * 6 + "|"]
     for v in table[table["measure"].isin(PEER_MEASURES)].to_dict("records"):
         lines.append(
-            f"| {v['ours']} | {v['measure']} | {v['seeds']} | {v['poi']:.2f} [{v['poi_low']:.2f}, "
+            f"| {v['reading']} | {v['ours']} | {v['measure']} | {v['seeds']} | {v['poi']:.2f} [{v['poi_low']:.2f}, "
             f"{v['poi_high']:.2f}] | {v['verdict']} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _peer_words(path: Path) -> str:
+    """The peer comparison in words (notebook 10's), from its exported table."""
+    return peer_text(pd.read_csv(path)) + "\n"
 
 
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
@@ -141,6 +146,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "study-summary": ("data/tables/robustness.csv", _study_summary),
     "study-claims": ("data/tables/robustness.csv", _study_claims),
     "study-peer": ("data/tables/robustness_peer.csv", _peer),
+    "study-peer-words": ("data/tables/robustness_peer.csv", _peer_words),
 }
 """Each README table: its source (relative to the repository) and how it is written."""
 

@@ -5,7 +5,16 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from replication.evidence import claims_text, compare, episodes_to_share, evidence_table, seed_table, summary_text
+from replication.evidence import (
+    claims_text,
+    compare,
+    episodes_to_share,
+    evidence_table,
+    peer_table,
+    peer_text,
+    seed_table,
+    summary_text,
+)
 from replication.stats import iqm, probability_of_improvement
 
 
@@ -127,3 +136,29 @@ def test_bootstrap_of_censored_or_constant_measures_warns_nothing():
         )
         assert np.isnan(low) or low <= high
         assert bootstrap_interval([np.full(6, np.inf)], lambda a, axis=-1: np.mean(a, axis=axis), vectorized=True)
+
+
+def test_the_peer_table_compares_our_td3_with_sb3s_in_each_reading_the_peer_trained_in():
+    n, frames = 200, []
+    fast, slow = np.r_[np.zeros(20), np.ones(n - 20)], np.r_[np.zeros(150), np.ones(n - 150)]
+    for group in range(1, 7):
+        for reading, algorithm, success in [
+            ("base", "td3", fast),
+            ("no_rewrite", "td3", fast),
+            ("base", "sb3_td3", slow),
+            ("paper_like", "td3", slow),
+            ("paper_like", "sb3_td3", fast),
+            ("strict_stop", "td3", fast),  # no peer run in this reading: not compared
+        ]:
+            frames.append(_log(success, np.full(n, 1.0)).assign(reading=reading, algorithm=algorithm, group=group))
+    peer = peer_table(seed_table(pd.concat(frames, ignore_index=True)), n_resamples=200)
+    assert list(dict.fromkeys(zip(peer["reading"], peer["ours"], strict=True))) == [
+        ("base", "ours, no rewrite"),
+        ("base", "ours, with the rewrite"),
+        ("paper_like", "ours, with the rewrite"),
+    ]
+    speed = peer[peer["measure"] == "episodes to a rolling Case-1 share of 50%"].set_index("reading")["verdict"]
+    assert speed.loc["paper_like"] == "our TD3 worse" and (speed.loc["base"] == "our TD3 better").all()
+    text = peer_text(peer).splitlines()
+    assert len(text) == 3 and text[2].startswith("- paper_like, ours, with the rewrite: better than SB3's TD3 on 0,")
+    assert "worse on " in text[2] and "episodes to a rolling Case-1 share of 50%" in text[2]
