@@ -26,7 +26,7 @@ from replication.experiment import ALGORITHM_NAMES, check_grid, group_seed, reso
 from replication.figures import ALGORITHM_COLORS, ALGORITHM_LABELS, arm_points
 from replication.files import atomic_write_bytes
 from replication.runner import train_batch
-from replication.runs import RunSpec
+from replication.runs import RunConfig, RunSpec
 
 __all__ = ["ANIMATION_PATH", "Rollout", "animate_reaching", "final_policies", "rollout", "write_animation"]
 
@@ -55,7 +55,10 @@ def final_policies(
     """Train one run of each algorithm (``profile``, ``group``, ``overrides``) in a scratch folder and
     return each one's greedy policy as it is when its run completes."""
     check_grid([group], algorithms)
-    config = resolve_config(profile, list(overrides))
+    return _final_policies(profile, group, algorithms, resolve_config(profile, list(overrides)))
+
+
+def _final_policies(profile: str, group: int, algorithms: Sequence[str], config: RunConfig) -> dict[str, Policy]:
     policies: dict[str, Policy] = {}
 
     def keep(spec: RunSpec, agent: TD3, k: int) -> None:
@@ -133,9 +136,10 @@ def write_animation(
     overrides: Sequence[str] = (),
 ) -> Path:
     """Train, roll out and animate each algorithm's arm for ``profile`` and ``group``; write the GIF."""
+    check_grid([group], algorithms)
     config = resolve_config(profile, list(overrides))
     if output.exists() and not output.is_file():
         raise ValueError(f"--output {str(output)!r} is not a file")
-    policies = final_policies(profile, group, algorithms, overrides)
+    policies = _final_policies(profile, group, algorithms, config)
     rollouts = {name: rollout(policy, config.env, group_seed(group)) for name, policy in policies.items()}
     return atomic_write_bytes(output, animate_reaching(rollouts, config.env))

@@ -60,7 +60,7 @@ FORCE_HELP = (
 
 
 def _specs(args: argparse.Namespace, groups: Iterable[int], algorithms: Iterable[str]) -> list[RunSpec]:
-    config = resolve_config(args.profile, args.set or [])
+    config = resolve_config(args.profile, args.set)
     groups, algorithms = check_grid(groups, algorithms)
     check_writable(Path(args.output) / args.profile)
     return [RunSpec(args.profile, g, a, config, Path(args.output)) for g in groups for a in algorithms]
@@ -214,17 +214,17 @@ def _regenerate(args: argparse.Namespace) -> int:
     return status
 
 
-def _run_options(parser: argparse.ArgumentParser) -> None:
+def _config_options(parser: argparse.ArgumentParser) -> None:
+    """--profile and --set: which configuration a command's runs use."""
     parser.add_argument(
         "--profile", default="quick", help=f"named configuration, one of {list(PROFILES)} (default: quick)"
     )
+    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help=SET_HELP)
+
+
+def _run_options(parser: argparse.ArgumentParser) -> None:
+    _config_options(parser)
     parser.add_argument("--output", default="data/runs", help="root of the episode logs (default: data/runs)")
-    parser.add_argument(
-        "--set",
-        action="append",
-        metavar="FIELD=VALUE",
-        help=SET_HELP,
-    )
     parser.add_argument("--force", action="store_true", help=FORCE_HELP)
 
 
@@ -409,15 +409,12 @@ def build_parser() -> argparse.ArgumentParser:
         "policies) in a scratch folder, roll out each greedy policy once, and write the arms side by side as an "
         "animated GIF.",
     )
-    animate.add_argument(
-        "--profile", default="quick", help=f"named configuration, one of {list(PROFILES)} (default: quick)"
-    )
+    _config_options(animate)
     animate.add_argument("--group", type=int, default=1, help="the seed: group G (default: 1)")
     animate.add_argument(
         "--algorithms", nargs="+", default=list(ALGORITHM_NAMES), metavar="A", help=f"default: {list(ALGORITHM_NAMES)}"
     )
     animate.add_argument("--output", type=Path, default=ANIMATION_PATH, help=f"the GIF (default: {ANIMATION_PATH})")
-    animate.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help=SET_HELP)
     animate.set_defaults(run=_animate)
 
     regenerate = commands.add_parser(

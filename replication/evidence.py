@@ -426,17 +426,18 @@ def peer_text(peer: pd.DataFrame) -> str:
         return "No peer runs yet: train them with replicate peer."
     lines = []
     for (reading, ours), rows in peer.groupby(["reading", "ours"], sort=False):
-
-        def where(verdict: str, rows: pd.DataFrame = rows) -> str:
-            measures = rows.loc[rows["verdict"] == verdict, "measure"].tolist()
-            return f"{len(measures)} ({'; '.join(measures)})" if measures else "0"
-
+        better, worse = (_measures_with(rows, v) for v in ("our TD3 better", "our TD3 worse"))
         lines.append(
-            f"- {reading}, {ours}: better than SB3's TD3 on {where('our TD3 better')}, worse on "
-            f"{where('our TD3 worse')}, not shown different on the other "
-            f"{int((rows['verdict'] == 'no difference shown').sum())} of {len(rows)} measures."
+            f"- {reading}, {ours}: better than SB3's TD3 on {better}, worse on {worse}, not shown different "
+            f"on the other {int((rows['verdict'] == 'no difference shown').sum())} of {len(rows)} measures."
         )
     return "\n".join(lines)
+
+
+def _measures_with(rows: pd.DataFrame, verdict: str) -> str:
+    """How many of ``rows`` have ``verdict``, and which measures: "2 (a; b)", or "0"."""
+    measures = rows.loc[rows["verdict"] == verdict, "measure"].tolist()
+    return f"{len(measures)} ({'; '.join(measures)})" if measures else "0"
 
 
 def _chance(comparisons: int) -> str:

@@ -421,12 +421,17 @@ def _evaluate(runs: list[_Run], agent: TD3, targets: np.ndarray) -> None:
             run.evaluations += [{**steps, **row} for row in rows]
 
 
+def _has_replaced(spec: RunSpec) -> bool:
+    """Whether a ``--force`` set files of ``spec`` aside that are still waiting for the new run."""
+    return any(spec.path(suffix, replaced=True).exists() for suffix in RUN_FILES)
+
+
 def _set_aside(spec: RunSpec) -> None:
     """``--force``: the run's files move aside (:meth:`RunSpec.path` with ``replaced``) until the new run
     completes, so that nothing is lost if it does not. Copies left by a forced start that was killed
     stay: they hold the last complete run, and the files beside them are that start's partial ones."""
     _remove_file(spec.path(".ckpt"))  # a retrain starts afresh
-    keep = not any(spec.path(suffix, replaced=True).exists() for suffix in RUN_FILES)
+    keep = not _has_replaced(spec)
     for suffix in RUN_FILES:
         path = spec.path(suffix)
         if path.exists():
@@ -437,7 +442,7 @@ def _set_aside(spec: RunSpec) -> None:
 
 def _restore_replaced(spec: RunSpec) -> None:
     """Undo :func:`_set_aside` for a run that did not complete: its partial files go, the old ones return."""
-    if not any(spec.path(suffix, replaced=True).exists() for suffix in RUN_FILES):
+    if not _has_replaced(spec):
         return  # nothing was set aside, or the new run completed
     for suffix in RUN_FILES:
         _remove_file(spec.path(suffix))

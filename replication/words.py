@@ -86,25 +86,27 @@ def joint_table_words(ours: pd.DataFrame, paper: pd.DataFrame, group: int, stop_
     """Table 2 or 3 (:func:`analysis.joint_velocity_table` and the paper's, index algorithm): on how many
     joints ATRTD3 has the smallest |mean| and the smallest variance, ours against the paper's."""
 
+    def magnitudes(table: pd.DataFrame, kind: str) -> pd.DataFrame:
+        return table[[c for c in table.columns if c.endswith(f"_{kind}")]].abs()
+
     def smallest(table: pd.DataFrame, kind: str) -> int:
-        values = table[[c for c in table.columns if c.endswith(f"_{kind}")]].abs()
+        values = magnitudes(table, kind)
         return int((values.loc["atrtd3"] <= values.min(axis=0)).sum())
 
-    def magnitude(table: pd.DataFrame) -> int:
-        means = table[[c for c in table.columns if c.endswith("_mean")]].abs().to_numpy()
-        return int(np.floor(np.log10(np.median(means))))
+    def order(table: pd.DataFrame) -> int:
+        return int(np.floor(np.log10(np.median(magnitudes(table, "mean").to_numpy()))))
 
-    joints = sum(c.endswith("_mean") for c in ours.columns)
+    our_means = magnitudes(ours, "mean")
+    below = (
+        f"every |mean| of ours lies below ξ = {stop_threshold} rad/s, the episode's stop threshold (see Fig. 10)."
+        if (our_means < stop_threshold).all().all()
+        else f"some of ours reach ξ = {stop_threshold} rad/s, the episode's stop threshold."
+    )
     return (
-        f"Group{group}: ATRTD3 has the smallest |mean| on {smallest(ours, 'mean')} of {joints} joints and the "
-        f"smallest variance on {smallest(ours, 'variance')} (the paper: {smallest(paper, 'mean')} and "
-        f"{smallest(paper, 'variance')}). Our means are of the order of 10^{magnitude(ours)} rad/s, the "
-        f"paper's of 10^{magnitude(paper)}; "
-        + (
-            f"every |mean| of ours lies below ξ = {stop_threshold} rad/s, the episode's stop threshold (see Fig. 10)."
-            if (ours[[c for c in ours.columns if c.endswith("_mean")]].abs() < stop_threshold).all().all()
-            else f"some of ours reach ξ = {stop_threshold} rad/s, the episode's stop threshold."
-        )
+        f"Group{group}: ATRTD3 has the smallest |mean| on {smallest(ours, 'mean')} of {our_means.shape[1]} joints "
+        f"and the smallest variance on {smallest(ours, 'variance')} (the paper: {smallest(paper, 'mean')} and "
+        f"{smallest(paper, 'variance')}). Our means are of the order of 10^{order(ours)} rad/s, the "
+        f"paper's of 10^{order(paper)}; {below}"
     )
 
 

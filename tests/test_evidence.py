@@ -135,7 +135,8 @@ def test_bootstrap_of_censored_or_constant_measures_warns_nothing():
             [censored, other], lambda a, b, axis=-1: np.mean(a - b, axis=axis), vectorized=True
         )
         assert np.isnan(low) or low <= high
-        assert bootstrap_interval([np.full(6, np.inf)], lambda a, axis=-1: np.mean(a, axis=axis), vectorized=True)
+        constant = bootstrap_interval([np.full(6, np.inf)], lambda a, axis=-1: np.mean(a, axis=axis), vectorized=True)
+        assert constant == (np.inf, np.inf)
 
 
 def test_the_peer_table_compares_our_td3_with_sb3s_in_each_reading_the_peer_trained_in():
