@@ -23,6 +23,7 @@ import torch
 
 from replication.agents import AgentConfig
 from replication.agents.algorithms import ALGORITHMS, make_agent
+from replication.malloc import retain_freed_memory
 
 OBS, ACT = 9, 3
 
@@ -95,6 +96,7 @@ def main() -> None:
     args = parser.parse_args()
     if any(b < 1 for b in args.batch) or args.updates < 2:
         parser.error("--batch sizes must be positive and --updates at least 2")
+    retain_freed_memory()  # as the runner trains
     for threads in args.threads:
         torch.set_num_threads(threads)
         limit = matmul_gflops()

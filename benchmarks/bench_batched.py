@@ -3,7 +3,8 @@ against the machine's matrix-multiply rates, and against Stable-Baselines3's TD3
 
     python benchmarks/bench_batched.py [--seconds 3] [--skip-sb3] [--profile]
 
-All at one torch thread, as the runs use, every rate measured in the same run:
+All at one torch thread and with freed memory kept (``replication.malloc``), as the runs train, every
+rate measured in the same run:
 - the float32 rates of a 256³ ``torch.mm`` and of a 16 × (256×64 @ 64×64) ``torch.bmm``;
 - 64-64 networks, mini-batch 256: seed-env-steps per second of the whole training step (act, the
   environment's step, the update) for one seed and for a batch of 16, and the update's FLOP rate;
@@ -31,6 +32,7 @@ from replication.agents import AgentConfig
 from replication.agents.algorithms import make_agent
 from replication.agents.core import TD3
 from replication.env import EnvConfig, VectorReachEnv
+from replication.malloc import retain_freed_memory
 from replication.training import BatchTraining
 
 OBS, ACT = 9, 3
@@ -74,6 +76,7 @@ def main() -> None:
     parser.add_argument("--profile", action="store_true", help="only: where the 16-seed 64-64 update's time goes")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    retain_freed_memory()  # as the runner trains
     if args.profile:
         profile_update()
         return

@@ -37,6 +37,7 @@ from replication.env.reach import action_space, observation_space
 from replication.evaluation import evaluate, evaluation_targets
 from replication.experiment import READINGS, group_seed
 from replication.files import atomic_write_bytes, stored_bytes
+from replication.malloc import retain_freed_memory
 from replication.metrics import episode_summary
 from replication.runs import EVAL_COLUMNS, LOG_COLUMNS, RUN_FILES, RunConfig, RunSpec, config_hash, read_log
 from replication.training import BatchTraining, EpisodeResult
@@ -365,6 +366,7 @@ def _train_batch(
     if not runs:
         return results
     torch.set_num_threads(cfg.torch_threads)
+    retain_freed_memory()
     seeds = [group_seed(run.spec.group) for run in runs]
     env = VectorReachEnv(len(runs), cfg.env, autoreset_mode=AutoresetMode.SAME_STEP)
     obs_dim, act_dim = observation_space(cfg.env).shape[0], action_space(cfg.env).shape[0]

@@ -76,8 +76,6 @@ class TD3:
         self.critics = Critics(self.n_critics, obs_dim, act_dim, config.hidden_sizes, init)
         self.actor_target = _frozen_copy(self.actor)
         self.critics_target = _frozen_copy(self.critics)
-        self.actor.train_flat()
-        self.critics.train_flat()
         # fused: one kernel per step instead of several passes per tensor (2.4× faster here, same maths);
         # Adam is elementwise, so stacked parameters are per-seed Adam
         self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr, fused=True)
@@ -123,17 +121,20 @@ class TD3:
 
     # --- learning ------------------------------------------------------------------------------
 
+    @torch.no_grad()
     def update(self) -> None:
-        """One gradient update of every seed from its own sampled mini-batch (Alg. A1 l. 13–31)."""
+        """One gradient update of every seed from its own sampled mini-batch (Alg. A1 l. 13–31).
+
+        The gradients are computed by hand (``StackedMLP.backward``), bitwise as autograd computes
+        them for the losses written in the comments (tests/test_networks_backward.py)."""
         batch = self.buffer.sample(self.config.batch_size, self.streams("sampling"))
-        with torch.no_grad():
-            target_q = self.critics_target(batch.next_obs, self.target_actions(batch.next_obs))
-            self.on_target_values(target_q)
-            y = batch.reward + self.config.gamma * batch.not_done * target_q.min(dim=1).values
-        q = self.critics(batch.obs, batch.action)
-        critic_loss = (q - y[:, None]).pow(2).mean(dim=(2, 3)).sum()  # each critic's mean over its batch
-        self.critics.zero_grad_flat()
-        critic_loss.backward()
+        target_q = self.critics_target(batch.next_obs, self.target_actions(batch.next_obs))
+        self.on_target_values(target_q)
+        y = batch.reward + self.config.gamma * batch.not_done * target_q.min(dim=1).values
+        # critic loss Σ_critics mean_batch (Q_θi(s, a) − y)² (l. 23): its gradient at Q is 2(Q − y)/N
+        q, inputs = self.critics.forward_saving(batch.obs, batch.action)
+        grad = (q - y[:, None]).mul_(2).mul_(_mean_gradient(q.shape[2]))
+        self.critics.backward(inputs, grad.view(-1, *grad.shape[2:]))
         self.critic_optimizer.step()
         self.updates += 1
         if self.updates % self.delay == 0:
@@ -155,11 +156,13 @@ class TD3:
     def on_target_values(self, target_q: torch.Tensor) -> None:
         """Sees the target critics' values (S, n_critics, batch, 1) of each update (l. 16). TD3: nothing."""
 
+    @torch.no_grad()
     def update_actor(self, batch: Batch) -> None:
         """The deterministic policy gradient step on −Q_θ1(s, π_φ(s)) of each seed (l. 25–26)."""
-        actor_loss = -self.critics.q1(batch.obs, self.actor(batch.obs)).mean(dim=(1, 2)).sum()
-        self.actor.zero_grad_flat()
-        actor_loss.backward()
+        # actor loss −mean_batch Q_θ1(s, π_φ(s)): its gradient at Q_θ1 is −1/N, the critic held constant
+        action, saved = self.actor.forward_saving(batch.obs)
+        grad_q = torch.full((*action.shape[:2], 1), -_mean_gradient(action.shape[1]))
+        self.actor.backward_from_actions(saved, self.critics.q1_action_gradient(batch.obs, action, grad_q))
         self.actor_optimizer.step()
 
     def update_targets(self) -> None:
@@ -236,6 +239,11 @@ class TD3:
             for name, value in state_k["generators"].items():
                 generators[name].set_state(value)
         self.updates, self.env_steps = points.pop()
+
+
+def _mean_gradient(n: int) -> float:
+    """∂ mean(x) / ∂x_i = 1/n, rounded to float32 as autograd's backward of a mean over n elements rounds it."""
+    return (torch.ones(()) / n).item()
 
 
 def _frozen_copy(module: _Module) -> _Module:

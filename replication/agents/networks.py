@@ -40,7 +40,17 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-__all__ = ["ALIGN", "Actor", "Critics", "linear_parameters", "padded_tanh", "reset_adam_moments", "stacked_linear"]
+__all__ = [
+    "ALIGN",
+    "Actor",
+    "Critics",
+    "linear_parameters",
+    "padded_tanh",
+    "padded_tanh_backward",
+    "reset_adam_moments",
+    "stacked_linear",
+    "stacked_matmul",
+]
 
 ALIGN = 64
 """Elements to which flat parameter tensors and tanh's input are padded: a multiple of the widest
@@ -68,20 +78,40 @@ def stacked_linear(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) ->
     return torch.baddbmm(bias, x, weight.mT)
 
 
+def stacked_matmul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """a (M, rows, k) @ b (M, k, cols) for M independent products; a vector-shaped product (one row or
+    one column) of a batch of one as a batch of two, as in :func:`stacked_linear`."""
+    if a.shape[0] == 1 and (a.shape[1] == 1 or b.shape[2] == 1):
+        return torch.bmm(a.expand(2, -1, -1), b.expand(2, -1, -1))[:1]
+    return torch.bmm(a, b)
+
+
 def padded_tanh(x: torch.Tensor) -> torch.Tensor:
     """tanh(x), computed (forward and backward) on a copy padded to a multiple of :data:`ALIGN` elements."""
     n = x.numel()
     return torch.tanh(F.pad(x.reshape(-1), (0, -n % ALIGN)))[:n].view_as(x)
 
 
+def padded_tanh_backward(grad: torch.Tensor, padded_output: torch.Tensor) -> torch.Tensor:
+    """The gradient of :func:`padded_tanh` at its input, from the gradient at its output and the padded
+    tanh values ``padded_output``, computed on the padded length as autograd computes it."""
+    n = grad.numel()
+    padded_grad = torch.zeros_like(padded_output)
+    padded_grad[:n] = grad.reshape(-1)
+    return torch.ops.aten.tanh_backward(padded_grad, padded_output)[:n].view_as(grad)
+
+
 class StackedMLP(nn.Module):
     """M independent ReLU MLPs whose parameters live in one flat, padded tensor (``flat``).
 
     Members are drawn by ``drawn[member][layer] = (weight, bias)``. ``weight(j)`` (M, fan_out, fan_in)
-    and ``bias(j)`` (M, 1, fan_out) alias ``flat``; after :meth:`train_flat`, they are leaf tensors
-    whose gradients alias ``flat.grad``, so that the optimiser steps the one flat tensor while
-    backward costs no more than with separate parameters (a slice of ``flat`` in the graph would
-    cost a full-size zero tensor per layer in backward).
+    and ``bias(j)`` (M, 1, fan_out) are views of ``flat``, and their gradients views of ``flat.grad``,
+    so that the optimiser steps the one flat tensor.
+
+    Training does not go through autograd: :meth:`run_saving` keeps each layer's input and
+    :meth:`backward` computes the gradients with the products and reductions autograd would call on
+    them, so they are bitwise autograd's on the same products (tests/test_networks_backward.py),
+    without its graph, the zero-filled gradients of its slices or its accumulation passes.
     """
 
     def __init__(self, drawn: Sequence[Sequence[tuple[torch.Tensor, torch.Tensor]]]) -> None:
@@ -90,7 +120,8 @@ class StackedMLP(nn.Module):
         self.shapes = [shape for w, b in drawn[0] for shape in ((self.members, *w.shape), (self.members, 1, b.numel()))]
         self.offsets = [0, *torch.tensor([math.prod(s) for s in self.shapes]).cumsum(0).tolist()]
         self.flat = nn.Parameter(torch.zeros(self.offsets[-1] + (-self.offsets[-1] % ALIGN)))
-        self._leaves: list[torch.Tensor] | None = None
+        self._views: list[torch.Tensor] = []
+        self._views_of: int | None = None
         with torch.no_grad():
             for j, t in enumerate(self.tensors()):
                 t.copy_(torch.stack([m[j // 2][j % 2].reshape(t.shape[1:]) for m in drawn]))
@@ -104,21 +135,12 @@ class StackedMLP(nn.Module):
         moments): weight, bias, weight, bias, … input to output."""
         return [flat[a:b].view(shape) for (a, b), shape in zip(pairwise(self.offsets), self.shapes, strict=False)]
 
-    def train_flat(self) -> None:
-        """Make the layers leaf tensors with gradients in ``flat.grad`` (for the online networks)."""
-        self.flat.grad = torch.zeros_like(self.flat)
-        self._leaves = [t.requires_grad_() for t in self.views(self.flat.data)]
-        for leaf, grad in zip(self._leaves, self.views(self.flat.grad), strict=True):
-            leaf.grad = grad
-
-    def zero_grad_flat(self) -> None:
-        """Zero the gradients in place (the layers' gradients are views of ``flat.grad``)."""
-        if self.flat.grad is not None:
-            self.flat.grad.zero_()
-
     def tensors(self) -> list[torch.Tensor]:
-        """Every layer's weight and bias, input to output (weight, bias, weight, bias, …)."""
-        return self._leaves if self._leaves is not None else self.views(self.flat.data)
+        """Every layer's weight and bias, input to output (weight, bias, weight, bias, …): views of
+        ``flat`` outside autograd (made once per ``flat``; writing to them writes the parameters)."""
+        if self._views_of != self.flat.data_ptr():
+            self._views, self._views_of = self.views(self.flat.detach()), self.flat.data_ptr()
+        return self._views
 
     def weight(self, j: int) -> torch.Tensor:
         return self.tensors()[2 * j]
@@ -126,27 +148,54 @@ class StackedMLP(nn.Module):
     def bias(self, j: int) -> torch.Tensor:
         return self.tensors()[2 * j + 1]
 
-    def __deepcopy__(self, memo: dict[int, object]) -> StackedMLP:
-        copy = self.__class__.__new__(self.__class__)
-        nn.Module.__init__(copy)
-        for key, value in self.__dict__.items():
-            if key not in ("_parameters", "_buffers", "_modules", "_leaves"):
-                copy.__dict__[key] = value
-        copy.flat = nn.Parameter(self.flat.detach().clone())
-        copy._leaves = None
-        return copy
-
-    def run(self, x: torch.Tensor, detach: bool = False, every: int = 1) -> torch.Tensor:
-        """The MLPs of members 0, every, 2·every, … on x (members, rows, in); ReLU between layers."""
+    def _layers(self, every: int) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        """(weight, bias) of each layer, of members 0, every, 2·every, …"""
         tensors = self.tensors()
-        for j in range(self.depth):
-            w, b = tensors[2 * j][::every], tensors[2 * j + 1][::every]
-            if detach:
-                w, b = w.detach(), b.detach()
+        return [(tensors[2 * j][::every], tensors[2 * j + 1][::every]) for j in range(self.depth)]
+
+    def run(self, x: torch.Tensor, every: int = 1) -> torch.Tensor:
+        """The MLPs of members 0, every, 2·every, … on x (members, rows, in); ReLU between layers."""
+        return self.run_saving(x, every)[0]
+
+    def run_saving(self, x: torch.Tensor, every: int = 1) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        """:meth:`run`, and the input of each layer (what :meth:`backward` needs)."""
+        inputs = []
+        for j, (w, b) in enumerate(self._layers(every)):
+            inputs.append(x)
             x = stacked_linear(x, w, b)
             if j < self.depth - 1:
                 x = torch.relu_(x)  # in place: ReLU's backward needs only its output
-        return x
+        return x, inputs
+
+    @torch.no_grad()
+    def backward(
+        self, inputs: Sequence[torch.Tensor], grad: torch.Tensor, parameters: bool = True, every: int = 1
+    ) -> torch.Tensor | None:
+        """Backpropagation through the MLPs of :meth:`run_saving` (its ``inputs``, same ``every``)
+        from ``grad``, the loss's gradient at their output (M, rows, out).
+
+        With ``parameters``, writes the weights' and biases' gradients into ``flat.grad`` (the layer's
+        gradient, not added to one there: the loss is the one that the optimiser steps); otherwise
+        returns the gradient at the input (M, rows, in), with the parameters held constant.
+        """
+        if parameters:
+            if every != 1:
+                raise ValueError("parameter gradients are of all members (every=1)")
+            if self.flat.grad is None:
+                self.flat.grad = torch.zeros_like(self.flat)
+            grads = self.views(self.flat.grad)
+        weights = [w for w, _ in self._layers(every)]
+        for j in reversed(range(self.depth)):
+            if parameters:
+                grads[2 * j].copy_(stacked_matmul(grad.mT, inputs[j]))  # ∂L/∂W = gradᵀ · input
+                grads[2 * j + 1].copy_(grad.sum(dim=1, keepdim=True))
+                if j == 0:
+                    return None
+            grad = stacked_matmul(grad, weights[j])
+            if j > 0:
+                # ReLU's backward (inputs[j] is the ReLU's output), in place: 0 where the output is 0
+                torch.ops.aten.threshold_backward.grad_input(grad, inputs[j], 0, grad_input=grad)
+        return grad
 
 
 class Actor(StackedMLP):
@@ -173,6 +222,18 @@ class Actor(StackedMLP):
         """Actions (S, rows, act_dim) for observations (S, rows, obs_dim)."""
         return self.max_action * padded_tanh(self.run(obs))
 
+    def forward_saving(self, obs: torch.Tensor) -> tuple[torch.Tensor, tuple[list[torch.Tensor], torch.Tensor]]:
+        """Actions as :meth:`forward`, and what :meth:`backward_from_actions` needs."""
+        x, inputs = self.run_saving(obs)
+        n = x.numel()
+        padded = torch.tanh(F.pad(x.reshape(-1), (0, -n % ALIGN)))
+        return self.max_action * padded[:n].view_as(x), (inputs, padded)
+
+    def backward_from_actions(self, saved: tuple[list[torch.Tensor], torch.Tensor], grad: torch.Tensor) -> None:
+        """The parameters' gradients into ``flat.grad``, from the loss's gradient at the actions."""
+        inputs, padded = saved
+        self.backward(inputs, padded_tanh_backward(grad * self.max_action, padded))
+
 
 class Critics(StackedMLP):
     """n independent Q networks Q_θi(s, a) per seed, all evaluated in one batched matmul per layer."""
@@ -188,14 +249,27 @@ class Critics(StackedMLP):
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """All critics: Q values (S, n, rows, 1) for observations (S, rows, ·) and actions (S, rows, ·)."""
+        return self.forward_saving(obs, action)[0]
+
+    def forward_saving(self, obs: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        """:meth:`forward`, and the layers' inputs for :meth:`backward` (members in seed-major order)."""
         x = torch.cat([obs, action], dim=-1)
         x = x[:, None].expand(-1, self.n, -1, -1).reshape(self.seeds * self.n, *x.shape[1:])
-        return self.run(x).view(self.seeds, self.n, *x.shape[1:-1], 1)
+        q, inputs = self.run_saving(x)
+        return q.view(self.seeds, self.n, *x.shape[1:-1], 1), inputs
 
     def q1(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """Q_θ1(s, a) (S, rows, 1) of each seed, with the critics' parameters held constant: the
         actor's objective (Alg. A1 l. 26) differentiates through the action only."""
-        return self.run(torch.cat([obs, action], dim=-1), detach=True, every=self.n)
+        return self.run(torch.cat([obs, action], dim=-1), every=self.n)
+
+    def q1_action_gradient(self, obs: torch.Tensor, action: torch.Tensor, grad: torch.Tensor) -> torch.Tensor:
+        """∂L/∂a (S, rows, act_dim) of a loss whose gradient at Q_θ1(s, a) (S, rows, 1) is ``grad``,
+        the critics held constant (the backward of :meth:`q1`)."""
+        _, inputs = self.run_saving(torch.cat([obs, action], dim=-1), every=self.n)
+        grad_input = self.backward(inputs, grad, parameters=False, every=self.n)
+        assert grad_input is not None
+        return grad_input[..., obs.shape[-1] :]
 
     def member(self, seed: int, i: int) -> list[torch.Tensor]:
         """The parameters of critic i of seed number ``seed`` (views), layer by layer."""
