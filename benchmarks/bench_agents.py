@@ -15,14 +15,17 @@ Targets (issue 4): TD3 at ≥ 60% of the matmul rate; ATRTD3's overhead over TD3
 from __future__ import annotations
 
 import argparse
+import functools
 import itertools
 import time
+from collections.abc import Callable
 
 import numpy as np
 import torch
 
 from replication.agents import AgentConfig
 from replication.agents.algorithms import ALGORITHMS, make_agent
+from replication.agents.core import TD3
 from replication.malloc import retain_freed_memory
 
 OBS, ACT = 9, 3
@@ -78,13 +81,16 @@ def filled_agent(name: str, seeds: int = 1):
     return agent
 
 
-def seconds_per(fn, repeats: int, rounds: int = 3) -> float:
-    best = float("inf")
+def seconds_per(fns: dict[str, Callable[[], object]], repeats: int, rounds: int = 5) -> dict[str, float]:
+    """Seconds per call of each function, the best of ``rounds`` rounds of ``repeats`` calls; the
+    functions take turns within each round, so that the machine's drift reaches all of them alike."""
+    best = dict.fromkeys(fns, float("inf"))
     for _ in range(rounds):
-        start = time.perf_counter()
-        for _ in range(repeats):
-            fn()
-        best = min(best, (time.perf_counter() - start) / repeats)
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            for _ in range(repeats):
+                fn()
+            best[name] = min(best[name], (time.perf_counter() - start) / repeats)
     return best
 
 
@@ -113,18 +119,19 @@ def bench_batch(seeds: int, updates: int, limit: float) -> None:
         f"{'algorithm':<8} {'updates/s':>10} {'ms/update':>10} {'ms/seed':>8} {'GFLOP/s':>8} {'share':>6} "
         f"{'ms/step (act+update)':>21}"
     )
-    update_time, step_time = {}, {}
-    for name in ALGORITHMS:
-        agent = filled_agent(name, seeds)
+    agents = {name: filled_agent(name, seeds) for name in ALGORITHMS}
+    for agent in agents.values():
         for _ in range(20):
             agent.update()
-        update_time[name] = seconds_per(agent.update, updates)
 
-        def step(agent=agent):  # bind this iteration's agent
-            agent.act(obs)
-            agent.update()
+    def step(agent: TD3) -> None:
+        agent.act(obs)
+        agent.update()
 
-        step_time[name] = seconds_per(step, updates // 2)
+    update_time = seconds_per({name: agent.update for name, agent in agents.items()}, updates)
+    step_time = seconds_per({name: functools.partial(step, agent) for name, agent in agents.items()}, updates // 2)
+    limit = max(limit, matmul_gflops())  # the machine's rate drifts: its best, before or after the updates
+    for name, agent in agents.items():
         flops = seeds * update_flops(agent.config, agent.n_critics, agent.delay)
         rate = flops / update_time[name] / 1e9
         print(
@@ -136,7 +143,7 @@ def bench_batch(seeds: int, updates: int, limit: float) -> None:
         f"training step {step_time['atrtd3'] / step_time['td3'] - 1:+.1%}   (target ≤ +10%)"
     )
     td3_share = seeds * update_flops(AgentConfig(), 2, 2) / update_time["td3"] / 1e9 / limit
-    print(f"TD3 share of the matmul rate: {td3_share:.0%}   (target ≥ 60%)")
+    print(f"TD3 share of the matmul rate ({limit:.0f} GFLOP/s, best before or after): {td3_share:.0%} (target ≥ 60%)")
 
 
 if __name__ == "__main__":

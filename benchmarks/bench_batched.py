@@ -5,7 +5,8 @@ against the machine's matrix-multiply rates, and against Stable-Baselines3's TD3
 
 All at one torch thread and with freed memory kept (``replication.malloc``), as the runs train, every
 rate measured in the same run:
-- the float32 rates of a 256³ ``torch.mm`` and of a 16 × (256×64 @ 64×64) ``torch.bmm``;
+- the float32 rates of a 256³ ``torch.mm`` and of a 16 × (256×64 @ 64×64) ``torch.bmm``, each the
+  best of a measurement before and one after the updates (the machine's rate drifts);
 - 64-64 networks, mini-batch 256: seed-env-steps per second of the whole training step (act, the
   environment's step, the update) for one seed and for a batch of 16, and the update's FLOP rate;
 - 256-256: the update's FLOP rate for one seed and a batch of 8, as a share of the mm / bmm rate;
@@ -38,18 +39,26 @@ from replication.training import BatchTraining
 OBS, ACT = 9, 3
 
 
+def rates(work: dict[str, Callable[[], object]], seconds: float) -> dict[str, float]:
+    """Calls per second of each function, the best of five slices of ``seconds`` / 5 each; the functions
+    take turns slice by slice, so that the machine's drift reaches all of them alike."""
+    for fn in work.values():
+        for _ in range(3):
+            fn()
+    best = dict.fromkeys(work, 0.0)
+    for _ in range(5):
+        for name, fn in work.items():
+            count, start = 0, time.perf_counter()
+            while time.perf_counter() - start < seconds / 5:
+                fn()
+                count += 1
+            best[name] = max(best[name], count / (time.perf_counter() - start))
+    return best
+
+
 def rate(work: Callable[[], object], seconds: float) -> float:
     """Calls per second of ``work``, the best of five slices of ``seconds`` / 5."""
-    for _ in range(3):
-        work()
-    best = 0.0
-    for _ in range(5):
-        count, start = 0, time.perf_counter()
-        while time.perf_counter() - start < seconds / 5:
-            work()
-            count += 1
-        best = max(best, count / (time.perf_counter() - start))
-    return best
+    return rates({"work": work}, seconds)["work"]
 
 
 def matmul_rates(seconds: float) -> tuple[float, float]:
@@ -81,26 +90,32 @@ def main() -> None:
         profile_update()
         return
     mm, bmm = matmul_rates(args.seconds)
-    print(f"torch {torch.__version__}, 1 thread: 256³ mm {mm:.0f} GFLOP/s, 16 × (256×64 @ 64×64) bmm {bmm:.0f} GFLOP/s")
-
     small = AgentConfig(hidden_sizes=(64, 64), warmup_steps=300)
-    steps = {}
+    large = replace(small, hidden_sizes=(256, 256))
+    loops = {seeds: warm_loop(small, seeds) for seeds in (1, 16)}
+    steps = {s: r * s for s, r in rates({s: loop.step for s, (loop, _) in loops.items()}, 2 * args.seconds).items()}
+    small_flops = {
+        s: r * s * update_flops(small, 2, 2) / 1e9
+        for s, r in rates({s: agent.update for s, (_, agent) in loops.items()}, 2 * args.seconds).items()
+    }
+    del loops
+    large_flops = {}
+    for seeds in (1, 8):
+        _, agent = warm_loop(large, seeds)
+        large_flops[seeds] = rate(agent.update, args.seconds) * seeds * update_flops(large, 2, 2) / 1e9
+    # the machine's rates drift: each is its best, before or after the updates
+    mm, bmm = (max(pair) for pair in zip((mm, bmm), matmul_rates(args.seconds), strict=True))
+
+    print(f"torch {torch.__version__}, 1 thread: 256³ mm {mm:.0f} GFLOP/s, 16 × (256×64 @ 64×64) bmm {bmm:.0f} GFLOP/s")
     for seeds in (1, 16):
-        loop, agent = warm_loop(small, seeds)
-        steps[seeds] = rate(loop.step, args.seconds) * seeds
-        gflops = rate(agent.update, args.seconds) * seeds * update_flops(small, 2, 2) / 1e9
         print(
             f"64-64, {seeds:>2} seed(s): {steps[seeds]:8.0f} seed-env-steps/s (act + env + update); "
-            f"update {gflops:5.1f} GFLOP/s = {gflops / bmm:.0%} of bmm"
+            f"update {small_flops[seeds]:5.1f} GFLOP/s = {small_flops[seeds] / bmm:.0%} of bmm"
         )
     print(f"  16 seeds / 1 seed, seed-env-steps/s: {steps[16] / steps[1]:.2f}× (target ≥ 3×)")
-
-    large = replace(small, hidden_sizes=(256, 256))
     for seeds, reference, label in ((1, mm, "mm"), (8, bmm, "bmm")):
-        _, agent = warm_loop(large, seeds)
-        gflops = rate(agent.update, args.seconds) * seeds * update_flops(large, 2, 2) / 1e9
-        share = f"{gflops / reference:.0%} of {label}"
-        print(f"256-256, {seeds} seed(s): update {gflops:5.1f} GFLOP/s = {share} (target ≥ 70%)")
+        share = f"{large_flops[seeds] / reference:.0%} of {label}"
+        print(f"256-256, {seeds} seed(s): update {large_flops[seeds]:5.1f} GFLOP/s = {share} (target ≥ 70%)")
     if not args.skip_sb3:
         compare_sb3(args.seconds, small, large)
 
@@ -135,15 +150,15 @@ def compare_sb3(seconds: float, small: AgentConfig, large: AgentConfig) -> None:
         model.learn(400)
         return model
 
-    model = sb3(large)
-    ours = warm_loop(large, 1)[1]
-    theirs = rate(lambda: model.train(gradient_steps=1, batch_size=large.batch_size), seconds)
-    mine = rate(ours.update, seconds)
+    model, ours = sb3(large), warm_loop(large, 1)[1]
+    got = rates(
+        {"ours": ours.update, "SB3": lambda: model.train(gradient_steps=1, batch_size=large.batch_size)}, 2 * seconds
+    )
+    mine, theirs = got["ours"], got["SB3"]
     print(f"256-256 updates/s: ours {mine:.0f}, SB3 {theirs:.0f}: {mine / theirs:.2f}× (target ≥ 1.5×)")
-    model = sb3(small)
-    loop = warm_loop(small, 1)[0]
-    theirs = rate(lambda: model.learn(20, reset_num_timesteps=False), seconds) * 20
-    mine = rate(loop.step, seconds)
+    model, loop = sb3(small), warm_loop(small, 1)[0]
+    got = rates({"ours": loop.step, "SB3": lambda: model.learn(20, reset_num_timesteps=False)}, 2 * seconds)
+    mine, theirs = got["ours"], got["SB3"] * 20
     print(f"64-64 training steps/s: ours {mine:.0f}, SB3 {theirs:.0f}: {mine / theirs:.2f}× (target ≥ 2×)")
 
 

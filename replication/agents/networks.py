@@ -120,8 +120,7 @@ class StackedMLP(nn.Module):
         self.shapes = [shape for w, b in drawn[0] for shape in ((self.members, *w.shape), (self.members, 1, b.numel()))]
         self.offsets = [0, *torch.tensor([math.prod(s) for s in self.shapes]).cumsum(0).tolist()]
         self.flat = nn.Parameter(torch.zeros(self.offsets[-1] + (-self.offsets[-1] % ALIGN)))
-        self._views: list[torch.Tensor] = []
-        self._views_of: int | None = None
+        self._views: dict[str, tuple[int, list[torch.Tensor]]] = {}
         with torch.no_grad():
             for j, t in enumerate(self.tensors()):
                 t.copy_(torch.stack([m[j // 2][j % 2].reshape(t.shape[1:]) for m in drawn]))
@@ -137,10 +136,16 @@ class StackedMLP(nn.Module):
 
     def tensors(self) -> list[torch.Tensor]:
         """Every layer's weight and bias, input to output (weight, bias, weight, bias, …): views of
-        ``flat`` outside autograd (made once per ``flat``; writing to them writes the parameters)."""
-        if self._views_of != self.flat.data_ptr():
-            self._views, self._views_of = self.views(self.flat.detach()), self.flat.data_ptr()
-        return self._views
+        ``flat`` outside autograd (writing to them writes the parameters)."""
+        return self._cached_views("parameters", self.flat)
+
+    def _cached_views(self, key: str, flat: torch.Tensor) -> list[torch.Tensor]:
+        """:meth:`views` of ``flat`` outside autograd, made once for as long as ``flat`` (the parameters,
+        their gradient) stays."""
+        cached = self._views.get(key)
+        if cached is None or cached[0] != flat.data_ptr():
+            cached = self._views[key] = (flat.data_ptr(), self.views(flat.detach()))
+        return cached[1]
 
     def weight(self, j: int) -> torch.Tensor:
         return self.tensors()[2 * j]
@@ -150,8 +155,8 @@ class StackedMLP(nn.Module):
 
     def _layers(self, every: int) -> list[tuple[torch.Tensor, torch.Tensor]]:
         """(weight, bias) of each layer, of members 0, every, 2·every, …"""
-        tensors = self.tensors()
-        return [(tensors[2 * j][::every], tensors[2 * j + 1][::every]) for j in range(self.depth)]
+        tensors = self.tensors() if every == 1 else [t[::every] for t in self.tensors()]
+        return list(zip(tensors[::2], tensors[1::2], strict=True))
 
     def run(self, x: torch.Tensor, every: int = 1) -> torch.Tensor:
         """The MLPs of members 0, every, 2·every, … on x (members, rows, in); ReLU between layers."""
@@ -183,7 +188,7 @@ class StackedMLP(nn.Module):
                 raise ValueError("parameter gradients are of all members (every=1)")
             if self.flat.grad is None:
                 self.flat.grad = torch.zeros_like(self.flat)
-            grads = self.views(self.flat.grad)
+            grads = self._cached_views("gradients", self.flat.grad)
         weights = [w for w, _ in self._layers(every)]
         for j in reversed(range(self.depth)):
             if parameters:
