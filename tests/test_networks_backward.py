@@ -13,7 +13,14 @@ import torch
 from replication.agents import AgentConfig
 from replication.agents.algorithms import ALGORITHMS, make_agent
 from replication.agents.core import TD3
-from replication.agents.networks import StackedMLP, linear_parameters, padded_tanh, padded_tanh_backward, stacked_linear
+from replication.agents.networks import (
+    ALIGN,
+    StackedMLP,
+    linear_parameters,
+    padded_tanh,
+    padded_tanh_backward,
+    stacked_linear,
+)
 
 OBS, ACT, MAX_ACTION = 9, 3, 0.5
 
@@ -93,7 +100,7 @@ def test_padded_tanh_backward_is_autograds(shape):
     x = 2 * torch.randn(shape, generator=generator)
     grad = torch.randn(shape, generator=generator)
     n = x.numel()
-    padded = torch.tanh(torch.nn.functional.pad(x.reshape(-1), (0, -n % 64)))
+    padded = torch.tanh(torch.nn.functional.pad(x.reshape(-1), (0, -n % ALIGN)))
     leaf = x.clone().requires_grad_()
     out = padded_tanh(leaf)
     out.backward(grad)
@@ -182,7 +189,7 @@ def test_updates_are_the_autograd_updates_bitwise(name, seeds, monkeypatch):
             assert torch.equal(mine, theirs)
     assert ours.updates == 12
     if name in ("rtd3", "atrtd3"):
-        assert ours.rebirths == reference.rebirths
+        assert all(ours.rebirths) and ours.rebirths == reference.rebirths  # every seed reborn at least once
 
 
 def test_updates_cost_no_page_faults_once_freed_memory_is_kept():
