@@ -82,13 +82,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seconds", type=float, default=3.0, help="measuring time per figure (default 3)")
     parser.add_argument("--skip-sb3", action="store_true", help="leave out the Stable-Baselines3 comparison")
-    parser.add_argument("--profile", action="store_true", help="only: where the 16-seed 64-64 update's time goes")
+    parser.add_argument(
+        "--profile", action="store_true", help="only: where the 16-seed 64-64 update's time goes, and its page faults"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
-    retain_freed_memory()  # as the runner trains
     if args.profile:
-        profile_update()
+        profile_update(args.seconds)
         return
+    retain_freed_memory()  # as the runner trains
     mm, bmm = matmul_rates(args.seconds)
     small = AgentConfig(hidden_sizes=(64, 64), warmup_steps=300)
     large = replace(small, hidden_sizes=(256, 256))
@@ -120,17 +122,27 @@ def main() -> None:
         compare_sb3(args.seconds, small, large)
 
 
-def profile_update() -> None:
-    """torch.profiler's table of 20 updates of 16 seeds at 64-64, by self CPU time."""
+def profile_update(seconds: float) -> None:
+    """The 16-seed 64-64 update: its time and page faults with glibc's defaults and with freed memory
+    kept (``replication.malloc``), then torch.profiler's table of 20 updates by operator and shape."""
+    import resource
+
     from torch.profiler import ProfilerActivity, profile
 
     _, agent = warm_loop(AgentConfig(hidden_sizes=(64, 64), warmup_steps=300), 16)
-    for _ in range(5):
-        agent.update()
-    with profile(activities=[ProfilerActivity.CPU]) as prof:
+    for kept in (False, True):
+        if kept:
+            retain_freed_memory()
+        start = agent.updates, resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        per_second = rate(agent.update, seconds)
+        faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - start[1]) / (agent.updates - start[0])
+        label = "freed memory kept" if kept else "glibc's defaults"
+        print(f"{label:>18}: {1e3 / per_second:.2f} ms per update, ≈ {faults:,.0f} page faults per update")
+    with profile(activities=[ProfilerActivity.CPU], record_shapes=True) as prof:
         for _ in range(20):
             agent.update()
-    print(prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=12))
+    table = prof.key_averages(group_by_input_shape=True).table(sort_by="self_cpu_time_total", row_limit=25)
+    print(table)
 
 
 def compare_sb3(seconds: float, small: AgentConfig, large: AgentConfig) -> None:

@@ -4,8 +4,8 @@ and again.
 glibc's malloc serves blocks above a threshold with ``mmap`` and gives freed memory at the top of
 the heap back to the kernel. An update allocates its activations and gradients afresh (at 16 seeds,
 two critics, mini-batch 256 and 64 units, each is 2 MiB), so without this the kernel maps and
-zero-fills their pages again in every update: about 2,000 page faults per update
-(tests/test_networks_backward.py counts them), a fifth of its time. Numbers do not change, only
+zero-fills their pages again in every update: 500–2,500 page faults per update, 9–34% more time
+(``python benchmarks/bench_batched.py --profile`` measures both). Numbers do not change, only
 where the memory comes from; the process keeps its peak heap instead of returning it.
 """
 

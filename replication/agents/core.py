@@ -17,6 +17,7 @@ seeds step their environments in lockstep, so they share the update count. One s
 from __future__ import annotations
 
 import copy
+import functools
 from collections.abc import Sequence
 from typing import Any, TypeVar
 
@@ -241,6 +242,7 @@ class TD3:
         self.updates, self.env_steps = points.pop()
 
 
+@functools.cache
 def _mean_gradient(n: int) -> float:
     """∂ mean(x) / ∂x_i = 1/n, rounded to float32 as autograd's backward of a mean over n elements rounds it."""
     return (torch.ones(()) / n).item()

@@ -88,8 +88,12 @@ def stacked_matmul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 def padded_tanh(x: torch.Tensor) -> torch.Tensor:
     """tanh(x), computed (forward and backward) on a copy padded to a multiple of :data:`ALIGN` elements."""
-    n = x.numel()
-    return torch.tanh(F.pad(x.reshape(-1), (0, -n % ALIGN)))[:n].view_as(x)
+    return torch.tanh(_padded(x))[: x.numel()].view_as(x)
+
+
+def _padded(x: torch.Tensor) -> torch.Tensor:
+    """x flattened and padded with zeros to a multiple of :data:`ALIGN` elements."""
+    return F.pad(x.reshape(-1), (0, -x.numel() % ALIGN))
 
 
 def padded_tanh_backward(grad: torch.Tensor, padded_output: torch.Tensor) -> torch.Tensor:
@@ -230,9 +234,8 @@ class Actor(StackedMLP):
     def forward_saving(self, obs: torch.Tensor) -> tuple[torch.Tensor, tuple[list[torch.Tensor], torch.Tensor]]:
         """Actions as :meth:`forward`, and what :meth:`backward_from_actions` needs."""
         x, inputs = self.run_saving(obs)
-        n = x.numel()
-        padded = torch.tanh(F.pad(x.reshape(-1), (0, -n % ALIGN)))
-        return self.max_action * padded[:n].view_as(x), (inputs, padded)
+        padded = torch.tanh(_padded(x))
+        return self.max_action * padded[: x.numel()].view_as(x), (inputs, padded)
 
     def backward_from_actions(self, saved: tuple[list[torch.Tensor], torch.Tensor], grad: torch.Tensor) -> None:
         """The parameters' gradients into ``flat.grad``, from the loss's gradient at the actions."""
