@@ -50,7 +50,7 @@ from replication.files import atomic_write_text, check_writable
 from replication.peer import PEER_READINGS
 from replication.regenerate import regenerate
 from replication.report import REPORT_DIR
-from replication.runner import Executor, run_grid, run_state, train_batch
+from replication.runner import Executor, plan_batches, run_grid, run_state, train_batch
 from replication.runs import RunSpec
 
 FORCE_HELP = (
@@ -84,7 +84,12 @@ def _train(args: argparse.Namespace) -> int:
                 f"{run}: score {row['average_score']:.3f}, final distance {row['final_distance']:.3f} m", refresh=False
             )
 
-        results = train_batch(specs, force=args.force, progress=progress)
+        # partial runs checkpointed at different steps (a batch killed between its seeds' checkpoints)
+        # cannot share a batch: they resume in one batch per step, as the grid plans them
+        units = [specs] if args.force else plan_batches(specs, jobs=1, batch_size=len(specs))
+        results = {}
+        for unit in units:
+            results.update(train_batch(unit, force=args.force, progress=progress))
     for spec in specs:
         print(f"{spec.name}: {results[spec.name]}")
     print(f"({time.perf_counter() - start:.1f} s)")

@@ -218,7 +218,7 @@ def _write_manifest(
         "seed": group_seed(spec.group),
         "status": status,
         "episodes_done": episodes_done,
-        "checkpoint_env_steps": checkpoint_env_steps,  # where a partial run resumes (batches group by it)
+        "checkpoint_env_steps": checkpoint_env_steps,  # where a partial run resumes
         "config_hash": config_hash(spec.config),
         "config": spec.config.to_dict(),
         "effective": {  # what the algorithm actually uses where it overrides the config (DDPG)
@@ -498,6 +498,14 @@ def _resume(todo: list[RunSpec], agent: TD3, loop: BatchTraining, env: VectorRea
     return states
 
 
+def _checkpoint_step(spec: RunSpec) -> int | None:
+    """The environment step at which a partial run's checkpoint resumes, read from the checkpoint itself
+    (its tensors mapped, not read): a kill between a checkpoint and its manifest leaves the manifest a
+    checkpoint behind. None without a checkpoint."""
+    path = spec.path(".ckpt")
+    return int(torch.load(path, mmap=True, weights_only=False)["env_steps"]) if path.exists() else None
+
+
 def _load_checkpoint(spec: RunSpec) -> dict[str, Any] | None:
     path = spec.path(".ckpt")
     if not path.exists():
@@ -608,9 +616,7 @@ def plan_batches(specs: list[RunSpec], jobs: int, batch_size: int | None = None)
         raise ValueError(f"batch size must be a positive integer, got {batch_size!r}")
     families: dict[tuple, list[RunSpec]] = {}
     for spec in specs:
-        manifest = _read_manifest(spec)
-        step = manifest.get("checkpoint_env_steps") if manifest and spec.path(".ckpt").exists() else None
-        key = (spec.algorithm, config_hash(spec.config), str(spec.output), spec.profile, step)
+        key = (spec.algorithm, config_hash(spec.config), str(spec.output), spec.profile, _checkpoint_step(spec))
         families.setdefault(key, []).append(spec)
     batches_per_family = math.ceil(jobs / len(families))  # enough units to keep every worker busy
     units = []

@@ -238,6 +238,38 @@ def test_a_seeds_log_is_byte_identical_alone_or_in_a_batch_at_any_position(tmp_p
     assert len(read_log(tmp_path / "alone" / "smoke" / "group2" / f"{algorithm}.csv")) == 10
 
 
+def test_train_resumes_seeds_checkpointed_at_different_steps(tmp_path):
+    """A batch killed between its seeds' checkpoints leaves them at different steps, and one killed
+    between a checkpoint and its manifest leaves the manifest a step behind: `replicate train` resumes
+    them in one batch per checkpointed step (as the grid plans them), to the logs of an uninterrupted run."""
+    args = ["--algorithm", "td3", "--seeds", "2", "--profile", "smoke", "--set", "episodes=60"]
+    args += ["--set", "checkpoint_every=5"]
+    reference, partial = tmp_path / "reference", tmp_path / "partial"
+    assert main(["train", *args, "--output", str(reference)]) == 0
+    specs = [
+        RunSpec("smoke", g, "td3", resolve_config("smoke", ["episodes=60", "checkpoint_every=5"]), partial)
+        for g in (1, 2)
+    ]
+    for spec, stop in zip(specs, (20, 45), strict=True):
+
+        def interrupt(name: str, episode: int, row: dict, stop: int = stop) -> None:
+            if episode == stop:
+                raise KeyboardInterrupt
+
+        with pytest.raises(KeyboardInterrupt):
+            train_batch([spec], progress=interrupt)
+    manifests = [json.loads(spec.path(".manifest.json").read_text()) for spec in specs]
+    assert manifests[0]["checkpoint_env_steps"] != manifests[1]["checkpoint_env_steps"]
+    assert all(spec.path(".ckpt").exists() for spec in specs)
+    # killed between seed 2's checkpoint and its manifest: the manifest still names seed 1's step
+    manifests[1]["checkpoint_env_steps"] = manifests[0]["checkpoint_env_steps"]
+    specs[1].path(".manifest.json").write_text(json.dumps(manifests[1]))
+
+    assert main(["train", *args, "--output", str(partial)]) == 0
+    for spec in specs:
+        assert spec.path(".csv").read_bytes() == (reference / "smoke" / f"group{spec.group}" / "td3.csv").read_bytes()
+
+
 def test_batches_are_planned_by_algorithm_config_and_checkpoint(tmp_path):
     specs = [_spec(tmp_path, a, g) for a in ("td3", "ddpg") for g in range(1, 9)]
     units = plan_batches(specs, jobs=2)
