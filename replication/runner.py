@@ -184,10 +184,14 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, (list, tuple)) else value
 
 
-def _provenance() -> dict:
-    lock = _REPO / "environment.lock"
+def git_state(repo: Path) -> tuple[str | None, bool | None]:
+    """The commit checked out in `repo` and whether its code differs from that commit.
+
+    Files under ``data/`` are outputs (a tuning search rewrites its committed database as it goes), so
+    changes there do not make the code dirty; untracked files never do. ``(None, None)`` without git.
+    """
     git: dict[str, Any] = {
-        "cwd": _REPO,
+        "cwd": repo,
         "capture_output": True,
         "text": True,
         "timeout": 10,
@@ -195,9 +199,16 @@ def _provenance() -> dict:
     }
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], **git).stdout.strip() or None
-        dirty = bool(subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], **git).stdout.strip())
+        status = ["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)data"]
+        dirty = bool(subprocess.run(status, **git).stdout.strip())
     except (OSError, subprocess.SubprocessError):
-        commit, dirty = None, None
+        return None, None
+    return commit, (dirty if commit else None)
+
+
+def _provenance() -> dict:
+    lock = _REPO / "environment.lock"
+    commit, dirty = git_state(_REPO)
     packages: dict[str, str | None] = {}
     for name in ("torch", "numpy", "gymnasium", "sympy", "pandas"):
         try:

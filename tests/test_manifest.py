@@ -224,3 +224,28 @@ def test_a_damaged_listing_is_named_before_any_work(tmp_path, capsys):
     assert main(argv) == 2
     assert f"{out / 'artefacts.json'} is damaged" in capsys.readouterr().err
     assert not (tmp_path / "runs").exists()  # nothing trained
+
+
+def test_git_state_counts_code_changes_but_not_outputs_under_data(tmp_path):
+    """A tuning search rewrites its committed database as it trains: that must not mark the code dirty."""
+    import subprocess
+
+    from replication.runner import git_state
+
+    def git(*args):
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    assert git_state(tmp_path) == (None, None)
+    git("init", "-q")
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "study.sqlite3").write_bytes(b"0")
+    (tmp_path / "code.py").write_text("x = 1\n")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "init")
+    commit, dirty = git_state(tmp_path)
+    assert len(commit) == 40 and dirty is False
+    (tmp_path / "data" / "study.sqlite3").write_bytes(b"1")
+    (tmp_path / "new_untracked.py").write_text("")
+    assert git_state(tmp_path) == (commit, False)
+    (tmp_path / "code.py").write_text("x = 2\n")
+    assert git_state(tmp_path) == (commit, True)
