@@ -8,13 +8,15 @@
     replicate pilot [--settings NAME ...] [--seeds N ...] [--jobs N] [--batch-size S]
     replicate peer [--readings NAME ...] [--seeds N ...] [--pilot]
     replicate tune --algorithm A --trials N [--setting NAME] [--seeds S ...] [--jobs N]
+    replicate held-out [--settings tuned defaults] [--seeds S ...] [--jobs N]
     replicate readme [--check]
     replicate report [--out DIR]
     replicate animate [--profile P] [--group G] [--output FILE]
 
 ``study`` trains the readings study (``experiment.READINGS``), ``pilot`` the pilot of the paper-like
-task (``experiment.PILOT``). ``grid``, ``sensitivity``, ``study``
-and ``regenerate`` train on local processes, or on a Ray cluster with
+task (``experiment.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
+on held-out seeds (``experiment.HELD_OUT``); ``--constants tuned`` gives any run the tuning's best.
+``grid``, ``sensitivity``, ``study`` and ``regenerate`` train on local processes, or on a Ray cluster with
 ``--executor ray [--address HOST:PORT]`` (:mod:`replication.ray_executor`).
 
 ``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
@@ -40,7 +42,10 @@ from tqdm import tqdm
 
 from replication.experiment import (
     ALGORITHM_NAMES,
+    CONSTANTS,
     GROUPS,
+    HELD_OUT,
+    HELD_OUT_SEEDS,
     PEER_READINGS,
     PILOT,
     PILOT_PEER,
@@ -52,6 +57,7 @@ from replication.experiment import (
     SENSITIVITY_GROUPS,
     STUDY_PROFILE,
     check_grid,
+    constant_overrides,
     reading_specs,
     resolve_config,
     seed_list,
@@ -82,10 +88,10 @@ FORCE_HELP = (
 
 
 def _specs(args: argparse.Namespace, groups: Iterable[int], algorithms: Iterable[str]) -> list[RunSpec]:
-    config = resolve_config(args.profile, args.set)
     groups, algorithms = check_grid(groups, algorithms)
+    configs = {a: resolve_config(args.profile, [*constant_overrides(args.constants, a), *args.set]) for a in algorithms}
     check_writable(Path(args.output) / args.profile)
-    return [RunSpec(args.profile, g, a, config, Path(args.output)) for g in groups for a in algorithms]
+    return [RunSpec(args.profile, g, a, configs[a], Path(args.output)) for g in groups for a in algorithms]
 
 
 REPLACE_COMMITTED_HELP = (
@@ -202,14 +208,25 @@ def _study(args: argparse.Namespace) -> int:
     return _run_all(specs, args)
 
 
-def _pilot(args: argparse.Namespace) -> int:
+def _pilot_seeds(args: argparse.Namespace) -> list[int] | None:
+    """The seeds named, if every one lies in the pilot's block (else ValueError); None if none named."""
     seeds = seed_list(args.seeds) if args.seeds else None
     block = SEED_BLOCKS["pilot"]
     if seeds and any(seed not in block for seed in seeds):  # "--seeds 101" means 1…101: not the pilot's
         raise ValueError(
             f"pilot seeds must lie in {block.start}–{block.stop - 1} (list them, e.g. --seeds 101 102); got {seeds}"
         )
-    specs = reading_specs(PILOT, args.settings, seeds, args.output, "pilot setting")
+    return seeds
+
+
+def _pilot(args: argparse.Namespace) -> int:
+    specs = reading_specs(PILOT, args.settings, _pilot_seeds(args), args.output, "pilot setting")
+    check_writable(args.output)
+    return _run_all(specs, args)
+
+
+def _held_out(args: argparse.Namespace) -> int:
+    specs = reading_specs(HELD_OUT, args.settings, _pilot_seeds(args), args.output, "held-out setting")
     check_writable(args.output)
     return _run_all(specs, args)
 
@@ -330,6 +347,13 @@ def _config_options(parser: argparse.ArgumentParser) -> None:
 
 def _run_options(parser: argparse.ArgumentParser) -> None:
     _config_options(parser)
+    parser.add_argument(
+        "--constants",
+        choices=list(CONSTANTS),
+        default="defaults",
+        help="each algorithm's constants: the configuration's defaults, or the equal-budget tuning's best "
+        "(experiment.TUNED); --set applies on top (default: defaults)",
+    )
     parser.add_argument("--output", default="data/runs", help="root of the episode logs (default: data/runs)")
     parser.add_argument("--force", action="store_true", help=FORCE_HELP)
     parser.add_argument("--replace-committed", action="store_true", help=REPLACE_COMMITTED_HELP)
@@ -503,6 +527,26 @@ def build_parser() -> argparse.ArgumentParser:
     peer.add_argument("--replace-committed", action="store_true", help=REPLACE_COMMITTED_HELP)
     peer.set_defaults(run=_peer)
 
+    held_out = commands.add_parser(
+        "held-out",
+        help="train the four algorithms at their tuned and default constants on held-out seeds",
+        description="Train the held-out comparison (experiment.HELD_OUT; profile study, the tuning's setting "
+        f"{TUNING_SETTING}, seeds {HELD_OUT_SEEDS[0]}–{HELD_OUT_SEEDS[-1]}, which no trial saw): "
+        + "; ".join(f"{name}: {setting.doc}" for name, setting in HELD_OUT.items())
+        + ". Complete runs are skipped, partial ones resume.",
+    )
+    held_out.add_argument(
+        "--settings", nargs="+", metavar="NAME", help=f"these settings (default: all of {list(HELD_OUT)})"
+    )
+    held_out.add_argument(
+        "--seeds", nargs="+", type=int, metavar="N", help=f"seeds (default: {HELD_OUT_SEEDS[0]}–{HELD_OUT_SEEDS[-1]})"
+    )
+    held_out.add_argument(
+        "--output", default="data/held_out", help="root of the comparison's runs (default: data/held_out)"
+    )
+    _study_options(held_out)
+    held_out.set_defaults(run=_held_out)
+
     tune = commands.add_parser(
         "tune",
         help="tune one algorithm's most sensitive settings with Optuna, on tuning seeds, in a pilot setting",
@@ -641,6 +685,8 @@ def _replace_hint(argv: list[str], args: argparse.Namespace, spec: RunSpec) -> s
         words = ["study", "--readings", spec.study, "--seeds", str(spec.group), *output]
     elif spec.study in PILOT:
         words = ["pilot", "--settings", spec.study, "--seeds", str(spec.group), *output]
+    elif spec.study in HELD_OUT:
+        words = ["held-out", "--settings", spec.study, "--seeds", str(spec.group), *output]
     else:
         words = ["train", "--algorithm", spec.algorithm, "--group", str(spec.group), "--profile", spec.profile]
         words += ["--output", str(spec.output)]

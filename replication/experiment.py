@@ -20,7 +20,10 @@ from replication.runs import RunConfig, RunSpec
 __all__ = [
     "ALGORITHM_NAMES",
     "BASELINES",
+    "CONSTANTS",
     "GROUPS",
+    "HELD_OUT",
+    "HELD_OUT_SEEDS",
     "PAPER_LIKE",
     "PAPER_TABLE_GROUPS",
     "PEER_READINGS",
@@ -36,8 +39,11 @@ __all__ = [
     "SENSITIVITY_GROUPS",
     "STUDY_PROFILE",
     "TRAINED_READINGS",
+    "TUNED",
+    "TUNING_SETTING",
     "Reading",
     "check_grid",
+    "constant_overrides",
     "group_seed",
     "parse_override",
     "reading_specs",
@@ -225,6 +231,8 @@ class Reading:
     algorithms: tuple[str, ...] = ALGORITHM_NAMES
     first_seed: int = 1
     """Its seeds are ``seeds`` consecutive ones from this (a pilot's lie apart from the study's)."""
+    constants: str = "defaults"
+    """The constants each algorithm trains with on top of the overrides: a key of :data:`CONSTANTS`."""
 
     @property
     def seed_list(self) -> list[int]:
@@ -313,13 +321,12 @@ def reading_specs(
     specs = []
     for name in names:
         reading = table[name]
-        config = resolve_config(STUDY_PROFILE, list(reading.overrides))
         groups, algorithms = check_grid(seeds or reading.seed_list, reading.algorithms)
-        specs += [
-            RunSpec(STUDY_PROFILE, g, a, config, Path(output) / name, study=name, compressed=True)
-            for a in algorithms
-            for g in groups
-        ]
+        for a in algorithms:
+            config = resolve_config(STUDY_PROFILE, [*reading.overrides, *constant_overrides(reading.constants, a)])
+            specs += [
+                RunSpec(STUDY_PROFILE, g, a, config, Path(output) / name, study=name, compressed=True) for g in groups
+            ]
     return specs
 
 
@@ -378,3 +385,51 @@ paper-like one."""
 PILOT_PEER = ("td3_64_no_rewrite",)
 """The pilot settings in which the SB3 peer trains too (``replicate peer --pilot``): the one whose
 TD3 learns from the same reward as SB3, so that ours and SB3's differ only in their implementation."""
+
+TUNING_SETTING = "td3_64_scaled"
+"""The pilot setting the tuning's trials train in (``replicate tune``'s default), and the held-out
+comparison's: the paper-like task at 5,000 episodes with the study's 64-64 networks and the reward
+rewrite (the paper's method), the critics seeing actions scaled to [−1, 1] as the reference
+implementation's do. Chosen before its pilot runs had ended, because the pilot's runs without the
+rewrite learn faster with that scaling and because wider networks cost more trials than this machine
+has. Ours."""
+
+TUNED: dict[str, dict[str, object]] = {}
+"""Each algorithm's best constants from its equal-budget search (``replicate tune``, the SQLite
+database under ``data/tuning``): the settings of its best trial on the tuning seeds. A test checks
+that they are exactly what the committed database says."""
+
+CONSTANTS: dict[str, dict[str, dict[str, object]]] = {"defaults": {}, "tuned": TUNED}
+"""Named sets of per-algorithm constants (``--constants``): the configuration's own defaults, or
+the tuning's best."""
+
+
+def constant_overrides(constants: str, algorithm: str) -> tuple[str, ...]:
+    """The ``--set`` overrides that give ``algorithm`` the named ``constants`` (:data:`CONSTANTS`)."""
+    if constants not in CONSTANTS:
+        raise ValueError(f"unknown constants {constants!r}; expected one of {list(CONSTANTS)}")
+    chosen = CONSTANTS[constants]
+    if constants != "defaults" and algorithm not in chosen:
+        raise ValueError(
+            f"no {constants} constants for {algorithm!r} yet (tuned: {sorted(chosen)}); run: replicate tune"
+        )
+    return tuple(f"{name}={json.dumps(value)}" for name, value in sorted(chosen.get(algorithm, {}).items()))
+
+
+HELD_OUT_SEEDS = tuple(SEED_BLOCKS["pilot"][10:30])
+"""The held-out comparison's seeds (111–130): twenty, in the pilot's block, apart from the pilot's
+own seeds and from every tuning seed. Ours."""
+
+
+def _held_out(constants: str, doc: str) -> Reading:
+    setting = PILOT[TUNING_SETTING]
+    return Reading(setting.overrides, doc, len(HELD_OUT_SEEDS), ALGORITHM_NAMES, HELD_OUT_SEEDS[0], constants)
+
+
+HELD_OUT: dict[str, Reading] = {
+    "tuned": _held_out("tuned", "the four algorithms at their tuned constants, in the tuning's setting"),
+    "defaults": _held_out("defaults", "the four algorithms at their default constants, in the tuning's setting"),
+}
+"""The held-out comparison (issue 19): each algorithm at its tuned constants and at its defaults, on
+seeds no trial saw, in the setting the trials trained in (``replicate held-out``). Exploratory: it
+sizes the confirmatory study and says what tuning bought each algorithm."""

@@ -12,15 +12,19 @@ from typing import Any
 import pandas as pd
 
 from replication.evidence import MEASURES, compare, load_complete_runs
-from replication.experiment import PILOT, PILOT_PEER, reading_specs
+from replication.experiment import ALGORITHM_NAMES, HELD_OUT, PILOT, PILOT_PEER, reading_specs
 from replication.metrics import late_window
 from replication.peer import PEER, peer_specs
 from replication.runs import RunSpec
 
 __all__ = [
     "CONTRASTS",
+    "HELD_OUT_CONTRASTS",
     "LEARNED",
     "LEARNED_SEEDS",
+    "held_out_contrasts",
+    "held_out_text",
+    "load_held_out_runs",
     "load_pilot_runs",
     "pilot_contrasts",
     "pilot_measures",
@@ -48,7 +52,9 @@ def load_pilot_runs(root: str | Path = "data/pilot") -> tuple[pd.DataFrame, pd.D
     return load_complete_runs(_specs(Path(root)), "setting", missing)
 
 
-def pilot_measures(logs: pd.DataFrame, evaluations: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+def pilot_measures(
+    logs: pd.DataFrame, evaluations: pd.DataFrame, fraction: float = 0.1, table: dict[str, Any] = PILOT
+) -> pd.DataFrame:
     """One row per run (index setting, algorithm, group): the late-window Case-1 share (the primary
     endpoint), the share at episode 1,500 (the readings study's length: episodes 1,351–1,500), the
     Case-1 share of the last five evaluations, and the late-window final distance."""
@@ -68,9 +74,9 @@ def pilot_measures(logs: pd.DataFrame, evaluations: pd.DataFrame, fraction: floa
             last = e[e["env_steps"].isin(sorted(e["env_steps"].unique())[-5:])]
             row["eval_success"] = float(last["success"].mean())
         rows.append(row)
-    order = {name: i for i, name in enumerate(PILOT)}
-    table = pd.DataFrame(rows).set_index(["setting", "algorithm", "group"])
-    return table.sort_index(key=lambda level: level.map(order) if level.name == "setting" else level)
+    order = {name: i for i, name in enumerate(table)} | {name: i for i, name in enumerate(ALGORITHM_NAMES)}
+    frame = pd.DataFrame(rows).set_index(["setting", "algorithm", "group"])
+    return frame.sort_index(key=lambda level: level.map(order) if level.name != "group" else level)
 
 
 def pilot_summary(measures: pd.DataFrame) -> pd.DataFrame:
@@ -117,13 +123,18 @@ runs do not depend on ``normalize_critic_actions`` (SB3 always works in [−1, 1
 ``td3_64_no_rewrite`` serve both of SB3's comparisons."""
 
 
-def pilot_contrasts(measures: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
-    """Each of :data:`CONTRASTS` whose runs are trained, on the late-window Case-1 share (the primary
+def pilot_contrasts(
+    measures: pd.DataFrame,
+    n_resamples: int = 2000,
+    seed: int = 0,
+    contrasts: tuple[tuple[str, tuple[str, str], tuple[str, str]], ...] = CONTRASTS,
+) -> pd.DataFrame:
+    """Each of ``contrasts`` (:data:`CONTRASTS`) whose runs are trained, on the late-window Case-1 share (the primary
     endpoint) and the last evaluations' share: P(first better) and the mean difference, paired by
     seed, with 95% bootstrap intervals over seeds."""
     rows = []
     trained = set(measures.index.droplevel("group"))
-    for label, first, second in CONTRASTS:
+    for label, first, second in contrasts:
         if first not in trained or second not in trained:
             continue
         a = measures.xs(first, level=("setting", "algorithm"))
@@ -184,4 +195,62 @@ def _poi_word(row: pd.Series) -> str:
         return "the first is better"
     if row["difference_high"] < 0:
         return "the second is better"
-    return "no difference shown (five seeds detect only large differences)"
+    return f"no difference shown ({row['seeds']} seeds detect only large differences; not evidence of none)"
+
+
+def load_held_out_runs(root: str | Path = "data/held_out") -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The held-out comparison's complete runs (:data:`~replication.experiment.HELD_OUT`), as
+    :func:`load_pilot_runs` gives the pilot's."""
+    missing = f"no complete held-out run under {root}; train them with: replicate held-out"
+    return load_complete_runs(reading_specs(HELD_OUT, output=Path(root), kind="held-out setting"), "setting", missing)
+
+
+HELD_OUT_CONTRASTS: tuple[tuple[str, tuple[str, str], tuple[str, str]], ...] = (
+    *((f"{a}: tuned vs defaults", ("tuned", a), ("defaults", a)) for a in ALGORITHM_NAMES),
+    *(
+        (f"{constants}: atrtd3 vs {b}", (constants, "atrtd3"), (constants, b))
+        for constants in ("tuned", "defaults")
+        for b in ("td3", "rtd3", "ddpg")
+    ),
+    ("tuned: td3 vs ddpg", ("tuned", "td3"), ("tuned", "ddpg")),
+)
+"""The held-out comparison's paired contrasts: what tuning bought each algorithm, and ATRTD3 against
+each baseline, tuned and at the defaults."""
+
+
+def held_out_contrasts(measures: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
+    """:data:`HELD_OUT_CONTRASTS` as :func:`pilot_contrasts` computes the pilot's."""
+    return pilot_contrasts(measures, n_resamples, seed, HELD_OUT_CONTRASTS)
+
+
+def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
+    """The held-out comparison's answer in words, from :func:`pilot_summary` and :func:`held_out_contrasts`
+    of its runs: what tuning bought each algorithm, and how ATRTD3 compares, tuned and at the defaults."""
+    primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label].set_index("contrast")
+    cells = summary.set_index(["setting", "algorithm"])
+    lines = ["Late-window Case-1 share on held-out seeds, median [quartiles]; paired differences [95% CI]:"]
+    for algorithm in ALGORITHM_NAMES:
+        parts = []
+        for setting in ("tuned", "defaults"):
+            if (setting, algorithm) in cells.index:
+                cell = cells.loc[(setting, algorithm)]
+                parts.append(
+                    f"{setting} {cell['late_success_median']:.2f} [{cell['late_success_q25']:.2f}–"
+                    f"{cell['late_success_q75']:.2f}] ({cell['seeds_learned']}/{cell['seeds']} seeds learned)"
+                )
+        label = f"{algorithm}: tuned vs defaults"
+        if label in primary.index:
+            parts.append(f"tuning bought {_difference(primary.loc[label])}")
+        if parts:
+            lines.append(f"- {algorithm.upper()}: " + "; ".join(parts) + ".")
+    for label, row in primary.iterrows():
+        if "atrtd3 vs" in str(label) or "td3 vs ddpg" in str(label):
+            lines.append(f"- {label}: {_difference(row)}.")
+    return "\n".join(lines)
+
+
+def _difference(row: pd.Series) -> str:
+    return (
+        f"{row['difference']:+.2f} [{row['difference_low']:+.2f}, {row['difference_high']:+.2f}] "
+        f"(P(first better) {row['poi']:.2f} [{row['poi_low']:.2f}, {row['poi_high']:.2f}]): {_poi_word(row)}"
+    )

@@ -26,6 +26,7 @@ from replication.experiment import (
     PILOT,
     SEED_BLOCKS,
     STUDY_PROFILE,
+    TUNING_SETTING,
     Reading,
     check_grid,
     reading_specs,
@@ -42,9 +43,11 @@ __all__ = [
     "SEARCH_SPACES",
     "STARTUP_TRIALS",
     "TUNING_SEED",
+    "TUNING_TRIALS",
     "TUNING_SEEDS",
     "TUNING_SETTING",
     "Param",
+    "best_constants",
     "budget_table",
     "check_tuning_seeds",
     "load_study",
@@ -70,12 +73,9 @@ TUNING_SEEDS = tuple(SEED_BLOCKS["tuning"][:2])
 TUNING_SEED = 19
 """Seed of the samplers (trial n's TPE sampler is seeded ``TUNING_SEED + n``). Ours."""
 
-TUNING_SETTING = "td3_64_scaled"
-"""The pilot setting the trials train in (``replicate tune``'s default): the paper-like task at 5,000
-episodes with the study's 64-64 networks and the reward rewrite (the paper's method), the critics
-seeing actions scaled to [−1, 1] as the reference implementation's do. Chosen before its pilot runs
-had ended, because the pilot's runs without the rewrite learn faster with that scaling and because
-wider networks cost more trials than this machine has. Ours."""
+TUNING_TRIALS = 8
+"""The budget: complete trials per algorithm, the same for all four (about 7 minutes of one core per
+64-64 trial here). Ours."""
 
 STARTUP_TRIALS = 4
 """Trials of random search before TPE models the results (Optuna's default is 10, more than the
@@ -287,6 +287,23 @@ def trials_table(storage: Path, setting: str = TUNING_SETTING) -> pd.DataFrame:
     if not rows:
         raise ValueError(f"no tuning trial in {storage} for setting {setting!r}; run: replicate tune")
     return pd.DataFrame(rows).set_index(["algorithm", "trial"])
+
+
+def best_constants(trials: pd.DataFrame) -> dict[str, dict[str, object]]:
+    """Per algorithm (of :func:`trials_table`): the settings of its best complete trial, the first of
+    equals; what :data:`~replication.experiment.TUNED` must hold."""
+    best = {}
+    for algorithm, group in trials.groupby(level="algorithm", sort=False):
+        done = group[group["state"] == "COMPLETE"]
+        if len(done):
+            row = done.loc[done["value"].idxmax()]
+            space = SEARCH_SPACES[str(algorithm)]
+            best[str(algorithm)] = {name: _python(row[name], space[name]) for name in space}
+    return best
+
+
+def _python(value: Any, param: Param) -> object:
+    return int(value) if param.integer else float(value)
 
 
 def budget_table(

@@ -58,3 +58,29 @@ def test_a_setting_learns_when_most_seeds_reach_the_bar_and_the_words_say_which(
     assert "- our TD3 vs SB3's, no rewrite (5 seeds): " in text and "the second is better" in text
     none = pilot.pilot_summary(measures.drop(index="td3_128", level="setting"))
     assert "In no setting of the pilot does TD3 learn" in pilot.pilot_text(none, contrasts.iloc[:0])
+
+
+def test_the_held_out_comparison_says_what_tuning_bought_and_how_atrtd3_compares():
+    rising = [0.5, 0.6, 0.7, 0.8, 0.9, 0.55]
+    logs, evals = _logs(
+        {
+            ("tuned", "td3"): rising,
+            ("defaults", "td3"): [v - 0.4 for v in rising],  # tuning bought +0.4 on every seed
+            ("tuned", "atrtd3"): [v - 0.05 for v in rising],  # 0.05 behind TD3 on every seed
+            ("defaults", "atrtd3"): [0.2, 0.1, 0.3, 0.6, 0.2, 0.1],
+        }
+    )
+    measures = pilot.pilot_measures(logs, evals, table={"tuned": None, "defaults": None})
+    assert list(measures.index.get_level_values("setting").unique()) == ["tuned", "defaults"]
+    assert list(measures.index.get_level_values("algorithm").unique()) == ["td3", "atrtd3"]  # the paper's order
+    contrasts = pilot.held_out_contrasts(measures, n_resamples=500)
+    late = contrasts[contrasts["measure"] == "late-window Case-1 share"].set_index("contrast")
+    assert set(late.index) == {"td3: tuned vs defaults", "atrtd3: tuned vs defaults", "tuned: atrtd3 vs td3",
+                               "defaults: atrtd3 vs td3"}  # fmt: skip
+    assert late.loc["td3: tuned vs defaults", "difference"] == pytest.approx(0.4)
+    assert late.loc["tuned: atrtd3 vs td3", "difference"] == pytest.approx(-0.05)
+    text = pilot.held_out_text(pilot.pilot_summary(measures), contrasts)
+    assert "- TD3: tuned 0.65 [" in text and "tuning bought +0.40 [+0.40, +0.40]" in text
+    assert "the first is better" in text.split("- TD3: ")[1].split("\n")[0]
+    assert "- tuned: atrtd3 vs td3: -0.05 [-0.05, -0.05]" in text and "the second is better" in text
+    assert "DDPG" not in text  # untrained cells are left out, not invented

@@ -10,6 +10,7 @@ from replication.tuning import (
     TUNING_SEEDS,
     TUNING_SETTING,
     Param,
+    best_constants,
     budget_table,
     check_tuning_seeds,
     objective_value,
@@ -102,3 +103,73 @@ def test_a_search_is_reproducible_and_a_killed_one_resumes_to_the_same_trials(tm
         tune("td3", "tiny", 4, [202], tmp_path / "killed", _train, settings=TINY)
     with pytest.raises(ValueError, match="unknown pilot setting 'nope'"):
         tune("td3", "nope", 1, [201], tmp_path, _train, settings=TINY)
+
+
+def test_best_constants_are_each_algorithms_best_complete_trial_in_python_types():
+    import pandas as pd
+
+    rows = [
+        ("td3", 0, "COMPLETE", 0.3, {"agent.actor_lr": 1e-3, "agent.critic_lr": 2e-3, "agent.exploration_noise": 0.1}),
+        ("td3", 1, "COMPLETE", 0.5, {"agent.actor_lr": 4e-4, "agent.critic_lr": 5e-4, "agent.exploration_noise": 0.2}),
+        ("td3", 2, "RUNNING", None, {"agent.actor_lr": 9e-4, "agent.critic_lr": 9e-4, "agent.exploration_noise": 0.3}),
+        ("td3", 3, "COMPLETE", 0.5, {"agent.actor_lr": 7e-4, "agent.critic_lr": 7e-4, "agent.exploration_noise": 0.3}),
+        (
+            "atrtd3",
+            0,
+            "COMPLETE",
+            0.1,
+            {
+                "agent.tetanic_top_t": 12.0,
+                "agent.tetanic_kappa": 0.5,
+                "agent.amnesia_threshold": 1e-3,
+                "agent.amnesia_k": 0.01,
+                "agent.rebirth_threshold": 0.2,
+            },
+        ),
+        ("ddpg", 0, "RUNNING", None, {"agent.actor_lr": 1e-3}),
+    ]
+    trials = pd.DataFrame(
+        [{"algorithm": a, "trial": n, "state": state, "value": v, **p} for a, n, state, v, p in rows]
+    ).set_index(["algorithm", "trial"])
+    best = best_constants(trials)
+    assert set(best) == {"td3", "atrtd3"}  # DDPG has no complete trial yet
+    assert best["td3"] == {"agent.actor_lr": 4e-4, "agent.critic_lr": 5e-4, "agent.exploration_noise": 0.2}
+    assert best["atrtd3"]["agent.tetanic_top_t"] == 12 and type(best["atrtd3"]["agent.tetanic_top_t"]) is int
+
+
+def test_named_constants_apply_per_algorithm_and_set_applies_on_top(monkeypatch, tmp_path):
+    from replication import experiment
+    from replication.cli import _specs, build_parser
+
+    monkeypatch.setitem(experiment.TUNED, "td3", {"agent.actor_lr": 0.000123, "agent.tetanic_top_t": 7})
+    assert experiment.constant_overrides("tuned", "td3") == ("agent.actor_lr=0.000123", "agent.tetanic_top_t=7")
+    assert experiment.constant_overrides("defaults", "td3") == ()
+    with pytest.raises(ValueError, match="unknown constants 'best'"):
+        experiment.constant_overrides("best", "td3")
+    with pytest.raises(ValueError, match="no tuned constants for 'ddpg'"):
+        experiment.constant_overrides("tuned", "ddpg")
+    table = {"r": Reading(("episodes=9",), "two algorithms, tuned", 2, ("ddpg", "td3"), 111, "tuned")}
+    with pytest.raises(ValueError, match="no tuned constants for 'ddpg'"):
+        experiment.reading_specs(table)
+    monkeypatch.setitem(experiment.TUNED, "ddpg", {})
+    specs = experiment.reading_specs(table, output=tmp_path)
+    td3 = [s for s in specs if s.algorithm == "td3"]
+    assert [s.group for s in td3] == [111, 112] and td3[0].config.episodes == 9
+    assert td3[0].config.agent.actor_lr == 0.000123 and td3[0].config.agent.tetanic_top_t == 7
+    default = resolve_config("study")
+    ddpg = next(s for s in specs if s.algorithm == "ddpg")
+    assert ddpg.config.agent == resolve_config("study", ["episodes=9"]).agent == default.agent
+    argv = ["grid", "--algorithms", "ddpg", "td3", "--constants", "tuned", "--set", "agent.actor_lr=0.5"]
+    specs = _specs(build_parser().parse_args([*argv, "--output", str(tmp_path)]), [1], ["ddpg", "td3"])
+    assert [s.config.agent.actor_lr for s in specs] == [0.5, 0.5]  # --set wins over the constants
+    assert specs[1].config.agent.tetanic_top_t == 7 and specs[0].config.agent.tetanic_top_t != 7
+
+
+def test_the_held_out_comparison_uses_seeds_no_trial_or_pilot_run_saw():
+    from replication.experiment import HELD_OUT, HELD_OUT_SEEDS, PILOT_SEEDS
+
+    assert len(HELD_OUT_SEEDS) >= 20 and all(s in SEED_BLOCKS["pilot"] for s in HELD_OUT_SEEDS)
+    assert not set(HELD_OUT_SEEDS) & set(PILOT_SEEDS)
+    assert {r.constants for r in HELD_OUT.values()} == {"tuned", "defaults"}
+    for reading in HELD_OUT.values():
+        assert reading.seed_list == list(HELD_OUT_SEEDS) and reading.overrides == PILOT[TUNING_SETTING].overrides
