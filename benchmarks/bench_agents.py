@@ -23,10 +23,10 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from replication.agents import AgentConfig
-from replication.agents.algorithms import ALGORITHMS, make_agent
-from replication.agents.core import TD3
-from replication.malloc import retain_freed_memory
+from replication.domain.agents import AgentConfig
+from replication.domain.agents.algorithms import ALGORITHMS, make_agent
+from replication.domain.agents.core import TD3
+from replication.experiments.malloc import retain_freed_memory
 
 OBS, ACT = 9, 3
 

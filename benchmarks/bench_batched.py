@@ -3,7 +3,7 @@ against the machine's matrix-multiply rates, and against Stable-Baselines3's TD3
 
     python benchmarks/bench_batched.py [--seconds 3] [--skip-sb3] [--profile]
 
-All at one torch thread and with freed memory kept (``replication.malloc``), as the runs train, every
+All at one torch thread and with freed memory kept (``replication.experiments.malloc``), as the runs train, every
 rate measured in the same run:
 - the float32 rates of a 256³ ``torch.mm`` and of a 16 × (256×64 @ 64×64) ``torch.bmm``, each the
   best of a measurement before and one after the updates (the machine's rate drifts);
@@ -29,12 +29,12 @@ import torch
 from bench_agents import update_flops
 from gymnasium.vector import AutoresetMode
 
-from replication.agents import AgentConfig
-from replication.agents.algorithms import make_agent
-from replication.agents.core import TD3
-from replication.env import EnvConfig, VectorReachEnv
-from replication.malloc import retain_freed_memory
-from replication.training import BatchTraining
+from replication.domain.agents import AgentConfig
+from replication.domain.agents.algorithms import make_agent
+from replication.domain.agents.core import TD3
+from replication.domain.env import EnvConfig, VectorReachEnv
+from replication.experiments.malloc import retain_freed_memory
+from replication.experiments.training import BatchTraining
 
 OBS, ACT = 9, 3
 
@@ -124,7 +124,7 @@ def main() -> None:
 
 def profile_update(seconds: float) -> None:
     """The 16-seed 64-64 update: its time and page faults with glibc's defaults and with freed memory
-    kept (``replication.malloc``), then torch.profiler's table of 20 updates by operator and shape."""
+    kept (``replication.experiments.malloc``), then torch.profiler's table of 20 updates by operator and shape."""
     import resource
 
     from torch.profiler import ProfilerActivity, profile
@@ -152,7 +152,7 @@ def compare_sb3(seconds: float, small: AgentConfig, large: AgentConfig) -> None:
     except ImportError:
         print("Stable-Baselines3 is not installed (pip install stable-baselines3): no comparison")
         return
-    from replication.env import ReachEnv
+    from replication.domain.env import ReachEnv
 
     def sb3(config: AgentConfig) -> SB3TD3:
         kwargs = {"net_arch": list(config.hidden_sizes)}

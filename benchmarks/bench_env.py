@@ -14,7 +14,7 @@ import time
 import gymnasium
 import numpy as np
 
-from replication.env import ReachEnv, VectorReachEnv
+from replication.domain.env import ReachEnv, VectorReachEnv
 
 
 def best_rate(env, actions: np.ndarray, repeat: int, step) -> float:

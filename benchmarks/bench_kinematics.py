@@ -15,7 +15,7 @@ import timeit
 import numpy as np
 import torch
 
-from replication.kinematics import forward_kinematics, numeric_dh_product
+from replication.domain.kinematics import forward_kinematics, numeric_dh_product
 
 
 def best_time_per_call(fn, repeat: int, min_time: float = 0.2) -> float:

@@ -4,7 +4,7 @@ For the shapes of the TD3 networks (16-16, 64-64, 256-256; mini-batch 32 or 256;
 compares member 0 of a batched operation over S members with the same operation in a batch of two,
 bit for bit: ``baddbmm`` forward, its two backward products, the bias reduction, and fused Adam with
 the soft update. Prints one line per (operation, shape) that differs, with the largest difference.
-What it finds on this machine is why ``replication.agents.networks`` evaluates a matrix-vector-shaped
+What it finds on this machine is why ``replication.domain.agents.networks`` evaluates a matrix-vector-shaped
 product of a batch of one as a batch of two, and keeps each network's parameters in one padded tensor.
 
     python benchmarks/probe_batch_independence.py

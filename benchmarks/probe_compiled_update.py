@@ -17,8 +17,9 @@ import time
 import torch
 from bench_batched import rates, warm_loop
 
-from replication.agents import AgentConfig
-from replication.malloc import retain_freed_memory
+from replication.domain.agents import AgentConfig
+from replication.domain.agents.backprop import mlp_backward
+from replication.experiments.malloc import retain_freed_memory
 
 SEEDS, HIDDEN, BATCH = 16, 64, 256
 
@@ -51,7 +52,7 @@ def main() -> None:
     def ours() -> None:
         q, inputs = critics.forward_saving(batch.obs, batch.action)
         grad = (q - y).mul_(2).mul_(1 / BATCH)
-        critics.backward(inputs, grad.view(-1, BATCH, 1))
+        mlp_backward(critics, inputs, grad.view(-1, BATCH, 1))
 
     x = torch.cat([batch.obs, batch.action], dim=-1)[:, None].expand(-1, 2, -1, -1).reshape(2 * SEEDS, BATCH, -1)
     targets = y.expand(-1, 2, -1, -1).reshape(2 * SEEDS, BATCH, 1)

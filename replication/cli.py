@@ -17,7 +17,7 @@
 task (``experiment.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
 on held-out seeds (``experiment.HELD_OUT``); ``--constants tuned`` gives any run the tuning's best.
 ``grid``, ``sensitivity``, ``study`` and ``regenerate`` train on local processes, or on a Ray cluster with
-``--executor ray [--address HOST:PORT]`` (:mod:`replication.ray_executor`).
+``--executor ray [--address HOST:PORT]`` (:mod:`replication.experiments.ray_executor`).
 
 ``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
 runs are skipped unless ``--force``; partial ones resume from their checkpoint), and ``regenerate``
@@ -40,7 +40,14 @@ from typing import TYPE_CHECKING
 
 from tqdm import tqdm
 
-from replication.experiment import (
+from replication.common.files import (
+    atomic_write_text,
+    check_new_file,
+    check_writable,
+    tracked_by_git,
+)
+from replication.common.signals import raise_keyboard_interrupt
+from replication.experiments.design import (
     ALGORITHM_NAMES,
     CONSTANTS,
     GROUPS,
@@ -64,19 +71,12 @@ from replication.experiment import (
     sensitivity_specs,
     study_specs,
 )
-from replication.files import (
-    atomic_write_text,
-    check_new_file,
-    check_writable,
-    tracked_by_git,
-)
-from replication.layout import ANIMATION_PATH, REPORT_DIR
-from replication.runs import BUSY, RunInTheWay, RunSpec, lock_path
-from replication.signals import raise_keyboard_interrupt
-from replication.tuning import TUNING_SEEDS, TUNING_SETTING
+from replication.experiments.runs import BUSY, RunInTheWay, RunSpec, lock_path
+from replication.experiments.tuning import TUNING_SEEDS, TUNING_SETTING
+from replication.publish.layout import ANIMATION_PATH, REPORT_DIR
 
 if TYPE_CHECKING:
-    from replication.runner import Executor
+    from replication.experiments.runner import Executor
 
 # The training, notebook and plotting modules (torch, papermill, matplotlib) are imported by the
 # commands that use them, so that --help and bad arguments answer at once (benchmarks/bench_cli.py).
@@ -115,7 +115,7 @@ def _guard_committed(specs: Sequence[RunSpec], args: argparse.Namespace) -> None
 
 
 def _train(args: argparse.Namespace) -> int:
-    from replication.runner import plan_batches, run_locks, run_state, train_batch
+    from replication.experiments.runner import plan_batches, run_locks, run_state, train_batch
 
     specs = _specs(args, [args.group] if args.group is not None else seed_list(args.seeds), [args.algorithm])
     _guard_committed(specs, args)
@@ -157,7 +157,7 @@ def _executor(args: argparse.Namespace) -> Iterator[Executor | None]:
             raise ValueError(f"--address {args.address} joins a Ray cluster; it needs --executor ray")
         yield None
         return
-    from replication.ray_executor import RayExecutor  # Ray is optional; its absence is reported here
+    from replication.experiments.ray_executor import RayExecutor  # Ray is optional; its absence is reported here
 
     executor = RayExecutor(address=args.address, num_cpus=args.jobs)
     try:
@@ -168,7 +168,7 @@ def _executor(args: argparse.Namespace) -> Iterator[Executor | None]:
 
 def _run_all(specs: Sequence[RunSpec], args: argparse.Namespace) -> int:
     """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
-    from replication.runner import run_grid
+    from replication.experiments.runner import run_grid
 
     _guard_committed(specs, args)
     start = time.perf_counter()
@@ -232,13 +232,13 @@ def _held_out(args: argparse.Namespace) -> int:
 
 
 def _tune(args: argparse.Namespace) -> int:
-    from replication.tuning import check_tuning_seeds, tune
+    from replication.experiments.tuning import check_tuning_seeds, tune
 
     seeds = check_tuning_seeds(args.seeds)
     check_writable(args.output)
     start = time.perf_counter()
     with _executor(args) as executor:
-        from replication.runner import run_grid
+        from replication.experiments.runner import run_grid
 
         def train(specs: list[RunSpec]) -> None:
             _guard_committed(specs, args)
@@ -256,8 +256,9 @@ def _tune(args: argparse.Namespace) -> int:
 
 
 def _peer(args: argparse.Namespace) -> int:
-    from replication.peer import peer_specs, train_peer
-    from replication.runner import run_locks
+    from replication.experiments.design import peer_specs
+    from replication.experiments.peer import train_peer
+    from replication.experiments.runner import run_locks
 
     output = args.output or ("data/pilot" if args.pilot else "data/studies")
     if args.pilot:  # the pilot's settings and seeds unless named
@@ -274,7 +275,7 @@ def _peer(args: argparse.Namespace) -> int:
 
 
 def _readme(args: argparse.Namespace) -> int:
-    from replication.readme import render_readme
+    from replication.publish.readme import render_readme
 
     path = Path(args.readme)
     if not path.is_file():
@@ -294,7 +295,7 @@ def _readme(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from replication.report import build_report, check_report_folder
+    from replication.publish.report import build_report, check_report_folder
 
     check_report_folder(args.out)
     check_writable(args.out.parent)
@@ -305,7 +306,7 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _animate(args: argparse.Namespace) -> int:
-    from replication.animation import write_animation
+    from replication.publish.animation import write_animation
 
     check_new_file(args.output, args.force)
     check_writable(args.output.parent)
@@ -315,7 +316,7 @@ def _animate(args: argparse.Namespace) -> int:
 
 
 def _regenerate(args: argparse.Namespace) -> int:
-    from replication.regenerate import regenerate
+    from replication.publish.regenerate import regenerate
 
     start = time.perf_counter()
     seeds = _seeds(args)
@@ -361,8 +362,8 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
 
 SET_HELP = (
     "override a field: episodes=100, env.stop_threshold=0.1, agent.tetanic_kappa=0.3 (the fields, "
-    "documented: RunConfig in replication/runs.py, EnvConfig in replication/env/config.py, AgentConfig in "
-    "replication/agents/config.py; the README's 'Our interpretations' lists the choices)"
+    "documented: RunConfig in replication/experiments/runs.py, EnvConfig in replication/domain/env/config.py, "
+    "AgentConfig in replication/domain/agents/config.py; the README's 'Our interpretations' lists the choices)"
 )
 SEEDS_HELP = "seeds: a count N for seeds 1…N, or a list; seed k ≤ 4 is the paper's Group k"
 BATCH_HELP = "seeds per batch of one algorithm (default: as many as keep the workers busy, at most 32)"
@@ -550,9 +551,10 @@ def build_parser() -> argparse.ArgumentParser:
     tune = commands.add_parser(
         "tune",
         help="tune one algorithm's most sensitive settings with Optuna, on tuning seeds, in a pilot setting",
-        description="Search the settings of replication.tuning.SEARCH_SPACES for one algorithm (the same trials "
-        "and seeds per trial for every algorithm), each trial scored by the primary endpoint (the late-window "
-        "Case-1 share) on tuning seeds; the search lives in <output>/tuning.sqlite3 and a killed one resumes.",
+        description="Search the settings of replication.experiments.tuning.SEARCH_SPACES for one algorithm (the "
+        "same trials and seeds per trial for every algorithm), each trial scored by the primary endpoint (the "
+        "late-window Case-1 share) on tuning seeds; the search lives in <output>/tuning.sqlite3 and a killed one "
+        "resumes.",
     )
     tune.add_argument("--algorithm", required=True, help=f"one of {list(ALGORITHM_NAMES)}")
     tune.add_argument(

@@ -23,9 +23,9 @@ import numpy as np
 import torch
 from gymnasium.vector import AutoresetMode
 
-from replication.agents import AgentConfig
-from replication.agents.algorithms import ALGORITHMS, make_agent
-from replication.training import BatchTraining
+from replication.domain.agents import AgentConfig
+from replication.domain.agents.algorithms import ALGORITHMS, make_agent
+from replication.experiments.training import BatchTraining
 
 WARMUP = 1000
 

@@ -7,7 +7,7 @@ import nbformat
 import pytest
 
 from replication.cli import main
-from replication.notebooks import NotebookFailed, execute_notebook
+from replication.publish.notebooks import NotebookFailed, execute_notebook
 
 
 def _notebook(path, *sources):
@@ -131,7 +131,7 @@ def test_every_subcommand_has_a_description_and_every_option_a_help():
 def test_adjacent_stream_outputs_are_merged_so_reruns_store_the_same_notebook():
     from nbformat.v4 import new_output
 
-    from replication.notebooks import merged_streams
+    from replication.publish.notebooks import merged_streams
 
     split = [
         new_output("stream", name="stdout", text="16 runs, 1200 "),

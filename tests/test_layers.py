@@ -1,5 +1,6 @@
 """The package's layers point one way: no import cycle between its modules, no torch in the analysis layer,
-and each shared constant defined once."""
+and each shared constant defined once. (The layers contract itself is import-linter's, run by .ci/run:
+`lint-imports`, configured in pyproject.toml.)"""
 
 import ast
 import subprocess
@@ -36,7 +37,10 @@ def _import_graph() -> dict[str, set[str]]:
 
 def test_the_import_graph_has_no_cycle():
     graph = _import_graph()
-    assert "replication.runs" in graph["replication.runner"] and "replication.runs" in graph["replication.analysis"]
+    assert (
+        "replication.experiments.runs" in graph["replication.experiments.runner"]
+        and "replication.experiments.runs" in graph["replication.analysis.paper"]
+    )
     state: dict[str, int] = {}
 
     def visit(module: str, path: list[str]) -> None:
@@ -57,14 +61,19 @@ def test_the_import_graph_has_no_cycle():
 @pytest.mark.parametrize(
     "modules",
     [
+        sorted(m for m in _import_graph() if m.startswith("replication.analysis")),
         [
-            "replication.analysis",
-            "replication.metrics",
-            "replication.stats",
-            "replication.figures",
-            "replication.tables",
+            "replication.domain.metrics",
+            "replication.publish.figures",
+            "replication.publish.tables",
+            "replication.publish.words",
         ],
-        ["replication.runs", "replication.experiment", "replication.configs", "replication.env"],
+        [
+            "replication.experiments.runs",
+            "replication.experiments.design",
+            "replication.publish.configs",
+            "replication.domain.env",
+        ],
     ],
 )
 def test_the_analysis_layer_imports_no_torch(modules):
@@ -85,22 +94,25 @@ def test_the_notebooks_of_the_analysis_import_no_torch():
                 continue
             for node in ast.walk(ast.parse("".join(cell["source"]))):
                 if isinstance(node, ast.ImportFrom) and node.module:
-                    imported.add(node.module if node.module != "replication" else f"replication.{node.names[0].name}")
-                    imported.update(f"replication.{a.name}" for a in node.names if node.module == "replication")
+                    imported.add(node.module)
+                    imported.update(
+                        f"{node.module}.{a.name}" for a in node.names if node.module.startswith("replication")
+                    )
                 elif isinstance(node, ast.Import):
                     imported.update(a.name for a in node.names)
     assert "torch" not in imported
-    ours = sorted(m for m in imported if m.startswith("replication"))
-    assert len(ours) >= 5, ours
+    modules = set(_import_graph())
+    ours = sorted(m for m in imported if m in modules)
+    assert {"replication.analysis.paper", "replication.analysis.evidence", "replication.publish.figures"} <= set(ours)
     code = "import sys\n" + "".join(f"import {m}\n" for m in ours) + "print('torch' in sys.modules)"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     assert result.stdout.strip() == "False", f"the notebooks' imports {ours} import torch"
 
 
 def test_algorithm_names_are_defined_once_and_agree_with_the_agents():
-    from replication.agents.algorithms import ALGORITHMS
-    from replication.experiment import ALGORITHM_NAMES, BASELINES
-    from replication.figures import ALGORITHM_COLORS, ALGORITHM_LABELS
+    from replication.domain.agents.algorithms import ALGORITHMS
+    from replication.experiments.design import ALGORITHM_NAMES, BASELINES
+    from replication.publish.figures import ALGORITHM_COLORS, ALGORITHM_LABELS
 
     assert tuple(ALGORITHMS) == ALGORITHM_NAMES
     assert set(BASELINES) == set(ALGORITHM_NAMES) - {"atrtd3"}

@@ -14,8 +14,8 @@ import pytest
 import torch
 
 from replication.cli import main
-from replication.experiment import resolve_config
-from replication.runner import (
+from replication.experiments.design import resolve_config
+from replication.experiments.runner import (
     BUSY,
     RunInTheWay,
     config_differences,
@@ -25,7 +25,7 @@ from replication.runner import (
     run_state,
     train_run,
 )
-from replication.runs import RunSpec
+from replication.experiments.runs import RunSpec
 
 REPO = Path(__file__).resolve().parents[1]
 COMMITTED = REPO / "data" / "runs" / "quick" / "group1"
@@ -89,6 +89,7 @@ def test_train_leaves_a_run_another_process_holds_to_it(tmp_path):
     assert run_state(spec) == "missing"
 
 
+@pytest.mark.slow
 def test_a_damaged_checkpoint_is_named_and_blocks_only_its_run(tmp_path, capsys):
     damaged, fine = _spec(tmp_path, group=1), _spec(tmp_path, group=2)
     damaged.path(".ckpt").parent.mkdir(parents=True)

@@ -1,0 +1,130 @@
+"""The paper's evaluation indexes (§4.5) as pure functions: per episode (average score, final distance,
+final joint velocities), then over a run's late window (improvements, Tables 2–3, skill level, stability).
+
+Statistical inference over these (bootstrap intervals, verdicts) is in :mod:`replication.analysis.stats`."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = [
+    "JOINTS",
+    "average_score",
+    "episode_summary",
+    "final_distance",
+    "final_joint_velocities",
+    "improvement",
+    "joint_stability",
+    "joint_statistics_of",
+    "joint_velocity_statistics",
+    "late_window",
+    "late_window_width",
+    "skill_level",
+]
+
+
+def average_score(rewritten_rewards: ArrayLike) -> float:
+    """§4.5, first index: the sum of an episode's rewards (after the rewrite of Eq. 7–8) / its number of steps."""
+    rewards = np.asarray(rewritten_rewards, dtype=np.float64)
+    if rewards.ndim != 1 or rewards.size == 0:
+        raise ValueError(f"average_score needs the rewards of one non-empty episode, got shape {rewards.shape}")
+    return float(rewards.sum() / rewards.size)
+
+
+def final_distance(distances: ArrayLike) -> float:
+    """The distance (m) between end effector and target at the episode's last step ("Final_Dis", Fig. 7b)."""
+    distances = np.asarray(distances, dtype=np.float64)
+    if distances.ndim != 1 or distances.size == 0:
+        raise ValueError(f"final_distance needs one non-empty episode of distances, got shape {distances.shape}")
+    return float(distances[-1])
+
+
+def final_joint_velocities(omegas: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """§4.5, second index: the (signed, absolute) angular velocities of base, shoulder, elbow at the episode's end."""
+    omegas = np.asarray(omegas, dtype=np.float64)
+    if omegas.ndim != 2 or omegas.shape[1] != 3 or len(omegas) == 0:
+        raise ValueError(
+            f"final_joint_velocities needs an episode of joint velocities, shape (steps, 3), got {omegas.shape}"
+        )
+    return omegas[-1].copy(), np.abs(omegas[-1])
+
+
+def episode_summary(
+    rewritten_rewards: Sequence[float] | np.ndarray, distances: ArrayLike, omegas: ArrayLike, outcome: int
+) -> dict[str, Any]:
+    """The per-episode record behind the figures: steps, average score, final distance, final ω and |ω|, outcome."""
+    signed, absolute = final_joint_velocities(omegas)
+    summary: dict[str, Any] = {
+        "steps": len(rewritten_rewards),
+        "average_score": average_score(rewritten_rewards),
+        "final_distance": final_distance(distances),
+    }
+    for name, s, a in zip(("base", "shoulder", "elbow"), signed, absolute, strict=True):
+        summary[f"omega_{name}"] = float(s)
+        summary[f"abs_omega_{name}"] = float(a)
+    summary["outcome"] = int(outcome)
+    summary["success"] = int(outcome) == 1
+    return summary
+
+
+# --- over a run's late window (§5: Figs. 9–11, Tables 2–3) ----------------------------------------------
+#
+# The paper does not define its improvement percentages, its late-training window or its smoothing.
+# Ours (REPLICATION_SPEC §4): improvement of a higher-is-better quantity = (x_ATRTD3 − x_other)/|x_other|,
+# of a lower-is-better one = (x_other − x_ATRTD3)/|x_other|; "stability" = variance over the late
+# window; late window = the last 10% of episodes. Applied to the paper's own Tables 2–3 the
+# lower-is-better form gives exactly its Fig. 11 numbers (25.27%, 15.90%, −5.54%; tested).
+
+JOINTS = ("base", "shoulder", "elbow")
+
+
+def late_window_width(n_episodes: ArrayLike, fraction: float = 0.1) -> Any:
+    """How many of a run's last episodes form the late window: round(fraction · n), at least one."""
+    if not 0 < fraction <= 1:
+        raise ValueError(f"late-window fraction must be in (0, 1], got {fraction!r}")
+    return np.maximum(1, np.round(fraction * np.asarray(n_episodes)).astype(int))
+
+
+def late_window(log: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+    """The last ``fraction`` of a run's episodes (at least one): the paper's "local magnification"."""
+    episodes = log["episode"]
+    return log[episodes > episodes.max() - late_window_width(episodes.nunique(), fraction)]
+
+
+def improvement(ours: ArrayLike, other: ArrayLike, higher_is_better: bool) -> Any:
+    """ATRTD3's relative improvement over another algorithm, in % (see the module note)."""
+    ours, other = np.asarray(ours, dtype=np.float64), np.asarray(other, dtype=np.float64)
+    gain = ours - other if higher_is_better else other - ours
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero reference gives ±inf or nan, not a warning
+        return 100.0 * gain / np.abs(other)
+
+
+def joint_velocity_statistics(late: pd.DataFrame) -> dict[str, float]:
+    """Tables 2–3 for one run: mean and variance of each joint's signed final angular velocity in the window."""
+    return joint_statistics_of(late[[f"omega_{joint}" for joint in JOINTS]].to_numpy(dtype=np.float64))
+
+
+def joint_statistics_of(omegas: np.ndarray) -> dict[str, float]:
+    """The same from an array of final angular velocities, one row per episode, one column per joint."""
+    out = {}
+    for k, joint in enumerate(JOINTS):
+        out[f"{joint}_mean"] = float(omegas[:, k].mean())
+        out[f"{joint}_variance"] = float(omegas[:, k].var())
+    return out
+
+
+def skill_level(statistics: dict[str, float]) -> float:
+    """Fig. 11 "skill level": the accumulated |mean final angular velocity| of the three joints (lower is better)."""
+    return float(sum(abs(statistics[f"{j}_mean"]) for j in JOINTS))
+
+
+def joint_stability(statistics: dict[str, float]) -> float:
+    """Fig. 11 "stability": the accumulated variance of the three joints' final angular velocity (lower is better)."""
+    return float(sum(statistics[f"{j}_variance"] for j in JOINTS))

@@ -1,0 +1,331 @@
+"""Equal-budget tuning (issue 19): each algorithm's most sensitive settings searched by Optuna with the
+same number of trials and the same seeds per trial, on tuning seeds that no reported comparison uses.
+
+A *trial* trains one algorithm on :data:`TUNING_SEEDS` (one batch) with the overrides Optuna suggests,
+on top of a base setting (a pilot setting, :data:`~replication.experiments.design.PILOT`), and scores it by
+:func:`objective_value`: the primary endpoint, the late-window Case-1 share (:data:`ENDPOINT`). The
+trials' runs are ordinary runs (checkpointed, resumable, locked) under
+``<output>/<algorithm>/trial<NNN>/``; the search lives in a SQLite database (``<output>/tuning.sqlite3``).
+
+Reproducible and resumable: the sampler of trial *n* is a TPE sampler seeded with ``seed + n``, so
+its suggestion depends only on the trials before it; a trial killed mid-way stays RUNNING in the
+database and the next ``replicate tune`` finishes that same trial first (its runs resume from their
+checkpoints), so a killed search ends with the same trials as one never interrupted.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from replication.experiments.design import (
+    ALGORITHM_NAMES,
+    PILOT,
+    SEED_BLOCKS,
+    STUDY_PROFILE,
+    TUNING_SETTING,
+    Reading,
+    check_grid,
+    reading_specs,
+    resolve_config,
+)
+from replication.experiments.runs import RunSpec, read_log
+
+if TYPE_CHECKING:
+    import optuna
+    import pandas as pd
+
+__all__ = [
+    "ENDPOINT",
+    "SEARCH_SPACES",
+    "STARTUP_TRIALS",
+    "TUNING_SEED",
+    "TUNING_SEEDS",
+    "TUNING_SETTING",
+    "TUNING_TRIALS",
+    "Param",
+    "best_constants",
+    "budget_table",
+    "check_tuning_seeds",
+    "load_study",
+    "objective_value",
+    "study_name",
+    "trial_specs",
+    "trials_table",
+    "tune",
+]
+
+ENDPOINT = (
+    "late-window Case-1 share: the fraction of a run's last 10% of training episodes that end reached "
+    "and stopped (Fig. 5, Case 1), averaged over the trial's seeds"
+)
+"""The primary endpoint, which tuning maximises and the confirmatory study pre-registers. Why: it is
+what the paper's Figs. 7–8 show (success over training), it is defined for every run (no censoring,
+unlike a time to a threshold), it reads the same at any training length, and it is the measure on
+which the paper-like reading fails (≈ 0.2). Ours."""
+
+TUNING_SEEDS = tuple(SEED_BLOCKS["tuning"][:2])
+"""The seeds of every trial (201, 202): two, the same for every algorithm and trial. Ours."""
+
+TUNING_SEED = 19
+"""Seed of the samplers (trial n's TPE sampler is seeded ``TUNING_SEED + n``). Ours."""
+
+TUNING_TRIALS = 8
+"""The budget: complete trials per algorithm, the same for all four (about 7 minutes of one core per
+64-64 trial here). Ours."""
+
+STARTUP_TRIALS = 4
+"""Trials of random search before TPE models the results (Optuna's default is 10, more than the
+budget here allows). Ours."""
+
+
+def _optuna() -> Any:
+    """Optuna, imported when needed (its tqdm, in a notebook without widgets, would warn on stderr)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="IProgress not found")
+        import optuna
+    return optuna
+
+
+@dataclass(frozen=True)
+class Param:
+    """One dimension of a search space: a ``--set`` field, its range, log-uniform or uniform, integer or not."""
+
+    low: float
+    high: float
+    log: bool = False
+    integer: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+            raise ValueError(f"a search range needs low < high, both finite; got [{self.low}, {self.high}]")
+        if self.log and self.low <= 0:
+            raise ValueError(f"a log-uniform range needs low > 0, got {self.low}")
+
+
+_BASELINE = {
+    "agent.actor_lr": Param(1e-4, 3e-3, log=True),
+    "agent.critic_lr": Param(1e-4, 3e-3, log=True),
+    "agent.exploration_noise": Param(0.02, 0.4, log=True),
+}
+_REBIRTH = {"agent.rebirth_threshold": Param(0.05, 0.45)}
+
+SEARCH_SPACES: dict[str, dict[str, Param]] = {
+    "ddpg": dict(_BASELINE),
+    "td3": dict(_BASELINE),
+    "rtd3": {**_BASELINE, **_REBIRTH},
+    "atrtd3": {
+        "agent.tetanic_top_t": Param(2, 256, log=True, integer=True),
+        "agent.tetanic_kappa": Param(0.0, 1.0),
+        "agent.amnesia_threshold": Param(1e-5, 1e-2, log=True),
+        "agent.amnesia_k": Param(1e-3, 0.3, log=True),
+        **_REBIRTH,
+    },
+}
+"""What each algorithm's tuning varies. The baselines: learning rates and exploration noise (the
+settings TD3's results are most sensitive to); RTD3 adds its rebirth threshold; ATRTD3 its four
+constants T, κ, τ_a, k (which the paper does not give) and the rebirth threshold, at the baselines'
+default learning rates and noise. Every algorithm gets the same trials and seeds. Ranges: ours,
+about a decade either side of the defaults."""
+
+
+def check_tuning_seeds(seeds: list[int]) -> list[int]:
+    """The seeds, if every one lies in the tuning block (:data:`~replication.experiments.design.SEED_BLOCKS`),
+    disjoint from every seed a reported comparison uses; else ValueError before any work."""
+    groups, _ = check_grid(seeds, ["td3"])
+    outside = [s for s in groups if s not in SEED_BLOCKS["tuning"]]
+    if outside:
+        block = SEED_BLOCKS["tuning"]
+        raise ValueError(
+            f"tuning seeds must lie in {block.start}–{block.stop - 1}, apart from the seeds of every reported "
+            f"comparison; got {outside}"
+        )
+    return groups
+
+
+def _check(algorithm: str, setting: str, trials: int, settings: dict[str, Reading]) -> None:
+    if algorithm not in ALGORITHM_NAMES:
+        raise ValueError(f"unknown algorithm {algorithm!r}; expected one of {list(ALGORITHM_NAMES)}")
+    if setting not in settings:
+        raise ValueError(f"unknown pilot setting {setting!r}; expected one of {list(settings)}")
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise ValueError(f"--trials must be a positive integer, got {trials!r}")
+
+
+def trial_specs(
+    algorithm: str,
+    setting: str,
+    params: dict[str, Any],
+    number: int,
+    seeds: list[int],
+    output: Path,
+    settings: dict[str, Reading] = PILOT,
+) -> list[RunSpec]:
+    """Trial ``number``'s runs: ``algorithm`` on ``seeds`` in ``setting`` (of ``settings``) with
+    ``params`` (``--set`` fields) on top, under ``<output>/<algorithm>/trial<NNN>/<setting>/``."""
+    base = settings[setting]
+    overrides = (*base.overrides, *(f"{name}={value}" for name, value in sorted(params.items())))
+    table = {setting: replace(base, overrides=overrides, algorithms=(algorithm,))}
+    return reading_specs(table, [setting], seeds, Path(output) / algorithm / f"trial{number:03d}")
+
+
+def objective_value(specs: list[RunSpec], fraction: float = 0.1) -> float:
+    """:data:`ENDPOINT` of complete runs: the mean over runs of their late-window success share."""
+    from replication.domain.metrics import late_window
+
+    shares = [float(late_window(read_log(spec.path(".csv")), fraction)["success"].mean()) for spec in specs]
+    return float(sum(shares) / len(shares))
+
+
+def study_name(algorithm: str, setting: str) -> str:
+    return f"{setting}/{algorithm}"
+
+
+def load_study(storage: Path, algorithm: str, setting: str) -> optuna.Study:
+    """The search of ``algorithm`` in ``setting`` from the SQLite database ``storage`` (made if new)."""
+    optuna = _optuna()
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    storage.parent.mkdir(parents=True, exist_ok=True)
+    return optuna.create_study(
+        storage=f"sqlite:///{storage}",
+        study_name=study_name(algorithm, setting),
+        direction="maximize",
+        load_if_exists=True,
+    )
+
+
+def tune(
+    algorithm: str,
+    setting: str,
+    trials: int,
+    seeds: list[int],
+    output: Path,
+    train: Callable[[list[RunSpec]], object],
+    seed: int = TUNING_SEED,
+    settings: dict[str, Reading] = PILOT,
+) -> optuna.Study:
+    """Run ``algorithm``'s search in ``setting`` until it has ``trials`` complete trials: each trial's
+    runs are trained by ``train`` (e.g. :func:`~replication.experiments.runner.run_grid`), then scored by
+    :func:`objective_value`. Finishes first a trial that a killed search left RUNNING. ``settings``
+    holds ``setting`` (the pilot's by default)."""
+    optuna = _optuna()
+
+    _check(algorithm, setting, trials, settings)
+    seeds = check_tuning_seeds(seeds)
+    space = SEARCH_SPACES[algorithm]
+    study = load_study(Path(output) / "tuning.sqlite3", algorithm, setting)
+    _check_same_search(study, algorithm, setting, seeds, seed)
+    distributions = {name: _distribution(param) for name, param in space.items()}
+    while True:
+        done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+        if len(done) >= trials:
+            return study
+        running = [t for t in study.trials if t.state == optuna.trial.TrialState.RUNNING]
+        if running:  # left by a search that was killed: finish it with the same parameters
+            number, params = running[0].number, running[0].params
+        else:
+            study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.trials), n_startup_trials=STARTUP_TRIALS)
+            trial = study.ask(distributions)
+            number, params = trial.number, trial.params
+        specs = trial_specs(algorithm, setting, params, number, seeds, output, settings)
+        train(specs)
+        study.tell(number, objective_value(specs))
+
+
+def _distribution(param: Param) -> optuna.distributions.BaseDistribution:
+    optuna = _optuna()
+
+    if param.integer:
+        return optuna.distributions.IntDistribution(int(param.low), int(param.high), log=param.log)
+    return optuna.distributions.FloatDistribution(param.low, param.high, log=param.log)
+
+
+def _check_same_search(study: optuna.Study, algorithm: str, setting: str, seeds: list[int], seed: int) -> None:
+    """A search resumes only with the seeds, sampler seed and space it began with (recorded in the study)."""
+    record = {
+        "seeds": list(seeds),
+        "sampler_seed": seed,
+        "space": {n: [p.low, p.high, p.log, p.integer] for n, p in SEARCH_SPACES[algorithm].items()},
+        "setting": setting,
+        "endpoint": ENDPOINT,
+    }
+    known = study.user_attrs
+    if not known:
+        for key, value in record.items():
+            study.set_user_attr(key, value)
+        return
+    differing = [key for key, value in record.items() if known.get(key) != value]
+    if differing:
+        raise ValueError(
+            f"the search {study.study_name!r} began with other {', '.join(differing)} "
+            f"({ {k: known.get(k) for k in differing} }); use another --output to start a new one"
+        )
+
+
+def trials_table(storage: Path, setting: str = TUNING_SETTING) -> pd.DataFrame:
+    """Every trial of every algorithm's search in ``setting`` (index algorithm, trial): its state, its
+    value (the endpoint on the tuning seeds) and its settings, one column per searched field."""
+    optuna = _optuna()
+    import pandas as pd
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    url = f"sqlite:///{storage}"
+    names = {s.study_name for s in optuna.get_all_study_summaries(url)} if Path(storage).exists() else set()
+    rows = []
+    for algorithm in ALGORITHM_NAMES:
+        if study_name(algorithm, setting) not in names:
+            continue
+        for trial in optuna.load_study(study_name=study_name(algorithm, setting), storage=url).trials:
+            rows.append({"algorithm": algorithm, "trial": trial.number, "state": trial.state.name, "value": trial.value,
+                         **trial.params})  # fmt: skip
+    if not rows:
+        raise ValueError(f"no tuning trial in {storage} for setting {setting!r}; run: replicate tune")
+    return pd.DataFrame(rows).set_index(["algorithm", "trial"])
+
+
+def best_constants(trials: pd.DataFrame) -> dict[str, dict[str, object]]:
+    """Per algorithm (of :func:`trials_table`): the settings of its best complete trial, the first of
+    equals; what :data:`~replication.experiments.design.TUNED` must hold."""
+    best = {}
+    for algorithm, group in trials.groupby(level="algorithm", sort=False):
+        done = group[group["state"] == "COMPLETE"]
+        if len(done):
+            row = done.loc[done["value"].idxmax()]
+            space = SEARCH_SPACES[str(algorithm)]
+            best[str(algorithm)] = {name: _python(row[name], space[name]) for name in space}
+    return best
+
+
+def _python(value: Any, param: Param) -> object:
+    return int(value) if param.integer else float(value)
+
+
+def budget_table(
+    trials: pd.DataFrame, planned: int, setting: str = TUNING_SETTING, settings: dict[str, Reading] = PILOT
+) -> pd.DataFrame:
+    """Per algorithm: the complete trials (of ``planned``), the seeds and episodes of each, the best
+    value so far and its trial: the budget each algorithm had, reported beside what it found."""
+    import pandas as pd  # here, not at import: the command line starts without it
+
+    rows = []
+    for algorithm, group in trials.groupby(level="algorithm", sort=False):
+        done = group[group["state"] == "COMPLETE"]
+        best = done["value"].idxmax()[1] if len(done) else None
+        rows.append(
+            {
+                "algorithm": algorithm,
+                "complete trials": len(done),
+                "planned": planned,
+                "seeds per trial": len(TUNING_SEEDS),
+                "episodes per run": resolve_config(STUDY_PROFILE, list(settings[setting].overrides)).episodes,
+                "best value": float(done["value"].max()) if len(done) else float("nan"),
+                "best trial": best,
+            }
+        )
+    return pd.DataFrame(rows).set_index("algorithm")

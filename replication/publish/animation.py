@@ -1,0 +1,145 @@
+"""An animation of trained arms reaching their target: one seed, each algorithm side by side (ours; the
+paper shows no rollout).
+
+Each arm follows the greedy policy (no exploration noise, no amnesia) that its algorithm has at the end
+of the run the grid trains for that profile and seed: the same config and seed train the same networks
+(training is deterministic), so these are the final policies of the committed runs.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+from tqdm import tqdm
+
+from replication.common.files import atomic_write_bytes
+from replication.domain.agents.core import TD3
+from replication.domain.env import VectorReachEnv
+from replication.domain.env.config import EnvConfig
+from replication.experiments.design import ALGORITHM_NAMES, check_grid, group_seed, resolve_config
+from replication.experiments.evaluation import Policy
+from replication.experiments.runner import train_batch
+from replication.experiments.runs import RunConfig, RunSpec
+from replication.publish.figures import ALGORITHM_COLORS, ALGORITHM_LABELS, arm_points
+from replication.publish.layout import ANIMATION_PATH
+
+__all__ = ["ANIMATION_PATH", "Rollout", "animate_reaching", "final_policies", "rollout", "write_animation"]
+
+HOLD_FRAMES = 5
+"""Frames that repeat each arm's last pose at the end, before the GIF loops."""
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """One greedy episode: the joint angles at every step (from the start pose) and the target."""
+
+    theta: np.ndarray
+    """(steps + 1, 3) base, shoulder, elbow angles."""
+    distance: np.ndarray
+    """(steps + 1,) distance of the end effector to the target (m)."""
+    target: np.ndarray
+    """(3,) the target's position (m)."""
+    outcome: int
+    """The episode's case (1: reached and stopped, 2: still moving, 3: stopped short)."""
+
+
+def final_policies(
+    profile: str, group: int, algorithms: Sequence[str] = ALGORITHM_NAMES, overrides: Sequence[str] = ()
+) -> dict[str, Policy]:
+    """Train one run of each algorithm (``profile``, ``group``, ``overrides``) in a scratch folder and
+    return each one's greedy policy as it is when its run completes."""
+    check_grid([group], algorithms)
+    return _final_policies(profile, group, algorithms, resolve_config(profile, list(overrides)))
+
+
+def _final_policies(profile: str, group: int, algorithms: Sequence[str], config: RunConfig) -> dict[str, Policy]:
+    policies: dict[str, Policy] = {}
+
+    def keep(spec: RunSpec, agent: TD3, k: int) -> None:
+        policies[spec.algorithm] = agent.policy  # a batch of one: training stops here
+
+    bar = tqdm(total=config.episodes * len(algorithms), desc="training the arms", unit="ep", disable=None)
+    with tempfile.TemporaryDirectory(prefix="replication-animation-") as scratch:
+        for algorithm in algorithms:
+            spec = RunSpec(profile, group, algorithm, config, Path(scratch))
+            train_batch([spec], progress=lambda *_: bar.update(), on_complete=keep)
+    bar.close()
+    return policies
+
+
+def rollout(policy: Policy, config: EnvConfig, seed: int) -> Rollout:
+    """One greedy episode of ``policy`` on the task ``config`` with ``seed`` (a run's seed gives that run's
+    first target; with one target per run, its only one)."""
+    env = VectorReachEnv(1, config)
+    obs, _ = env.reset(seed=[seed])
+    theta, distance = [env.theta[0].copy()], [float(env.distance[0])]
+    while True:
+        obs, _, terminated, truncated, info = env.step(policy(obs[None])[0])
+        theta.append(env.theta[0].copy())  # next-step autoreset: the last step's pose is still there
+        distance.append(float(info["distance"][0]))
+        if terminated[0] or truncated[0]:
+            return Rollout(np.array(theta), np.array(distance), env.target[0].copy(), int(info["outcome"][0]))
+
+
+def animate_reaching(rollouts: dict[str, Rollout], config: EnvConfig, fps: int = 5) -> bytes:
+    """An animated GIF of the rollouts side by side: each arm, its end effector's path and the target,
+    with the step and the distance; a shorter episode holds its last pose."""
+    frames = max(len(r.theta) for r in rollouts.values()) + HOLD_FRAMES
+    fig = plt.figure(figsize=(2.6 * len(rollouts), 3.0), dpi=80)
+    points = {name: np.stack([arm_points(theta, config) for theta in r.theta]) for name, r in rollouts.items()}
+    everything = np.concatenate([p.reshape(-1, 3) for p in points.values()])
+    centre, half = everything.mean(axis=0), (everything.max(axis=0) - everything.min(axis=0)).max() / 2 + 0.05
+    axes, artists = {}, {}
+    for i, (name, r) in enumerate(rollouts.items()):
+        ax = fig.add_subplot(1, len(rollouts), i + 1, projection="3d")
+        ax.scatter(*r.target, color="black", marker="*", s=80, depthshade=False)
+        for set_lim, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+            set_lim(c - half, c + half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_xticklabels([]), ax.set_yticklabels([]), ax.set_zticklabels([])
+        (arm,) = ax.plot([], [], [], "-o", color=ALGORITHM_COLORS.get(name, "black"), markersize=3, linewidth=2)
+        (path,) = ax.plot([], [], [], ":", color=ALGORITHM_COLORS.get(name, "black"), linewidth=1)
+        axes[name], artists[name] = ax, (arm, path)
+    fig.subplots_adjust(left=0, right=1, bottom=0, top=0.85, wspace=0)
+
+    def draw(frame: int) -> list:
+        for name, r in rollouts.items():
+            t = min(frame, len(r.theta) - 1)
+            arm, path = artists[name]
+            arm.set_data_3d(*points[name][t].T)
+            path.set_data_3d(*points[name][: t + 1, -1].T)
+            state = f"Case {r.outcome} at step {t}" if t == len(r.theta) - 1 else f"step {t}"
+            label = ALGORITHM_LABELS.get(name, name)
+            axes[name].set_title(f"{label}\n{state}, d = {100 * r.distance[t]:.1f} cm", fontsize=9)
+        return [a for pair in artists.values() for a in pair]
+
+    animation = FuncAnimation(fig, draw, frames=frames, blit=False)
+    with tempfile.TemporaryDirectory() as scratch:
+        gif = Path(scratch) / "reaching.gif"
+        animation.save(gif, writer=PillowWriter(fps=fps))
+        data = gif.read_bytes()
+    plt.close(fig)
+    return data
+
+
+def write_animation(
+    profile: str = "quick",
+    group: int = 1,
+    algorithms: Sequence[str] = ALGORITHM_NAMES,
+    output: Path = ANIMATION_PATH,
+    overrides: Sequence[str] = (),
+) -> Path:
+    """Train, roll out and animate each algorithm's arm for ``profile`` and ``group``; write the GIF."""
+    check_grid([group], algorithms)
+    config = resolve_config(profile, list(overrides))
+    if output.exists() and not output.is_file():
+        raise ValueError(f"--output {str(output)!r} is not a file")
+    policies = _final_policies(profile, group, algorithms, config)
+    rollouts = {name: rollout(policy, config.env, group_seed(group)) for name, policy in policies.items()}
+    return atomic_write_bytes(output, animate_reaching(rollouts, config.env))

@@ -1,0 +1,191 @@
+"""The README's result tables, written from the exported tables (no hand-copied number).
+
+Each table sits between ``<!-- results:NAME -->`` and ``<!-- /results:NAME -->`` in README.md and is
+rewritten from its source by ``replicate readme``; ``replicate readme --check`` (and a test) fails
+when the README and the data disagree.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from pathlib import Path
+
+import pandas as pd
+
+from replication.analysis.evidence import VERDICT_CODES, claims_text, controls_text, peer_text, summary_text
+from replication.analysis.pilot import pilot_text
+from replication.experiments.design import PILOT, READINGS
+
+__all__ = ["CLAIM_LABELS", "TABLES", "render_readme"]
+
+CLAIM_LABELS = {
+    "score_improvement": "Fig. 9: average score, at least …",
+    "stability_improvement": "Fig. 9: stability (final-distance variance), at least …",
+    "stability_improvement (reading 2)": "the same, read as the mean final distance",
+    "skill_level_improvement": "Fig. 11: skill level (Σ\\|mean ω\\|), more than …",
+    "joint_stability_improvement": "Fig. 11: stability (Σ var ω), more than …",
+    "td3_group2_stability": "Fig. 11: against TD3 in Group2, stability",
+}
+"""Short labels of the claims, in the README's tables."""
+
+_BLOCK = re.compile(r"(<!-- results:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results:(?P=name) -->)", re.S)
+
+
+def _number(value: float, digits: int = 1) -> str:
+    return f"{value:.{digits}f}".replace("-", "−")
+
+
+def _claims(path: Path) -> str:
+    """The claims report (notebook 08) of one profile: paper, reproduced, 95% interval, verdict."""
+    report = pd.read_csv(path)
+    lines = ["| claim (paper) | paper | reproduced | 95% CI | verdict |", "|---|---|---|---|---|"]
+    for row in report.to_dict("records"):
+        interval = f"[{_number(row['95% CI low'])}, {_number(row['95% CI high'])}]"
+        undefined = "cross zero" in str(row["notes"])
+        verdict = row["verdict"] + (
+            " (the reference values cross zero: the relative change is undefined)" if undefined else ""
+        )
+        lines.append(
+            f"| {CLAIM_LABELS[row['claim']]} | {_number(row['paper (%)'], 2)}% | {_number(row['reproduced (%)'])}% "
+            f"| {interval} | {verdict} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _study(path: Path, readings: tuple[str, ...] = ("base", "paper_like")) -> str:
+    """The readings study (notebook 10) in its two main readings: per claim and baseline, ATRTD3's
+    probability of improvement with its interval over seeds, the paper's percentage form beside it."""
+    table = pd.read_csv(path)
+    table = table[table["reading"].isin(readings)]
+    lines = [
+        "| claim | reading | versus | seeds | P(ATRTD3 better) [95% CI] | change of seed means, % [95% CI] | verdict |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for v in table.to_dict("records"):
+        poi = f"{v['poi']:.2f} [{v['poi_low']:.2f}, {v['poi_high']:.2f}]"
+        percent = (
+            f"{_number(v['percent'])} [{_number(v['percent_low'])}, {_number(v['percent_high'])}]"
+            if pd.notna(v["percent"])
+            else "—"
+        )
+        lines.append(
+            f"| {v['claim']} | {v['reading']} | {v['versus'].upper()} | {v['seeds']} | {poi} | {percent} "
+            f"| {v['verdict']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _verdict_grid(path: Path) -> str:
+    """Claims × readings, the verdicts against DDPG, TD3, RTD3 as one character each."""
+    grid = pd.read_csv(path, index_col=0, keep_default_na=False)
+    lines = ["| claim | " + " | ".join(grid.columns) + " |", "|---" * (len(grid.columns) + 1) + "|"]
+    lines += [f"| {claim} | " + " | ".join(f"`{c}`" for c in row) + " |" for claim, row in grid.iterrows()]
+    legend = ", ".join(f"`{code}` {name}" for name, code in VERDICT_CODES.items())
+    return "\n".join(lines) + f"\n\nAgainst DDPG, TD3, RTD3 in that order: {legend}; `·` no such comparison.\n"
+
+
+def _readings(_: Path) -> str:
+    """The readings of the study, from :data:`replication.experiments.design.READINGS` (the code, not a copy)."""
+    lines = [
+        "| reading | overrides of the `study` profile | algorithms | seeds | what it asks |",
+        "|---|---|---|---|---|",
+    ]
+    for name, reading in READINGS.items():
+        overrides = ", ".join(f"`{o}`" for o in reading.overrides) or "(none)"
+        algorithms = ", ".join(a.upper() for a in reading.algorithms)
+        lines.append(f"| {name} | {overrides} | {algorithms} | {reading.seeds} | {reading.doc} |")
+    return "\n".join(lines) + "\n"
+
+
+def _study_summary(path: Path) -> str:
+    """The study's verdicts in words (notebook 10's), computed from its exported tables."""
+    controls = path.with_name("robustness_controls.csv")
+    text = summary_text(pd.read_csv(path))
+    if controls.exists():
+        text += "\n\n" + controls_text(pd.read_csv(controls))
+    return text + "\n"
+
+
+def _study_claims(path: Path) -> str:
+    """Per claim, what holds under which reading (notebook 10's words), from its exported table."""
+    return claims_text(pd.read_csv(path)) + "\n"
+
+
+PEER_MEASURES = (
+    "late-window Case-1 share",
+    "episodes to a rolling Case-1 share of 90%",
+    "Case-1 share over all training episodes (area under the curve)",
+    "final distance of the last evaluations (m)",
+)
+"""The measures of the peer comparison shown in the README (notebook 10 has all of them)."""
+
+
+def _peer(path: Path) -> str:
+    """Our TD3 against Stable-Baselines3's in each reading the peer trained in (notebook 10)."""
+    table = pd.read_csv(path)
+    lines = ["| reading | our TD3 | measure | seeds | P(our TD3 better) [95% CI] | verdict |", "|---" * 6 + "|"]
+    for v in table[table["measure"].isin(PEER_MEASURES)].to_dict("records"):
+        lines.append(
+            f"| {v['reading']} | {v['ours']} | {v['measure']} | {v['seeds']} | {v['poi']:.2f} [{v['poi_low']:.2f}, "
+            f"{v['poi_high']:.2f}] | {v['verdict']} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _peer_words(path: Path) -> str:
+    """The peer comparison in words (notebook 10's), from its exported table."""
+    return peer_text(pd.read_csv(path)) + "\n"
+
+
+def _pilot(path: Path) -> str:
+    """The pilot (notebook 11): per setting, TD3's late-window Case-1 share over seeds, and SB3's."""
+    table = pd.read_csv(path)
+    lines = [
+        "| setting | algorithm | seeds | late-window Case-1 share, median [quartiles] | seeds ≥ 0.8 | at episode 1,500 "
+        "| last evaluations | what it changes |",
+        "|---" * 8 + "|",
+    ]
+    for v in table.to_dict("records"):
+        name = "SB3's TD3" if v["algorithm"] == "sb3_td3" else v["algorithm"].upper()
+        lines.append(
+            f"| {v['setting']} | {name} | {v['seeds']} | {v['late_success_median']:.2f} [{v['late_success_q25']:.2f}, "
+            f"{v['late_success_q75']:.2f}] | {v['seeds_learned']} | {v['success_at_1500_median']:.2f} "
+            f"| {v['eval_success_median']:.2f} | {PILOT[v['setting']].doc} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _pilot_words(path: Path) -> str:
+    """The pilot's answer in words (notebook 11's), from its exported tables."""
+    contrasts = path.with_name("pilot_contrasts.csv")
+    return pilot_text(pd.read_csv(path), pd.read_csv(contrasts) if contrasts.exists() else pd.DataFrame()) + "\n"
+
+
+TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
+    "readings": ("replication/experiments/design.py", _readings),
+    "claims-quick": ("data/tables/claims.csv", _claims),
+    "claims-paper": ("results/paper/tables/claims.csv", _claims),
+    "study": ("data/tables/robustness.csv", _study),
+    "study-verdicts": ("data/tables/robustness_verdicts.csv", _verdict_grid),
+    "study-summary": ("data/tables/robustness.csv", _study_summary),
+    "study-claims": ("data/tables/robustness.csv", _study_claims),
+    "study-peer": ("data/tables/robustness_peer.csv", _peer),
+    "study-peer-words": ("data/tables/robustness_peer.csv", _peer_words),
+    "pilot": ("data/tables/pilot_summary.csv", _pilot),
+    "pilot-words": ("data/tables/pilot_summary.csv", _pilot_words),
+}
+"""Each README table: its source (relative to the repository) and how it is written."""
+
+
+def render_readme(text: str, root: Path) -> str:
+    """``text`` (the README) with every results block rewritten from the data under ``root``."""
+
+    def replace(match: re.Match[str]) -> str:
+        name = match["name"]
+        if name not in TABLES:
+            raise ValueError(f"README block results:{name} has no table; expected one of {list(TABLES)}")
+        source, write = TABLES[name]
+        return match[1] + "\n" + write(root / source) + "\n" + match[4]
+
+    return _BLOCK.sub(replace, text)

@@ -1,0 +1,252 @@
+"""Batch regeneration: train what is missing, execute every notebook with the profile's parameters,
+and write a manifest of every artefact (sha256, the notebook that made it, the data it came from)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import papermill
+from tqdm import tqdm
+
+from replication.common.files import atomic_write_text, check_writable
+from replication.experiments.design import (
+    ALGORITHM_NAMES,
+    GROUPS,
+    TRAINED_READINGS,
+    resolve_config,
+    sensitivity_specs,
+    study_specs,
+)
+from replication.experiments.runner import Executor, run_grid
+from replication.experiments.runs import RunSpec
+from replication.publish.layout import ANIMATION_PATH, REPORT_DIR
+from replication.publish.notebooks import NotebookFailed, execute_notebook, notebook_paths
+from replication.publish.report import build_report, check_report_folder
+
+__all__ = ["REFERENCE_PROFILE", "manifest_text", "merge_manifest", "regenerate", "write_manifest"]
+
+REFERENCE_PROFILE = "quick"
+"""The profile whose notebooks, figures and tables are committed; regenerating it works in place."""
+
+
+Manifest = dict[str, Any]
+
+
+def _failed_notebook(failure: str) -> str:
+    """The notebook's name at the head of a ``failed`` line (``NotebookFailed``'s message)."""
+    return failure.split(" failed ", 1)[0]
+
+
+def manifest_text(manifest: Manifest) -> str:
+    """The manifest in canonical form: artefacts sorted by notebook then path (their inputs sorted, each
+    listed once), failures sorted, every object's keys sorted; the same manifest gives the same bytes
+    however its entries were produced."""
+    canonical = dict(manifest)
+    if "artefacts" in canonical:
+        entries = [{**a, "data": sorted(set(a["data"]))} if "data" in a else dict(a) for a in canonical["artefacts"]]
+        canonical["artefacts"] = sorted(
+            entries, key=lambda a: (a.get("notebook", ""), a.get("path", ""), json.dumps(a, sort_keys=True))
+        )
+    if "failed" in canonical:
+        canonical["failed"] = sorted(canonical["failed"])
+    return json.dumps(canonical, indent=2, sort_keys=True) + "\n"
+
+
+def merge_manifest(previous: Manifest, new: Manifest, executed: Iterable[str]) -> Manifest:
+    """``new`` (the manifest of a partial or failed regenerate, which executed the notebooks named in
+    ``executed``) merged into ``previous``: every top-level field of ``previous`` stays unless ``new``
+    sets it; the data digests that ``new`` did not recompute (the studies' among them) stay; the
+    artefacts of the notebooks that did not succeed now stay (unless ``new`` lists their path), as do
+    the failures of the notebooks not executed now."""
+    executed = set(executed)
+    failed_now = {_failed_notebook(f) for f in new.get("failed", [])}
+    succeeded = executed - failed_now
+    new_paths = {a["path"] for a in new.get("artefacts", [])}
+    merged = {**previous, **new}
+    merged["data_sha256"] = {**previous.get("data_sha256", {}), **new.get("data_sha256", {})}
+    kept = [
+        a
+        for a in previous.get("artefacts", [])
+        if a.get("notebook") not in succeeded and a.get("path") not in new_paths
+    ]
+    merged["artefacts"] = kept + list(new.get("artefacts", []))
+    still_failed = [f for f in previous.get("failed", []) if _failed_notebook(f) not in executed]
+    merged["failed"] = still_failed + list(new.get("failed", []))
+    return merged
+
+
+def write_manifest(listing: Path, manifest: Manifest, executed: Iterable[str] | None = None) -> Manifest:
+    """Write ``manifest`` to ``listing`` atomically, in canonical form (:func:`manifest_text`), and
+    return what was written. ``executed`` None: a complete regenerate, which replaces the listing;
+    else the names of the notebooks a partial or failed regenerate executed, whose manifest is merged
+    into the existing listing (:func:`merge_manifest`). An error before the rename leaves the listing
+    as it was."""
+    if executed is not None and listing.exists():
+        manifest = merge_manifest(read_listing(listing), manifest, executed)
+    atomic_write_text(listing, manifest_text(manifest))
+    return manifest
+
+
+def read_listing(listing: Path) -> Manifest:
+    """The artefacts' listing at ``listing``; ValueError naming it if it is damaged (checked before
+    any work by :func:`regenerate`, so that a partial regenerate can merge into it)."""
+    try:
+        manifest = json.loads(listing.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"{listing} is damaged ({err}); restore it (git checkout {listing}) or delete it") from None
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("artefacts", []), list):
+        raise ValueError(f"{listing} is not an artefacts listing; restore it (git checkout {listing}) or delete it")
+    return manifest
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _study_digest(root: Path) -> str:
+    """One SHA-256 over the study's episode and evaluation logs (their paths and contents, in order)."""
+    digest = hashlib.sha256()
+    for path in sorted([*root.rglob("*.csv.gz"), *root.rglob("*.sqlite3")]):  # a search's database too
+        if not path.name.endswith(".timing.csv.gz"):
+            digest.update(f"{path.relative_to(root)} {_sha256(path)}\n".encode())
+    return digest.hexdigest()
+
+
+def _snapshot(folders: list[Path]) -> dict[Path, int]:
+    return {p: p.stat().st_mtime_ns for folder in folders if folder.exists() for p in folder.rglob("*") if p.is_file()}
+
+
+def _parameters(path: Path, wanted: dict[str, object]) -> dict[str, object]:
+    """The wanted parameters that the notebook declares and that differ from its defaults."""
+    declared = papermill.inspect_notebook(str(path))
+    return {k: v for k, v in wanted.items() if k in declared and declared[k]["default"] not in (repr(v), json.dumps(v))}
+
+
+def _chosen(notebooks: Path, only: list[str] | None) -> list[Path]:
+    """The notebooks to execute: all, or those ``only`` names (ValueError for an unknown name)."""
+    paths = notebook_paths(notebooks)
+    if not only:
+        return paths
+    known = {p.stem: p for p in paths}
+    unknown = [name for name in only if name not in known]
+    if unknown:
+        raise ValueError(f"unknown notebook(s) {unknown}; expected names among {sorted(known)}")
+    return [known[name] for name in only]
+
+
+def regenerate(
+    profile: str = REFERENCE_PROFILE,
+    notebooks: Path = Path("notebooks"),
+    runs: Path = Path("data/runs"),
+    out: Path | None = None,
+    only: list[str] | None = None,
+    jobs: int = 1,
+    train: bool = True,
+    seeds: Sequence[int] = GROUPS,
+    batch_size: int | None = None,
+    executor: Executor | None = None,
+    studies: Path = Path("data/studies"),
+    pilot: Path = Path("data/pilot"),
+    tuning: Path = Path("data/tuning"),
+) -> int:
+    """Train missing runs of ``profile`` (``seeds``; the notebooks read the paper's four groups), execute
+    the notebooks, write ``<out>/artefacts.json`` (canonical order, :func:`write_manifest`; a partial or
+    failed run merges its entries into the existing listing). Training runs on ``executor`` (default: local processes);
+    the sensitivity study (notebook 09) and the readings study under ``studies`` (notebook 10) are
+    trained only when those notebooks are among the ones executed.
+
+    The reference profile works in place (``notebooks/``, ``figures/``, ``data/tables/``); any other
+    writes under ``out`` (default ``results/<profile>``), leaving the committed artefacts alone.
+    Then the HTML report of the executed notebooks (:mod:`replication.publish.report`) goes to ``results/report``
+    (in place) or ``<out>/report``. Returns the exit status: 1 if a notebook failed (the others still
+    run), else 0.
+    """
+    paths = _chosen(notebooks, only)
+    config = resolve_config(profile)
+    in_place = out is None and profile == REFERENCE_PROFILE
+    out = Path(".") if in_place else Path(out or Path("results") / profile)
+    figures, tables = (Path("figures"), Path("data/tables")) if in_place else (out / "figures", out / "tables")
+    executed = notebooks if in_place else out / "notebooks"
+    report = REPORT_DIR if in_place else out / "report"
+    listing = out / "artefacts.json" if not in_place else Path("data") / "artefacts.json"
+    if listing.exists():
+        read_listing(listing)  # a damaged listing is named now, not after every notebook has run
+    check_report_folder(report, "the report folder")  # replaced whole at the end: a user's folder is refused now
+    for folder in (figures, tables, executed, runs, report.parent):
+        check_writable(folder)  # before any training or notebook: a file in the way is reported now
+
+    if train:  # what the chosen notebooks read and is not trained yet
+        specs = [RunSpec(profile, g, a, config, runs) for g in seeds for a in ALGORITHM_NAMES]
+        run_grid(specs, jobs=jobs, batch_size=batch_size, executor=executor)
+        stems = {p.stem for p in paths}
+        if any(stem.startswith("09_") for stem in stems):
+            run_grid(sensitivity_specs(), jobs=jobs, batch_size=batch_size, executor=executor)
+        if any(stem.startswith("10_") for stem in stems):
+            study = study_specs(TRAINED_READINGS, output=studies)
+            run_grid(study, jobs=jobs, batch_size=batch_size, executor=executor)
+
+    def relative(p: Path) -> str:
+        return os.path.relpath(p.resolve(), notebooks.resolve())
+
+    wanted: dict[str, object] = {
+        "seeds": list(seeds),
+        "profile": profile,
+        "runs_dir": relative(runs),
+        "figures_dir": relative(figures),
+        "tables_dir": relative(tables),
+        "studies_dir": relative(studies),
+        "pilot_dir": relative(pilot),
+        "tuning_dir": relative(tuning),
+    }
+    digested = {
+        "studies_dir": studies,
+        "pilot_dir": pilot,
+        "tuning_dir": tuning,
+    }  # folders of many runs: one digest each
+    data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
+    run_logs = sorted(data)
+    artefacts, failures = [], []
+    bar = tqdm(paths, desc="notebooks", unit="nb", disable=None)  # disabled when not on a terminal
+    for path in bar:
+        bar.set_postfix_str(path.name)
+        if bar.disable:
+            print(f"executing {path.name}", flush=True)  # plain lines in logs and pipes
+        before = _snapshot([figures, tables])
+        target = executed / path.name
+        try:
+            execute_notebook(path, _parameters(path, wanted), output=target)
+        except NotebookFailed as failure:
+            failures.append(failure)
+            tqdm.write(f"FAILED {failure}", file=sys.stderr)
+            continue
+        written = sorted(p for p, t in _snapshot([figures, tables]).items() if before.get(p) != t)
+        declared = papermill.inspect_notebook(str(path))
+        inputs = list(run_logs) if "runs_dir" in declared else []  # not the studies' digest, whatever ran first
+        for name, folder in digested.items():
+            if name in declared:
+                data[str(folder)] = _study_digest(folder)
+                inputs.append(str(folder))
+        for p in [target, *written]:
+            artefacts.append({"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": inputs})
+    manifest = {
+        "profile": profile,
+        "config_of_runs": config.to_dict(),
+        "data_sha256": data,
+        "artefacts": artefacts,
+        "failed": [str(f) for f in failures],
+    }
+    complete = not failures and {p.name for p in paths} == {p.name for p in notebook_paths(notebooks)}
+    written_manifest = write_manifest(listing, manifest, None if complete else {p.name for p in paths})
+    listed = len(written_manifest["artefacts"])
+    print(f"{len(paths) - len(failures)} of {len(paths)} notebooks executed; {listed} artefacts listed")
+    claims = tables / "claims.csv"
+    if claims.is_file():  # the claims report (notebook 08) has run
+        build_report(executed, claims, figures / ANIMATION_PATH.name, report)
+        print(f"report: {report / 'index.html'}")
+    return 1 if failures else 0

@@ -1,0 +1,142 @@
+"""Alg. 1 (tetanic stimulation), Alg. 2 (amnesia) and the rebirth statistic, property by property."""
+
+import numpy as np
+import pytest
+import torch
+from scipy import stats
+
+from replication.domain.agents.plasticity import (
+    amnesia,
+    q_value_utilization,
+    rebirth_due,
+    sham_tetanic_stimulation,
+    tetanic_stimulation,
+)
+
+
+def _weights(shape=(64, 32), seed=0):
+    g = torch.Generator().manual_seed(seed)
+    before = torch.randn(shape, generator=g)
+    after = before + 0.01 * torch.randn(shape, generator=g)
+    return before, after
+
+
+def test_tetanic_stimulation_changes_only_the_top_t_by_the_stated_factor():
+    before, after = _weights()
+    before_copy, after_copy = before.clone(), after.clone()
+    top_t = 100
+    out = tetanic_stimulation(before, after, top_t, kappa=1.0, generator=torch.Generator().manual_seed(1))
+    torch.testing.assert_close(before, before_copy, rtol=0, atol=0)  # inputs untouched
+    torch.testing.assert_close(after, after_copy, rtol=0, atol=0)
+    delta = (after - before).flatten().numpy()
+    top = set(np.argsort(-delta)[:top_t].tolist())  # the T largest ΔW, by numpy
+    changed = set(torch.nonzero((out != after).flatten()).flatten().tolist())
+    assert changed == top  # κ = 1: all of them, and nothing else
+    w, new = after.flatten()[list(top)], out.flatten()[list(top)]
+    step = (new - w) / w.abs()  # w·(1 + r) for w > 0, w·(1 − r) for w < 0: both move up by r·|w|
+    assert torch.all(step > 0) and torch.all(step <= 0.01 + 1e-6)
+    ratio = new / w
+    assert torch.all(torch.where(w > 0, ratio >= 1, ratio <= 1))
+
+
+def test_sham_stimulation_perturbs_t_uniform_entries_by_the_same_factor():
+    _, after = _weights((16, 8))
+    counts = np.zeros(after.numel())
+    generator = torch.Generator().manual_seed(3)
+    for _ in range(2000):
+        out = sham_tetanic_stimulation(after, 10, kappa=1.0, generator=generator)
+        changed = (out != after).flatten()
+        assert changed.sum() <= 10  # κ = 1: T entries (one may round to itself when r ≈ 0)
+        w, new = after.flatten()[changed], out.flatten()[changed]
+        step = (new - w) / w.abs()
+        assert torch.all(step > 0) and torch.all(step <= 0.01 + 1e-6)  # Alg. 1's factor, as in the real one
+        counts += changed.numpy()
+    assert counts.sum() >= 0.999 * 2000 * 10  # distinct entries, nearly all visibly moved
+    # every entry equally likely (T / 128 per call): a chi-square test of uniformity
+    assert stats.chisquare(counts).pvalue > 1e-3
+    # the real selection is concentrated on the most strengthened entries; the sham ignores ΔW
+    before = after - torch.linspace(-1, 1, after.numel()).view_as(after)
+    real = tetanic_stimulation(before, after, 10, 1.0, torch.Generator().manual_seed(0))
+    assert set(torch.nonzero((real != after).flatten()).flatten().tolist()) == set(range(118, 128))
+
+
+def test_tetanic_stimulation_probability_kappa():
+    before, after = _weights((200, 100))
+    top_t, kappa = 10_000, 0.3
+    out = tetanic_stimulation(before, after, top_t, kappa, torch.Generator().manual_seed(2))
+    share = (out != after).sum().item() / top_t
+    assert abs(share - kappa) < 4 * np.sqrt(kappa * (1 - kappa) / top_t)
+
+
+def test_tetanic_stimulation_with_kappa_zero_or_no_entries_changes_nothing():
+    before, after = _weights()
+    assert torch.equal(tetanic_stimulation(before, after, 500, 0.0, torch.Generator().manual_seed(0)), after)
+    assert torch.equal(tetanic_stimulation(before, after, 0, 1.0, torch.Generator().manual_seed(0)), after)
+
+
+def test_tetanic_stimulation_rejects_bad_arguments():
+    before, after = _weights((4, 4))
+    with pytest.raises(ValueError, match=r"top_t must be in \[0, 16\].*got 17"):
+        tetanic_stimulation(before, after, 17, 0.5, torch.Generator())
+    with pytest.raises(ValueError, match="shapes differ"):
+        tetanic_stimulation(before[:2], after, 1, 0.5, torch.Generator())
+
+
+def test_amnesia_scales_each_chosen_row_by_one_factor_in_the_stated_range():
+    weight = torch.randn(2000, 16, generator=torch.Generator().manual_seed(3))
+    copy = weight.clone()
+    k, threshold = 0.2, 0.25
+    out = amnesia(weight, threshold, k, torch.Generator().manual_seed(4))
+    torch.testing.assert_close(weight, copy, rtol=0, atol=0)
+    ratio = out / weight
+    factor = ratio[:, 0]
+    torch.testing.assert_close(ratio, factor[:, None].expand_as(ratio))  # one factor per row (neuron)
+    assert torch.all((factor >= 1 - k - 1e-6) & (factor <= 1 + 1e-6))
+    forgotten = (factor != 1).float().mean().item()
+    assert abs(forgotten - threshold) < 4 * np.sqrt(threshold * (1 - threshold) / 2000)
+
+
+def test_amnesia_extremes():
+    weight = torch.randn(3000, 4, generator=torch.Generator().manual_seed(5))
+    assert torch.equal(amnesia(weight, 0.0, 0.5, torch.Generator().manual_seed(0)), weight)
+    factor = (amnesia(weight, 1.0, 0.5, torch.Generator().manual_seed(0)) / weight)[:, 0]
+    assert torch.all(factor < 1)  # every row, scaled by 1 − 0.5·U(0, 1): mean 0.75
+    assert abs(factor.mean().item() - 0.75) < 0.02
+
+
+def test_q_value_utilization_by_hand():
+    q = torch.tensor([[1.0, 2.0, 3.0, 5.0], [2.0, 1.0, 3.0, 4.0]])  # critic 1 min at 0; critic 2 at 1, 3; tie at 2
+    torch.testing.assert_close(q_value_utilization(q[..., None]), torch.tensor([1.5 / 4, 2.5 / 4]))
+    assert q_value_utilization(torch.randn(2, 256, 1)).sum().item() == pytest.approx(1.0)
+
+
+def test_rebirth_due_only_after_a_full_window_and_below_threshold():
+    low = torch.tensor([0.05, 0.95])
+    assert not rebirth_due(low, 99, 100, 0.2).any()  # window not full yet
+    torch.testing.assert_close(rebirth_due(low, 100, 100, 0.2), torch.tensor([True, False]))
+    assert not rebirth_due(torch.tensor([0.45, 0.55]), 100, 100, 0.2).any()
+
+
+@pytest.mark.parametrize(("selection", "expected"), [("top_delta", "real"), ("random", "sham")])
+def test_atrtd3_stimulates_by_the_selection_its_config_names(monkeypatch, selection, expected):
+    """The sham reading reaches the sham stimulation, the default the real one (Alg. 1), every actor update."""
+    from replication.domain.agents import AgentConfig, algorithms
+    from replication.domain.agents.algorithms import make_agent
+
+    calls = []
+    monkeypatch.setattr(algorithms, "tetanic_stimulation", lambda before, after, *a: calls.append("real") or after)
+    monkeypatch.setattr(algorithms, "sham_tetanic_stimulation", lambda after, *a: calls.append("sham") or after)
+    config = AgentConfig(
+        hidden_sizes=(8, 8), batch_size=4, warmup_steps=30, tetanic_top_t=4, tetanic_selection=selection
+    )
+    agent = make_agent("atrtd3", 9, 3, 0.5, config, seeds=[1, 2])
+    rng = np.random.default_rng(0)
+    for step in range(10):
+        obs = rng.normal(size=(2, 9)).astype(np.float32)
+        agent.buffer.stage(obs, agent.random_action(), rng.normal(size=2), obs, np.zeros(2, dtype=bool))
+        if step % 5 == 4:
+            for k in range(2):
+                agent.buffer.end_episode(k)
+    for _ in range(4):
+        agent.update()
+    assert calls == [expected] * 2 * 2  # two actor updates (d = 2) × two seeds

@@ -1,0 +1,204 @@
+"""Issue 11's instruments: evaluation episodes, the readings study, compressed logs, and the config
+hash that keeps committed runs valid when fields are added."""
+
+import gzip
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from replication.domain.env import EnvConfig, VectorReachEnv
+from replication.experiments.design import (
+    PILOT,
+    PILOT_EPISODES,
+    PILOT_PEER,
+    PILOT_SEEDS,
+    READINGS,
+    SEED_BLOCKS,
+    peer_specs,
+    reading_specs,
+    resolve_config,
+    study_specs,
+)
+from replication.experiments.evaluation import evaluate, evaluation_targets
+from replication.experiments.runner import train_batch
+from replication.experiments.runs import EVAL_COLUMNS, RunSpec, config_hash, read_log
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _spec(output, group=1, algorithm="atrtd3", overrides=(), **fields):
+    config = resolve_config("smoke", ["episodes=10", *overrides])
+    return RunSpec("smoke", group, algorithm, config, output, **fields)
+
+
+def test_evaluation_targets_are_the_run_target_or_held_out_draws():
+    fixed = EnvConfig()
+    env = VectorReachEnv(1, fixed)
+    env.reset(seed=[2022])
+    np.testing.assert_array_equal(evaluation_targets(fixed, 2022, 10), env.target_offset)  # one: the run's target
+    per_episode = EnvConfig(target_mode="per_episode")
+    held_out = evaluation_targets(per_episode, 2022, 10)
+    assert held_out.shape == (10, 3)
+    np.testing.assert_array_equal(held_out, evaluation_targets(per_episode, 2022, 10))  # from the seed alone
+    assert np.abs(held_out).max() <= per_episode.max_target_offset
+    training = VectorReachEnv(1, per_episode)
+    training.reset(seed=[2022])
+    drawn = [training.target_offset[0].copy()]
+    for _ in range(30):  # the training targets of the first episodes are none of the held-out ones
+        training._reset_envs(np.array([0]))
+        drawn.append(training.target_offset[0].copy())
+    assert not any(np.allclose(t, h) for t in drawn for h in held_out)
+
+
+def test_evaluate_runs_one_greedy_episode_per_target_as_the_environment_scores_it():
+    config = EnvConfig(target_mode="per_episode")
+    offsets = np.stack([evaluation_targets(config, s, 4) for s in (1, 2)])
+    rows = evaluate(lambda obs: np.zeros((*obs.shape[:2], 3)), config, offsets)  # a policy that never moves
+    assert [len(r) for r in rows] == [4, 4]
+    for row in rows[0]:
+        assert list(row) == [c for c in EVAL_COLUMNS if c not in ("env_steps", "episodes")]
+        assert row["steps"] == 20 and row["outcome"] == 3 and row["success"] == 0  # stopped short at home
+        assert row["abs_omega_base"] == row["abs_omega_shoulder"] == row["abs_omega_elbow"] == 0
+    home_distance = np.linalg.norm(
+        VectorReachEnv(1, config).end_effector(np.array([config.home])) - _target(config, offsets[0, 2])
+    )
+    assert rows[0][2]["final_distance"] == pytest.approx(home_distance, abs=1e-12)
+
+
+def _target(config, offset):
+    env = VectorReachEnv(1, config)
+    env.reset(seed=0, options={"target_offset": offset[None]})
+    return env.target[0]
+
+
+@pytest.mark.slow
+def test_evaluations_leave_the_training_log_unchanged_and_do_not_depend_on_the_batch(tmp_path):
+    per_episode = ("env.target_mode=per_episode",)
+    plain = _spec(tmp_path / "plain", 2, overrides=per_episode)
+    train_batch([plain])
+    evaluated = [_spec(tmp_path / "eval", g, overrides=(*per_episode, "eval_every=3")) for g in (5, 2)]
+    train_batch(evaluated)
+    assert evaluated[1].path(".csv").read_bytes() == plain.path(".csv").read_bytes()
+    alone = _spec(tmp_path / "alone", 2, overrides=(*per_episode, "eval_every=3"))
+    train_batch([alone])
+    assert alone.path(".eval.csv").read_bytes() == evaluated[1].path(".eval.csv").read_bytes()
+    log = pd.read_csv(alone.path(".eval.csv"))
+    assert list(log.columns) == list(EVAL_COLUMNS)
+    assert (log["env_steps"] % 60 == 0).all() and set(log["target"]) == set(range(10))
+    assert log.groupby("env_steps").size().eq(10).all() and len(log) >= 20
+    assert log["episodes"].is_monotonic_increasing and log["episodes"].max() < 10
+    assert not plain.path(".eval.csv").exists()
+
+
+@pytest.mark.slow
+def test_a_compressed_run_holds_the_same_bytes_gzipped_reproducibly(tmp_path):
+    plain = _spec(tmp_path / "plain", overrides=("eval_every=4",))
+    train_batch([plain])
+    packed = _spec(tmp_path / "packed", overrides=("eval_every=4",), compressed=True)
+    train_batch([packed])
+    for suffix in (".csv", ".timing.csv", ".eval.csv"):
+        assert packed.path(suffix).name.endswith(f"{suffix}.gz")
+        if suffix != ".timing.csv":  # wall-clock seconds differ from run to run
+            assert gzip.decompress(packed.path(suffix).read_bytes()) == plain.path(suffix).read_bytes()
+    again = replace(packed, output=tmp_path / "again")
+    train_batch([again])
+    assert again.path(".csv").read_bytes() == packed.path(".csv").read_bytes()  # no time or name in the header
+    pd.testing.assert_frame_equal(read_log(packed.path(".csv")), read_log(plain.path(".csv")))
+    assert train_batch([packed]) == {packed.name: "complete"}
+
+
+def test_the_study_is_its_readings_seeds_and_algorithms():
+    specs = study_specs()
+    by_reading = {name: [s for s in specs if s.study == name] for name in READINGS}
+    assert len(by_reading["base"]) == len(by_reading["paper_like"]) == 4 * 20
+    assert len(by_reading["strict_stop"]) == 4 * 10 and len(by_reading["sham_tetanic"]) == 10
+    assert {s.algorithm for s in by_reading["frequent_rebirth"]} == {"rtd3", "atrtd3"}
+    paper_like = by_reading["paper_like"][0].config
+    assert paper_like.env.target_mode == "per_episode" and paper_like.env.terminate_on_success is False
+    assert by_reading["sham_tetanic"][0].config.agent.tetanic_selection == "random"
+    assert all(s.compressed and s.config.eval_every == 50 and s.config.episodes == 1500 for s in specs)
+    assert all(s.directory == Path("data/studies") / s.study / "study" / f"group{s.group}" for s in specs)
+    assert len(study_specs(["base"], seeds=[3, 4])) == 8
+    with pytest.raises(ValueError, match=r"unknown reading\(s\) \['nope'\]"):
+        study_specs(["nope"])
+
+
+def test_added_fields_at_their_former_value_keep_the_committed_runs_hash():
+    manifests = sorted((REPO / "data" / "runs").rglob("*.manifest.json"))
+    assert len(manifests) >= 32
+    for path in manifests:
+        manifest = json.loads(path.read_text())
+        assert config_hash(resolve_config(manifest["profile"])) == manifest["config_hash"], path
+    quick = resolve_config("quick")
+    assert config_hash(replace(quick, eval_every=5)) != config_hash(quick)
+    assert config_hash(replace(quick, env=replace(quick.env, terminate_on_success=False))) != config_hash(quick)
+
+
+def test_every_run_of_the_trained_readings_is_committed_and_complete():
+    """So that replicate regenerate (the Quick start's main job) trains nothing."""
+    from replication.experiments.design import TRAINED_READINGS
+    from replication.experiments.runner import run_state
+
+    specs = study_specs(TRAINED_READINGS, output=REPO / "data" / "studies")
+    assert len(specs) >= 80 and "base" in TRAINED_READINGS
+    missing = [s.name for s in specs if run_state(s) != "complete"]
+    assert not missing, f"{len(missing)} runs of the trained readings are not complete, e.g. {missing[:3]}"
+
+
+def test_atrtd3_with_both_mechanisms_off_is_rtd3_byte_for_byte():
+    """The committed controls: ATRTD3's only difference from RTD3 is its two mechanisms (and their own
+    random stream, which nothing else draws from)."""
+    for group in range(1, 11):
+        control = REPO / f"data/studies/no_plasticity/study/group{group}/atrtd3.csv.gz"
+        rtd3 = REPO / f"data/studies/base/study/group{group}/rtd3.csv.gz"
+        assert gzip.decompress(control.read_bytes()) == gzip.decompress(rtd3.read_bytes()), group
+
+
+def test_the_pilot_varies_the_paper_like_task_on_its_own_seeds_and_the_peer_trains_with_its_reward(tmp_path):
+    paper_like = resolve_config("study", list(READINGS["paper_like"].overrides))
+    specs = reading_specs(PILOT, output=tmp_path)
+    assert {s.algorithm for s in specs} == {"td3"} and len(specs) == len(PILOT) * len(PILOT_SEEDS)
+    for spec in specs:
+        assert spec.config.env == paper_like.env and spec.config.episodes == PILOT_EPISODES
+        assert spec.group in SEED_BLOCKS["pilot"]
+        assert spec.path(".csv") == tmp_path / spec.study / "study" / f"group{spec.group}" / "td3.csv.gz"
+    assert resolve_config("study", list(PILOT["td3_256"].overrides)).agent.hidden_sizes == (256, 256)
+    blocks = list(SEED_BLOCKS.values())  # no seed serves two kinds of experiment
+    assert all(set(a).isdisjoint(b) for i, a in enumerate(blocks) for b in blocks[i + 1 :])
+    assert all(seed in SEED_BLOCKS["readings"] for r in READINGS.values() for seed in r.seed_list)
+    (peer,) = {s.study for s in peer_specs(list(PILOT_PEER), None, tmp_path, PILOT)}
+    assert not resolve_config("study", list(PILOT[peer].overrides)).agent.reward_rewrite  # SB3 has no rewrite
+    with pytest.raises(ValueError, match=r"unknown pilot setting\(s\) \['nope'\]"):
+        reading_specs(PILOT, ["nope"], kind="pilot setting")
+    from replication.cli import main
+
+    assert main(["pilot", "--seeds", "101", "--output", str(tmp_path)]) == 2  # a count: seeds 1…101, refused
+    assert not list(tmp_path.rglob("*.csv*"))
+
+
+def test_every_pilot_run_is_committed_and_complete_with_its_config_and_a_commit_in_the_history():
+    """The pilot notebook reads them all; each manifest records the config it trained and a commit of ours."""
+    import json
+    import subprocess
+
+    from replication.experiments.runner import run_state
+
+    root = REPO / "data" / "pilot"
+    ours = reading_specs(PILOT, output=root)
+    peer = peer_specs(list(PILOT_PEER), None, root, PILOT)
+    assert len(ours) == len(PILOT) * len(PILOT_SEEDS) and len(peer) == len(PILOT_SEEDS)
+    assert [s.name for s in ours if run_state(s) != "complete"] == []
+    for spec in ours:
+        manifest = json.loads(spec.path(".manifest.json").read_text())
+        assert manifest["config_hash"] == config_hash(spec.config)
+        assert manifest["config"]["agent"]["hidden_sizes"] == list(spec.config.agent.hidden_sizes)
+        for session in manifest["sessions"]:
+            known = subprocess.run(["git", "cat-file", "-e", f"{session['git_commit']}^{{commit}}"], cwd=REPO)
+            assert known.returncode == 0, f"{spec.name}: commit {session['git_commit']} is not in the history"
+    for spec in peer:
+        manifest = json.loads(spec.path(".manifest.json").read_text())
+        assert manifest["status"] == "complete" and manifest["config"]["agent"]["reward_rewrite"] is False

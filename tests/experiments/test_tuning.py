@@ -1,0 +1,175 @@
+"""Equal-budget tuning (issue 19): tuning seeds apart from every reported seed, a reproducible search
+that a killed run resumes to the same trials, the endpoint it maximises."""
+
+import pytest
+
+from replication.experiments.design import PILOT, SEED_BLOCKS, Reading, resolve_config
+from replication.experiments.runner import run_state, train_batch
+from replication.experiments.tuning import (
+    SEARCH_SPACES,
+    TUNING_SEEDS,
+    TUNING_SETTING,
+    Param,
+    best_constants,
+    budget_table,
+    check_tuning_seeds,
+    objective_value,
+    trial_specs,
+    trials_table,
+    tune,
+)
+
+TINY = {
+    "tiny": Reading(
+        (
+            "episodes=8",
+            "eval_every=0",
+            "agent.hidden_sizes=[8,8]",
+            "agent.batch_size=16",
+            "agent.warmup_steps=60",
+            "env.terminate_on_success=false",
+        ),
+        "a few episodes of small networks",
+    )
+}
+
+
+def _train(specs):
+    train_batch(specs)  # in this process: no worker to start per trial
+
+
+def _history(study):
+    return [(t.number, t.state.name, t.params, t.value) for t in study.trials]
+
+
+def test_every_algorithm_gets_a_search_space_of_real_fields_and_the_seeds_are_apart():
+    assert set(SEARCH_SPACES) == {"ddpg", "td3", "rtd3", "atrtd3"}
+    for algorithm, space in SEARCH_SPACES.items():
+        middle = [f"{name}={(p.low + p.high) / 2 if not p.integer else int(p.low)}" for name, p in space.items()]
+        resolve_config("study", middle)  # every field exists and accepts its range
+        assert SEARCH_SPACES["td3"].keys() <= space.keys() or algorithm == "atrtd3"
+    assert {"agent.tetanic_top_t", "agent.tetanic_kappa", "agent.amnesia_threshold", "agent.amnesia_k"} <= set(
+        SEARCH_SPACES["atrtd3"]
+    )
+    assert TUNING_SETTING in PILOT and all(s in SEED_BLOCKS["tuning"] for s in TUNING_SEEDS)
+    assert check_tuning_seeds([201, 250]) == [201, 250]
+    for bad, message in (([1], "must lie in 201–300"), ([101], "must lie in 201–300"), ([201, 201], "distinct")):
+        with pytest.raises(ValueError, match=message):
+            check_tuning_seeds(bad)
+    with pytest.raises(ValueError, match="low < high"):
+        Param(1.0, 1.0)
+    with pytest.raises(ValueError, match="log-uniform range needs low > 0"):
+        Param(0.0, 1.0, log=True)
+
+
+def test_a_trial_trains_its_algorithm_with_the_suggested_settings_and_scores_the_late_window(tmp_path):
+    specs = trial_specs("atrtd3", "tiny", {"agent.tetanic_kappa": 0.25}, 3, [201, 202], tmp_path, TINY)
+    assert [s.group for s in specs] == [201, 202] and {s.algorithm for s in specs} == {"atrtd3"}
+    assert specs[0].config.agent.tetanic_kappa == 0.25 and specs[0].config.episodes == 8
+    assert specs[0].directory == tmp_path / "atrtd3" / "trial003" / "tiny" / "study" / "group201"
+    _train(specs)
+    from replication.experiments.runs import read_log
+
+    last = [read_log(s.path(".csv"))["success"].iloc[-1:].mean() for s in specs]  # 10% of 8 episodes: the last one
+    assert objective_value(specs) == pytest.approx(sum(last) / 2)
+
+
+@pytest.mark.slow
+def test_a_search_is_reproducible_and_a_killed_one_resumes_to_the_same_trials(tmp_path):
+    whole = tune("td3", "tiny", 3, [201], tmp_path / "whole", _train, settings=TINY)
+    assert [t.state.name for t in whole.trials] == ["COMPLETE"] * 3
+    assert len({tuple(sorted(t.params.items())) for t in whole.trials}) == 3
+
+    calls = []
+
+    def killed_in_the_second_trial(specs):
+        calls.append(specs)
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # as a kill: the trial stays RUNNING in the database
+        _train(specs)
+
+    with pytest.raises(KeyboardInterrupt):
+        tune("td3", "tiny", 3, [201], tmp_path / "killed", killed_in_the_second_trial, settings=TINY)
+    assert run_state(calls[1][0]) == "missing"
+    resumed = tune("td3", "tiny", 3, [201], tmp_path / "killed", _train, settings=TINY)
+    assert _history(resumed) == _history(whole)
+    trials = trials_table(tmp_path / "whole" / "tuning.sqlite3", "tiny")
+    assert list(trials.index) == [("td3", 0), ("td3", 1), ("td3", 2)] and set(trials["state"]) == {"COMPLETE"}
+    assert trials["value"].tolist() == [t.value for t in whole.trials]
+    budget = budget_table(trials, 8, "tiny", TINY).loc["td3"]
+    assert budget["complete trials"] == 3 and budget["episodes per run"] == 8
+    assert budget["best value"] == max(t.value for t in whole.trials)
+    with pytest.raises(ValueError, match="began with other seeds"):
+        tune("td3", "tiny", 4, [202], tmp_path / "killed", _train, settings=TINY)
+    with pytest.raises(ValueError, match="unknown pilot setting 'nope'"):
+        tune("td3", "nope", 1, [201], tmp_path, _train, settings=TINY)
+
+
+def test_best_constants_are_each_algorithms_best_complete_trial_in_python_types():
+    import pandas as pd
+
+    rows = [
+        ("td3", 0, "COMPLETE", 0.3, {"agent.actor_lr": 1e-3, "agent.critic_lr": 2e-3, "agent.exploration_noise": 0.1}),
+        ("td3", 1, "COMPLETE", 0.5, {"agent.actor_lr": 4e-4, "agent.critic_lr": 5e-4, "agent.exploration_noise": 0.2}),
+        ("td3", 2, "RUNNING", None, {"agent.actor_lr": 9e-4, "agent.critic_lr": 9e-4, "agent.exploration_noise": 0.3}),
+        ("td3", 3, "COMPLETE", 0.5, {"agent.actor_lr": 7e-4, "agent.critic_lr": 7e-4, "agent.exploration_noise": 0.3}),
+        (
+            "atrtd3",
+            0,
+            "COMPLETE",
+            0.1,
+            {
+                "agent.tetanic_top_t": 12.0,
+                "agent.tetanic_kappa": 0.5,
+                "agent.amnesia_threshold": 1e-3,
+                "agent.amnesia_k": 0.01,
+                "agent.rebirth_threshold": 0.2,
+            },
+        ),
+        ("ddpg", 0, "RUNNING", None, {"agent.actor_lr": 1e-3}),
+    ]
+    trials = pd.DataFrame(
+        [{"algorithm": a, "trial": n, "state": state, "value": v, **p} for a, n, state, v, p in rows]
+    ).set_index(["algorithm", "trial"])
+    best = best_constants(trials)
+    assert set(best) == {"td3", "atrtd3"}  # DDPG has no complete trial yet
+    assert best["td3"] == {"agent.actor_lr": 4e-4, "agent.critic_lr": 5e-4, "agent.exploration_noise": 0.2}
+    assert best["atrtd3"]["agent.tetanic_top_t"] == 12 and type(best["atrtd3"]["agent.tetanic_top_t"]) is int
+
+
+def test_named_constants_apply_per_algorithm_and_set_applies_on_top(monkeypatch, tmp_path):
+    from replication.cli import _specs, build_parser
+    from replication.experiments import design as experiment
+
+    monkeypatch.setitem(experiment.TUNED, "td3", {"agent.actor_lr": 0.000123, "agent.tetanic_top_t": 7})
+    assert experiment.constant_overrides("tuned", "td3") == ("agent.actor_lr=0.000123", "agent.tetanic_top_t=7")
+    assert experiment.constant_overrides("defaults", "td3") == ()
+    with pytest.raises(ValueError, match="unknown constants 'best'"):
+        experiment.constant_overrides("best", "td3")
+    with pytest.raises(ValueError, match="no tuned constants for 'ddpg'"):
+        experiment.constant_overrides("tuned", "ddpg")
+    table = {"r": Reading(("episodes=9",), "two algorithms, tuned", 2, ("ddpg", "td3"), 111, "tuned")}
+    with pytest.raises(ValueError, match="no tuned constants for 'ddpg'"):
+        experiment.reading_specs(table)
+    monkeypatch.setitem(experiment.TUNED, "ddpg", {})
+    specs = experiment.reading_specs(table, output=tmp_path)
+    td3 = [s for s in specs if s.algorithm == "td3"]
+    assert [s.group for s in td3] == [111, 112] and td3[0].config.episodes == 9
+    assert td3[0].config.agent.actor_lr == 0.000123 and td3[0].config.agent.tetanic_top_t == 7
+    default = resolve_config("study")
+    ddpg = next(s for s in specs if s.algorithm == "ddpg")
+    assert ddpg.config.agent == resolve_config("study", ["episodes=9"]).agent == default.agent
+    argv = ["grid", "--algorithms", "ddpg", "td3", "--constants", "tuned", "--set", "agent.actor_lr=0.5"]
+    specs = _specs(build_parser().parse_args([*argv, "--output", str(tmp_path)]), [1], ["ddpg", "td3"])
+    assert [s.config.agent.actor_lr for s in specs] == [0.5, 0.5]  # --set wins over the constants
+    assert specs[1].config.agent.tetanic_top_t == 7 and specs[0].config.agent.tetanic_top_t != 7
+
+
+def test_the_held_out_comparison_uses_seeds_no_trial_or_pilot_run_saw():
+    from replication.experiments.design import HELD_OUT, HELD_OUT_SEEDS, PILOT_SEEDS
+
+    assert len(HELD_OUT_SEEDS) >= 20 and all(s in SEED_BLOCKS["pilot"] for s in HELD_OUT_SEEDS)
+    assert not set(HELD_OUT_SEEDS) & set(PILOT_SEEDS)
+    assert {r.constants for r in HELD_OUT.values()} == {"tuned", "defaults"}
+    for reading in HELD_OUT.values():
+        assert reading.seed_list == list(HELD_OUT_SEEDS) and reading.overrides == PILOT[TUNING_SETTING].overrides

@@ -1,0 +1,117 @@
+"""Figure export: PDF with TrueType fonts, no dates, identical bytes from identical data; print sizes
+and readable scales."""
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from replication.domain.env import EnvConfig, ReachEnv
+from replication.domain.env.scripted import bang_bang_accelerations, rollout
+from replication.publish import figures
+from replication.publish.figures import (
+    paper_style,
+    plot_arm,
+    plot_outcome_cases,
+    plot_reward_decomposition,
+    save_figure,
+)
+
+
+def _figure():
+    paper_style()
+    fig, ax = plt.subplots()
+    ax.plot(np.linspace(0, 1, 50), np.sin(np.linspace(0, 6, 50)), label="a line with text")
+    ax.set_title("Title")
+    ax.legend()
+    return fig
+
+
+def test_exports_are_byte_identical_and_dateless(tmp_path):
+    first = save_figure(_figure(), "f", tmp_path / "one")
+    second = save_figure(_figure(), "f", tmp_path / "two")
+    assert [p.suffix for p in first] == [".pdf", ".svg", ".png"]
+    for a, b in zip(first, second, strict=True):
+        assert a.read_bytes() == b.read_bytes(), a.name
+    pdf = first[0].read_bytes()
+    assert b"/FontFile2" in pdf  # embedded TrueType (pdf.fonttype 42), not Type 3
+    assert b"CreationDate" not in pdf
+    assert b"<dc:date>" not in first[1].read_bytes()
+    plt.close("all")
+
+
+def test_unknown_format_is_rejected(tmp_path):
+    with pytest.raises(ValueError, match="unknown figure format 'jpg'"):
+        save_figure(_figure(), "f", tmp_path, formats=("jpg",))
+    plt.close("all")
+
+
+def test_environment_plots_draw_the_rollouts():
+    config = EnvConfig()
+    env = ReachEnv(config)
+    env.reset(seed=0)
+    records = rollout(env, bang_bang_accelerations(env.target_offset, config))
+    fig = plot_outcome_cases({1: records}, config)
+    distance_line = fig.axes[0].lines[0]
+    np.testing.assert_allclose(distance_line.get_ydata(), [r["distance"] for r in records])
+    fig = plot_reward_decomposition(records, config)
+    total = fig.axes[0].lines[0].get_ydata()
+    expected = [r["reward"] + config.joint_velocity_reward_weight * records[-1]["R_joint_vel"] for r in records]
+    np.testing.assert_allclose(total, expected, atol=1e-12)
+    fig = plot_arm({"home": config.home}, env.target, config)
+    np.testing.assert_allclose(fig.axes[0].lines[0].get_data_3d()[2][-1], env.home_position[2], atol=1e-12)
+    plt.close("all")
+
+
+def test_show_stores_the_figure_in_the_notebook_as_the_same_png_every_time(monkeypatch):
+    import IPython.display
+
+    from replication.publish.figures import show
+
+    shown = []
+    monkeypatch.setattr(IPython.display, "display", shown.append)
+    for _ in range(2):
+        fig, ax = plt.subplots(figsize=(2, 2))
+        ax.plot([0, 1], [1, 0])
+        show(fig)
+        assert not plt.fignum_exists(fig.number)  # closed once shown
+    first, second = (image.data for image in shown)
+    assert first[:8] == b"\x89PNG\r\n\x1a\n" and first == second
+
+
+def test_a_curve_drawn_exactly_under_another_is_named():
+    import pandas as pd
+
+    from replication.publish.figures import _coinciding
+
+    runs = pd.DataFrame(
+        {
+            "algorithm": ["td3"] * 3 + ["rtd3"] * 3 + ["atrtd3"] * 3,
+            "final_distance": [0.3, 0.2, 0.1, 0.3, 0.2, 0.1, 0.3, 0.2, 0.05],
+        }
+    )
+    assert _coinciding(runs, "final_distance") == ["RTD3 = TD3 (identical runs)"]
+    assert _coinciding(runs[runs["algorithm"] != "rtd3"], "final_distance") == []
+
+
+def test_percentages_beyond_150_get_a_symlog_scale_ticked_every_50_within_100_and_at_1_2_5_beyond():
+    fig, ax = plt.subplots()
+    ax.bar([0, 1], [-60.0, 3000.0])
+    figures._percent_scale(ax, [-60.0, 3000.0])
+    assert ax.get_yscale() == "symlog"
+    assert list(ax.get_yticks()) == [-50.0, 0.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0]  # none off the data
+    fig.canvas.draw()
+    assert [t.get_text() for t in ax.get_yticklabels()][-1] == "2,000"
+    figures._percent_scale(small := plt.subplots()[1], [-60.0, 120.0])
+    assert small.get_yscale() == "linear"
+    plt.close("all")
+
+
+def test_every_committed_figure_is_drawn_at_the_size_a_paper_prints_it():
+    from PIL import Image
+
+    for path in sorted((Path(__file__).resolve().parents[2] / "figures").glob("*.png")):
+        image = Image.open(path)
+        width = image.size[0] / image.info["dpi"][0]
+        assert width <= figures.FULL_WIDTH + 0.5, f"{path.name} is {width:.1f} in wide, a page holds 7"

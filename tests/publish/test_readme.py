@@ -1,0 +1,42 @@
+"""The README's results tables equal the data (issue 11): they are written by ``replicate readme``."""
+
+import shutil
+from pathlib import Path
+
+import pandas as pd
+
+from replication.cli import main
+from replication.publish.readme import TABLES, render_readme
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_every_results_table_of_the_readme_equals_the_data():
+    text = (REPO / "README.md").read_text()
+    for name in ("claims-quick", "claims-paper"):
+        assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text
+    assert render_readme(text, REPO) == text, "the README's tables are stale: run replicate readme"
+
+
+def test_a_changed_number_in_the_data_changes_the_readme(tmp_path):
+    source = TABLES["claims-quick"][0]
+    (tmp_path / source).parent.mkdir(parents=True)
+    claims = pd.read_csv(REPO / source)
+    claims.loc[0, "reproduced (%)"] = 12345.6
+    claims.to_csv(tmp_path / source, index=False)
+    text = "<!-- results:claims-quick -->\n<!-- /results:claims-quick -->\n"
+    assert "12345.6%" in render_readme(text, tmp_path)
+
+
+def test_readme_check_reports_a_stale_table(tmp_path, capsys):
+    for source, _ in TABLES.values():
+        if (REPO / source).exists():
+            (tmp_path / source).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy(REPO / source, tmp_path / source)
+    readme = tmp_path / "README.md"
+    readme.write_text("intro\n<!-- results:claims-quick -->\n| stale |\n<!-- /results:claims-quick -->\n")
+    assert main(["readme", "--readme", str(readme), "--check"]) == 1
+    assert "differ from the data" in capsys.readouterr().err
+    assert main(["readme", "--readme", str(readme)]) == 0
+    assert main(["readme", "--readme", str(readme), "--check"]) == 0
+    assert "| stale |" not in readme.read_text() and readme.read_text().startswith("intro\n")
