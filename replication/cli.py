@@ -11,7 +11,7 @@
     replicate held-out [--settings tuned defaults] [--seeds S ...] [--jobs N]
     replicate readme [--check]
     replicate report [--out DIR]
-    replicate animate [--profile P] [--group G] [--output FILE]
+    replicate animate [--profile P] [--group G] [--runs DIR] [--output FILE]
 
 ``study`` trains the readings study (``experiment.READINGS``), ``pilot`` the pilot of the paper-like
 task (``experiment.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
@@ -310,7 +310,7 @@ def _animate(args: argparse.Namespace) -> int:
 
     check_new_file(args.output, args.force)
     check_writable(args.output.parent)
-    path = write_animation(args.profile, args.group, args.algorithms, args.output, args.set)
+    path = write_animation(args.profile, args.group, args.algorithms, args.output, args.set, Path(args.runs))
     print(f"{path}: {', '.join(args.algorithms)} on group {args.group} of profile {args.profile}")
     return 0
 
@@ -620,12 +620,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     animate = commands.add_parser(
         "animate",
-        help="train one seed of each algorithm and animate their arms reaching the target (GIF)",
-        description="Train one run of each algorithm (the grid's config and seed, so the committed runs' final "
-        "policies) in a scratch folder, roll out each greedy policy once, and write the arms side by side as an "
-        "animated GIF.",
+        help="animate the arms of one seed's runs reaching the target (GIF)",
+        description="Roll out once the final greedy policy that each algorithm's run of one seed saved "
+        "(<runs>/<profile>/group<G>/<algorithm>.policy.npz; nothing is retrained), and write the arms side "
+        "by side as an animated GIF.",
     )
     _config_options(animate)
+    animate.add_argument("--runs", default="data/runs", help="root of the runs (default: data/runs)")
     animate.add_argument("--group", type=int, default=1, help="the seed: group G (default: 1)")
     animate.add_argument(
         "--algorithms", nargs="+", default=list(ALGORITHM_NAMES), metavar="A", help=f"default: {list(ALGORITHM_NAMES)}"

@@ -39,6 +39,7 @@ from replication.domain.agents.core import TD3
 from replication.domain.env import VectorReachEnv
 from replication.domain.env.reach import action_space, observation_space
 from replication.domain.metrics import episode_summary
+from replication.domain.policy import POLICY_SUFFIX, policy_bytes
 from replication.experiments.design import group_seed
 from replication.experiments.evaluation import evaluate, evaluation_targets
 from replication.experiments.malloc import retain_freed_memory
@@ -428,7 +429,7 @@ def _train_batch(
             if progress is not None:
                 progress(run.spec.name, episode, run.rows[-1])
             if run.done:
-                _complete(run, agent)
+                _complete(run, agent, k)
                 results[run.spec.name] = "trained"
                 if on_complete is not None:
                     on_complete(run.spec, agent, k)
@@ -555,10 +556,13 @@ def _read_checkpoint(spec: RunSpec, mmap: bool = False) -> dict[str, Any]:
     return saved
 
 
-def _complete(run: _Run, agent: TD3) -> None:
-    """Write a finished run's log, timing, evaluations and complete manifest, and drop its checkpoint."""
+def _complete(run: _Run, agent: TD3, k: int) -> None:
+    """Write a finished run's log, timing, evaluations, final actor (seed ``k`` of the batch) and
+    complete manifest, and drop its checkpoint."""
     spec = run.spec
     _write_file(spec.path(".csv"), _frame(run.rows).encode())
+    layers = [(w[k].numpy(), b[k, 0].numpy()) for w, b in agent.actor.layers()]
+    _write_file(spec.path(POLICY_SUFFIX), policy_bytes(layers, agent.max_action))
     seconds = pd.DataFrame(run.timing).to_csv(index=False, float_format="%.6f", lineterminator="\n")
     _write_file(spec.path(".timing.csv"), seconds.encode())
     if spec.config.eval_every:

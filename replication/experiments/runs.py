@@ -30,7 +30,7 @@ if TYPE_CHECKING:
 from replication.domain.agents.config import AgentConfig
 from replication.domain.env.config import EnvConfig
 
-RUN_FILES = (".csv", ".timing.csv", ".eval.csv", ".manifest.json", ".ckpt")
+RUN_FILES = (".csv", ".timing.csv", ".eval.csv", ".policy.npz", ".manifest.json", ".ckpt")
 """The suffixes of one run's files (above), after ``<algorithm>``."""
 
 __all__ = [

@@ -1,9 +1,8 @@
 """An animation of trained arms reaching their target: one seed, each algorithm side by side (ours; the
 paper shows no rollout).
 
-Each arm follows the greedy policy (no exploration noise, no amnesia) that its algorithm has at the end
-of the run the grid trains for that profile and seed: the same config and seed train the same networks
-(training is deterministic), so these are the final policies of the committed runs.
+Each arm follows the greedy policy (no exploration noise, no amnesia) that its run saved when it
+completed (``<algorithm>.policy.npz``, :func:`replication.load_policy`): nothing is retrained.
 """
 
 from __future__ import annotations
@@ -16,16 +15,14 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
-from tqdm import tqdm
 
 from replication.common.files import atomic_write_bytes
-from replication.domain.agents.core import TD3
 from replication.domain.env import VectorReachEnv
 from replication.domain.env.config import EnvConfig
+from replication.domain.policy import POLICY_SUFFIX, SavedPolicy, load_policy
 from replication.experiments.design import ALGORITHM_NAMES, check_grid, group_seed, resolve_config
 from replication.experiments.evaluation import Policy
-from replication.experiments.runner import train_batch
-from replication.experiments.runs import RunConfig, RunSpec
+from replication.experiments.runs import RunSpec
 from replication.publish.figures import ALGORITHM_COLORS, ALGORITHM_LABELS, arm_points
 from replication.publish.layout import ANIMATION_PATH
 
@@ -49,27 +46,19 @@ class Rollout:
     """The episode's case (1: reached and stopped, 2: still moving, 3: stopped short)."""
 
 
-def final_policies(
-    profile: str, group: int, algorithms: Sequence[str] = ALGORITHM_NAMES, overrides: Sequence[str] = ()
-) -> dict[str, Policy]:
-    """Train one run of each algorithm (``profile``, ``group``, ``overrides``) in a scratch folder and
-    return each one's greedy policy as it is when its run completes."""
-    check_grid([group], algorithms)
-    return _final_policies(profile, group, algorithms, resolve_config(profile, list(overrides)))
-
-
-def _final_policies(profile: str, group: int, algorithms: Sequence[str], config: RunConfig) -> dict[str, Policy]:
-    policies: dict[str, Policy] = {}
-
-    def keep(spec: RunSpec, agent: TD3, k: int) -> None:
-        policies[spec.algorithm] = agent.policy  # a batch of one: training stops here
-
-    bar = tqdm(total=config.episodes * len(algorithms), desc="training the arms", unit="ep", disable=None)
-    with tempfile.TemporaryDirectory(prefix="replication-animation-") as scratch:
-        for algorithm in algorithms:
-            spec = RunSpec(profile, group, algorithm, config, Path(scratch))
-            train_batch([spec], progress=lambda *_: bar.update(), on_complete=keep)
-    bar.close()
+def final_policies(specs: Sequence[RunSpec]) -> dict[str, SavedPolicy]:
+    """Each run's saved final policy, by algorithm; ValueError naming the command that trains a run
+    whose policy is missing (runs completed before policies were saved keep none)."""
+    policies = {}
+    for spec in specs:
+        path = spec.path(POLICY_SUFFIX)
+        if not path.is_file():
+            raise ValueError(
+                f"no saved policy at {path}: train the run first (replicate grid --profile {spec.profile} "
+                f"--groups {spec.group} --algorithms {spec.algorithm} --output {spec.output}; a run completed "
+                "before policies were saved is retrained with --force, into another --output if it is committed)"
+            )
+        policies[spec.algorithm] = load_policy(path)
     return policies
 
 
@@ -134,12 +123,14 @@ def write_animation(
     algorithms: Sequence[str] = ALGORITHM_NAMES,
     output: Path = ANIMATION_PATH,
     overrides: Sequence[str] = (),
+    runs: Path = Path("data/runs"),
 ) -> Path:
-    """Train, roll out and animate each algorithm's arm for ``profile`` and ``group``; write the GIF."""
+    """Roll out and animate the saved final policy of each algorithm's run of ``profile`` (with
+    ``overrides``) and ``group`` under ``runs``; write the GIF."""
     check_grid([group], algorithms)
     config = resolve_config(profile, list(overrides))
     if output.exists() and not output.is_file():
         raise ValueError(f"--output {str(output)!r} is not a file")
-    policies = _final_policies(profile, group, algorithms, config)
+    policies = final_policies([RunSpec(profile, group, a, config, Path(runs)) for a in algorithms])
     rollouts = {name: rollout(policy, config.env, group_seed(group)) for name, policy in policies.items()}
     return atomic_write_bytes(output, animate_reaching(rollouts, config.env))

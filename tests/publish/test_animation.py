@@ -1,5 +1,5 @@
-"""The animation of the trained arms: each rollout is the evaluation episode of the run's final policy,
-and the GIF shows every step of the longest one."""
+"""The animation of the trained arms: each rollout is the evaluation episode of the run's saved final
+policy, and the GIF shows every step of the longest one; nothing is retrained."""
 
 import io
 
@@ -10,14 +10,23 @@ from PIL import Image
 from replication.cli import main
 from replication.experiments.design import group_seed, resolve_config
 from replication.experiments.evaluation import evaluate, evaluation_targets
+from replication.experiments.runner import train_batch
+from replication.experiments.runs import RunSpec
 from replication.publish.animation import HOLD_FRAMES, animate_reaching, final_policies, rollout
 
 SMOKE = ("episodes=8",)
 
 
+def _trained(root, algorithms=("td3", "atrtd3")):
+    specs = [RunSpec("smoke", 2, a, resolve_config("smoke", list(SMOKE)), root) for a in algorithms]
+    for spec in specs:
+        train_batch([spec])
+    return specs
+
+
 @pytest.fixture(scope="module")
-def policies():
-    return final_policies("smoke", 2, ["td3", "atrtd3"], SMOKE)
+def policies(tmp_path_factory):
+    return final_policies(_trained(tmp_path_factory.mktemp("runs")))
 
 
 @pytest.mark.slow
@@ -34,8 +43,8 @@ def test_a_rollout_is_the_evaluation_episode_of_the_final_policy(policies):
 
 
 @pytest.mark.slow
-def test_the_same_run_gives_the_same_policy(policies):
-    again = final_policies("smoke", 2, ["td3"], SMOKE)["td3"]
+def test_the_same_run_gives_the_same_policy(policies, tmp_path):
+    again = final_policies(_trained(tmp_path, ["td3"]))["td3"]
     obs = np.random.default_rng(0).normal(size=(1, 5, 9)).astype(np.float32)
     assert np.array_equal(again(obs), policies["td3"](obs))
     assert not np.array_equal(policies["atrtd3"](obs), policies["td3"](obs))
@@ -64,7 +73,10 @@ def test_the_gif_shows_every_step_of_the_longest_episode_then_holds(policies):
 @pytest.mark.slow
 def test_replicate_animate_writes_the_gif_and_rejects_bad_input_first(tmp_path, capsys):
     out = tmp_path / "arms.gif"
-    args = ["animate", "--profile", "smoke", "--set", "episodes=4", "--algorithms", "ddpg", "--output", str(out)]
+    runs = ["--profile", "smoke", "--set", "episodes=4", "--algorithms", "ddpg"]
+    args = ["animate", *runs, "--runs", str(tmp_path / "runs"), "--output", str(out)]
+    assert main(args) == 2 and "no saved policy at" in capsys.readouterr().err  # nothing is retrained
+    assert main(["grid", *runs, "--groups", "1", "--jobs", "1", "--output", str(tmp_path / "runs")]) == 0
     assert main(args) == 0
     assert Image.open(out).n_frames > HOLD_FRAMES
     gif = out.read_bytes()
