@@ -306,11 +306,20 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _animate(args: argparse.Namespace) -> int:
-    from replication.publish.animation import write_animation
+    from replication.publish.animation import MissingPolicy, write_animation
 
     check_new_file(args.output, args.force)
     check_writable(args.output.parent)
-    path = write_animation(args.profile, args.group, args.algorithms, args.output, args.set, Path(args.runs))
+    try:
+        path = write_animation(args.profile, args.group, args.algorithms, args.output, args.set, Path(args.runs))
+    except MissingPolicy as err:
+        spec = err.spec
+        train = ["grid", "--profile", spec.profile, "--groups", str(spec.group), "--algorithms", spec.algorithm]
+        train += [f"--set={o}" for o in args.set] + ["--output", str(spec.output)]
+        raise ValueError(
+            f"{err}; train it: {shlex.join(['replicate', *train])} (a committed run: with --force into another "
+            "--output, then --runs that folder)"
+        ) from None
     print(f"{path}: {', '.join(args.algorithms)} on group {args.group} of profile {args.profile}")
     return 0
 
@@ -356,8 +365,23 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
         "(experiment.TUNED); --set applies on top (default: defaults)",
     )
     parser.add_argument("--output", default="data/runs", help="root of the episode logs (default: data/runs)")
-    parser.add_argument("--force", action="store_true", help=FORCE_HELP)
+    _force_options(parser)
+
+
+def _force_options(parser: argparse.ArgumentParser, help: str = "") -> None:
+    """--force (``help``, default :data:`FORCE_HELP`) and --replace-committed."""
+    parser.add_argument("--force", action="store_true", help=help or FORCE_HELP)
     parser.add_argument("--replace-committed", action="store_true", help=REPLACE_COMMITTED_HELP)
+
+
+def _jobs_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
+    )
+
+
+def _batch_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
 
 
 SET_HELP = (
@@ -385,12 +409,9 @@ def _executor_options(parser: argparse.ArgumentParser) -> None:
 
 def _study_options(parser: argparse.ArgumentParser) -> None:
     """--jobs, --force, --batch-size and the executor, as a study (sensitivity, readings) takes them."""
-    parser.add_argument(
-        "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
-    )
-    parser.add_argument("--force", action="store_true", help=FORCE_HELP)
-    parser.add_argument("--replace-committed", action="store_true", help=REPLACE_COMMITTED_HELP)
-    parser.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
+    _jobs_option(parser)
+    _force_options(parser)
+    _batch_option(parser)
     _executor_options(parser)
 
 
@@ -398,7 +419,7 @@ def _seed_options(parser: argparse.ArgumentParser) -> None:
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + f" (default: {len(GROUPS)})")
     which.add_argument("--groups", nargs="+", type=int, metavar="G", help="these seeds (groups), by number")
-    parser.add_argument("--batch-size", type=int, metavar="S", help=BATCH_HELP)
+    _batch_option(parser)
 
 
 def _version() -> str:
@@ -444,9 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="A",
         help=f"some of {list(ALGORITHM_NAMES)} (default: all four)",
     )
-    grid.add_argument(
-        "--jobs", type=int, default=os.cpu_count() or 1, help="batches trained in parallel (default: one per core)"
-    )
+    _jobs_option(grid)
     _run_options(grid)
     _executor_options(grid)
     grid.set_defaults(run=_grid)
@@ -524,8 +543,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     peer.add_argument("--pilot", action="store_true", help="train in the pilot's settings (experiment.PILOT) instead")
     peer.add_argument("--output", help="root of the runs (default: data/studies; with --pilot, data/pilot)")
-    peer.add_argument("--force", action="store_true", help="retrain runs that are already complete")
-    peer.add_argument("--replace-committed", action="store_true", help=REPLACE_COMMITTED_HELP)
+    _force_options(peer, "retrain runs that are already complete")
     peer.set_defaults(run=_peer)
 
     held_out = commands.add_parser(
@@ -657,9 +675,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--notebooks", type=Path, default=Path("notebooks"), help="notebook folder (default: notebooks)"
     )
     regenerate.add_argument("--only", nargs="+", metavar="NAME", help="execute only these notebooks (file stems)")
-    regenerate.add_argument(
-        "--jobs", type=int, default=os.cpu_count() or 1, help="parallel training runs (default: one per core)"
-    )
+    _jobs_option(regenerate)
     regenerate.add_argument(
         "--no-train", action="store_true", help="only execute the notebooks (fails where runs are missing)"
     )

@@ -515,7 +515,7 @@ def _resume(todo: list[RunSpec], agent: TD3, loop: BatchTraining, env: VectorRea
     if len(steps) != 1:
         raise ValueError(
             f"the runs {[s.name for s in todo]} were checkpointed at different steps ({sorted(map(str, steps))}); "
-            "train them in separate batches (replicate train and grid plan this) or retrain them with --force"
+            "train them in separate batches (plan_batches plans them so) or retrain them from the start"
         )
     states = [s for s in saved if s is not None]
     agent.load_seed_states([s["agent"] for s in states])

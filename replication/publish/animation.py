@@ -26,7 +26,15 @@ from replication.experiments.runs import RunSpec
 from replication.publish.figures import ALGORITHM_COLORS, ALGORITHM_LABELS, arm_points
 from replication.publish.layout import ANIMATION_PATH
 
-__all__ = ["ANIMATION_PATH", "Rollout", "animate_reaching", "final_policies", "rollout", "write_animation"]
+__all__ = [
+    "ANIMATION_PATH",
+    "MissingPolicy",
+    "Rollout",
+    "animate_reaching",
+    "final_policies",
+    "rollout",
+    "write_animation",
+]
 
 HOLD_FRAMES = 5
 """Frames that repeat each arm's last pose at the end, before the GIF loops."""
@@ -46,17 +54,24 @@ class Rollout:
     """The episode's case (1: reached and stopped, 2: still moving, 3: stopped short)."""
 
 
+class MissingPolicy(ValueError):
+    """A run has no saved policy (``spec``: which run)."""
+
+    def __init__(self, spec: RunSpec, message: str) -> None:
+        super().__init__(message)
+        self.spec = spec
+
+
 def final_policies(specs: Sequence[RunSpec]) -> dict[str, SavedPolicy]:
-    """Each run's saved final policy, by algorithm; ValueError naming the command that trains a run
-    whose policy is missing (runs completed before policies were saved keep none)."""
+    """Each run's saved final policy, by algorithm; :class:`MissingPolicy` for a run that has none
+    (runs completed before policies were saved keep none)."""
     policies = {}
     for spec in specs:
         path = spec.path(POLICY_SUFFIX)
         if not path.is_file():
-            raise ValueError(
-                f"no saved policy at {path}: train the run first (replicate grid --profile {spec.profile} "
-                f"--groups {spec.group} --algorithms {spec.algorithm} --output {spec.output}; a run completed "
-                "before policies were saved is retrained with --force, into another --output if it is committed)"
+            raise MissingPolicy(
+                spec,
+                f"no saved policy at {path}: the run is not trained, or it completed before runs saved their policies",
             )
         policies[spec.algorithm] = load_policy(path)
     return policies

@@ -11,7 +11,11 @@ from typing import Any
 import nbformat
 import papermill
 
-__all__ = ["NotebookFailed", "execute_notebook", "merged_streams", "notebook_paths"]
+__all__ = ["READS", "NotebookFailed", "execute_notebook", "merged_streams", "notebook_paths", "notebook_reads"]
+
+READS = ("runs", "sensitivity", "studies", "pilot", "tuning", "held_out")
+"""What a notebook may declare that it reads (its metadata ``replication.reads``): the grid's runs of
+the profile, the sensitivity study, the readings study, the pilot, the tuning, the held-out comparison."""
 
 KERNEL = "python3"
 KERNEL_ARGUMENTS = ["--IPKernelApp.log_level=ERROR"]
@@ -42,6 +46,16 @@ def notebook_paths(directory: str | Path) -> list[Path]:
     if not paths:
         raise ValueError(f"no notebooks (NN_name.ipynb) in {str(directory)!r}")
     return paths
+
+
+def notebook_reads(path: str | Path) -> list[str]:
+    """The committed data a notebook declares it reads (metadata ``replication.reads``, some of
+    :data:`READS`): what ``regenerate`` trains for it and lists as its artefacts' inputs."""
+    reads = list(nbformat.read(str(path), as_version=4).metadata.get("replication", {}).get("reads", []))
+    unknown = [r for r in reads if r not in READS]
+    if unknown:
+        raise ValueError(f"{path}: its metadata replication.reads names {unknown}; expected some of {list(READS)}")
+    return reads
 
 
 def _strip_volatile_metadata(notebook: nbformat.NotebookNode) -> None:

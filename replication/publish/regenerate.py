@@ -26,7 +26,7 @@ from replication.experiments.design import (
 from replication.experiments.runner import Executor, run_grid
 from replication.experiments.runs import RunSpec
 from replication.publish.layout import ANIMATION_PATH, REPORT_DIR
-from replication.publish.notebooks import NotebookFailed, execute_notebook, notebook_paths
+from replication.publish.notebooks import NotebookFailed, execute_notebook, notebook_paths, notebook_reads
 from replication.publish.report import build_report, check_report_folder
 
 __all__ = ["REFERENCE_PROFILE", "manifest_text", "merge_manifest", "regenerate", "write_manifest"]
@@ -154,6 +154,7 @@ def regenerate(
     studies: Path = Path("data/studies"),
     pilot: Path = Path("data/pilot"),
     tuning: Path = Path("data/tuning"),
+    held_out: Path = Path("data/held_out"),
 ) -> int:
     """Train missing runs of ``profile`` (``seeds``; the notebooks read the paper's four groups), execute
     the notebooks, write ``<out>/artefacts.json`` (canonical order, :func:`write_manifest`; a partial or
@@ -181,15 +182,17 @@ def regenerate(
     for folder in (figures, tables, executed, runs, report.parent):
         check_writable(folder)  # before any training or notebook: a file in the way is reported now
 
-    if train:  # what the chosen notebooks read and is not trained yet
-        specs = [RunSpec(profile, g, a, config, runs) for g in seeds for a in ALGORITHM_NAMES]
-        run_grid(specs, jobs=jobs, batch_size=batch_size, executor=executor)
-        stems = {p.stem for p in paths}
-        if any(stem.startswith("09_") for stem in stems):
-            run_grid(sensitivity_specs(), jobs=jobs, batch_size=batch_size, executor=executor)
-        if any(stem.startswith("10_") for stem in stems):
-            study = study_specs(TRAINED_READINGS, output=studies)
-            run_grid(study, jobs=jobs, batch_size=batch_size, executor=executor)
+    reads = {path: notebook_reads(path) for path in paths}  # a bad declaration is named before any work
+    wanted_reads = {name for names in reads.values() for name in names}
+    if train:  # what the chosen notebooks read and is not trained yet (the pilot, tuning: their own commands)
+        trained = {
+            "runs": lambda: [RunSpec(profile, g, a, config, runs) for g in seeds for a in ALGORITHM_NAMES],
+            "sensitivity": sensitivity_specs,
+            "studies": lambda: study_specs(TRAINED_READINGS, output=studies),
+        }
+        for name, specs in trained.items():
+            if name in wanted_reads:
+                run_grid(specs(), jobs=jobs, batch_size=batch_size, executor=executor)
 
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())
@@ -203,12 +206,9 @@ def regenerate(
         "studies_dir": relative(studies),
         "pilot_dir": relative(pilot),
         "tuning_dir": relative(tuning),
+        "held_out_dir": relative(held_out),
     }
-    digested = {
-        "studies_dir": studies,
-        "pilot_dir": pilot,
-        "tuning_dir": tuning,
-    }  # folders of many runs: one digest each
+    digested = {"studies": studies, "pilot": pilot, "tuning": tuning, "held_out": held_out}  # one digest each
     data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
     run_logs = sorted(data)
     artefacts, failures = [], []
@@ -226,10 +226,9 @@ def regenerate(
             tqdm.write(f"FAILED {failure}", file=sys.stderr)
             continue
         written = sorted(p for p, t in _snapshot([figures, tables]).items() if before.get(p) != t)
-        declared = papermill.inspect_notebook(str(path))
-        inputs = list(run_logs) if "runs_dir" in declared else []  # not the studies' digest, whatever ran first
+        inputs = list(run_logs) if "runs" in reads[path] else []
         for name, folder in digested.items():
-            if name in declared:
+            if name in reads[path]:
                 data[str(folder)] = _study_digest(folder)
                 inputs.append(str(folder))
         for p in [target, *written]:

@@ -102,6 +102,10 @@ def _declared(path: str) -> dict:
     return declared
 
 
+def _notebook(reads: list[str]) -> dict:
+    return {"cells": [], "metadata": {"replication": {"reads": reads}}, "nbformat": 4, "nbformat_minor": 5}
+
+
 class _FakeExecution:
     def __init__(self, figures: Path):
         self.figures = figures
@@ -124,8 +128,9 @@ def fake(tmp_path, monkeypatch):
     """A folder of notebooks, runs and studies to regenerate from, the fake execution, and the call."""
     notebooks = tmp_path / "notebooks"
     notebooks.mkdir()
-    for name in NOTEBOOKS:
-        (notebooks / name).write_text("{}")
+    for name in NOTEBOOKS:  # each reads the runs; 01 and 10 the studies too
+        reads = ["runs", "studies"] if name.startswith(("01_", "10_")) else ["runs"]
+        (notebooks / name).write_text(json.dumps(_notebook(reads)))
     runs = tmp_path / "runs"
     (runs / "smoke" / "group1").mkdir(parents=True)
     (runs / "smoke" / "group1" / "td3.csv").write_text("episode,reward\n0,1\n")
@@ -249,3 +254,21 @@ def test_git_state_counts_code_changes_but_not_outputs_under_data(tmp_path):
     assert git_state(tmp_path) == (commit, False)
     (tmp_path / "code.py").write_text("x = 2\n")
     assert git_state(tmp_path) == (commit, True)
+
+
+def test_every_notebook_declares_what_it_reads_and_a_bad_declaration_is_named(tmp_path):
+    import json
+
+    from replication.publish.notebooks import READS, notebook_paths, notebook_reads
+
+    root = Path(__file__).resolve().parents[2] / "notebooks"
+    reads = {p.name[:2]: notebook_reads(p) for p in notebook_paths(root)}
+    assert reads["00"] == [] and reads["02"] == ["runs"] and reads["09"] == ["sensitivity"]
+    assert reads["10"] == ["studies"] and reads["11"] == ["pilot"] and "tuning" in reads["12"]
+    assert all(set(r) <= set(READS) for r in reads.values())
+    bad = tmp_path / "99_bad.ipynb"
+    notebook = json.loads((root / "00_table1_dh_model.ipynb").read_text())
+    notebook["metadata"]["replication"] = {"reads": ["runs", "weather"]}
+    bad.write_text(json.dumps(notebook))
+    with pytest.raises(ValueError, match=r"99_bad.ipynb: its metadata replication.reads names \['weather'\]"):
+        notebook_reads(bad)
