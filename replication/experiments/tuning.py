@@ -50,8 +50,10 @@ __all__ = [
     "best_constants",
     "budget_table",
     "check_tuning_seeds",
+    "constants_table",
     "load_study",
     "objective_value",
+    "open_study",
     "study_name",
     "trial_specs",
     "trials_table",
@@ -200,6 +202,20 @@ def load_study(storage: Path, algorithm: str, setting: str) -> optuna.Study:
     )
 
 
+def open_study(storage: Path, algorithm: str, setting: str = TUNING_SETTING) -> optuna.Study:
+    """The search of ``algorithm`` in ``setting`` from the SQLite database ``storage``, to read
+    (ValueError if there is none; nothing is created)."""
+    optuna = _optuna()
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if not Path(storage).is_file():
+        raise ValueError(f"no tuning database at {storage}; run: replicate tune")
+    try:
+        return optuna.load_study(study_name=study_name(algorithm, setting), storage=f"sqlite:///{storage}")
+    except KeyError:
+        raise ValueError(f"no search of {algorithm!r} in {setting!r} in {storage}; run: replicate tune") from None
+
+
 def tune(
     algorithm: str,
     setting: str,
@@ -304,6 +320,27 @@ def best_constants(trials: pd.DataFrame) -> dict[str, dict[str, object]]:
 
 def _python(value: Any, param: Param) -> object:
     return int(value) if param.integer else float(value)
+
+
+def constants_table(best: dict[str, dict[str, object]], setting: str = TUNING_SETTING) -> pd.DataFrame:
+    """Per algorithm and searched field (:func:`best_constants`): the default of ``setting`` and the
+    tuned value, side by side."""
+    import pandas as pd
+
+    defaults = resolve_config(STUDY_PROFILE, list(PILOT[setting].overrides))
+    rows = []
+    for algorithm, values in best.items():
+        for field, value in values.items():
+            section, _, name = field.partition(".")
+            rows.append(
+                {
+                    "algorithm": algorithm,
+                    "setting": field,
+                    "default": getattr(getattr(defaults, section), name),
+                    "tuned": value,
+                }
+            )
+    return pd.DataFrame(rows).set_index(["algorithm", "setting"])
 
 
 def budget_table(

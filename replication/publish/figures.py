@@ -40,6 +40,7 @@ __all__ = [
     "plot_fig10",
     "plot_fig11",
     "plot_forest",
+    "plot_held_out_curves",
     "plot_improvement_bars",
     "plot_outcome_cases",
     "plot_reward_decomposition",
@@ -569,3 +570,27 @@ def plot_search_views(study: Any, seed: int = 0) -> tuple[plt.Figure, plt.Figure
         assert isinstance(fig, plt.Figure)
         fig.set_size_inches(COLUMN_WIDTH, 2.6)
     return figures  # type: ignore[return-value]
+
+
+def plot_held_out_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Figure:
+    """The held-out comparison's learning curves: the rolling Case-1 share (``smoothing`` episodes) of
+    each algorithm, median and interquartile band over the seeds, one panel per setting (tuned, defaults)."""
+    settings = list(dict.fromkeys(logs["setting"]))
+    fig, axes = plt.subplots(
+        1, len(settings), figsize=(FULL_WIDTH, 2.6), sharey=True, layout="constrained", squeeze=False
+    )
+    for ax, setting in zip(axes[0], settings, strict=True):
+        runs = logs[logs["setting"] == setting]
+        spread = seed_spread(runs.assign(success=runs["success"].astype(float)), "success", smoothing)
+        for algorithm, band in spread.groupby("algorithm", sort=False):
+            color = ALGORITHM_COLORS.get(str(algorithm), "black")
+            seeds = runs.loc[runs["algorithm"] == algorithm, "group"].nunique()
+            ax.fill_between(band["episode"], band["q25"], band["q75"], color=color, alpha=0.12, linewidth=0)
+            label = f"{ALGORITHM_LABELS.get(str(algorithm), algorithm)} ({seeds} seeds)"
+            ax.plot(band["episode"], band["median"], color=color, linewidth=1.0, label=label)
+        ax.set_title(f"{setting} constants", fontsize=9)
+        ax.set_xlabel("episode")
+        ax.set_ylim(0, 1)
+        ax.legend(fontsize=7, frameon=False, loc="upper left")
+    axes[0][0].set_ylabel(f"Case-1 share (rolling {smoothing})")
+    return fig

@@ -89,6 +89,7 @@ _RULES: dict[str, tuple[Callable[[Any], bool], Callable[[], str] | str]] = {
     "sensitivity_dir": _FOLDER,
     "pilot_dir": _FOLDER,
     "tuning_dir": _FOLDER,
+    "held_out_dir": _FOLDER,
     "planned_trials": _COUNT,
 }
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from replication.analysis.evidence import VERDICT_CODES, claims_text, controls_text, peer_text, summary_text
-from replication.analysis.pilot import pilot_text
+from replication.analysis.pilot import held_out_text, pilot_text
 from replication.experiments.design import PILOT, READINGS
 
 __all__ = ["CLAIM_LABELS", "TABLES", "render_readme"]
@@ -162,6 +162,32 @@ def _pilot_words(path: Path) -> str:
     return pilot_text(pd.read_csv(path), pd.read_csv(contrasts) if contrasts.exists() else pd.DataFrame()) + "\n"
 
 
+def _tuning(path: Path) -> str:
+    """The equal-budget tuning (notebook 12): each algorithm's trials, its best value on the tuning
+    seeds and its tuned constants beside the defaults."""
+    budget = pd.read_csv(path)
+    constants = pd.read_csv(path.with_name("tuning_constants.csv"))
+    lines = [
+        "| algorithm | trials × seeds | best value (tuning seeds) | tuned constants (default → tuned) |",
+        "|---" * 4 + "|",
+    ]
+    for v in budget.to_dict("records"):
+        mine = constants[constants["algorithm"] == v["algorithm"]]
+        values = ", ".join(
+            f"{r['setting'].split('.')[-1]} {r['default']:.3g} → {r['tuned']:.3g}" for _, r in mine.iterrows()
+        )
+        lines.append(
+            f"| {v['algorithm'].upper()} | {v['complete trials']} × {v['seeds per trial']} | {v['best value']:.2f} "
+            f"| {values} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _held_out_words(path: Path) -> str:
+    """The held-out comparison in words (notebook 12's), from its exported tables."""
+    return held_out_text(pd.read_csv(path), pd.read_csv(path.with_name("held_out_contrasts.csv"))) + "\n"
+
+
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "readings": ("replication/experiments/design.py", _readings),
     "claims-quick": ("data/tables/claims.csv", _claims),
@@ -174,6 +200,8 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "study-peer-words": ("data/tables/robustness_peer.csv", _peer_words),
     "pilot": ("data/tables/pilot_summary.csv", _pilot),
     "pilot-words": ("data/tables/pilot_summary.csv", _pilot_words),
+    "tuning": ("data/tables/tuning_budget.csv", _tuning),
+    "held-out-words": ("data/tables/held_out_summary.csv", _held_out_words),
 }
 """Each README table: its source (relative to the repository) and how it is written."""
 
