@@ -35,6 +35,7 @@ import sys
 import time
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -226,7 +227,8 @@ def _pilot(args: argparse.Namespace) -> int:
 
 
 def _held_out(args: argparse.Namespace) -> int:
-    specs = reading_specs(HELD_OUT, args.settings, _pilot_seeds(args), args.output, "held-out setting")
+    table = {name: replace(r, algorithms=tuple(check_grid([1], args.algorithms)[1])) for name, r in HELD_OUT.items()}
+    specs = reading_specs(table, args.settings, _pilot_seeds(args), args.output, "held-out setting")
     check_writable(args.output)
     return _run_all(specs, args)
 
@@ -559,6 +561,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     held_out.add_argument(
         "--seeds", nargs="+", type=int, metavar="N", help=f"seeds (default: {HELD_OUT_SEEDS[0]}–{HELD_OUT_SEEDS[-1]})"
+    )
+    held_out.add_argument(
+        "--algorithms", nargs="+", default=list(ALGORITHM_NAMES), metavar="A", help="some of the four (default: all)"
     )
     held_out.add_argument(
         "--output", default="data/held_out", help="root of the comparison's runs (default: data/held_out)"

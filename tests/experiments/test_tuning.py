@@ -173,3 +173,16 @@ def test_the_held_out_comparison_uses_seeds_no_trial_or_pilot_run_saw():
     assert {r.constants for r in HELD_OUT.values()} == {"tuned", "defaults"}
     for reading in HELD_OUT.values():
         assert reading.seed_list == list(HELD_OUT_SEEDS) and reading.overrides == PILOT[TUNING_SETTING].overrides
+
+
+def test_replicate_held_out_trains_the_named_algorithms_on_the_held_out_seeds(monkeypatch, tmp_path):
+    from replication import cli
+
+    seen = []
+    monkeypatch.setattr(cli, "_run_all", lambda specs, args: seen.append(specs) or 0)
+    argv = ["held-out", "--settings", "defaults", "--algorithms", "td3", "ddpg", "--output", str(tmp_path)]
+    assert cli.main(argv) == 0
+    (specs,) = seen
+    assert {s.algorithm for s in specs} == {"td3", "ddpg"} and len(specs) == 40
+    assert sorted({s.group for s in specs}) == list(range(111, 131)) and {s.study for s in specs} == {"defaults"}
+    assert cli.main([*argv[:-2], "--seeds", "5", "--output", str(tmp_path)]) == 2  # seeds 1-5: not the pilot's block
