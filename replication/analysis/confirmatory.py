@@ -1,0 +1,157 @@
+"""The confirmatory study's statistics (issue 22): paired estimands on per-seed values, equivalence,
+and the power analysis that sizes the study from earlier per-seed data.
+
+Every comparison pairs runs by seed (a seed fixes the target, the initial weights and the warm-up
+data for every algorithm), so the unit is the per-seed difference d_i = x_i − y_i:
+
+- :func:`paired_test`: the Wilcoxon signed-rank test of d (exact for small n, scipy's), two-sided;
+- :func:`paired_interval`: the mean of d with a paired bootstrap interval (BCa, scipy's);
+- :func:`equivalence`: TOST, two one-sided t-tests against ±margin: "no effect as large as the
+  margin" when both reject;
+- :func:`holm` and :func:`benjamini_hochberg`: the corrections over the primary and the secondary
+  comparisons;
+- :func:`power` and :func:`seeds_for_power`: how often the paired test detects a shift of the per-seed
+  differences' distribution by the smallest effect of interest, resampling seeds from earlier data
+  (Colas et al. 2018's pilot → power → sample size).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import stats
+
+__all__ = [
+    "Equivalence",
+    "benjamini_hochberg",
+    "equivalence",
+    "holm",
+    "paired_interval",
+    "paired_test",
+    "power",
+    "seeds_for_power",
+]
+
+
+def _differences(x: ArrayLike, y: ArrayLike) -> np.ndarray:
+    a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if a.shape != b.shape or a.ndim != 1 or len(a) < 2:
+        raise ValueError(f"paired values need two equally long lists of at least 2 seeds, got {a.shape} and {b.shape}")
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise ValueError("paired values must be finite (a censored time needs a censored-data method)")
+    return a - b
+
+
+def paired_test(x: ArrayLike, y: ArrayLike) -> float:
+    """The two-sided p-value of the Wilcoxon signed-rank test of x − y (per seed); 1.0 when every
+    difference is 0 (nothing to rank)."""
+    d = _differences(x, y)
+    if not np.any(d):
+        return 1.0
+    return float(stats.wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
+
+
+def paired_interval(
+    x: ArrayLike, y: ArrayLike, confidence: float = 0.95, n_resamples: int = 10_000, seed: int = 0
+) -> tuple[float, float, float]:
+    """(mean of x − y, low, high): the mean per-seed difference and its paired bootstrap interval
+    (BCa; percentile where every difference is equal, BCa being undefined there)."""
+    d = _differences(x, y)
+    if np.all(d == d[0]):
+        return float(d[0]), float(d[0]), float(d[0])
+    result = stats.bootstrap(
+        (d,), np.mean, confidence_level=confidence, n_resamples=n_resamples, method="BCa", random_state=seed
+    )
+    return float(d.mean()), float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+@dataclass(frozen=True)
+class Equivalence:
+    """TOST of the mean per-seed difference against ±``margin``."""
+
+    margin: float
+    p_lower: float
+    """p of H0: mean ≤ −margin (against mean > −margin)."""
+    p_upper: float
+    """p of H0: mean ≥ +margin (against mean < +margin)."""
+
+    @property
+    def p(self) -> float:
+        """TOST's p-value: the larger of the two one-sided ones."""
+        return max(self.p_lower, self.p_upper)
+
+    def equivalent(self, alpha: float = 0.05) -> bool:
+        """Whether both one-sided tests reject at ``alpha``: no effect as large as the margin."""
+        return self.p < alpha
+
+
+def equivalence(x: ArrayLike, y: ArrayLike, margin: float) -> Equivalence:
+    """Two one-sided t-tests (Schuirmann's TOST) of the per-seed differences x − y against ±margin."""
+    if not margin > 0:
+        raise ValueError(f"an equivalence margin must be positive, got {margin}")
+    d = _differences(x, y)
+    if np.all(d == d[0]):  # no spread: the tests are decided by the value itself
+        inside = -margin < d[0] < margin
+        return Equivalence(margin, 0.0 if inside else 1.0, 0.0 if inside else 1.0)
+    lower = stats.ttest_1samp(d, -margin, alternative="greater").pvalue
+    upper = stats.ttest_1samp(d, margin, alternative="less").pvalue
+    return Equivalence(margin, float(lower), float(upper))
+
+
+def holm(p_values: Sequence[float]) -> list[float]:
+    """Holm's step-down adjusted p-values (family-wise error over the primary comparisons)."""
+    p = np.asarray(p_values, dtype=np.float64)
+    order = np.argsort(p, kind="stable")
+    adjusted = np.maximum.accumulate((len(p) - np.arange(len(p))) * p[order])
+    out = np.empty_like(p)
+    out[order] = np.minimum(adjusted, 1.0)
+    return out.tolist()
+
+
+def benjamini_hochberg(p_values: Sequence[float]) -> list[float]:
+    """Benjamini–Hochberg adjusted p-values (false discovery rate over the secondary comparisons)."""
+    return stats.false_discovery_control(np.asarray(p_values, dtype=np.float64), method="bh").tolist()
+
+
+def power(
+    differences: ArrayLike, effect: float, n_seeds: int, alpha: float = 0.05, n_simulations: int = 2000, seed: int = 0
+) -> float:
+    """The share of simulated studies of ``n_seeds`` seeds in which :func:`paired_test` rejects at
+    ``alpha``, when the per-seed differences are drawn (with replacement) from ``differences``
+    (earlier data) centred and shifted to mean ``effect``: the observed spread, the effect of interest."""
+    d = np.asarray(differences, dtype=np.float64)
+    if d.ndim != 1 or len(d) < 2 or not np.isfinite(d).all():
+        raise ValueError(f"power needs at least 2 finite per-seed differences, got {d.shape}")
+    if n_seeds < 2:
+        raise ValueError(f"a study needs at least 2 seeds, got {n_seeds}")
+    rng = np.random.default_rng(seed)
+    shifted = d - d.mean() + effect
+    draws = shifted[rng.integers(0, len(d), size=(n_simulations, n_seeds))]
+    # resampled seeds repeat, so a draw has ties, where scipy's "auto" falls back to a permutation test
+    # (slow over thousands of draws): the exact null distribution (n ≤ 50) or the normal one stands in
+    method = "exact" if n_seeds <= 50 else "asymptotic"
+    with np.errstate(invalid="ignore", divide="ignore"):  # a draw of zeros has no p-value: not rejected
+        p = stats.wilcoxon(draws, alternative="two-sided", axis=1, method=method).pvalue
+    return float(np.mean(np.nan_to_num(p, nan=1.0) < alpha))
+
+
+def seeds_for_power(
+    differences: ArrayLike,
+    effect: float,
+    target: float = 0.8,
+    alpha: float = 0.05,
+    candidates: Sequence[int] = (10, 20, 30, 40, 50, 60, 80, 100),
+    n_simulations: int = 2000,
+    seed: int = 0,
+) -> tuple[int | None, dict[int, float]]:
+    """The smallest of ``candidates`` whose :func:`power` reaches ``target`` (None if none does), and the
+    power of every candidate tried (in order, up to the first that reaches it)."""
+    tried: dict[int, float] = {}
+    for n in candidates:
+        tried[n] = power(differences, effect, n, alpha, n_simulations, seed)
+        if tried[n] >= target:
+            return n, tried
+    return None, tried
