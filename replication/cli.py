@@ -77,7 +77,7 @@ from replication.experiments.tuning import TUNING_SEEDS, TUNING_SETTING
 from replication.publish.layout import ANIMATION_PATH, REPORT_DIR
 
 if TYPE_CHECKING:
-    from replication.experiments.runner import Executor
+    from replication.experiments.grid import Executor
 
 # The training, notebook and plotting modules (torch, papermill, matplotlib) are imported by the
 # commands that use them, so that --help and bad arguments answer at once (benchmarks/bench_cli.py).
@@ -116,7 +116,9 @@ def _guard_committed(specs: Sequence[RunSpec], args: argparse.Namespace) -> None
 
 
 def _train(args: argparse.Namespace) -> int:
-    from replication.experiments.runner import plan_batches, run_locks, run_state, train_batch
+    from replication.experiments.batch import train_batch
+    from replication.experiments.grid import plan_batches
+    from replication.experiments.store import run_locks, run_state
 
     specs = _specs(args, [args.group] if args.group is not None else seed_list(args.seeds), [args.algorithm])
     _guard_committed(specs, args)
@@ -169,7 +171,7 @@ def _executor(args: argparse.Namespace) -> Iterator[Executor | None]:
 
 def _run_all(specs: Sequence[RunSpec], args: argparse.Namespace) -> int:
     """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
-    from replication.experiments.runner import run_grid
+    from replication.experiments.grid import run_grid
 
     _guard_committed(specs, args)
     start = time.perf_counter()
@@ -240,7 +242,7 @@ def _tune(args: argparse.Namespace) -> int:
     check_writable(args.output)
     start = time.perf_counter()
     with _executor(args) as executor:
-        from replication.experiments.runner import run_grid
+        from replication.experiments.grid import run_grid
 
         def train(specs: list[RunSpec]) -> None:
             _guard_committed(specs, args)
@@ -260,7 +262,7 @@ def _tune(args: argparse.Namespace) -> int:
 def _peer(args: argparse.Namespace) -> int:
     from replication.experiments.design import peer_specs
     from replication.experiments.peer import train_peer
-    from replication.experiments.runner import run_locks
+    from replication.experiments.store import run_locks
 
     output = args.output or ("data/pilot" if args.pilot else "data/studies")
     if args.pilot:  # the pilot's settings and seeds unless named

@@ -38,7 +38,7 @@ def _import_graph() -> dict[str, set[str]]:
 def test_the_import_graph_has_no_cycle():
     graph = _import_graph()
     assert (
-        "replication.experiments.runs" in graph["replication.experiments.runner"]
+        "replication.experiments.runs" in graph["replication.experiments.batch"]
         and "replication.experiments.runs" in graph["replication.analysis.paper"]
     )
     state: dict[str, int] = {}

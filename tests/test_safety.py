@@ -14,18 +14,11 @@ import pytest
 import torch
 
 from replication.cli import main
+from replication.experiments.batch import train_run
 from replication.experiments.design import resolve_config
-from replication.experiments.runner import (
-    BUSY,
-    RunInTheWay,
-    config_differences,
-    lock_path,
-    run_grid,
-    run_locks,
-    run_state,
-    train_run,
-)
-from replication.experiments.runs import RunSpec
+from replication.experiments.grid import run_grid
+from replication.experiments.runs import BUSY, RunInTheWay, RunSpec, lock_path
+from replication.experiments.store import config_differences, run_locks, run_state
 
 REPO = Path(__file__).resolve().parents[1]
 COMMITTED = REPO / "data" / "runs" / "quick" / "group1"

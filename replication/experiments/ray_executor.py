@@ -1,13 +1,13 @@
 """The grid on a Ray cluster: :class:`RayExecutor`, the runner's
-:class:`~replication.experiments.runner.Executor` on Ray.
+:class:`~replication.experiments.grid.Executor` on Ray.
 
-Ray schedules the units of work of :func:`~replication.experiments.runner.run_grid` (one algorithm, one config,
+Ray schedules the units of work of :func:`~replication.experiments.grid.run_grid` (one algorithm, one config,
 a batch of seeds), each with ``num_cpus`` = its torch threads, on any node of the cluster. A cluster
 has no shared disk by default, so the results travel to the driver:
 
 - a task trains in a scratch folder of its node, after fetching its runs' files (logs, manifests,
   checkpoints) from the driver, so that it resumes wherever the runs stand;
-- every file the runner writes or removes there (:func:`~replication.experiments.runner.file_listener`) is sent,
+- every file the runner writes or removes there (:func:`~replication.experiments.store.file_listener`) is sent,
   before training goes on, to a small actor pinned to the driver's node (:class:`_ResultSink`),
   which writes it atomically under the path the driver asked for;
 - a task whose worker dies is retried by Ray (``max_retries``) and resumes from the last checkpoint
@@ -94,7 +94,7 @@ def _run_task(fn: Callable, specs: list[RunSpec], args: tuple, sink: Any) -> Any
     scratch folder, and send every file change back to the driver as it happens."""
     import ray
 
-    from replication.experiments import runner
+    from replication.experiments import grid, store
 
     scratch = Path(tempfile.mkdtemp(prefix="replication-ray-"))
     try:
@@ -114,8 +114,8 @@ def _run_task(fn: Callable, specs: list[RunSpec], args: tuple, sink: Any) -> Any
             ray.get(sink.write.remote(to_driver[str(path)], data))  # on the driver's disk before training goes on
 
         ray.get(sink.started.remote(os.getpid(), [s.name for s in specs]))
-        runner._set_progress_queue(_SinkQueue(sink))
-        with runner.file_listener(forward):
+        grid.set_progress_queue(_SinkQueue(sink))
+        with store.file_listener(forward):
             return fn(local, *args)
     finally:
         sink.finished.remote(os.getpid())

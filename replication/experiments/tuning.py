@@ -227,7 +227,7 @@ def tune(
     settings: dict[str, Reading] = PILOT,
 ) -> optuna.Study:
     """Run ``algorithm``'s search in ``setting`` until it has ``trials`` complete trials: each trial's
-    runs are trained by ``train`` (e.g. :func:`~replication.experiments.runner.run_grid`), then scored by
+    runs are trained by ``train`` (e.g. :func:`~replication.experiments.grid.run_grid`), then scored by
     :func:`objective_value`. Finishes first a trial that a killed search left RUNNING. ``settings``
     holds ``setting`` (the pilot's by default)."""
     optuna = _optuna()

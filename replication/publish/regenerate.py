@@ -23,7 +23,7 @@ from replication.experiments.design import (
     sensitivity_specs,
     study_specs,
 )
-from replication.experiments.runner import Executor, run_grid
+from replication.experiments.grid import Executor, run_grid
 from replication.experiments.runs import RunSpec
 from replication.publish.layout import ANIMATION_PATH, REPORT_DIR
 from replication.publish.notebooks import NotebookFailed, execute_notebook, notebook_paths, notebook_reads

@@ -10,8 +10,8 @@ import torch
 
 from replication import load_policy
 from replication.domain.policy import POLICY_SUFFIX, SavedPolicy, policy_bytes
+from replication.experiments.batch import train_batch
 from replication.experiments.design import resolve_config
-from replication.experiments.runner import train_batch
 from replication.experiments.runs import RunSpec
 
 

@@ -17,7 +17,7 @@ import pytest
 
 from replication.cli import main
 from replication.experiments.design import resolve_config
-from replication.experiments.runner import run_grid
+from replication.experiments.grid import run_grid
 from replication.experiments.runs import RunSpec
 
 pytestmark = pytest.mark.slow

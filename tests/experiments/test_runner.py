@@ -14,9 +14,11 @@ import pandas as pd
 import pytest
 
 from replication.cli import main
+from replication.experiments.batch import train_batch, train_run
 from replication.experiments.design import PROFILES, parse_override, resolve_config
-from replication.experiments.runner import plan_batches, run_grid, run_state, train_batch, train_run
+from replication.experiments.grid import plan_batches, run_grid
 from replication.experiments.runs import LOG_COLUMNS, RunSpec, config_hash, read_log
+from replication.experiments.store import run_state
 
 
 def _spec(tmp_path, algorithm="atrtd3", group=1, overrides=("episodes=8",)):
@@ -355,7 +357,7 @@ def test_a_force_killed_with_sigkill_keeps_the_replaced_run_until_one_completes(
 import os, signal
 from pathlib import Path
 from replication.experiments.design import resolve_config
-from replication.experiments.runner import train_batch
+from replication.experiments.batch import train_batch
 from replication.experiments.runs import RunSpec
 spec = RunSpec("smoke", 1, "td3", resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]), Path({str(tmp_path)!r}))
 def die(name, episode, row):

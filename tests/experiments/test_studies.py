@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from replication.domain.env import EnvConfig, VectorReachEnv
+from replication.experiments.batch import train_batch
 from replication.experiments.design import (
     PILOT,
     PILOT_EPISODES,
@@ -24,7 +25,6 @@ from replication.experiments.design import (
     study_specs,
 )
 from replication.experiments.evaluation import evaluate, evaluation_targets
-from replication.experiments.runner import train_batch
 from replication.experiments.runs import EVAL_COLUMNS, RunSpec, config_hash, read_log
 
 REPO = Path(__file__).resolve().parents[2]
@@ -141,7 +141,7 @@ def test_added_fields_at_their_former_value_keep_the_committed_runs_hash():
 def test_every_run_of_the_trained_readings_is_committed_and_complete():
     """So that replicate regenerate (the Quick start's main job) trains nothing."""
     from replication.experiments.design import TRAINED_READINGS
-    from replication.experiments.runner import run_state
+    from replication.experiments.store import run_state
 
     specs = study_specs(TRAINED_READINGS, output=REPO / "data" / "studies")
     assert len(specs) >= 80 and "base" in TRAINED_READINGS
@@ -185,7 +185,7 @@ def test_every_pilot_run_is_committed_and_complete_with_its_config_and_a_commit_
     import json
     import subprocess
 
-    from replication.experiments.runner import run_state
+    from replication.experiments.store import run_state
 
     root = REPO / "data" / "pilot"
     ours = reading_specs(PILOT, output=root)

@@ -3,8 +3,9 @@ that a killed run resumes to the same trials, the endpoint it maximises."""
 
 import pytest
 
+from replication.experiments.batch import train_batch
 from replication.experiments.design import PILOT, SEED_BLOCKS, Reading, resolve_config
-from replication.experiments.runner import run_state, train_batch
+from replication.experiments.store import run_state
 from replication.experiments.tuning import (
     SEARCH_SPACES,
     TUNING_SEEDS,

@@ -8,9 +8,9 @@ import pytest
 from PIL import Image
 
 from replication.cli import main
+from replication.experiments.batch import train_batch
 from replication.experiments.design import group_seed, resolve_config
 from replication.experiments.evaluation import evaluate, evaluation_targets
-from replication.experiments.runner import train_batch
 from replication.experiments.runs import RunSpec
 from replication.publish.animation import HOLD_FRAMES, animate_reaching, final_policies, rollout
 

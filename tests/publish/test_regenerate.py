@@ -235,7 +235,7 @@ def test_git_state_counts_code_changes_but_not_outputs_under_data(tmp_path):
     """A tuning search rewrites its committed database as it trains: that must not mark the code dirty."""
     import subprocess
 
-    from replication.experiments.runner import git_state
+    from replication.experiments.store import git_state
 
     def git(*args):
         subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
