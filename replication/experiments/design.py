@@ -400,7 +400,18 @@ implementation's do. Chosen before its pilot runs had ended, because the pilot's
 rewrite learn faster with that scaling and because wider networks cost more trials than this machine
 has. Ours."""
 
-TUNED: dict[str, dict[str, object]] = {}
+TUNED: dict[str, dict[str, object]] = {
+    "ddpg": {
+        "agent.actor_lr": 0.001828165598555604,
+        "agent.critic_lr": 0.0001507544920242109,
+        "agent.exploration_noise": 0.02467561874310897,
+    },
+    "td3": {
+        "agent.actor_lr": 0.002641068917882518,
+        "agent.critic_lr": 0.0007662190337219971,
+        "agent.exploration_noise": 0.021832161308730946,
+    },
+}
 """Each algorithm's best constants from its equal-budget search (``replicate tune``, the SQLite
 database under ``data/tuning``): the settings of its best trial on the tuning seeds. A test checks
 that they are exactly what the committed database says."""
