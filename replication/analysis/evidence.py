@@ -40,17 +40,13 @@ __all__ = [
     "ROLLING_WINDOW",
     "STUDY_CLAIMS",
     "Measure",
-    "claims_text",
     "compare",
     "control_table",
-    "controls_text",
     "episodes_to_share",
     "evidence_table",
     "load_study_runs",
     "peer_table",
-    "peer_text",
     "seed_table",
-    "summary_text",
     "verdict_grid",
 ]
 
@@ -384,94 +380,3 @@ def verdict_grid(evidence: pd.DataFrame) -> pd.DataFrame:
     claims = list(dict.fromkeys(evidence["claim"]))
     readings = list(dict.fromkeys(evidence["reading"]))
     return grid.loc[claims, readings]
-
-
-def summary_text(evidence: pd.DataFrame) -> str:
-    """What the study shows, in words computed from ``evidence`` (so that they stay true when the data change)."""
-    paper = evidence[evidence["paper (%)"].notna()]
-    ours = evidence[evidence["paper (%)"].isna()]
-    counts = paper["verdict"].str.removesuffix(" (one seed)").value_counts()
-    better = ours["verdict"].str.removesuffix(" (one seed)").value_counts()
-    readings = evidence["reading"].nunique()
-    seeds = f"{evidence['seeds'].min()}–{evidence['seeds'].max()}"
-    lines = [
-        f"Over {readings} readings of the paper, with {seeds} seeds per comparison (paired by seed), "
-        f"the paper's percentage claims were tested {len(paper)} times (claim × reading × baseline): "
-        + ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "not reproduced", "inconclusive"))
-        + f", {counts.get('inconclusive (baseline near 0)', 0)} undefined (the baseline's mean is not "
-        "distinguishable from 0).",
-        f"On convergence speed and precision (our measures, {len(ours)} comparisons), ATRTD3 was better in "
-        f"{better.get('ATRTD3 better', 0)}, worse in {better.get('ATRTD3 worse', 0)}, and not shown different in "
-        f"{better.get('no difference shown', 0)} (whether the 95% interval of the probability of improvement "
-        f"excludes 0.5). {_chance(len(ours))}",
-    ]
-    return "\n\n".join(lines)
-
-
-def claims_text(evidence: pd.DataFrame, shown: tuple[str, ...] = ("base", "paper_like"), versus: str = "td3") -> str:
-    """Per claim, what holds under which reading, in words computed from ``evidence``: how many
-    reading × baseline comparisons gave each verdict, where the claim (or ATRTD3's advantage) holds,
-    and ATRTD3's probability of improvement over ``versus`` with its 95% interval over seeds in the
-    ``shown`` readings."""
-    good = {"reproduced", "ATRTD3 better"}
-    lines = []
-    for claim, rows in evidence.groupby("claim", sort=False):
-        verdicts = rows["verdict"].str.removesuffix(" (one seed)")
-        counts = ", ".join(f"{n} {v}" for v, n in verdicts.value_counts().items())
-        holds = rows[verdicts.isin(good)]
-        where = "; ".join(f"{r.reading} vs {r.versus.upper()}" for r in holds.itertuples()) or "nowhere"
-        column, kind, bound = STUDY_CLAIMS[claim]
-        what = f"paper: {kind.replace('_', ' ')} {bound}%" if bound is not None else f"ours: {MEASURES[column].label}"
-        intervals = ", ".join(
-            f"{r.poi:.2f} [{r.poi_low:.2f}, {r.poi_high:.2f}] in {r.reading} ({r.seeds} seeds)"
-            for r in rows[(rows["versus"] == versus) & rows["reading"].isin(shown)].itertuples()
-        )
-        lines.append(
-            f"- **{claim}** ({what}): {counts} over {len(rows)} comparisons "
-            f"({rows['reading'].nunique()} readings × their baselines); "
-            f"{'reproduced' if bound is not None else 'ATRTD3 better'} {where}. "
-            f"P(ATRTD3 better than {versus.upper()}): {intervals}."
-        )
-    return "\n".join(lines)
-
-
-def peer_text(peer: pd.DataFrame) -> str:
-    """What the peer comparison (:func:`peer_table`) shows, per reading and version of our TD3, in
-    words computed from it: on which measures ours is better or worse than SB3's TD3."""
-    if peer.empty:
-        return "No peer runs yet: train them with replicate peer."
-    lines = []
-    for (reading, ours), rows in peer.groupby(["reading", "ours"], sort=False):
-        better, worse = (_measures_with(rows, v) for v in ("our TD3 better", "our TD3 worse"))
-        lines.append(
-            f"- {reading}, {ours}: better than SB3's TD3 on {better}, worse on {worse}, not shown different "
-            f"on the other {int((rows['verdict'] == 'no difference shown').sum())} of {len(rows)} measures."
-        )
-    return "\n".join(lines)
-
-
-def _measures_with(rows: pd.DataFrame, verdict: str) -> str:
-    """How many of ``rows`` have ``verdict``, and which measures: "2 (a; b)", or "0"."""
-    measures = rows.loc[rows["verdict"] == verdict, "measure"].tolist()
-    return f"{len(measures)} ({'; '.join(measures)})" if measures else "0"
-
-
-def _chance(comparisons: int) -> str:
-    return (
-        f"The intervals are not corrected for multiple comparisons: of {comparisons} comparisons with no true "
-        f"difference, about {0.05 * comparisons:.0f} would exclude 0.5 by chance alone."
-    )
-
-
-def controls_text(controls: pd.DataFrame) -> str:
-    """What ATRTD3's controls show, in words computed from :func:`control_table`."""
-    counts = controls["verdict"].value_counts()
-    better = controls[controls["verdict"] == "full ATRTD3 better"]
-    where = "; ".join(f"{r.control}: {r.measure}" for r in better.itertuples()) or "none"
-    return (
-        f"Against its {controls['control'].nunique()} controls, on {controls['measure'].nunique()} measures each "
-        f"({len(controls)} comparisons, {controls['seeds'].min()}–{controls['seeds'].max()} seeds), the full "
-        f"ATRTD3 was better in {counts.get('full ATRTD3 better', 0)} ({where}), worse in "
-        f"{counts.get('full ATRTD3 worse', 0)}, and not shown different in {counts.get('no difference shown', 0)}. "
-        + _chance(len(controls))
-    )

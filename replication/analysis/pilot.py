@@ -22,13 +22,11 @@ __all__ = [
     "LEARNED",
     "LEARNED_SEEDS",
     "held_out_contrasts",
-    "held_out_text",
     "load_held_out_runs",
     "load_pilot_runs",
     "pilot_contrasts",
     "pilot_measures",
     "pilot_summary",
-    "pilot_text",
 ]
 
 
@@ -146,57 +144,6 @@ def pilot_contrasts(
     return pd.DataFrame(rows)
 
 
-def pilot_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
-    """The pilot's answer in words, computed from :func:`pilot_summary` and :func:`pilot_contrasts`."""
-    ours = summary[summary["algorithm"] == "td3"]
-    learning = ours[ours["learns"]]
-    lines = []
-    if learning.empty:
-        best = ours.loc[ours["late_success_median"].idxmax()]
-        lines.append(
-            f"**In no setting of the pilot does TD3 learn the paper-like task** (late-window Case-1 share ≥ "
-            f"{LEARNED:.0%} in ≥ {LEARNED_SEEDS:.0%} of seeds). The best is `{best['setting']}`: median "
-            f"{best['late_success_median']:.2f} [quartiles {best['late_success_q25']:.2f}–"
-            f"{best['late_success_q75']:.2f}], {best['seeds_learned']} of {best['seeds']} seeds learned."
-        )
-    else:
-        first = learning.iloc[0]
-        lines.append(
-            f"**TD3 learns the paper-like task in `{first['setting']}`**: median late-window Case-1 share "
-            f"{first['late_success_median']:.2f}, {first['seeds_learned']} of {first['seeds']} seeds at "
-            f"≥ {LEARNED:.0%}."
-        )
-    for _, row in ours.iterrows():
-        lines.append(
-            f"- `{row['setting']}`: median {row['late_success_median']:.2f} "
-            f"[{row['late_success_q25']:.2f}–{row['late_success_q75']:.2f}] "
-            f"(at episode 1,500: {row['success_at_1500_median']:.2f}; last evaluations "
-            f"{row['eval_success_median']:.2f}); {row['seeds_learned']}/{row['seeds']} seeds learned."
-        )
-    primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label] if len(contrasts) else contrasts
-    if len(primary):
-        lines.append(
-            "\nPaired by seed, on the late-window Case-1 share (P(first better) [95% CI]; mean difference "
-            "[95% CI], which decides the word):"
-        )
-    for _, row in primary.iterrows():
-        lines.append(
-            f"- {row['contrast']} ({row['seeds']} seeds): {row['poi']:.2f} [{row['poi_low']:.2f}, "
-            f"{row['poi_high']:.2f}]; {row['difference']:+.2f} [{row['difference_low']:+.2f}, "
-            f"{row['difference_high']:+.2f}]: {_poi_word(row)}."
-        )
-    return "\n".join(lines)
-
-
-def _poi_word(row: pd.Series) -> str:
-    """The verdict of a paired contrast, by the interval of its mean difference (seed by seed)."""
-    if row["difference_low"] > 0:
-        return "the first is better"
-    if row["difference_high"] < 0:
-        return "the second is better"
-    return f"no difference shown ({row['seeds']} seeds detect only large differences; not evidence of none)"
-
-
 def load_held_out_runs(root: str | Path = "data/held_out") -> tuple[pd.DataFrame, pd.DataFrame]:
     """The held-out comparison's complete runs (:data:`~replication.experiments.design.HELD_OUT`), as
     :func:`load_pilot_runs` gives the pilot's."""
@@ -220,36 +167,3 @@ each baseline, tuned and at the defaults."""
 def held_out_contrasts(measures: pd.DataFrame, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
     """:data:`HELD_OUT_CONTRASTS` as :func:`pilot_contrasts` computes the pilot's."""
     return pilot_contrasts(measures, n_resamples, seed, HELD_OUT_CONTRASTS)
-
-
-def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
-    """The held-out comparison's answer in words, from :func:`pilot_summary` and :func:`held_out_contrasts`
-    of its runs: what tuning bought each algorithm, and how ATRTD3 compares, tuned and at the defaults."""
-    primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label].set_index("contrast")
-    cells = summary.set_index(["setting", "algorithm"])
-    lines = ["Late-window Case-1 share on held-out seeds, median [quartiles]; paired differences [95% CI]:"]
-    for algorithm in ALGORITHM_NAMES:
-        parts = []
-        for setting in ("tuned", "defaults"):
-            if (setting, algorithm) in cells.index:
-                cell = cells.loc[(setting, algorithm)]
-                parts.append(
-                    f"{setting} {cell['late_success_median']:.2f} [{cell['late_success_q25']:.2f}–"
-                    f"{cell['late_success_q75']:.2f}] ({cell['seeds_learned']}/{cell['seeds']} seeds learned)"
-                )
-        label = f"{algorithm}: tuned vs defaults"
-        if label in primary.index:
-            parts.append(f"tuning bought {_difference(primary.loc[label])}")
-        if parts:
-            lines.append(f"- {algorithm.upper()}: " + "; ".join(parts) + ".")
-    for label, row in primary.iterrows():
-        if "atrtd3 vs" in str(label) or "td3 vs ddpg" in str(label):
-            lines.append(f"- {label}: {_difference(row)}.")
-    return "\n".join(lines)
-
-
-def _difference(row: pd.Series) -> str:
-    return (
-        f"{row['difference']:+.2f} [{row['difference_low']:+.2f}, {row['difference_high']:+.2f}] "
-        f"(P(first better) {row['poi']:.2f} [{row['poi_low']:.2f}, {row['poi_high']:.2f}]): {_poi_word(row)}"
-    )

@@ -13,9 +13,16 @@ from pathlib import Path
 
 import pandas as pd
 
-from replication.analysis.evidence import VERDICT_CODES, claims_text, controls_text, peer_text, summary_text
-from replication.analysis.pilot import held_out_text, pilot_text
+from replication.analysis.evidence import VERDICT_CODES
 from replication.experiments.design import PILOT, READINGS
+from replication.publish.study_words import (
+    claims_text,
+    controls_text,
+    held_out_text,
+    peer_text,
+    pilot_text,
+    summary_text,
+)
 
 __all__ = ["CLAIM_LABELS", "TABLES", "render_readme"]
 

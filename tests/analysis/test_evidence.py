@@ -5,17 +5,9 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from replication.analysis.evidence import (
-    claims_text,
-    compare,
-    episodes_to_share,
-    evidence_table,
-    peer_table,
-    peer_text,
-    seed_table,
-    summary_text,
-)
+from replication.analysis.evidence import compare, episodes_to_share, evidence_table, peer_table, seed_table
 from replication.analysis.stats import iqm, probability_of_improvement
+from replication.publish.study_words import claims_text, peer_text, summary_text
 
 
 def test_episodes_to_share_reads_the_first_full_rolling_window_at_the_share():

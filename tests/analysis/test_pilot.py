@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 
 from replication.analysis import pilot
+from replication.publish import study_words
 
 
 def _logs(shares: dict[tuple[str, str], list[float]], episodes: int = 2000) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -53,11 +54,11 @@ def test_a_setting_learns_when_most_seeds_reach_the_bar_and_the_words_say_which(
     ].iloc[0]
     assert late["seeds"] == 5 and late["poi"] < 0.1 and late["poi_high"] < 0.5  # SB3 better, said plainly
     assert late["difference"] == pytest.approx(0.16 - 0.85)  # paired means: 0.16 ours, 0.85 SB3's
-    text = pilot.pilot_text(pilot.pilot_summary(measures), contrasts)
+    text = study_words.pilot_text(pilot.pilot_summary(measures), contrasts)
     assert "TD3 learns the paper-like task in `td3_128`" in text
     assert "- our TD3 vs SB3's, no rewrite (5 seeds): " in text and "the second is better" in text
     none = pilot.pilot_summary(measures.drop(index="td3_128", level="setting"))
-    assert "In no setting of the pilot does TD3 learn" in pilot.pilot_text(none, contrasts.iloc[:0])
+    assert "In no setting of the pilot does TD3 learn" in study_words.pilot_text(none, contrasts.iloc[:0])
 
 
 def test_the_held_out_comparison_says_what_tuning_bought_and_how_atrtd3_compares():
@@ -79,7 +80,7 @@ def test_the_held_out_comparison_says_what_tuning_bought_and_how_atrtd3_compares
                                "defaults: atrtd3 vs td3"}  # fmt: skip
     assert late.loc["td3: tuned vs defaults", "difference"] == pytest.approx(0.4)
     assert late.loc["tuned: atrtd3 vs td3", "difference"] == pytest.approx(-0.05)
-    text = pilot.held_out_text(pilot.pilot_summary(measures), contrasts)
+    text = study_words.held_out_text(pilot.pilot_summary(measures), contrasts)
     assert "- TD3: tuned 0.65 [" in text and "tuning bought +0.40 [+0.40, +0.40]" in text
     assert "the first is better" in text.split("- TD3: ")[1].split("\n")[0]
     assert "- tuned: atrtd3 vs td3: -0.05 [-0.05, -0.05]" in text and "the second is better" in text

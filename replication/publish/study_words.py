@@ -1,0 +1,188 @@
+"""The studies' answers in words, computed from their tables: the readings study (notebook 10,
+:mod:`replication.analysis.evidence`), the pilot and the held-out comparison (notebooks 11 and 12,
+:mod:`replication.analysis.pilot`). No number here is typed by hand."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from replication.analysis.evidence import MEASURES, STUDY_CLAIMS
+from replication.analysis.pilot import LEARNED, LEARNED_SEEDS
+from replication.experiments.design import ALGORITHM_NAMES
+
+__all__ = ["claims_text", "controls_text", "held_out_text", "peer_text", "pilot_text", "summary_text"]
+
+
+def summary_text(evidence: pd.DataFrame) -> str:
+    """What the study shows, in words computed from ``evidence`` (so that they stay true when the data change)."""
+    paper = evidence[evidence["paper (%)"].notna()]
+    ours = evidence[evidence["paper (%)"].isna()]
+    counts = paper["verdict"].str.removesuffix(" (one seed)").value_counts()
+    better = ours["verdict"].str.removesuffix(" (one seed)").value_counts()
+    readings = evidence["reading"].nunique()
+    seeds = f"{evidence['seeds'].min()}–{evidence['seeds'].max()}"
+    lines = [
+        f"Over {readings} readings of the paper, with {seeds} seeds per comparison (paired by seed), "
+        f"the paper's percentage claims were tested {len(paper)} times (claim × reading × baseline): "
+        + ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "not reproduced", "inconclusive"))
+        + f", {counts.get('inconclusive (baseline near 0)', 0)} undefined (the baseline's mean is not "
+        "distinguishable from 0).",
+        f"On convergence speed and precision (our measures, {len(ours)} comparisons), ATRTD3 was better in "
+        f"{better.get('ATRTD3 better', 0)}, worse in {better.get('ATRTD3 worse', 0)}, and not shown different in "
+        f"{better.get('no difference shown', 0)} (whether the 95% interval of the probability of improvement "
+        f"excludes 0.5). {_chance(len(ours))}",
+    ]
+    return "\n\n".join(lines)
+
+
+def claims_text(evidence: pd.DataFrame, shown: tuple[str, ...] = ("base", "paper_like"), versus: str = "td3") -> str:
+    """Per claim, what holds under which reading, in words computed from ``evidence``: how many
+    reading × baseline comparisons gave each verdict, where the claim (or ATRTD3's advantage) holds,
+    and ATRTD3's probability of improvement over ``versus`` with its 95% interval over seeds in the
+    ``shown`` readings."""
+    good = {"reproduced", "ATRTD3 better"}
+    lines = []
+    for claim, rows in evidence.groupby("claim", sort=False):
+        verdicts = rows["verdict"].str.removesuffix(" (one seed)")
+        counts = ", ".join(f"{n} {v}" for v, n in verdicts.value_counts().items())
+        holds = rows[verdicts.isin(good)]
+        where = "; ".join(f"{r.reading} vs {r.versus.upper()}" for r in holds.itertuples()) or "nowhere"
+        column, kind, bound = STUDY_CLAIMS[claim]
+        what = f"paper: {kind.replace('_', ' ')} {bound}%" if bound is not None else f"ours: {MEASURES[column].label}"
+        intervals = ", ".join(
+            f"{r.poi:.2f} [{r.poi_low:.2f}, {r.poi_high:.2f}] in {r.reading} ({r.seeds} seeds)"
+            for r in rows[(rows["versus"] == versus) & rows["reading"].isin(shown)].itertuples()
+        )
+        lines.append(
+            f"- **{claim}** ({what}): {counts} over {len(rows)} comparisons "
+            f"({rows['reading'].nunique()} readings × their baselines); "
+            f"{'reproduced' if bound is not None else 'ATRTD3 better'} {where}. "
+            f"P(ATRTD3 better than {versus.upper()}): {intervals}."
+        )
+    return "\n".join(lines)
+
+
+def peer_text(peer: pd.DataFrame) -> str:
+    """What the peer comparison (:func:`peer_table`) shows, per reading and version of our TD3, in
+    words computed from it: on which measures ours is better or worse than SB3's TD3."""
+    if peer.empty:
+        return "No peer runs yet: train them with replicate peer."
+    lines = []
+    for (reading, ours), rows in peer.groupby(["reading", "ours"], sort=False):
+        better, worse = (_measures_with(rows, v) for v in ("our TD3 better", "our TD3 worse"))
+        lines.append(
+            f"- {reading}, {ours}: better than SB3's TD3 on {better}, worse on {worse}, not shown different "
+            f"on the other {int((rows['verdict'] == 'no difference shown').sum())} of {len(rows)} measures."
+        )
+    return "\n".join(lines)
+
+
+def _measures_with(rows: pd.DataFrame, verdict: str) -> str:
+    """How many of ``rows`` have ``verdict``, and which measures: "2 (a; b)", or "0"."""
+    measures = rows.loc[rows["verdict"] == verdict, "measure"].tolist()
+    return f"{len(measures)} ({'; '.join(measures)})" if measures else "0"
+
+
+def _chance(comparisons: int) -> str:
+    return (
+        f"The intervals are not corrected for multiple comparisons: of {comparisons} comparisons with no true "
+        f"difference, about {0.05 * comparisons:.0f} would exclude 0.5 by chance alone."
+    )
+
+
+def controls_text(controls: pd.DataFrame) -> str:
+    """What ATRTD3's controls show, in words computed from :func:`control_table`."""
+    counts = controls["verdict"].value_counts()
+    better = controls[controls["verdict"] == "full ATRTD3 better"]
+    where = "; ".join(f"{r.control}: {r.measure}" for r in better.itertuples()) or "none"
+    return (
+        f"Against its {controls['control'].nunique()} controls, on {controls['measure'].nunique()} measures each "
+        f"({len(controls)} comparisons, {controls['seeds'].min()}–{controls['seeds'].max()} seeds), the full "
+        f"ATRTD3 was better in {counts.get('full ATRTD3 better', 0)} ({where}), worse in "
+        f"{counts.get('full ATRTD3 worse', 0)}, and not shown different in {counts.get('no difference shown', 0)}. "
+        + _chance(len(controls))
+    )
+
+
+def pilot_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
+    """The pilot's answer in words, computed from :func:`pilot_summary` and :func:`pilot_contrasts`."""
+    ours = summary[summary["algorithm"] == "td3"]
+    learning = ours[ours["learns"]]
+    lines = []
+    if learning.empty:
+        best = ours.loc[ours["late_success_median"].idxmax()]
+        lines.append(
+            f"**In no setting of the pilot does TD3 learn the paper-like task** (late-window Case-1 share ≥ "
+            f"{LEARNED:.0%} in ≥ {LEARNED_SEEDS:.0%} of seeds). The best is `{best['setting']}`: median "
+            f"{best['late_success_median']:.2f} [quartiles {best['late_success_q25']:.2f}–"
+            f"{best['late_success_q75']:.2f}], {best['seeds_learned']} of {best['seeds']} seeds learned."
+        )
+    else:
+        first = learning.iloc[0]
+        lines.append(
+            f"**TD3 learns the paper-like task in `{first['setting']}`**: median late-window Case-1 share "
+            f"{first['late_success_median']:.2f}, {first['seeds_learned']} of {first['seeds']} seeds at "
+            f"≥ {LEARNED:.0%}."
+        )
+    for _, row in ours.iterrows():
+        lines.append(
+            f"- `{row['setting']}`: median {row['late_success_median']:.2f} "
+            f"[{row['late_success_q25']:.2f}–{row['late_success_q75']:.2f}] "
+            f"(at episode 1,500: {row['success_at_1500_median']:.2f}; last evaluations "
+            f"{row['eval_success_median']:.2f}); {row['seeds_learned']}/{row['seeds']} seeds learned."
+        )
+    primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label] if len(contrasts) else contrasts
+    if len(primary):
+        lines.append(
+            "\nPaired by seed, on the late-window Case-1 share (P(first better) [95% CI]; mean difference "
+            "[95% CI], which decides the word):"
+        )
+    for _, row in primary.iterrows():
+        lines.append(
+            f"- {row['contrast']} ({row['seeds']} seeds): {row['poi']:.2f} [{row['poi_low']:.2f}, "
+            f"{row['poi_high']:.2f}]; {row['difference']:+.2f} [{row['difference_low']:+.2f}, "
+            f"{row['difference_high']:+.2f}]: {_poi_word(row)}."
+        )
+    return "\n".join(lines)
+
+
+def _poi_word(row: pd.Series) -> str:
+    """The verdict of a paired contrast, by the interval of its mean difference (seed by seed)."""
+    if row["difference_low"] > 0:
+        return "the first is better"
+    if row["difference_high"] < 0:
+        return "the second is better"
+    return f"no difference shown ({row['seeds']} seeds detect only large differences; not evidence of none)"
+
+
+def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
+    """The held-out comparison's answer in words, from :func:`pilot_summary` and :func:`held_out_contrasts`
+    of its runs: what tuning bought each algorithm, and how ATRTD3 compares, tuned and at the defaults."""
+    primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label].set_index("contrast")
+    cells = summary.set_index(["setting", "algorithm"])
+    lines = ["Late-window Case-1 share on held-out seeds, median [quartiles]; paired differences [95% CI]:"]
+    for algorithm in ALGORITHM_NAMES:
+        parts = []
+        for setting in ("tuned", "defaults"):
+            if (setting, algorithm) in cells.index:
+                cell = cells.loc[(setting, algorithm)]
+                parts.append(
+                    f"{setting} {cell['late_success_median']:.2f} [{cell['late_success_q25']:.2f}–"
+                    f"{cell['late_success_q75']:.2f}] ({cell['seeds_learned']}/{cell['seeds']} seeds learned)"
+                )
+        label = f"{algorithm}: tuned vs defaults"
+        if label in primary.index:
+            parts.append(f"tuning bought {_difference(primary.loc[label])}")
+        if parts:
+            lines.append(f"- {algorithm.upper()}: " + "; ".join(parts) + ".")
+    for label, row in primary.iterrows():
+        if "atrtd3 vs" in str(label) or "td3 vs ddpg" in str(label):
+            lines.append(f"- {label}: {_difference(row)}.")
+    return "\n".join(lines)
+
+
+def _difference(row: pd.Series) -> str:
+    return (
+        f"{row['difference']:+.2f} [{row['difference_low']:+.2f}, {row['difference_high']:+.2f}] "
+        f"(P(first better) {row['poi']:.2f} [{row['poi_low']:.2f}, {row['poi_high']:.2f}]): {_poi_word(row)}"
+    )
