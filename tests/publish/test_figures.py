@@ -83,7 +83,7 @@ def test_show_stores_the_figure_in_the_notebook_as_the_same_png_every_time(monke
 def test_a_curve_drawn_exactly_under_another_is_named():
     import pandas as pd
 
-    from replication.publish.figures import _coinciding
+    from replication.publish.figures.paper import _coinciding
 
     runs = pd.DataFrame(
         {
@@ -98,12 +98,12 @@ def test_a_curve_drawn_exactly_under_another_is_named():
 def test_percentages_beyond_150_get_a_symlog_scale_ticked_every_50_within_100_and_at_1_2_5_beyond():
     fig, ax = plt.subplots()
     ax.bar([0, 1], [-60.0, 3000.0])
-    figures._percent_scale(ax, [-60.0, 3000.0])
+    figures.paper._percent_scale(ax, [-60.0, 3000.0])
     assert ax.get_yscale() == "symlog"
     assert list(ax.get_yticks()) == [-50.0, 0.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0]  # none off the data
     fig.canvas.draw()
     assert [t.get_text() for t in ax.get_yticklabels()][-1] == "2,000"
-    figures._percent_scale(small := plt.subplots()[1], [-60.0, 120.0])
+    figures.paper._percent_scale(small := plt.subplots()[1], [-60.0, 120.0])
     assert small.get_yscale() == "linear"
     plt.close("all")
 
