@@ -142,7 +142,8 @@ def test_named_constants_apply_per_algorithm_and_set_applies_on_top(monkeypatch,
     from replication.cli import _specs, build_parser
     from replication.experiments import design as experiment
 
-    monkeypatch.setitem(experiment.TUNED, "td3", {"agent.actor_lr": 0.000123, "agent.tetanic_top_t": 7})
+    tuned = {"td3": {"agent.actor_lr": 0.000123, "agent.tetanic_top_t": 7}}
+    monkeypatch.setitem(experiment.CONSTANTS, "tuned", tuned)
     assert experiment.constant_overrides("tuned", "td3") == ("agent.actor_lr=0.000123", "agent.tetanic_top_t=7")
     assert experiment.constant_overrides("defaults", "td3") == ()
     with pytest.raises(ValueError, match="unknown constants 'best'"):
@@ -152,7 +153,7 @@ def test_named_constants_apply_per_algorithm_and_set_applies_on_top(monkeypatch,
     table = {"r": Reading(("episodes=9",), "two algorithms, tuned", 2, ("ddpg", "td3"), 111, "tuned")}
     with pytest.raises(ValueError, match="no tuned constants for 'ddpg'"):
         experiment.reading_specs(table)
-    monkeypatch.setitem(experiment.TUNED, "ddpg", {})
+    tuned["ddpg"] = {}
     specs = experiment.reading_specs(table, output=tmp_path)
     td3 = [s for s in specs if s.algorithm == "td3"]
     assert [s.group for s in td3] == [111, 112] and td3[0].config.episodes == 9
