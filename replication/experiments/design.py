@@ -411,6 +411,19 @@ TUNED: dict[str, dict[str, object]] = {
         "agent.critic_lr": 0.0007662190337219971,
         "agent.exploration_noise": 0.021832161308730946,
     },
+    "rtd3": {
+        "agent.actor_lr": 0.002674210578793502,
+        "agent.critic_lr": 0.00035173521907126915,
+        "agent.exploration_noise": 0.06370890708970162,
+        "agent.rebirth_threshold": 0.28428464700708966,
+    },
+    "atrtd3": {
+        "agent.tetanic_top_t": 41,
+        "agent.tetanic_kappa": 0.5999713510869344,
+        "agent.amnesia_threshold": 0.0015406855160845672,
+        "agent.amnesia_k": 0.25007270107386553,
+        "agent.rebirth_threshold": 0.4028893566354824,
+    },
 }
 """Each algorithm's best constants from its equal-budget search (``replicate tune``, the SQLite
 database under ``data/tuning``): the settings of its best trial on the tuning seeds. A test checks

@@ -188,3 +188,27 @@ def test_replicate_held_out_trains_the_named_algorithms_on_the_held_out_seeds(mo
     assert {s.algorithm for s in specs} == {"td3", "ddpg"} and len(specs) == 40
     assert sorted({s.group for s in specs}) == list(range(111, 131)) and {s.study for s in specs} == {"defaults"}
     assert cli.main([*argv[:-2], "--seeds", "5", "--output", str(tmp_path)]) == 2  # seeds 1-5: not the pilot's block
+
+
+def test_the_committed_search_gave_every_algorithm_the_same_budget_and_tuned_is_its_best():
+    """data/tuning: every algorithm has TUNING_TRIALS complete trials on the same seeds and no trial
+    left running; design.TUNED holds exactly each search's best trial; every trial's runs are
+    committed, complete, and score the value the database holds."""
+    from pathlib import Path
+
+    from replication.experiments.design import TUNED
+    from replication.experiments.tuning import TUNING_TRIALS, best_constants, open_study
+
+    root = Path(__file__).resolve().parents[2] / "data" / "tuning"
+    trials = trials_table(root / "tuning.sqlite3")
+    assert set(trials["state"]) == {"COMPLETE"}
+    counts = trials.groupby(level="algorithm").size()
+    assert counts.to_dict() == {a: TUNING_TRIALS for a in ("ddpg", "td3", "rtd3", "atrtd3")}
+    assert TUNED == best_constants(trials)
+    for algorithm in counts.index:
+        study = open_study(root / "tuning.sqlite3", algorithm)
+        assert study.user_attrs["seeds"] == list(TUNING_SEEDS)
+        for trial in study.trials:
+            specs = trial_specs(algorithm, TUNING_SETTING, trial.params, trial.number, list(TUNING_SEEDS), root)
+            assert all(run_state(spec) == "complete" for spec in specs)
+            assert objective_value(specs) == trial.value
