@@ -71,7 +71,8 @@ def pilot_measures(
             last = e[e["env_steps"].isin(sorted(e["env_steps"].unique())[-5:])]
             row["eval_success"] = float(last["success"].mean())
         rows.append(row)
-    order = {name: i for i, name in enumerate(table)} | {name: i for i, name in enumerate(ALGORITHM_NAMES)}
+    algorithms = [*ALGORITHM_NAMES, PEER]  # ours in the paper's order, then SB3's
+    order = {name: i for i, name in enumerate(table)} | {name: i for i, name in enumerate(algorithms)}
     frame = pd.DataFrame(rows).set_index(["setting", "algorithm", "group"])
     return frame.sort_index(key=lambda level: level.map(order) if level.name != "group" else level)
 

@@ -221,6 +221,13 @@ def render_readme(text: str, root: Path) -> str:
         if name not in TABLES:
             raise ValueError(f"README block results:{name} has no table; expected one of {list(TABLES)}")
         source, write = TABLES[name]
-        return match[1] + "\n" + write(root / source) + "\n" + match[4]
+        try:
+            table = write(root / source)
+        except FileNotFoundError as err:  # a notebook that exports it has not run
+            raise ValueError(
+                f"README block results:{name} reads {err.filename}, which does not exist: execute the notebook that "
+                "exports it (replicate regenerate --only NAME)"
+            ) from None
+        return match[1] + "\n" + table + "\n" + match[4]
 
     return _BLOCK.sub(replace, text)

@@ -4,6 +4,7 @@ import shutil
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from replication.cli import main
 from replication.publish.readme import TABLES, render_readme
@@ -40,3 +41,9 @@ def test_readme_check_reports_a_stale_table(tmp_path, capsys):
     assert main(["readme", "--readme", str(readme)]) == 0
     assert main(["readme", "--readme", str(readme), "--check"]) == 0
     assert "| stale |" not in readme.read_text() and readme.read_text().startswith("intro\n")
+
+
+def test_a_block_whose_table_is_not_exported_yet_is_named_with_what_to_run(tmp_path):
+    text = "# R\n\n<!-- results:tuning -->\n<!-- /results:tuning -->\n"
+    with pytest.raises(ValueError, match=r"results:tuning reads .*tuning_budget.csv, which does not exist"):
+        render_readme(text, tmp_path)
