@@ -107,6 +107,8 @@ def animate_reaching(rollouts: dict[str, Rollout], config: EnvConfig, fps: int =
             set_lim(c - half, c + half)
         ax.set_box_aspect((1, 1, 1))
         ax.set_xticklabels([]), ax.set_yticklabels([]), ax.set_zticklabels([])
+        for set_label, axis in zip((ax.set_xlabel, ax.set_ylabel, ax.set_zlabel), "xyz", strict=True):
+            set_label(f"{axis} (base frame)", fontsize=6, labelpad=-12)
         (arm,) = ax.plot([], [], [], "-o", color=ALGORITHM_COLORS.get(name, "black"), markersize=3, linewidth=2)
         (path,) = ax.plot([], [], [], ":", color=ALGORITHM_COLORS.get(name, "black"), linewidth=1)
         axes[name], artists[name] = ax, (arm, path)

@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import seaborn as sns
 from matplotlib import ticker
+from matplotlib.patches import Rectangle
 
 from replication.analysis.paper import seed_spread, smoothed
 from replication.domain.metrics import JOINTS, late_window_width
@@ -132,17 +133,16 @@ def plot_improvement_bars(
         means = [table[table["versus"] == o][column].mean() for o in others]
         ax.scatter(np.arange(len(others)), means, color="black", zorder=3, marker="D", s=18, label="mean over groups")
         if claimed and column in claimed:
-            ax.axhline(
-                claimed[column],
-                color=ALGORITHM_COLORS["atrtd3"],
-                linestyle="--",
-                linewidth=1,
-                label=f"paper: {claimed[column]:g}%",
-            )
+            ax.axhline(claimed[column], color=ALGORITHM_COLORS["atrtd3"], linestyle="--", linewidth=1,
+                       label="the paper's claimed bound")  # fmt: skip
+            ax.annotate(f"paper: {claimed[column]:g}%", (1.0, claimed[column]), xycoords=("axes fraction", "data"),
+                        xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom", fontsize=6,
+                        color=ALGORITHM_COLORS["atrtd3"])  # fmt: skip
         ax.axhline(0, color="black", linewidth=0.6)
-        _percent_scale(ax, table[column])
-        ax.set_xticks(np.arange(len(others)), [f"vs {ALGORITHM_LABELS[o]}" for o in others])
         ax.set_ylabel("ATRTD3 improvement (%)")
+        _percent_scale(ax, table[column])
+        _mark_zero_and_missing(ax)
+        ax.set_xticks(np.arange(len(others)), [f"vs {ALGORITHM_LABELS[o]}" for o in others])
         ax.set_title(title, fontsize=9)
     handles: dict[str, Any] = {}
     for ax in axes[0]:  # one legend for all panels, below them: none covers a bar
@@ -155,16 +155,30 @@ def plot_improvement_bars(
 def _percent_scale(ax: Axes, values: ArrayLike) -> None:
     """Linear up to ±150%; beyond, symmetric-log (relative changes against near-zero references run to
     thousands of %), linear within ±100% with ticks every 50%, beyond at 1, 2 and 5 times each power of
-    ten, labelled as plain percentages."""
+    ten, labelled as plain percentages; the axis label then says so."""
     values = np.asarray(values, dtype=np.float64)
     if np.nanmax(np.abs(values)) > 150:
         ax.set_yscale("symlog", linthresh=100)
+        ax.set_ylabel(ax.get_ylabel() + "\nlinear within ±100%, logarithmic beyond")
         low, high = min(np.nanmin(values), 0.0), max(np.nanmax(values), 0.0)
         beyond = [m * 10.0**e for e in range(2, 9) for m in (1, 2, 5) if m * 10.0**e > 100]
         ticks = [-t for t in beyond] + [-100.0, -50.0, 0.0, 50.0, 100.0] + beyond
         ax.yaxis.set_major_locator(ticker.FixedLocator([t for t in ticks if low * 1.2 - 10 <= t <= high * 1.2 + 10]))
         ax.yaxis.set_major_formatter(ticker.FuncFormatter(lambda value, _: f"{value:,.0f}".replace("-", "−")))
         ax.yaxis.set_minor_locator(ticker.NullLocator())
+
+
+def _mark_zero_and_missing(ax: Axes) -> None:
+    """A bar of exactly 0 is drawn as a short black mark, a missing one (NaN) as "n/a": neither looks
+    like the other, nor like a bar too small to see."""
+    for bar in ax.patches:
+        if not isinstance(bar, Rectangle):
+            continue
+        height, x = bar.get_height(), bar.get_x() + bar.get_width() / 2
+        if np.isnan(height):
+            ax.annotate("n/a", (x, 0), xytext=(0, 2), textcoords="offset points", ha="center", fontsize=5)
+        elif height == 0:
+            ax.plot([bar.get_x(), bar.get_x() + bar.get_width()], [0, 0], color="black", linewidth=2.0)
 
 
 def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Figure:
@@ -196,7 +210,7 @@ def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, f
             late.set_facecolor((0.5, 0.5, 0.5, 0.06))
             late.tick_params(labelsize=7)
             twins = "; ".join(_coinciding(runs, f"omega_{joint}"))  # a curve exactly under another
-            ax.set_title(f"({'ab'[row]}) Group{group}, {joint}" + (f"\n{twins}" if twins else ""), fontsize=9)
+            ax.set_title(f"({'ab'[row]}) Group{group}, {joint} joint" + (f"\n{twins}" if twins else ""), fontsize=9)
             late.set_title(f"episodes {start}–{last} magnified", fontsize=7)
             late.set_xlabel("episode", fontsize=8)
             if k == 0:
@@ -208,7 +222,7 @@ def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, f
 
 
 def plot_fig11(ours: pd.DataFrame, paper: pd.DataFrame) -> plt.Figure:
-    """Fig. 11: ATRTD3's skill-level and stability improvement (%) per comparison, reproduced beside the paper's."""
+    """Fig. 11: ATRTD3's skill-level and stability improvement (%) per comparison, ours beside the paper's."""
     fig, axes = plt.subplots(1, 2, figsize=(FULL_WIDTH, 3.2), layout="constrained")
     labels = [f"G{g} vs {ALGORITHM_LABELS[o]}" for g, o in zip(ours["group"], ours["versus"], strict=True)]
     x = np.arange(len(labels))
@@ -216,7 +230,7 @@ def plot_fig11(ours: pd.DataFrame, paper: pd.DataFrame) -> plt.Figure:
         axes, ("skill_level", "stability"), ("(a) skill level: Σ|mean ω|", "(b) stability: Σ var ω"), strict=True
     ):
         merged = ours.merge(paper, on=["group", "versus"], how="left", suffixes=("", "_paper"))
-        ax.bar(x - 0.2, merged[column], 0.4, color=ALGORITHM_COLORS["atrtd3"], label="reproduced")
+        ax.bar(x - 0.2, merged[column], 0.4, color=ALGORITHM_COLORS["atrtd3"], label="ours (this replication)")
         ax.bar(
             x + 0.2,
             merged[f"{column}_paper"],
@@ -227,9 +241,10 @@ def plot_fig11(ours: pd.DataFrame, paper: pd.DataFrame) -> plt.Figure:
             label="paper (Tables 2–3)",
         )
         ax.axhline(0, color="black", linewidth=0.6)
-        _percent_scale(ax, np.concatenate([merged[column], merged[f"{column}_paper"]]))
-        ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
         ax.set_ylabel("ATRTD3 improvement (%)")
+        _percent_scale(ax, np.concatenate([merged[column], merged[f"{column}_paper"]]))
+        _mark_zero_and_missing(ax)
+        ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
         ax.set_title(title, fontsize=9)
     handles, names = axes[0].get_legend_handles_labels()
     fig.legend(handles, names, loc="outside lower center", ncols=len(names), fontsize=7)  # below: covers no bar

@@ -55,10 +55,15 @@ def plot_sensitivity(summary: pd.DataFrame) -> plt.Figure:
                 color=palette[j],
                 label=f"Group{group}",
             )
-        ax.set_xticks(np.arange(len(settings)), settings, rotation=30, ha="right", fontsize=7)
+        ax.set_xticks(np.arange(len(settings)), [words_label(t) for t in settings], rotation=30, ha="right", fontsize=7)
         ax.set_ylabel(label)
         ax.legend(fontsize=7)
     return fig
+
+
+def words_label(name: str) -> str:
+    """A reading's, setting's or claim's code name in words for a figure: ``paper_like`` → "paper like"."""
+    return name.replace("_", " ")
 
 
 def plot_forest(evidence: pd.DataFrame, claims: Sequence[str], column: str = "poi") -> plt.Figure:
@@ -95,9 +100,9 @@ def plot_forest(evidence: pd.DataFrame, claims: Sequence[str], column: str = "po
             )
         ax.axvline(0.5, color="0.4", ls="--", lw=0.8)
         ax.set_xlim(-0.02, 1.02)
-        ax.set_title(claim, fontsize=8)
+        ax.set_title(words_label(claim), fontsize=8)
         ax.tick_params(labelsize=7)
-        ax.set_yticks(range(len(readings)), readings)
+        ax.set_yticks(range(len(readings)), [words_label(r) for r in readings])
     axes.flat[0].invert_yaxis()  # the first reading on top (the axes share y)
     for ax in list(axes.flat)[len(claims) :]:
         ax.set_visible(False)
@@ -123,7 +128,7 @@ def plot_study_curves(logs: pd.DataFrame, readings: Sequence[str], smoothing: in
                 ax.fill_between(band["episode"], band["q25"], band["q75"], color=color, alpha=0.15, linewidth=0)
                 ax.plot(band["episode"], band["median"], color=color, linewidth=1.2, label=ALGORITHM_LABELS[algorithm])
         seeds = runs["group"].nunique()
-        ax.set_title(f"{reading} ({seeds} seeds)", fontsize=9)
+        ax.set_title(f"{words_label(reading)} ({seeds} seeds)", fontsize=9)
         ax.set_xlabel("episode")
     axes[0, 0].set_ylabel(f"Case-1 share (rolling {smoothing})")
     handles, labels = axes[0, 0].get_legend_handles_labels()
