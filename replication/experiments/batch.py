@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import io
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -25,17 +25,7 @@ from replication.domain.policy import POLICY_SUFFIX, policy_bytes
 from replication.experiments.design import group_seed
 from replication.experiments.evaluation import evaluate, evaluation_targets
 from replication.experiments.malloc import retain_freed_memory
-from replication.experiments.runs import (
-    EVAL_COLUMNS,
-    LOG_COLUMNS,
-    RunConfig,
-    RunSpec,
-    config_hash,
-)
-from replication.experiments.training import BatchTraining, EpisodeResult
-
-if TYPE_CHECKING:
-    pass
+from replication.experiments.runs import EVAL_COLUMNS, LOG_FORMATS, RunConfig, RunSpec, config_hash, log_columns
 from replication.experiments.store import (
     drop_replaced,
     load_checkpoint,
@@ -48,12 +38,14 @@ from replication.experiments.store import (
     write_file,
     write_manifest,
 )
+from replication.experiments.training import BatchTraining, EpisodeResult
 
 __all__ = ["CompletionCallback", "ProgressCallback", "check_batch", "train_batch", "train_run"]
 
 
-def _frame(rows: list[dict], columns: dict[str, str] = LOG_COLUMNS) -> str:
-    return pd.DataFrame(rows, columns=list(columns)).to_csv(index=False, float_format="%.9g", lineterminator="\n")
+def _frame(rows: list[dict], columns: Iterable[str], log_format: str = "full") -> str:
+    frame = pd.DataFrame(rows, columns=list(columns))
+    return frame.to_csv(index=False, float_format=LOG_FORMATS[log_format], lineterminator="\n")
 
 
 def _episode_row(episode: int, result: EpisodeResult, agent: TD3, rebirths: int) -> dict[str, Any]:
@@ -281,13 +273,14 @@ def _complete(run: _Run, agent: TD3, k: int) -> None:
     """Write a finished run's log, timing, evaluations, final actor (seed ``k`` of the batch) and
     complete manifest, and drop its checkpoint."""
     spec = run.spec
-    write_file(spec.path(".csv"), _frame(run.rows).encode())
+    fmt = spec.config.log_format
+    write_file(spec.path(".csv"), _frame(run.rows, log_columns(fmt), fmt).encode())
     layers = [(w[k].numpy(), b[k, 0].numpy()) for w, b in agent.actor.layers()]
     write_file(spec.path(POLICY_SUFFIX), policy_bytes(layers, agent.max_action))
     seconds = pd.DataFrame(run.timing).to_csv(index=False, float_format="%.6f", lineterminator="\n")
     write_file(spec.path(".timing.csv"), seconds.encode())
     if spec.config.eval_every:
-        write_file(spec.path(".eval.csv"), _frame(run.evaluations, EVAL_COLUMNS).encode())
+        write_file(spec.path(".eval.csv"), _frame(run.evaluations, EVAL_COLUMNS, fmt).encode())
     write_manifest(spec, "complete", run.started, len(run.rows), run.history, agent)
     remove_file(spec.path(".ckpt"))
     drop_replaced(spec)  # the run that --force replaced

@@ -36,8 +36,10 @@ RUN_FILES = (".csv", ".timing.csv", ".eval.csv", ".policy.npz", ".manifest.json"
 __all__ = [
     "ADDED_FIELDS",
     "BUSY",
+    "DERIVED_COLUMNS",
     "EVAL_COLUMNS",
     "LOG_COLUMNS",
+    "LOG_FORMATS",
     "RESULT_NEUTRAL_FIELDS",
     "RUN_FILES",
     "RunConfig",
@@ -45,6 +47,7 @@ __all__ = [
     "RunSpec",
     "config_hash",
     "lock_path",
+    "log_columns",
     "read_log",
 ]
 
@@ -73,12 +76,19 @@ class RunConfig:
     """Targets of each evaluation when targets are drawn per episode: held-out targets drawn once
     from the seed (the same for every algorithm). With one fixed target per run, the evaluation is
     one episode on that target (the start is fixed and the policy deterministic). Ours."""
+    log_format: str = "full"
+    """How the episode and evaluation logs are written: ``"full"``, every column of
+    :data:`LOG_COLUMNS` with 9 significant digits (float32's round trip); ``"compact"``, without the
+    columns :func:`read_log` derives (:data:`DERIVED_COLUMNS`) and with 6 significant digits, about
+    half the bytes, for studies of many long runs within the data budget. Changes no result. Ours."""
 
     def __post_init__(self) -> None:
         for name in ("episodes", "checkpoint_every", "torch_threads", "eval_targets"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"RunConfig.{name} must be a positive integer, got {value!r}")
+        if self.log_format not in LOG_FORMATS:
+            raise ValueError(f"RunConfig.log_format must be one of {list(LOG_FORMATS)}, got {self.log_format!r}")
         if isinstance(self.eval_every, bool) or not isinstance(self.eval_every, int) or self.eval_every < 0:
             raise ValueError(f"RunConfig.eval_every must be a non-negative integer, got {self.eval_every!r}")
         needed = self.agent.batch_size + self.env.max_steps - 1
@@ -93,7 +103,7 @@ class RunConfig:
         return dataclasses.asdict(self)
 
 
-RESULT_NEUTRAL_FIELDS = ("checkpoint_every", "agent.hand_written_backward")
+RESULT_NEUTRAL_FIELDS = ("checkpoint_every", "log_format", "agent.hand_written_backward")
 """Fields (``section.name``) that do not change a run's results (left out of :func:`config_hash`)."""
 
 ADDED_FIELDS: dict[str, object] = {
@@ -182,6 +192,19 @@ LOG_COLUMNS = {
 }
 """The episode log's columns and their meaning."""
 
+DERIVED_COLUMNS = ("abs_omega_base", "abs_omega_shoulder", "abs_omega_elbow", "success", "env_steps")
+"""Columns a compact log leaves out and :func:`read_log` derives: |ω| from ω, success from the
+outcome, the environment steps from the episodes' steps."""
+
+LOG_FORMATS = {"full": "%.9g", "compact": "%.6g"}
+"""Each log format's float format (:attr:`RunConfig.log_format`)."""
+
+
+def log_columns(log_format: str) -> list[str]:
+    """The columns a log of ``log_format`` holds, in order."""
+    return [c for c in LOG_COLUMNS if log_format == "full" or c not in DERIVED_COLUMNS]
+
+
 EVAL_COLUMNS = {
     "env_steps": "environment steps of training when the evaluation ran",
     "episodes": "training episodes the seed had finished by then",
@@ -203,6 +226,10 @@ def read_log(path: str | Path) -> pd.DataFrame:
     import pandas as pd  # here, not at import: the command line starts without it
 
     log = pd.read_csv(path)
+    if "success" not in log.columns and {"outcome", "steps", "omega_base"} <= set(log.columns):  # a compact log
+        derived = {f"abs_{c}": log[c].abs() for c in ("omega_base", "omega_shoulder", "omega_elbow")}
+        derived |= {"success": log["outcome"] == 1, "env_steps": log["steps"].cumsum()}
+        log = log.assign(**derived)[[c for c in LOG_COLUMNS if c in log.columns or c in derived]]
     missing = [c for c in LOG_COLUMNS if c not in log.columns]
     if missing:
         raise ValueError(f"{path} lacks the columns {missing}")

@@ -15,7 +15,7 @@ from contextlib import ExitStack, contextmanager
 from datetime import UTC, datetime
 from importlib import metadata
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import pandas as pd
 import torch
@@ -33,11 +33,9 @@ from replication.experiments.runs import (
     RunSpec,
     config_hash,
     lock_path,
+    log_columns,
     read_log,
 )
-
-if TYPE_CHECKING:
-    pass
 
 __all__ = [
     "FileListener",
@@ -234,7 +232,7 @@ def write_manifest(
             "policy_delay": agent.delay,
             "target_policy_smoothing": agent.smoothing,
         },
-        "log_columns": LOG_COLUMNS,
+        "log_columns": {c: LOG_COLUMNS[c] for c in log_columns(spec.config.log_format)},
         "started": started,
         "finished": utc_now() if status == "complete" else None,
         "sessions": history,  # one entry per start or resume: from which episode, with which code

@@ -405,3 +405,29 @@ def test_a_start_that_left_only_a_zero_episode_manifest_does_not_block(tmp_path)
     other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
     assert run_state(other) == "missing"  # not "made by a different config": there is nothing to keep
     assert train_run(other) == "trained"
+
+
+def test_a_compact_log_holds_half_the_bytes_and_reads_as_the_full_one(tmp_path):
+    """log_format="compact": the derivable columns left out and 6 significant digits; read_log gives
+    every column back, equal to the full log's to 6 digits; the run's identity (its hash) is the same."""
+    import numpy as np
+
+    from replication.experiments.runs import DERIVED_COLUMNS, LOG_COLUMNS, config_hash, read_log
+
+    full = resolve_config("smoke", ["episodes=40", "env.target_mode=per_episode"])
+    compact = resolve_config("smoke", ["episodes=40", "env.target_mode=per_episode", "log_format=compact"])
+    assert config_hash(full) == config_hash(compact)
+    specs = [RunSpec("smoke", 1, "atrtd3", c, tmp_path / name) for name, c in (("full", full), ("compact", compact))]
+    for spec in specs:
+        train_batch([spec])
+    a, b = (read_log(spec.path(".csv")) for spec in specs)
+    header = specs[1].path(".csv").read_text().splitlines()[0].split(",")
+    assert not set(header) & set(DERIVED_COLUMNS) and list(b.columns) == list(LOG_COLUMNS)
+    assert specs[1].path(".csv").stat().st_size < 0.75 * specs[0].path(".csv").stat().st_size
+    for column in LOG_COLUMNS:
+        np.testing.assert_allclose(b[column].astype(float), a[column].astype(float), rtol=1e-5, atol=1e-9)
+    assert (b["success"] == a["success"]).all() and (b["env_steps"] == a["env_steps"]).all()
+    manifest = json.loads(specs[1].path(".manifest.json").read_text())
+    assert list(manifest["log_columns"]) == header
+    with pytest.raises(ValueError, match="log_format must be one of"):
+        resolve_config("smoke", ["log_format=tiny"])
