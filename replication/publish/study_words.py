@@ -10,7 +10,7 @@ from replication.analysis.evidence import MEASURES, STUDY_CLAIMS
 from replication.analysis.pilot import LEARNED, LEARNED_SEEDS
 from replication.experiments.design import ALGORITHM_NAMES
 
-__all__ = ["claims_text", "controls_text", "held_out_text", "peer_text", "pilot_text", "summary_text"]
+__all__ = ["claims_text", "controls_text", "held_out_text", "noise_text", "peer_text", "pilot_text", "summary_text"]
 
 
 def summary_text(evidence: pd.DataFrame) -> str:
@@ -157,8 +157,13 @@ def _poi_word(row: pd.Series) -> str:
 
 def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
     """The held-out comparison's answer in words, from :func:`pilot_summary` and :func:`held_out_contrasts`
-    of its runs: what tuning bought each algorithm, and how ATRTD3 compares, tuned and at the defaults."""
-    primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label].set_index("contrast")
+    of its runs: what tuning bought each algorithm, and how ATRTD3 compares, tuned and at the defaults,
+    on the training episodes (the endpoint) and on the greedy evaluations (no exploration noise)."""
+    by_measure = {
+        column: contrasts[contrasts["measure"] == MEASURES[column].label].set_index("contrast")
+        for column in ("late_success", "eval_success")
+    }
+    primary = by_measure["late_success"]
     cells = summary.set_index(["setting", "algorithm"])
     lines = ["Late-window Case-1 share on held-out seeds, median [quartiles]; paired differences [95% CI]:"]
     for algorithm in ALGORITHM_NAMES:
@@ -168,17 +173,37 @@ def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
                 cell = cells.loc[(setting, algorithm)]
                 parts.append(
                     f"{setting} {cell['late_success_median']:.2f} [{cell['late_success_q25']:.2f}–"
-                    f"{cell['late_success_q75']:.2f}] ({cell['seeds_learned']}/{cell['seeds']} seeds learned)"
+                    f"{cell['late_success_q75']:.2f}] ({cell['seeds_learned']}/{cell['seeds']} seeds learned; "
+                    f"last evaluations {cell['eval_success_median']:.2f})"
                 )
         label = f"{algorithm}: tuned vs defaults"
         if label in primary.index:
             parts.append(f"tuning bought {_difference(primary.loc[label])}")
         if parts:
             lines.append(f"- {algorithm.upper()}: " + "; ".join(parts) + ".")
-    for label, row in primary.iterrows():
-        if "atrtd3 vs" in str(label) or "td3 vs ddpg" in str(label):
-            lines.append(f"- {label}: {_difference(row)}.")
+    for column, rows in by_measure.items():
+        where = "training episodes (the endpoint)" if column == "late_success" else "greedy evaluations (no noise)"
+        for label, row in rows.iterrows():
+            if "atrtd3 vs" in str(label) or "td3 vs ddpg" in str(label):
+                lines.append(f"- {label}, {where}: {_difference(row)}.")
     return "\n".join(lines)
+
+
+def noise_text(constants: pd.DataFrame) -> str:
+    """What the searches did to the exploration noise (:func:`~replication.experiments.tuning.constants_table`),
+    which the endpoint's training episodes carry: a confound of the tuned comparison, said in words."""
+    rows = constants.xs("agent.exploration_noise", level="setting")
+    noise, default = rows["tuned"], float(rows["default"].iloc[0])
+    lowered = ", ".join(f"{a.upper()} {v:.3f}" for a, v in noise.items())
+    unsearched = [a.upper() for a in ALGORITHM_NAMES if a not in noise.index]
+    return (
+        f"The endpoint counts training episodes, whose actions carry exploration noise (σ = {default:g} by "
+        f"default). The searches of the algorithms that tune it set it to {lowered}; "
+        + (f"{', '.join(unsearched)} did not search it and keeps {default:g}. " if unsearched else "")
+        + "Less noise alone raises the training episodes' Case-1 share, so on the endpoint the tuned comparison "
+        "favours the algorithms whose noise was lowered; the greedy evaluations, without noise, compare the "
+        "policies themselves."
+    )
 
 
 def _difference(row: pd.Series) -> str:

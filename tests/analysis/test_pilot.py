@@ -83,5 +83,19 @@ def test_the_held_out_comparison_says_what_tuning_bought_and_how_atrtd3_compares
     text = study_words.held_out_text(pilot.pilot_summary(measures), contrasts)
     assert "- TD3: tuned 0.65 [" in text and "tuning bought +0.40 [+0.40, +0.40]" in text
     assert "the first is better" in text.split("- TD3: ")[1].split("\n")[0]
-    assert "- tuned: atrtd3 vs td3: -0.05 [-0.05, -0.05]" in text and "the second is better" in text
+    assert "- tuned: atrtd3 vs td3, training episodes (the endpoint): -0.05 [-0.05, -0.05]" in text
+    assert "the second is better" in text and "- tuned: atrtd3 vs td3, greedy evaluations (no noise): " in text
     assert "DDPG" not in text  # untrained cells are left out, not invented
+
+
+def test_the_noise_confound_is_said_with_the_searched_values():
+    constants = pd.DataFrame(
+        {
+            "algorithm": ["td3", "td3", "atrtd3"],
+            "setting": ["agent.exploration_noise", "agent.actor_lr", "agent.tetanic_kappa"],
+            "default": [0.1, 3e-4, 0.5],
+            "tuned": [0.022, 2e-3, 0.6],
+        }
+    ).set_index(["algorithm", "setting"])
+    text = study_words.noise_text(constants)
+    assert "set it to TD3 0.022;" in text and "DDPG, RTD3, ATRTD3 did not search it and keeps 0.1" in text
