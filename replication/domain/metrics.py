@@ -77,7 +77,7 @@ def episode_summary(
 # --- over a run's late window (§5: Figs. 9–11, Tables 2–3) ----------------------------------------------
 #
 # The paper does not define its improvement percentages, its late-training window or its smoothing.
-# Ours (REPLICATION_SPEC §4): improvement of a higher-is-better quantity = (x_ATRTD3 − x_other)/|x_other|,
+# Ours (the paper defines none): improvement of a higher-is-better quantity = (x_ATRTD3 − x_other)/|x_other|,
 # of a lower-is-better one = (x_other − x_ATRTD3)/|x_other|; "stability" = variance over the late
 # window; late window = the last 10% of episodes. Applied to the paper's own Tables 2–3 the
 # lower-is-better form gives exactly its Fig. 11 numbers (25.27%, 15.90%, −5.54%; tested).

@@ -191,7 +191,7 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
     "strong_tetanic": ("agent.tetanic_kappa=1", "agent.tetanic_top_t=256"),
     "strong_amnesia": ("agent.amnesia_threshold=0.01", "agent.amnesia_k=0.1"),
 }
-"""The sensitivity study of ATRTD3's four constants (T, κ, τ_a, k; spec §3), as overrides of the
+"""The sensitivity study of ATRTD3's four constants (T, κ, τ_a, k, which the paper does not give), as overrides of the
 ``quick`` profile: each mechanism off, both off (RTD3 with ATRTD3's random streams), and each ten
 times stronger. It shows how much the mechanisms matter; the defaults were not tuned on it."""
 

@@ -89,5 +89,6 @@ def episode_outcome(
 
 
 def sample_target_offset(rng: np.random.Generator, max_offset: float) -> np.ndarray:
-    """Joint offsets δ ~ U(−max_offset, max_offset)³ of a target from home (rad); spec §2."""
+    """Joint offsets δ ~ U(−max_offset, max_offset)³ of a target from home (rad). Ours: the paper says only
+    that targets are generated at random in the workspace (§4.3)."""
     return rng.uniform(-max_offset, max_offset, size=3)
