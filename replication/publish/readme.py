@@ -19,6 +19,7 @@ from replication.publish.study_words import (
     claims_text,
     controls_text,
     held_out_text,
+    noise_text,
     peer_text,
     pilot_text,
     summary_text,
@@ -192,7 +193,9 @@ def _tuning(path: Path) -> str:
 
 def _held_out_words(path: Path) -> str:
     """The held-out comparison in words (notebook 12's), from its exported tables."""
-    return held_out_text(pd.read_csv(path), pd.read_csv(path.with_name("held_out_contrasts.csv"))) + "\n"
+    constants = pd.read_csv(path.with_name("tuning_constants.csv")).set_index(["algorithm", "setting"])
+    words = held_out_text(pd.read_csv(path), pd.read_csv(path.with_name("held_out_contrasts.csv")))
+    return words + "\n\n" + noise_text(constants) + "\n"
 
 
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
