@@ -202,7 +202,13 @@ def noise_text(constants: pd.DataFrame) -> str:
         + (f"{', '.join(unsearched)} did not search it and keeps {default:g}. " if unsearched else "")
         + "Less noise alone raises the training episodes' Case-1 share, so on the endpoint the tuned comparison "
         "favours the algorithms whose noise was lowered; the greedy evaluations, without noise, compare the "
-        "policies themselves."
+        "policies themselves. Even they do not isolate ATRTD3's mechanisms: "
+        + (
+            f"{', '.join(unsearched)} also trains at the default learning rates, which the others' searches changed; "
+            if unsearched
+            else ""
+        )
+        + "a comparison of the mechanisms alone would give ATRTD3 TD3's tuned learning rates and noise."
     )
 
 
