@@ -230,7 +230,7 @@ def _pilot(args: argparse.Namespace) -> int:
 
 def _held_out(args: argparse.Namespace) -> int:
     table = {name: replace(r, algorithms=tuple(check_grid([1], args.algorithms)[1])) for name, r in HELD_OUT.items()}
-    specs = reading_specs(table, args.settings, _pilot_seeds(args), args.output, "held-out setting")
+    specs = reading_specs(table, args.settings, _pilot_seeds(args), args.output, "held-out setting", args.set)
     check_writable(args.output)
     return _run_all(specs, args)
 
@@ -569,6 +569,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     held_out.add_argument(
         "--output", default="data/held_out", help="root of the comparison's runs (default: data/held_out)"
+    )
+    held_out.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override a field of every run, after the constants (e.g. log_format=compact)",
     )
     _study_options(held_out)
     held_out.set_defaults(run=_held_out)

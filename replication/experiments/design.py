@@ -316,10 +316,12 @@ def reading_specs(
     seeds: Iterable[int] | None = None,
     output: str | Path = "data/studies",
     kind: str = "reading",
+    extra: Iterable[str] = (),
 ) -> list[RunSpec]:
     """The runs of the named entries of ``table`` (:data:`READINGS` or :data:`PILOT`; default: all, in
     the table's order): each one's algorithms and seeds (its own, or ``seeds``), compressed logs under
-    ``<output>/<name>/``. ``kind`` names the entries in the error for an unknown one."""
+    ``<output>/<name>/``. ``kind`` names the entries in the error for an unknown one; ``extra``
+    overrides (``--set``) apply last."""
     names = list(table) if names is None else list(names)
     unknown = [n for n in names if n not in table]
     if unknown:
@@ -329,7 +331,8 @@ def reading_specs(
         reading = table[name]
         groups, algorithms = check_grid(seeds or reading.seed_list, reading.algorithms)
         for a in algorithms:
-            config = resolve_config(STUDY_PROFILE, [*reading.overrides, *constant_overrides(reading.constants, a)])
+            changes = [*reading.overrides, *constant_overrides(reading.constants, a), *extra]
+            config = resolve_config(STUDY_PROFILE, changes)
             specs += [
                 RunSpec(STUDY_PROFILE, g, a, config, Path(output) / name, study=name, compressed=True) for g in groups
             ]

@@ -188,6 +188,9 @@ def test_replicate_held_out_trains_the_named_algorithms_on_the_held_out_seeds(mo
     assert {s.algorithm for s in specs} == {"td3", "ddpg"} and len(specs) == 40
     assert sorted({s.group for s in specs}) == list(range(111, 131)) and {s.study for s in specs} == {"defaults"}
     assert cli.main([*argv[:-2], "--seeds", "5", "--output", str(tmp_path)]) == 2  # seeds 1-5: not the pilot's block
+    assert cli.main([*argv, "--set", "log_format=compact", "--set", "agent.actor_lr=0.001"]) == 0
+    assert {s.config.log_format for s in seen[-1]} == {"compact"}
+    assert {s.config.agent.actor_lr for s in seen[-1]} == {0.001}  # --set applies after the constants
 
 
 def test_the_committed_search_gave_every_algorithm_the_same_budget_and_tuned_is_its_best():
