@@ -229,7 +229,8 @@ def _pilot(args: argparse.Namespace) -> int:
 
 
 def _held_out(args: argparse.Namespace) -> int:
-    table = {name: replace(r, algorithms=tuple(check_grid([1], args.algorithms)[1])) for name, r in HELD_OUT.items()}
+    _, algorithms = check_grid([], args.algorithms)
+    table = {name: replace(r, algorithms=tuple(algorithms)) for name, r in HELD_OUT.items()}
     specs = reading_specs(table, args.settings, _pilot_seeds(args), args.output, "held-out setting", args.set)
     check_writable(args.output)
     return _run_all(specs, args)

@@ -6,6 +6,7 @@ Reads the committed runs (``data/pilot``, ``data/tuning``); imports no torch (th
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +51,7 @@ def load_pilot_runs(root: str | Path = "data/pilot") -> tuple[pd.DataFrame, pd.D
 
 
 def pilot_measures(
-    logs: pd.DataFrame, evaluations: pd.DataFrame, fraction: float = 0.1, table: dict[str, Any] = PILOT
+    logs: pd.DataFrame, evaluations: pd.DataFrame, fraction: float = 0.1, order: Iterable[str] = PILOT
 ) -> pd.DataFrame:
     """One row per run (index setting, algorithm, group): the late-window Case-1 share (the primary
     endpoint), the share at episode 1,500 (the readings study's length: episodes 1,351–1,500), the
@@ -72,9 +73,9 @@ def pilot_measures(
             row["eval_success"] = float(last["success"].mean())
         rows.append(row)
     algorithms = [*ALGORITHM_NAMES, PEER]  # ours in the paper's order, then SB3's
-    order = {name: i for i, name in enumerate(table)} | {name: i for i, name in enumerate(algorithms)}
+    rank = {name: i for i, name in enumerate(order)} | {name: i for i, name in enumerate(algorithms)}
     frame = pd.DataFrame(rows).set_index(["setting", "algorithm", "group"])
-    return frame.sort_index(key=lambda level: level.map(order) if level.name != "group" else level)
+    return frame.sort_index(key=lambda level: level.map(rank) if level.name != "group" else level)
 
 
 def pilot_summary(measures: pd.DataFrame) -> pd.DataFrame:

@@ -196,6 +196,8 @@ def noise_text(constants: pd.DataFrame) -> str:
     noise, default = rows["tuned"], float(rows["default"].iloc[0])
     lowered = ", ".join(f"{a.upper()} {v:.3f}" for a, v in noise.items())
     unsearched = [a.upper() for a in ALGORITHM_NAMES if a not in noise.index]
+    rates = constants.xs("agent.actor_lr", level="setting").index
+    default_rates = [a.upper() for a in ALGORITHM_NAMES if a not in rates]
     return (
         f"The endpoint counts training episodes, whose actions carry exploration noise (σ = {default:g} by "
         f"default). The searches of the algorithms that tune it set it to {lowered}; "
@@ -204,8 +206,8 @@ def noise_text(constants: pd.DataFrame) -> str:
         "favours the algorithms whose noise was lowered; the greedy evaluations, without noise, compare the "
         "policies themselves. Even they do not isolate ATRTD3's mechanisms: "
         + (
-            f"{', '.join(unsearched)} also trains at the default learning rates, which the others' searches changed; "
-            if unsearched
+            f"{', '.join(default_rates)} also trains at the default learning rates, which the other searches changed; "
+            if default_rates
             else ""
         )
         + "a comparison of the mechanisms alone would give ATRTD3 TD3's tuned learning rates and noise."

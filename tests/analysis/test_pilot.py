@@ -71,7 +71,7 @@ def test_the_held_out_comparison_says_what_tuning_bought_and_how_atrtd3_compares
             ("defaults", "atrtd3"): [0.2, 0.1, 0.3, 0.6, 0.2, 0.1],
         }
     )
-    measures = pilot.pilot_measures(logs, evals, table={"tuned": None, "defaults": None})
+    measures = pilot.pilot_measures(logs, evals, order=["tuned", "defaults"])
     assert list(measures.index.get_level_values("setting").unique()) == ["tuned", "defaults"]
     assert list(measures.index.get_level_values("algorithm").unique()) == ["td3", "atrtd3"]  # the paper's order
     contrasts = pilot.held_out_contrasts(measures, n_resamples=500)

@@ -245,10 +245,14 @@ class Critics(StackedMLP):
         """All critics: Q values (S, n, rows, 1) for observations (S, rows, ·) and actions (S, rows, ·)."""
         return self.forward_saving(obs, action)[0]
 
+    def _every_critic(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """The input of every critic, one copy per member (S·n, rows, ·), members in seed-major order."""
+        x = self.critic_input(obs, action)
+        return x[:, None].expand(-1, self.n, -1, -1).reshape(self.seeds * self.n, *x.shape[1:])
+
     def differentiable_forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """:meth:`forward` through autograd (the reference update)."""
-        x = self.critic_input(obs, action)
-        x = x[:, None].expand(-1, self.n, -1, -1).reshape(self.seeds * self.n, *x.shape[1:])
+        x = self._every_critic(obs, action)
         return self.differentiable(x).view(self.seeds, self.n, *x.shape[1:-1], 1)
 
     def differentiable_q1(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
@@ -259,8 +263,7 @@ class Critics(StackedMLP):
     def forward_saving(self, obs: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
         """:meth:`forward`, and the layers' inputs for the hand-written backward (members in seed-major
         order)."""
-        x = self.critic_input(obs, action)
-        x = x[:, None].expand(-1, self.n, -1, -1).reshape(self.seeds * self.n, *x.shape[1:])
+        x = self._every_critic(obs, action)
         q, inputs = self.run_saving(x)
         return q.view(self.seeds, self.n, *x.shape[1:-1], 1), inputs
 
