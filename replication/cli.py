@@ -9,13 +9,14 @@
     replicate peer [--readings NAME ...] [--seeds N ...] [--pilot]
     replicate tune --algorithm A --trials N [--setting NAME] [--seeds S ...] [--jobs N]
     replicate held-out [--settings tuned defaults] [--seeds S ...] [--jobs N]
+    replicate confirm [--preregistration FILE] [--arms ARM ...] [--jobs N] [--allow-dirty]
     replicate readme [--check]
     replicate report [--out DIR]
     replicate animate [--profile P] [--group G] [--runs DIR] [--output FILE]
 
-``study`` trains the readings study (``experiment.READINGS``), ``pilot`` the pilot of the paper-like
-task (``experiment.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
-on held-out seeds (``experiment.HELD_OUT``); ``--constants tuned`` gives any run the tuning's best.
+``study`` trains the readings study (``design.READINGS``), ``pilot`` the pilot of the paper-like
+task (``design.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
+on held-out seeds (``design.HELD_OUT``); ``--constants tuned`` gives any run the tuning's best.
 ``grid``, ``sensitivity``, ``study`` and ``regenerate`` train on local processes, or on a Ray cluster with
 ``--executor ray [--address HOST:PORT]`` (:mod:`replication.experiments.ray_executor`).
 
@@ -233,6 +234,31 @@ def _held_out(args: argparse.Namespace) -> int:
     table = {name: replace(r, algorithms=tuple(algorithms)) for name, r in HELD_OUT.items()}
     specs = reading_specs(table, args.settings, _pilot_seeds(args), args.output, "held-out setting", args.set)
     check_writable(args.output)
+    return _run_all(specs, args)
+
+
+PREREGISTRATION = Path("data/confirmatory/preregistration.yaml")
+"""The confirmatory study's pre-registration (``replicate confirm``)."""
+
+
+def _confirm(args: argparse.Namespace) -> int:
+    from replication.experiments.preregistration import confirmatory_specs, load_preregistration
+    from replication.experiments.store import REPO, uncommitted
+
+    path = Path(args.preregistration)
+    plan = load_preregistration(path)
+    specs = confirmatory_specs(plan, args.arms, ["log_format=compact", *args.set])
+    if not path.resolve().is_relative_to(REPO):
+        raise ValueError(f"the pre-registration {path} must be committed in the package's repository {REPO}")
+    dirty = uncommitted(REPO, [path])
+    if dirty and not args.allow_dirty:
+        shown = ", ".join(dirty[:5]) + (f" and {len(dirty) - 5} more" if len(dirty) > 5 else "")
+        raise ValueError(
+            f"the confirmatory study trains only from a committed tree and a committed pre-registration; "
+            f"not committed: {shown}. Commit them (or train elsewhere with --allow-dirty, which its manifests "
+            "record as git_dirty)"
+        )
+    check_writable(plan.runs_dir)
     return _run_all(specs, args)
 
 
@@ -546,7 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
     peer.add_argument(
         "--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + " (default: 10; with --pilot, the pilot's)"
     )
-    peer.add_argument("--pilot", action="store_true", help="train in the pilot's settings (experiment.PILOT) instead")
+    peer.add_argument("--pilot", action="store_true", help="train in the pilot's settings (design.PILOT) instead")
     peer.add_argument("--output", help="root of the runs (default: data/studies; with --pilot, data/pilot)")
     _force_options(peer, "retrain runs that are already complete")
     peer.set_defaults(run=_peer)
@@ -554,7 +580,7 @@ def build_parser() -> argparse.ArgumentParser:
     held_out = commands.add_parser(
         "held-out",
         help="train the four algorithms at their tuned and default constants on held-out seeds",
-        description="Train the held-out comparison (experiment.HELD_OUT; profile study, the tuning's setting "
+        description="Train the held-out comparison (design.HELD_OUT; profile study, the tuning's setting "
         f"{TUNING_SETTING}, seeds {HELD_OUT_SEEDS[0]}–{HELD_OUT_SEEDS[-1]}, which no trial saw): "
         + "; ".join(f"{name}: {setting.doc}" for name, setting in HELD_OUT.items())
         + ". Complete runs are skipped, partial ones resume.",
@@ -580,6 +606,36 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _study_options(held_out)
     held_out.set_defaults(run=_held_out)
+
+    confirm = commands.add_parser(
+        "confirm",
+        help="train the pre-registered confirmatory study",
+        description="Train the confirmatory study as its pre-registration says (setting, constants, algorithms, "
+        "seeds, controls, output folder), with compact logs; only from a committed tree and a committed "
+        "pre-registration. Complete runs are skipped, partial ones resume.",
+    )
+    confirm.add_argument(
+        "--preregistration",
+        default=str(PREREGISTRATION),
+        metavar="FILE",
+        help=f"the pre-registration (default: {PREREGISTRATION})",
+    )
+    confirm.add_argument(
+        "--arms",
+        nargs="+",
+        metavar="ARM",
+        help="some of the arms (default: all of comparison, positive_control, negative_control)",
+    )
+    confirm.add_argument(
+        "--set", action="append", default=[], metavar="FIELD=VALUE", help="override a field of every run, last"
+    )
+    confirm.add_argument(
+        "--allow-dirty",
+        action="store_true",
+        help="train from uncommitted code or pre-registration anyway (a deviation: the manifests say git_dirty)",
+    )
+    _study_options(confirm)
+    confirm.set_defaults(run=_confirm)
 
     tune = commands.add_parser(
         "tune",

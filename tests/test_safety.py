@@ -222,3 +222,32 @@ def test_regenerate_in_a_clean_clone_leaves_git_status_empty(tmp_path):
     assert done.returncode == 0, done.stderr
     status = subprocess.run(["git", "status", "--porcelain"], cwd=clone, capture_output=True, text=True, check=True)
     assert status.stdout == "", status.stdout
+
+
+def test_the_confirmatory_study_trains_only_from_a_committed_tree_and_records_an_allowed_dirty_one(tmp_path):
+    """Issue 22: `replicate confirm` refuses uncommitted code or an uncommitted pre-registration, names
+    them, and trains nothing; with --allow-dirty it trains and the manifests say so (git_dirty)."""
+    clone = tmp_path / "clone"
+    subprocess.run(["git", "clone", "--quiet", str(REPO), str(clone)], check=True)
+    env = {**os.environ, "PYTHONPATH": str(clone)}  # the clone's own package: its checkout is the one judged
+    command = [sys.executable, "-m", "replication.cli", "confirm", "--arms", "negative_control", "--jobs", "1"]
+    command += ["--set", "episodes=2"]
+
+    def confirm(*extra):
+        return subprocess.run([*command, *extra], cwd=clone, env=env, capture_output=True, text=True)
+
+    outside = tmp_path / "plan.yaml"
+    outside.write_text((clone / "data/confirmatory/preregistration.yaml").read_text())
+    refused = confirm("--preregistration", str(outside))
+    assert refused.returncode == 2 and "must be committed in the package's repository" in refused.stderr
+    with (clone / "replication" / "__init__.py").open("a") as code:
+        code.write("# a change\n")
+    refused = confirm()
+    assert refused.returncode == 2 and "not committed: replication/__init__.py" in refused.stderr
+    runs = clone / "data" / "confirmatory" / "negative_control"
+    assert not runs.exists()
+    allowed = confirm("--allow-dirty")
+    assert allowed.returncode == 0, allowed.stderr
+    manifests = sorted(runs.rglob("td3.manifest.json"))
+    assert len(manifests) == 26 and all(json.loads(m.read_text())["git_dirty"] is True for m in manifests)
+    assert {json.loads(m.read_text())["group"] for m in manifests} == set(range(327, 353))

@@ -19,21 +19,68 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats
 
+from replication.analysis.evidence import episodes_to_share
+from replication.domain.metrics import late_window_width
+from replication.experiments.preregistration import ENDPOINTS
+
+if TYPE_CHECKING:
+    import pandas as pd
+
 __all__ = [
     "Equivalence",
     "benjamini_hochberg",
+    "endpoint_value",
     "equivalence",
     "holm",
+    "paired_differences",
     "paired_interval",
     "paired_test",
+    "per_seed_endpoints",
     "power",
     "seeds_for_power",
 ]
+
+
+def endpoint_value(name: str, success: Any, fraction: float = 0.1) -> float:
+    """Endpoint ``name`` (:data:`~replication.experiments.preregistration.ENDPOINTS`) of one run from
+    its per-episode Case-1 outcomes (``success``, in order): the late-window share, or the restricted
+    episodes to a rolling share (the horizon, the run's length, where the share is never reached)."""
+    success = np.asarray(success, dtype=np.float64)
+    if name == "late_success":
+        return float(success[-int(late_window_width(len(success), fraction)) :].mean())
+    if name in ENDPOINTS and name.startswith("restricted_episodes_to_"):
+        share = int(name.rsplit("_", 1)[1]) / 100
+        return float(min(episodes_to_share(success, share), len(success)))
+    raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
+
+
+def per_seed_endpoints(logs: pd.DataFrame, endpoints: Sequence[str], by: Sequence[str]) -> pd.DataFrame:
+    """One row per run (index ``by``, e.g. arm, algorithm, group) and one column per endpoint, from the
+    runs' episode logs stacked in ``logs`` (each with its ``success`` column, in episode order)."""
+    import pandas as pd
+
+    rows = {
+        key: {e: endpoint_value(e, log["success"].to_numpy()) for e in endpoints}
+        for key, log in logs.groupby(list(by), sort=True)
+    }
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    table.index = pd.MultiIndex.from_tuples(table.index, names=list(by))
+    return table
+
+
+def paired_differences(values: pd.Series, x: tuple, y: tuple) -> np.ndarray:
+    """The per-seed differences x − y of one endpoint (``values`` indexed by (…, algorithm, group)):
+    ``x`` and ``y`` select the index levels before the group; seeds pair by group."""
+    a, b = values.loc[x], values.loc[y]
+    if not a.index.equals(b.index):
+        raise ValueError(f"{x} and {y} do not share their seeds: {list(a.index)} vs {list(b.index)}")
+    return (a - b).to_numpy(dtype=np.float64)
 
 
 def _differences(x: ArrayLike, y: ArrayLike) -> np.ndarray:

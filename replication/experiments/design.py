@@ -42,6 +42,7 @@ __all__ = [
     "STUDY_PROFILE",
     "TRAINED_READINGS",
     "TUNED",
+    "TUNED_TD3_BASE",
     "TUNING_SETTING",
     "Reading",
     "check_grid",
@@ -432,9 +433,19 @@ TUNED: dict[str, dict[str, object]] = {
 database under ``data/tuning``): the settings of its best trial on the tuning seeds. A test checks
 that they are exactly what the committed database says."""
 
-CONSTANTS: dict[str, dict[str, dict[str, object]]] = {"defaults": {}, "tuned": TUNED}
-"""Named sets of per-algorithm constants (``--constants``): the configuration's own defaults, or
-the tuning's best."""
+TUNED_TD3_BASE: dict[str, dict[str, object]] = {**TUNED, "atrtd3": {**TUNED["td3"], **TUNED["atrtd3"]}}
+"""The tuned constants, with ATRTD3 built on tuned TD3: TD3's learning rates and exploration noise
+(its search did not vary them, and ATRTD3 is TD3 plus its mechanisms) and its own tuned T, κ, τ_a, k
+and rebirth threshold. The confirmatory study's constants: the comparison with TD3 then differs by
+ATRTD3's mechanisms alone. It gives ATRTD3 TD3's eight trials on top of its own. Ours."""
+
+CONSTANTS: dict[str, dict[str, dict[str, object]]] = {
+    "defaults": {},
+    "tuned": TUNED,
+    "tuned_td3_base": TUNED_TD3_BASE,
+}
+"""Named sets of per-algorithm constants (``--constants``): the configuration's own defaults, the
+tuning's best, or the tuning's best with ATRTD3 on TD3's tuned learning rates and noise."""
 
 
 def constant_overrides(constants: str, algorithm: str) -> tuple[str, ...]:

@@ -10,7 +10,7 @@ import hashlib
 import json
 import os
 import subprocess
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import ExitStack, contextmanager
 from datetime import UTC, datetime
 from importlib import metadata
@@ -57,7 +57,8 @@ __all__ = [
 ]
 
 
-_REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[2]
+"""The checkout the package runs from (its manifests record its commit)."""
 
 FileListener = Callable[[Path, "bytes | None"], None]
 """Told of every change to a run's files: (path, its new bytes), or (path, None) when it is removed."""
@@ -186,9 +187,32 @@ def git_state(repo: Path) -> tuple[str | None, bool | None]:
     return commit, (dirty if commit else None)
 
 
+def uncommitted(repo: Path, paths: Sequence[str | Path] = ()) -> list[str]:
+    """What stands between ``repo`` and its commit, for work that must train from a committed tree
+    (the confirmatory study): changed or untracked files outside ``data/`` (ignored ones aside), and
+    each of ``paths`` (e.g. the pre-registration, inside ``data/``) that is untracked or changed. An
+    empty list: clean. ValueError where git cannot tell (no repository, no git)."""
+    git: dict[str, Any] = {"cwd": repo, "capture_output": True, "text": True, "timeout": 10}
+    try:
+        status = subprocess.run(["git", "status", "--porcelain", "--", ".", ":(exclude)data"], **git)
+        named = [str(Path(p).resolve().relative_to(repo.resolve())) for p in paths]
+        tracked = subprocess.run(["git", "ls-files", "--", *named], **git) if named else None
+        changed = subprocess.run(["git", "diff", "--name-only", "HEAD", "--", *named], **git) if named else None
+    except (OSError, subprocess.SubprocessError) as err:
+        raise ValueError(f"git cannot say whether {repo} is committed ({err})") from None
+    if status.returncode:
+        raise ValueError(f"git cannot say whether {repo} is committed: {status.stderr.strip()}")
+    dirty = [line[3:] for line in status.stdout.splitlines()]
+    if tracked is not None and changed is not None:
+        known = set(tracked.stdout.split())
+        dirty += [f"{p} (not committed)" for p in named if p not in known]
+        dirty += [f"{p} (changed since the commit)" for p in changed.stdout.split()]
+    return dirty
+
+
 def run_provenance() -> dict:
-    lock = _REPO / "environment.lock"
-    commit, dirty = git_state(_REPO)
+    lock = REPO / "environment.lock"
+    commit, dirty = git_state(REPO)
     packages: dict[str, str | None] = {}
     for name in ("torch", "numpy", "gymnasium", "sympy", "pandas"):
         try:

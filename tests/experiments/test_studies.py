@@ -202,3 +202,35 @@ def test_every_pilot_run_is_committed_and_complete_with_its_config_and_a_commit_
     for spec in peer:
         manifest = json.loads(spec.path(".manifest.json").read_text())
         assert manifest["status"] == "complete" and manifest["config"]["agent"]["reward_rewrite"] is False
+
+
+KNOWN_LOST_COMMITS = {"7ec8dbc": ("data/studies/base/study", 40)}
+"""Commits that committed manifests name but the history lacks (a session's commit rewritten before
+it landed): the readings study's base runs of seeds 1–20 resumed at 7ec8dbc. Their logs are
+unaffected (tested by the study's byte-identical reruns); listed here so that no new one appears."""
+
+
+def test_every_committed_manifest_names_commits_in_the_history_but_the_known_lost_one():
+    import json
+    import subprocess
+    from collections import Counter
+
+    manifests = subprocess.run(
+        ["git", "ls-files", "data/*.manifest.json"], cwd=REPO, capture_output=True, text=True, check=True
+    ).stdout.split()
+    named: dict[str, set[str]] = {}
+    for path in manifests:
+        manifest = json.loads((REPO / path).read_text())
+        sessions = [s.get("git_commit") for s in manifest.get("sessions", [])]
+        for commit in {manifest.get("git_commit"), *sessions} - {None}:
+            named.setdefault(commit, set()).add(path)
+    check = subprocess.run(
+        ["git", "cat-file", "--batch-check"], cwd=REPO, input="\n".join(named) + "\n", capture_output=True, text=True
+    ).stdout.splitlines()
+    lost = [line.split()[0] for line in check if line.endswith("missing")]
+    found = Counter()
+    for commit in lost:
+        for path in named[commit]:
+            found[commit[:7], path.split("/group")[0]] += 1
+    assert dict(found) == {(c, where): n for c, (where, n) in KNOWN_LOST_COMMITS.items()}
+    assert len(manifests) > 600

@@ -1,0 +1,245 @@
+"""The confirmatory study's pre-registration (issue 22): a YAML file committed before any of the
+study's runs, which says what will be trained and how it will be judged. Training
+(``replicate confirm``) and the analysis both read it; :func:`load_preregistration` refuses a file
+that leaves a decision open or contradicts the package (an unknown setting, algorithm or endpoint,
+seeds outside the confirmatory block, α outside (0, 1), a seed count that its own power table does
+not support), so that nothing is decided after the data are in.
+
+Endpoints (:data:`ENDPOINTS`) are per-seed measures of a run, computed by
+:func:`replication.analysis.confirmatory.endpoint_value`:
+
+- ``late_success``: the late-window Case-1 share (the tuning's objective,
+  :data:`~replication.experiments.tuning.ENDPOINT`), higher is better;
+- ``restricted_episodes_to_50`` and ``restricted_episodes_to_90``: the episode at which the rolling
+  Case-1 share first reaches 50% (90%), a run that never does counting as the horizon (its length):
+  a restricted time to the goal, lower is better.
+
+The study's arms (:func:`confirmatory_readings`): ``comparison``, the algorithms compared, paired by
+seed; ``positive_control``, one algorithm with a handicap of known direction on the same seeds;
+``negative_control``, the same algorithm and configuration as in the comparison on the next seeds,
+so that any difference it shows is the test's false alarm.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from replication.experiments.design import ALGORITHM_NAMES, CONSTANTS, PILOT, SEED_BLOCKS, Reading, reading_specs
+from replication.experiments.runs import RunSpec
+
+__all__ = [
+    "ARMS",
+    "CORRECTIONS",
+    "ENDPOINTS",
+    "Control",
+    "Endpoint",
+    "Preregistration",
+    "confirmatory_readings",
+    "confirmatory_specs",
+    "load_preregistration",
+]
+
+ENDPOINTS = {"late_success": True, "restricted_episodes_to_50": False, "restricted_episodes_to_90": False}
+"""The endpoints a pre-registration may name, each with whether higher is better."""
+
+CORRECTIONS = ("holm", "benjamini-hochberg")
+
+ARMS = ("comparison", "positive_control", "negative_control")
+"""The study's arms, each trained into ``<runs_dir>/<arm>/``."""
+
+
+@dataclass(frozen=True)
+class Endpoint:
+    """One pre-registered endpoint: the smallest effect of interest and the equivalence margin (in
+    the endpoint's unit), and the direction that is better."""
+
+    name: str
+    smallest_effect: float
+    margin: float
+    higher_is_better: bool
+
+
+@dataclass(frozen=True)
+class Control:
+    """A control arm: ``algorithm`` with ``overrides`` (``--set`` strings) on the comparison's seeds
+    shifted by ``seed_offset``, compared with the same algorithm of the comparison, and the sign
+    its mean difference is expected to have (-1, +1, or 0 for none)."""
+
+    algorithm: str
+    overrides: tuple[str, ...]
+    seed_offset: int
+    expected_sign: int
+    why: str
+
+
+@dataclass(frozen=True)
+class Preregistration:
+    """What the confirmatory study trains and how it judges it (the file's fields, checked)."""
+
+    question: str
+    setting: str
+    constants: str
+    seeds: tuple[int, ...]
+    runs_dir: Path
+    algorithms: tuple[str, ...]
+    primary: tuple[str, str]
+    endpoints: tuple[Endpoint, ...]
+    secondary: tuple[tuple[str, str], ...]
+    secondary_endpoints: tuple[Endpoint, ...]
+    alpha: float
+    primary_correction: str
+    secondary_correction: str
+    resamples: int
+    power: dict[str, Any]
+    controls: dict[str, Control]
+
+    @property
+    def all_seeds(self) -> tuple[int, ...]:
+        """Every seed the study trains: the comparison's and its controls'."""
+        offsets = sorted({0, *(c.seed_offset for c in self.controls.values())})
+        return tuple(s + o for o in offsets for s in self.seeds)
+
+
+def _require(raw: dict, key: str, path: Path) -> Any:
+    if key not in raw:
+        raise ValueError(f"{path}: the pre-registration leaves {key!r} open; every field must be decided")
+    return raw[key]
+
+
+def _endpoints(raw: dict, path: Path, field: str) -> list[Endpoint]:
+    endpoints = []
+    for name, spec in raw.items():
+        if name not in ENDPOINTS:
+            raise ValueError(f"{path}: {field} {name!r}; expected some of {list(ENDPOINTS)}")
+        effect, margin = float(spec["smallest_effect"]), float(spec["margin"])
+        if not (effect > 0 and margin > 0):
+            raise ValueError(f"{path}: endpoint {name!r} needs a positive smallest effect and margin")
+        endpoints.append(Endpoint(name, effect, margin, ENDPOINTS[name]))
+    return endpoints
+
+
+def _controls(raw: dict, algorithms: tuple[str, ...], n_seeds: int, path: Path) -> dict[str, Control]:
+    controls = {}
+    for arm in ("positive_control", "negative_control"):
+        spec = _require(raw, arm, path)
+        algorithm = spec.get("algorithm")
+        if algorithm not in algorithms:
+            raise ValueError(f"{path}: {arm}.algorithm {algorithm!r}; expected one of the compared {list(algorithms)}")
+        offset, sign = int(spec.get("seed_offset", 0)), int(spec["expected_sign"])
+        if sign not in (-1, 0, 1):
+            raise ValueError(f"{path}: {arm}.expected_sign must be -1, 0 or 1, got {sign}")
+        if offset and offset < n_seeds:
+            raise ValueError(f"{path}: {arm}.seed_offset {offset} would reuse the comparison's seeds (< {n_seeds})")
+        controls[arm] = Control(algorithm, tuple(spec.get("set", ())), offset, sign, str(_require(spec, "why", path)))
+    if controls["positive_control"].expected_sign == 0 or not controls["positive_control"].overrides:
+        raise ValueError(f"{path}: the positive control needs a handicap (set) and the sign it expects (-1 or 1)")
+    if controls["negative_control"].expected_sign != 0 or controls["negative_control"].overrides:
+        raise ValueError(f"{path}: the negative control is the compared configuration itself (no set, sign 0)")
+    if controls["negative_control"].seed_offset == 0:
+        raise ValueError(f"{path}: the negative control needs other seeds (a seed_offset), or it repeats the runs")
+    return controls
+
+
+def load_preregistration(path: str | Path) -> Preregistration:
+    """The pre-registration at ``path``, checked field by field (ValueError naming the field)."""
+    import yaml
+
+    path = Path(path)
+    raw = yaml.safe_load(path.read_text())
+    if not isinstance(raw, dict):
+        raise ValueError(f"{path}: a pre-registration is a mapping of fields, got {type(raw).__name__}")
+    setting = _require(raw, "setting", path)
+    if setting not in PILOT:
+        raise ValueError(f"{path}: setting {setting!r} is not a pilot setting; expected one of {list(PILOT)}")
+    constants = _require(raw, "constants", path)
+    if constants not in CONSTANTS:
+        raise ValueError(f"{path}: constants {constants!r}; expected one of {list(CONSTANTS)}")
+    algorithms = tuple(_require(raw, "algorithms", path))
+    if not set(algorithms) <= set(ALGORITHM_NAMES) or len(set(algorithms)) != len(algorithms):
+        raise ValueError(f"{path}: algorithms {list(algorithms)} must be distinct ones of {list(ALGORITHM_NAMES)}")
+    comparisons = [tuple(_require(raw, "primary", path)), *map(tuple, raw.get("secondary", []))]
+    for pair in comparisons:
+        if len(pair) != 2 or not set(pair) <= set(algorithms) or pair[0] == pair[1]:
+            raise ValueError(
+                f"{path}: comparison {list(pair)} must name two different algorithms of {list(algorithms)}"
+            )
+    endpoints = _endpoints(_require(raw, "endpoints", path), path, "endpoint")
+    if not 1 <= len(endpoints) <= 2:
+        raise ValueError(f"{path}: one or two primary endpoints, got {len(endpoints)}")
+    secondary_endpoints = _endpoints(raw.get("secondary_endpoints", {}), path, "secondary endpoint")
+    alpha = float(_require(raw, "alpha", path))
+    if not 0 < alpha < 1:
+        raise ValueError(f"{path}: alpha must lie in (0, 1), got {alpha}")
+    corrections = _require(raw, "corrections", path)
+    for key in ("primary", "secondary"):
+        if corrections.get(key) not in CORRECTIONS:
+            raise ValueError(f"{path}: corrections.{key} {corrections.get(key)!r}; expected one of {list(CORRECTIONS)}")
+    seeds_raw = _require(raw, "seeds", path)
+    seeds = tuple(range(int(seeds_raw["first"]), int(seeds_raw["first"]) + int(seeds_raw["count"])))
+    power = dict(_require(raw, "power", path))
+    table = {int(n): float(p) for n, p in dict(_require(power, "table", path)).items()}
+    target = float(_require(power, "target", path))
+    enough = [n for n, p in sorted(table.items()) if p >= target]
+    if not enough or enough[0] != len(seeds):
+        raise ValueError(
+            f"{path}: seeds.count {len(seeds)} is not the smallest seed count whose power reaches "
+            f"{target} in the power table ({enough[:1] or 'none does'})"
+        )
+    power["table"], power["target"] = table, target
+    plan = Preregistration(
+        question=str(_require(raw, "question", path)),
+        setting=setting,
+        constants=constants,
+        seeds=seeds,
+        runs_dir=Path(_require(raw, "runs_dir", path)),
+        algorithms=algorithms,
+        primary=comparisons[0],
+        endpoints=tuple(endpoints),
+        secondary=tuple(comparisons[1:]),
+        secondary_endpoints=tuple(secondary_endpoints),
+        alpha=alpha,
+        primary_correction=corrections["primary"],
+        secondary_correction=corrections["secondary"],
+        resamples=int(raw.get("resamples", 10_000)),
+        power=power,
+        controls=_controls(_require(raw, "controls", path), algorithms, len(seeds), path),
+    )
+    block = SEED_BLOCKS["confirmatory"]
+    outside = [s for s in plan.all_seeds if s not in block]
+    if outside:
+        raise ValueError(
+            f"{path}: seeds {outside[0]}–{outside[-1]} lie outside the confirmatory block "
+            f"{block.start}–{block.stop - 1}"
+        )
+    return plan
+
+
+def confirmatory_readings(plan: Preregistration) -> dict[str, Reading]:
+    """The study's arms (:data:`ARMS`) as readings of the pre-registered setting and constants (a
+    control's handicap is not among them: :func:`confirmatory_specs` applies it after the constants)."""
+    setting = PILOT[plan.setting].overrides
+    n, first = len(plan.seeds), plan.seeds[0]
+    arms = {"comparison": Reading(setting, plan.question, n, plan.algorithms, first, plan.constants)}
+    for arm, control in plan.controls.items():
+        arms[arm] = Reading(setting, control.why, n, (control.algorithm,), first + control.seed_offset, plan.constants)
+    return arms
+
+
+def confirmatory_specs(
+    plan: Preregistration, arms: Iterable[str] | None = None, extra: Iterable[str] = ()
+) -> list[RunSpec]:
+    """The runs of the named arms (default: all), under ``<runs_dir>/<arm>/``: the setting, then the
+    constants, then a control's handicap, then ``extra`` (``--set``, e.g. ``log_format=compact``)."""
+    readings = confirmatory_readings(plan)
+    names = list(ARMS) if arms is None else list(arms)
+    unknown = [a for a in names if a not in readings]
+    if unknown:
+        raise ValueError(f"unknown arm(s) {unknown}; expected some of {list(ARMS)}")
+    specs = []
+    for arm in names:
+        handicap = plan.controls[arm].overrides if arm in plan.controls else ()
+        specs += reading_specs(readings, [arm], None, plan.runs_dir, "arm", (*handicap, *extra))
+    return specs

@@ -1,0 +1,109 @@
+"""The pre-registration (issue 22): every decision is in the file, checked against the package before
+any run; the arms it names train what it says; the committed one is what its power analysis asks for."""
+
+import subprocess
+from pathlib import Path
+
+import pytest
+import yaml
+
+from replication.experiments.design import SEED_BLOCKS, TUNED
+from replication.experiments.preregistration import confirmatory_specs, load_preregistration
+from replication.experiments.store import uncommitted
+
+COMMITTED = Path(__file__).resolve().parents[2] / "data" / "confirmatory" / "preregistration.yaml"
+PLAN = yaml.safe_load(COMMITTED.read_text())
+
+
+def _write(tmp_path, **changes):
+    plan = {**PLAN, **changes}
+    plan = {k: v for k, v in plan.items() if v is not None}
+    path = tmp_path / "preregistration.yaml"
+    path.write_text(yaml.safe_dump(plan, sort_keys=False))
+    return path
+
+
+def test_the_committed_plan_loads_with_its_decisions():
+    plan = load_preregistration(COMMITTED)
+    assert plan.primary == ("atrtd3", "td3") and [e.name for e in plan.endpoints] == ["late_success"]
+    assert plan.endpoints[0].higher_is_better and not plan.secondary_endpoints[0].higher_is_better
+    assert plan.secondary == (("atrtd3", "rtd3"), ("atrtd3", "ddpg")) and plan.resamples == 10_000
+    n = len(plan.seeds)
+    assert plan.power["table"][n] >= 0.8 > plan.power["table"][n - 1]  # the smallest seed count that suffices
+    assert set(plan.all_seeds) <= set(SEED_BLOCKS["confirmatory"]) and len(set(plan.all_seeds)) == 2 * n
+
+
+def test_the_arms_train_the_setting_the_constants_and_the_controls_handicap_last():
+    plan = load_preregistration(COMMITTED)
+    specs = confirmatory_specs(plan, extra=["log_format=compact"])
+    n = len(plan.seeds)
+    assert len(specs) == 6 * n and {s.config.log_format for s in specs} == {"compact"}
+    by = {(s.directory.parts[-3], s.algorithm, s.group): s.config for s in specs}
+    atrtd3, td3 = by["comparison", "atrtd3", 301], by["comparison", "td3", 301]
+    assert atrtd3.agent.actor_lr == td3.agent.actor_lr == TUNED["td3"]["agent.actor_lr"]  # ATRTD3 on tuned TD3
+    assert atrtd3.agent.tetanic_top_t == TUNED["atrtd3"]["agent.tetanic_top_t"]
+    assert atrtd3.episodes == 5000 and atrtd3.env.target_mode == "per_episode" and atrtd3.agent.hidden_sizes == (64, 64)
+    handicapped = by["positive_control", "td3", 301]
+    assert handicapped.agent.exploration_noise == 0.1 and handicapped.agent.actor_lr == td3.agent.actor_lr
+    assert by["negative_control", "td3", 301 + n] == td3  # the same configuration, other seeds
+    assert not any(arm == "negative_control" and g < 301 + n for arm, _, g in by)
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"alpha": None}, "leaves 'alpha' open"),
+        ({"setting": "td3_512"}, "not a pilot setting"),
+        ({"constants": "best"}, "constants 'best'"),
+        ({"seeds": {"first": 101, "count": 26}}, "outside the confirmatory block 301"),
+        ({"seeds": {"first": 301, "count": 20}}, "not the smallest seed count whose power reaches 0.8"),
+        ({"primary": ["atrtd3", "ppo"]}, "two different algorithms"),
+        ({"endpoints": {"auc": {"smallest_effect": 1, "margin": 1}}}, "endpoint 'auc'"),
+        ({"endpoints": {"late_success": {"smallest_effect": 0, "margin": 0.1}}}, "positive smallest effect"),
+        ({"alpha": 1.5}, r"alpha must lie in \(0, 1\)"),
+        ({"corrections": {"primary": "bonferroni", "secondary": "holm"}}, "corrections.primary 'bonferroni'"),
+        (
+            {
+                "controls": {
+                    **PLAN["controls"],
+                    "negative_control": {**PLAN["controls"]["negative_control"], "seed_offset": 3},
+                }
+            },
+            "would reuse the comparison's seeds",
+        ),
+        (
+            {"controls": {**PLAN["controls"], "positive_control": {**PLAN["controls"]["positive_control"], "set": []}}},
+            "the positive control needs a handicap",
+        ),
+    ],
+)
+def test_an_open_or_impossible_decision_is_named_before_any_run(tmp_path, changes, message):
+    with pytest.raises(ValueError, match=message):
+        load_preregistration(_write(tmp_path, **changes))
+
+
+def _git(repo, *args):
+    subprocess.run(
+        ["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=repo, check=True, capture_output=True
+    )
+
+
+def test_uncommitted_names_changed_and_untracked_code_and_an_uncommitted_plan_but_not_outputs(tmp_path):
+    repo = tmp_path / "repo"
+    (repo / "data").mkdir(parents=True)
+    (repo / "code.py").write_text("x = 1\n")
+    (repo / "data" / "plan.yaml").write_text("a: 1\n")
+    _git(repo, "init", "-q")
+    _git(repo, "add", ".")
+    _git(repo, "commit", "-q", "-m", "one")
+    plan = repo / "data" / "plan.yaml"
+    assert uncommitted(repo, [plan]) == []
+    (repo / "data" / "run.csv").write_text("outputs do not count\n")
+    assert uncommitted(repo, [plan]) == []
+    (repo / "code.py").write_text("x = 2\n")
+    (repo / "new.py").write_text("")
+    plan.write_text("a: 2\n")
+    assert uncommitted(repo, [plan]) == ["code.py", "new.py", "data/plan.yaml (changed since the commit)"]
+    assert uncommitted(repo, [repo / "data" / "run.csv"]) == ["code.py", "new.py", "data/run.csv (not committed)"]
+    with pytest.raises(ValueError, match="git cannot say"):
+        uncommitted(tmp_path, [])
