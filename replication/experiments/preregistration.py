@@ -95,6 +95,8 @@ class Preregistration:
     resamples: int
     power: dict[str, Any]
     controls: dict[str, Control]
+    decisions: dict[str, str]
+    """How each test is decided (the file's words: the test, difference, equivalence, controls, …)."""
 
     @property
     def all_seeds(self) -> tuple[int, ...]:
@@ -206,6 +208,7 @@ def load_preregistration(path: str | Path) -> Preregistration:
         resamples=int(raw.get("resamples", 10_000)),
         power=power,
         controls=_controls(_require(raw, "controls", path), algorithms, len(seeds), path),
+        decisions={str(k): str(v) for k, v in dict(_require(raw, "decisions", path)).items()},
     )
     block = SEED_BLOCKS["confirmatory"]
     outside = [s for s in plan.all_seeds if s not in block]
