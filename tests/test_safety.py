@@ -224,6 +224,7 @@ def test_regenerate_in_a_clean_clone_leaves_git_status_empty(tmp_path):
     assert status.stdout == "", status.stdout
 
 
+@pytest.mark.slow
 def test_the_confirmatory_study_trains_only_from_a_committed_tree_and_records_an_allowed_dirty_one(tmp_path):
     """Issue 22: `replicate confirm` refuses uncommitted code or an uncommitted pre-registration, names
     them, and trains nothing; with --allow-dirty it trains and the manifests say so (git_dirty)."""
