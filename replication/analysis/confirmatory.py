@@ -12,7 +12,10 @@ data for every algorithm), so the unit is the per-seed difference d_i = x_i − 
   comparisons;
 - :func:`power` and :func:`seeds_for_power`: how often the paired test detects a shift of the per-seed
   differences' distribution by the smallest effect of interest, resampling seeds from earlier data
-  (Colas et al. 2018's pilot → power → sample size).
+  (Colas et al. 2018's pilot → power → sample size);
+- :func:`planned_tests`, :func:`confirmatory_tests` and :func:`control_outcomes`: every test the
+  pre-registration names, decided as it says (:func:`verdict_words`), and whether the controls did
+  what they are for.
 """
 
 from __future__ import annotations
@@ -27,14 +30,17 @@ from scipy import stats
 
 from replication.analysis.evidence import episodes_to_share
 from replication.domain.metrics import late_window_width
-from replication.experiments.preregistration import ENDPOINTS
+from replication.experiments.preregistration import ENDPOINTS, Endpoint, Preregistration
 
 if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = [
     "Equivalence",
+    "Test",
     "benjamini_hochberg",
+    "confirmatory_tests",
+    "control_outcomes",
     "endpoint_value",
     "equivalence",
     "holm",
@@ -42,8 +48,10 @@ __all__ = [
     "paired_interval",
     "paired_test",
     "per_seed_endpoints",
+    "planned_tests",
     "power",
     "seeds_for_power",
+    "verdict_words",
 ]
 
 
@@ -202,3 +210,119 @@ def seeds_for_power(
         if tried[n] >= target:
             return n, tried
     return None, tried
+
+
+@dataclass(frozen=True)
+class Test:
+    """One pre-registered test: ``x`` vs ``y`` (each an (arm, algorithm) pair) on ``endpoint``, in
+    ``family`` ("primary", "secondary", or a control's arm)."""
+
+    family: str
+    endpoint: Endpoint
+    x: tuple[str, str]
+    y: tuple[str, str]
+
+
+def planned_tests(plan: Preregistration) -> list[Test]:
+    """Every test the pre-registration names, in its order: the primary comparison on each primary
+    endpoint; the secondary comparisons on every endpoint and the primary comparison on the secondary
+    endpoints; each control against the comparison's run of its algorithm, on the primary endpoints."""
+    arm = "comparison"
+    tests = [Test("primary", e, (arm, plan.primary[0]), (arm, plan.primary[1])) for e in plan.endpoints]
+    every = (*plan.endpoints, *plan.secondary_endpoints)
+    tests += [Test("secondary", e, (arm, a), (arm, b)) for a, b in plan.secondary for e in every]
+    tests += [Test("secondary", e, (arm, plan.primary[0]), (arm, plan.primary[1])) for e in plan.secondary_endpoints]
+    for name, control in plan.controls.items():
+        tests += [Test(name, e, (name, control.algorithm), (arm, control.algorithm)) for e in plan.endpoints]
+    return tests
+
+
+def _paired_by_position(values: pd.Series, x: tuple, y: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """x's and y's values in seed order, paired by position (a control on other seeds pairs its
+    first seed with the comparison's first)."""
+    values = values.sort_index()  # a lexsorted index: selecting by a key's prefix stays fast and quiet
+    a, b = values.loc[x], values.loc[y]
+    if len(a) != len(b):
+        raise ValueError(f"{x} has {len(a)} seeds and {y} {len(b)}: they cannot pair")
+    return a.to_numpy(dtype=np.float64), b.to_numpy(dtype=np.float64)
+
+
+def verdict_words(endpoint: Endpoint, mean: float, p: float, tost_p: float, alpha: float) -> str:
+    """The pre-registered decision in words: better or worse (the corrected test rejects, the mean
+    difference's sign and the endpoint's direction say which), equivalent within the margin (TOST
+    rejects), or inconclusive at this size (neither: never "no difference")."""
+    if p < alpha:
+        return "better" if (mean > 0) == endpoint.higher_is_better else "worse"
+    if tost_p < alpha:
+        return f"equivalent within ±{endpoint.margin:g}"
+    return "inconclusive"
+
+
+def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int = 20) -> pd.DataFrame:
+    """The pre-registered tests (:func:`planned_tests`) on per-seed endpoint ``values`` (index arm,
+    algorithm, group; one column per endpoint), one row each: the seeds, the mean paired difference
+    x − y with its BCa interval, the Wilcoxon p and its correction within the family (Holm for the
+    primary, Benjamini–Hochberg for the secondary, none for a control), TOST's p against the margin,
+    P(x > y) over seed pairs, both IQMs, the verdict (:func:`verdict_words`), and how far the interval's
+    ends move over ``streams`` other bootstrap streams (the tests themselves draw nothing)."""
+    import pandas as pd
+
+    from replication.analysis.stats import iqm, probability_of_improvement
+
+    rows = []
+    for test in planned_tests(plan):
+        x, y = _paired_by_position(values[test.endpoint.name], test.x, test.y)
+        mean, low, high = paired_interval(x, y, n_resamples=plan.resamples, seed=0)
+        others = [paired_interval(x, y, n_resamples=plan.resamples, seed=s)[1:] for s in range(1, streams + 1)]
+        spread = (
+            max((abs(lo - low) for lo, _ in others), default=0.0),
+            max((abs(hi - high) for _, hi in others), default=0.0),
+        )
+        rows.append(
+            {
+                "family": test.family,
+                "endpoint": test.endpoint.name,
+                "x": "/".join(test.x),
+                "y": "/".join(test.y),
+                "seeds": len(x),
+                "mean_difference": mean,
+                "low": low,
+                "high": high,
+                "interval_end_shift": max(spread),
+                "p": paired_test(x, y),
+                "tost_p": equivalence(x, y, test.endpoint.margin).p,
+                "margin": test.endpoint.margin,
+                "p_x_better": probability_of_improvement(x, y)
+                if test.endpoint.higher_is_better
+                else probability_of_improvement(-x, -y),
+                "iqm_x": iqm(x),
+                "iqm_y": iqm(y),
+            }
+        )
+    table = pd.DataFrame(rows)
+    table["p_adjusted"] = table["p"]
+    for family, correct in (("primary", plan.primary_correction), ("secondary", plan.secondary_correction)):
+        where = table["family"] == family
+        if where.any():
+            adjust = holm if correct == "holm" else benjamini_hochberg
+            table.loc[where, "p_adjusted"] = adjust(table.loc[where, "p"].tolist())
+    endpoints = {e.name: e for e in (*plan.endpoints, *plan.secondary_endpoints)}
+    table["verdict"] = [
+        verdict_words(endpoints[r.endpoint], r.mean_difference, r.p_adjusted, r.tost_p, plan.alpha)
+        for r in table.itertuples()
+    ]
+    return table
+
+
+def control_outcomes(plan: Preregistration, tests: pd.DataFrame) -> dict[str, bool]:
+    """Whether each control did what it is for: the positive one detected with its expected sign
+    (its test rejects at α and the mean difference has that sign), the negative one not detected."""
+    outcomes = {}
+    for name, control in plan.controls.items():
+        rows = tests[tests["family"] == name]
+        rejected = rows["p_adjusted"] < plan.alpha
+        if control.expected_sign:
+            outcomes[name] = bool((rejected & (np.sign(rows["mean_difference"]) == control.expected_sign)).all())
+        else:
+            outcomes[name] = bool((~rejected).all())
+    return outcomes

@@ -11,6 +11,8 @@ from scipy import stats
 
 from replication.analysis.confirmatory import (
     benjamini_hochberg,
+    confirmatory_tests,
+    control_outcomes,
     endpoint_value,
     equivalence,
     holm,
@@ -18,8 +20,10 @@ from replication.analysis.confirmatory import (
     paired_interval,
     paired_test,
     per_seed_endpoints,
+    planned_tests,
     power,
     seeds_for_power,
+    verdict_words,
 )
 from replication.analysis.pilot import load_held_out_runs
 from replication.experiments.preregistration import load_preregistration
@@ -125,3 +129,63 @@ def test_the_committed_power_table_is_what_the_held_out_data_give():
         plan.power["seed"],
     )
     assert n == len(plan.seeds) and tried == plan.power["table"]
+
+
+def _values(plan, shifts, rng):
+    """Per-seed endpoint values of every arm: TD3's drawn, the others TD3's plus ``shifts`` and noise."""
+    n = len(plan.seeds)
+    td3 = rng.uniform(0.4, 0.8, n)
+    arms = {("comparison", a): td3 + shifts.get(a, 0.0) + rng.normal(0, 0.02, n) for a in plan.algorithms}
+    arms["comparison", "td3"] = td3
+    arms["positive_control", "td3"] = td3 - 0.3 + rng.normal(0, 0.02, n)
+    arms["negative_control", "td3"] = td3 + rng.normal(0, 0.02, n)
+    rows = []
+    for (arm, algorithm), late in arms.items():
+        first = plan.seeds[0] + (plan.controls[arm].seed_offset if arm in plan.controls else 0)
+        for i, value in enumerate(late):
+            rows.append(
+                {
+                    "arm": arm,
+                    "algorithm": algorithm,
+                    "group": first + i,
+                    "late_success": value,
+                    "restricted_episodes_to_50": 3000 - 2000 * value,
+                }
+            )  # learns faster where it ends higher
+    return pd.DataFrame(rows).set_index(["arm", "algorithm", "group"]).sort_index()
+
+
+def test_the_planned_tests_decide_as_the_preregistration_says_on_planted_effects():
+    plan = load_preregistration(PREREGISTRATION)
+    tests = planned_tests(plan)
+    assert [t.family for t in tests].count("primary") == 1 and [t.family for t in tests].count("secondary") == 5
+    values = _values(plan, {"atrtd3": 0.3, "rtd3": 0.0, "ddpg": -0.5}, np.random.default_rng(0))
+    table = confirmatory_tests(plan, values, streams=2).set_index(["family", "x", "y", "endpoint"])
+    verdict = table["verdict"]
+    assert verdict["primary", "comparison/atrtd3", "comparison/td3", "late_success"] == "better"
+    assert verdict["secondary", "comparison/atrtd3", "comparison/td3", "restricted_episodes_to_50"] == "better"
+    assert verdict["secondary", "comparison/atrtd3", "comparison/ddpg", "late_success"] == "better"
+    assert verdict["secondary", "comparison/atrtd3", "comparison/rtd3", "late_success"] == "better"
+    assert (
+        verdict["negative_control", "negative_control/td3", "comparison/td3", "late_success"]
+        == "equivalent within ±0.15"
+    )
+    row = table.loc["primary", "comparison/atrtd3", "comparison/td3", "late_success"]
+    assert row["mean_difference"] == pytest.approx(0.3, abs=0.02) and row["p_x_better"] > 0.5
+    assert row["low"] < row["mean_difference"] < row["high"]
+    assert row["p_adjusted"] == row["p"]  # one primary test: Holm leaves it
+    assert control_outcomes(plan, table.reset_index()) == {"positive_control": True, "negative_control": True}
+
+
+def test_a_control_that_fails_is_said_to_fail_and_a_small_effect_is_inconclusive_not_absent():
+    plan = load_preregistration(PREREGISTRATION)
+    rng = np.random.default_rng(1)
+    values = _values(plan, {"atrtd3": 0.0}, rng)
+    values.loc["positive_control", "late_success"] = values.loc["comparison"].loc["td3", "late_success"].to_numpy()
+    noisy = values.loc["comparison"].loc["td3", "late_success"].to_numpy() + rng.normal(0.05, 0.3, len(plan.seeds))
+    values.loc[("comparison", "atrtd3"), "late_success"] = noisy
+    table = confirmatory_tests(plan, values, streams=0)
+    primary = table[table["family"] == "primary"].iloc[0]
+    assert primary["verdict"] == "inconclusive"  # neither a difference nor an equivalence within ±0.15
+    assert control_outcomes(plan, table)["positive_control"] is False
+    assert verdict_words(plan.secondary_endpoints[0], -800.0, 0.001, 1.0, 0.05) == "better"  # fewer episodes
