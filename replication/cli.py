@@ -11,7 +11,7 @@
     replicate held-out [--settings tuned defaults] [--seeds S ...] [--jobs N]
     replicate confirm [--preregistration FILE] [--arms ARM ...] [--jobs N] [--allow-dirty]
     replicate readme [--check]
-    replicate report [--out DIR]
+    replicate report [--out DIR]   (the docs site)
     replicate animate [--profile P] [--group G] [--runs DIR] [--output FILE]
 
 ``study`` trains the readings study (``design.READINGS``), ``pilot`` the pilot of the paper-like
@@ -75,7 +75,7 @@ from replication.experiments.design import (
 )
 from replication.experiments.runs import BUSY, RunInTheWay, RunSpec, lock_path
 from replication.experiments.tuning import TUNING_SEEDS, TUNING_SETTING
-from replication.publish.layout import ANIMATION_PATH, REPORT_DIR
+from replication.publish.layout import ANIMATION_PATH, SITE_DIR
 
 if TYPE_CHECKING:
     from replication.experiments.grid import Executor
@@ -311,28 +311,36 @@ def _readme(args: argparse.Namespace) -> int:
     path = Path(args.readme)
     if not path.is_file():
         raise ValueError(f"no README at {str(path)!r}; run from the repository root or pass --readme")
-    text = path.read_text()
-    rendered = render_readme(text, path.resolve().parent)
+    root = path.resolve().parent
+    pages = [path, *sorted((root / "docs").glob("*.md"))]  # the docs' pages carry results blocks too
+    stale = []
+    for page in pages:
+        text = page.read_text()
+        rendered = render_readme(text, root)
+        if rendered == text:
+            continue
+        stale.append(page)
+        if not args.check:
+            atomic_write_text(page, rendered)
+    names = ", ".join(str(p) for p in stale)
     if args.check:
-        if rendered != text:
-            print(f"{path}: its results tables differ from the data; run: replicate readme", file=sys.stderr)
+        if stale:
+            print(f"{names}: results tables differ from the data; run: replicate readme", file=sys.stderr)
             return 1
-        print(f"{path}: its results tables equal the data")
+        print(f"{path} and {len(pages) - 1} docs pages: their results tables equal the data")
         return 0
-    if rendered != text:
-        atomic_write_text(path, rendered)
-    print(f"{path}: results tables {'rewritten' if rendered != text else 'already up to date'}")
+    print(f"results tables rewritten in {names}" if stale else f"{path} and the docs pages: already up to date")
     return 0
 
 
 def _report(args: argparse.Namespace) -> int:
-    from replication.publish.report import build_report, check_report_folder
+    from replication.publish.site import build_site, check_site_folder
 
-    check_report_folder(args.out)
+    check_site_folder(args.out)
     check_writable(args.out.parent)
-    pages = build_report(args.notebooks, args.claims, args.animation, args.out)
-    figures = sum(len(page.images) for page in pages)
-    print(f"{args.out / 'index.html'}: {len(pages)} notebook pages, {figures} figures")
+    start = time.perf_counter()
+    index = build_site(args.out, args.docs, args.notebooks, args.figures)
+    print(f"{index} ({time.perf_counter() - start:.1f} s)")
     return 0
 
 
@@ -668,9 +676,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     readme = commands.add_parser(
         "readme",
-        help="rewrite the README's results tables from data/tables and results/ (or check them)",
-        description="Rewrite every <!-- results:NAME --> block of the README from the exported tables, "
-        "so that no number in them is copied by hand.",
+        help="rewrite the results tables of the README and of docs/*.md from data/tables and results/ (or check them)",
+        description="Rewrite every <!-- results:NAME --> block of the README and of the docs pages beside it "
+        "(docs/*.md) from the exported tables, so that no number in them is copied by hand.",
     )
     readme.add_argument("--readme", default="README.md", help="the README to rewrite (default: README.md)")
     readme.add_argument(
@@ -680,30 +688,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     report = commands.add_parser(
         "report",
-        help="build the static HTML report from the executed notebooks (results/report/index.html)",
-        description="Write an offline HTML report: an index with the claims table, the animation and every "
-        "figure as a thumbnail, and one page per executed notebook (figures as PNG files beside the pages).",
+        help=f"build the docs site from docs/ and the executed notebooks ({SITE_DIR}/index.html)",
+        description="Build the docs site offline with Sphinx and MyST-NB: the answer, the results, the method, "
+        "the how-tos, every executed notebook (rendered as stored) and the API reference, with search; "
+        "nothing in it loads from the network.",
     )
+    report.add_argument("--docs", type=Path, default=Path("docs"), help="the site's pages (default: docs)")
     report.add_argument(
         "--notebooks", type=Path, default=Path("notebooks"), help="executed notebooks (default: notebooks)"
     )
-    report.add_argument(
-        "--claims",
-        type=Path,
-        default=Path("data/tables/claims.csv"),
-        help="claims table (default: data/tables/claims.csv)",
-    )
-    report.add_argument(
-        "--animation",
-        type=Path,
-        default=ANIMATION_PATH,
-        help=f"GIF shown on the index, if it exists (default: {ANIMATION_PATH})",
-    )
+    report.add_argument("--figures", type=Path, default=Path("figures"), help="the figures (default: figures)")
     report.add_argument(
         "--out",
         type=Path,
-        default=REPORT_DIR,
-        help=f"report folder: new, empty, or an earlier report, which is replaced (default: {REPORT_DIR})",
+        default=SITE_DIR,
+        help=f"site folder: new, empty, or an earlier site, which is replaced (default: {SITE_DIR})",
     )
     report.set_defaults(run=_report)
 

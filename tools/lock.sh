@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate environment.lock from pyproject.toml (runtime, test, lint, ray and peer dependencies), with pip-tools.
+# Regenerate environment.lock from pyproject.toml (runtime, test, lint, ray, peer and docs dependencies), with pip-tools.
 #
 #   pip install pip-tools && bash tools/lock.sh
 #
@@ -9,7 +9,7 @@
 # CPU wheel where one is present (PEP 440: a pin without a local label matches any local label).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-CUSTOM_COMPILE_COMMAND="bash tools/lock.sh" pip-compile --quiet --extra test --extra lint --extra ray --extra peer --strip-extras --allow-unsafe \
+CUSTOM_COMPILE_COMMAND="bash tools/lock.sh" pip-compile --quiet --extra test --extra lint --extra ray --extra peer --extra docs --strip-extras --allow-unsafe \
   --no-emit-index-url --no-emit-find-links \
   -o environment.lock pyproject.toml
 sed -i -E 's/^torch==([0-9.]+)\+cpu$/torch==\1/' environment.lock

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["ANIMATION_PATH", "REPORT_DIR"]
+__all__ = ["ANIMATION_PATH", "SITE_DIR"]
 
 ANIMATION_PATH = Path("figures/reaching.gif")
 """The animation of the trained arms (``replicate animate``, :mod:`replication.publish.animation`)."""
 
-REPORT_DIR = Path("results/report")
-"""The HTML report (``replicate report``, :mod:`replication.publish.report`)."""
+SITE_DIR = Path("results/site")
+"""The docs site (``replicate report``, :mod:`replication.publish.site`)."""

@@ -16,6 +16,7 @@ import pandas as pd
 from replication.analysis.evidence import VERDICT_CODES
 from replication.experiments.design import PILOT, READINGS
 from replication.publish.study_words import (
+    answer_text,
     claims_text,
     controls_text,
     held_out_text,
@@ -198,7 +199,72 @@ def _held_out_words(path: Path) -> str:
     return words + "\n\n" + noise_text(constants) + "\n"
 
 
+def _answer(path: Path) -> str:
+    """The answer in three lines (:func:`~replication.publish.study_words.answer_text`)."""
+    return answer_text(pd.read_csv(path), pd.read_csv(path.with_name("held_out_contrasts.csv"))) + "\n"
+
+
+def _headline(path: Path) -> str:
+    """The headline table: each algorithm's late-window Case-1 share on held-out seeds at its tuned
+    constants (and at its defaults where trained), median [quartiles], and its last evaluations."""
+    summary = pd.read_csv(path)
+    lines = [
+        "| algorithm | constants | seeds | late-window Case-1 share, median [quartiles] | last evaluations |",
+        "|---|---|---|---|---|",
+    ]
+    for row in summary.itertuples():
+        lines.append(
+            f"| {row.algorithm.upper()} | {row.setting} | {row.seeds} | {row.late_success_median:.2f} "
+            f"[{row.late_success_q25:.2f}–{row.late_success_q75:.2f}] | {row.eval_success_median:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _preregistration(path: Path) -> str:
+    """The confirmatory study's pre-registration, rendered: every decision, from the committed file."""
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(path)
+    seeds = f"{plan.seeds[0]}–{plan.seeds[-1]} ({len(plan.seeds)} per arm)"
+    endpoints = lambda es: "; ".join(  # noqa: E731
+        f"{e.name} (smallest effect {e.smallest_effect:g}, equivalence margin ±{e.margin:g}, "
+        f"{'higher' if e.higher_is_better else 'lower'} is better)"
+        for e in es
+    )
+    rows = [
+        ("question", plan.question),
+        ("setting", f"`{plan.setting}`, constants `{plan.constants}`"),
+        ("seeds", seeds),
+        ("primary comparison", f"{plan.primary[0]} vs {plan.primary[1]}, on {endpoints(plan.endpoints)}"),
+        (
+            "secondary",
+            ", ".join(f"{a} vs {b}" for a, b in plan.secondary) + f"; endpoints {endpoints(plan.secondary_endpoints)}",
+        ),
+        (
+            "α and corrections",
+            f"{plan.alpha:g} two-sided; {plan.primary_correction} over the primary tests, "
+            f"{plan.secondary_correction} over the secondary ones",
+        ),
+        (
+            "power",
+            f"{plan.power['table'][len(plan.seeds)]:.2f} at {len(plan.seeds)} seeds "
+            f"(target {plan.power['target']:g}; {plan.power['simulations']} simulated studies)",
+        ),
+        *(
+            (name.replace("_", " "), f"{c.why}; seeds from {plan.seeds[0] + c.seed_offset}")
+            for name, c in plan.controls.items()
+        ),
+        *((f"decision: {k}", v) for k, v in plan.decisions.items()),
+        ("output", f"`{plan.runs_dir}`"),
+    ]
+    lines = ["| | |", "|---|---|", *(f"| {k} | {v} |" for k, v in rows)]
+    return "\n".join(lines) + "\n"
+
+
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
+    "preregistration": ("data/confirmatory/preregistration.yaml", _preregistration),
+    "answer": ("data/tables/held_out_summary.csv", _answer),
+    "headline": ("data/tables/held_out_summary.csv", _headline),
     "readings": ("replication/experiments/design.py", _readings),
     "claims-quick": ("data/tables/claims.csv", _claims),
     "claims-paper": ("results/paper/tables/claims.csv", _claims),

@@ -25,9 +25,9 @@ from replication.experiments.design import (
 )
 from replication.experiments.grid import Executor, run_grid
 from replication.experiments.runs import RunSpec
-from replication.publish.layout import ANIMATION_PATH, REPORT_DIR
+from replication.publish.layout import SITE_DIR
 from replication.publish.notebooks import NotebookFailed, execute_notebook, notebook_paths, notebook_reads
-from replication.publish.report import build_report, check_report_folder
+from replication.publish.site import build_site, check_site_folder
 
 __all__ = ["REFERENCE_PROFILE", "manifest_text", "merge_manifest", "regenerate", "write_manifest"]
 
@@ -164,9 +164,9 @@ def regenerate(
 
     The reference profile works in place (``notebooks/``, ``figures/``, ``data/tables/``); any other
     writes under ``out`` (default ``results/<profile>``), leaving the committed artefacts alone.
-    Then the HTML report of the executed notebooks (:mod:`replication.publish.report`) goes to ``results/report``
-    (in place) or ``<out>/report``. Returns the exit status: 1 if a notebook failed (the others still
-    run), else 0.
+    Then, when every notebook ran, the docs site (:mod:`replication.publish.site`) goes to ``results/site``
+    (in place) or ``<out>/site``; a partial run (``only``) leaves it as it was. Returns the exit status: 1
+    if a notebook failed (the others still run), else 0.
     """
     paths = _chosen(notebooks, only)
     config = resolve_config(profile)
@@ -174,12 +174,12 @@ def regenerate(
     out = Path(".") if in_place else Path(out or Path("results") / profile)
     figures, tables = (Path("figures"), Path("data/tables")) if in_place else (out / "figures", out / "tables")
     executed = notebooks if in_place else out / "notebooks"
-    report = REPORT_DIR if in_place else out / "report"
+    site = SITE_DIR if in_place else out / "site"
     listing = out / "artefacts.json" if not in_place else Path("data") / "artefacts.json"
     if listing.exists():
         read_listing(listing)  # a damaged listing is named now, not after every notebook has run
-    check_report_folder(report, "the report folder")  # replaced whole at the end: a user's folder is refused now
-    for folder in (figures, tables, executed, runs, report.parent):
+    check_site_folder(site, "the site folder")  # replaced whole at the end: a user's folder is refused now
+    for folder in (figures, tables, executed, runs, site.parent):
         check_writable(folder)  # before any training or notebook: a file in the way is reported now
 
     reads = {path: notebook_reads(path) for path in paths}  # a bad declaration is named before any work
@@ -244,8 +244,6 @@ def regenerate(
     written_manifest = write_manifest(listing, manifest, None if complete else {p.name for p in paths})
     listed = len(written_manifest["artefacts"])
     print(f"{len(paths) - len(failures)} of {len(paths)} notebooks executed; {listed} artefacts listed")
-    claims = tables / "claims.csv"
-    if claims.is_file():  # the claims report (notebook 08) has run
-        build_report(executed, claims, figures / ANIMATION_PATH.name, report)
-        print(f"report: {report / 'index.html'}")
+    if complete:
+        print(f"site: {build_site(site, Path('docs'), executed, figures)}")
     return 1 if failures else 0

@@ -219,3 +219,35 @@ def _difference(row: pd.Series) -> str:
         f"{row['difference']:+.2f} [{row['difference_low']:+.2f}, {row['difference_high']:+.2f}] "
         f"(P(first better) {row['poi']:.2f} [{row['poi_low']:.2f}, {row['poi_high']:.2f}]): {_poi_word(row)}"
     )
+
+
+def answer_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
+    """The package's answer in three lines, from the strongest evidence committed so far, the held-out
+    comparison (:func:`held_out_text`'s tables): does ATRTD3 beat the algorithms it builds on where they
+    learn the paper-like task, at each one's tuned constants?"""
+    primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label].set_index("contrast")
+    cells = summary.set_index(["setting", "algorithm"])
+    td3, atrtd3 = cells.loc[("tuned", "td3")], cells.loc[("tuned", "atrtd3")]
+
+    def compared(baseline: str) -> tuple[str, str]:
+        row = primary.loc[f"tuned: atrtd3 vs {baseline}"]
+        low, high = row["difference_low"], row["difference_high"]
+        word = "better" if low > 0 else "worse" if high < 0 else "no difference shown (not evidence of none)"
+        return f"{row['difference']:+.2f} [{low:+.2f}, {high:+.2f}]", word
+
+    versus, word = compared("td3")
+    headline = {"better": "ATRTD3 beats TD3", "worse": "ATRTD3 trails TD3"}.get(word, "No difference from TD3 shown")
+    others = "; ".join(f"against {b.upper()} {d}, {w}" for b, (d, w) in ((b, compared(b)) for b in ("rtd3", "ddpg")))
+    seeds = int(primary.loc["tuned: atrtd3 vs td3", "seeds"])
+    return "\n".join(
+        [
+            f"- **{headline} where the agents learn.** In the paper-like task at each algorithm's tuned "
+            f"constants, ATRTD3 ends {atrtd3['late_success_median']:.2f} of its late training episodes reached "
+            f"and stopped, tuned TD3 {td3['late_success_median']:.2f} (medians over {seeds} held-out seeds); "
+            f"per seed, ATRTD3 − TD3 = {versus} (95% CI).",
+            f"- ATRTD3 {others}.",
+            "- Exploratory: ATRTD3 kept the default learning rates and noise there, which TD3's search changed. "
+            "The pre-registered confirmatory study (ATRTD3 on TD3's tuned learning rates and noise, 26 seeds, "
+            "a positive and a negative control) decides; its runs are being trained.",
+        ]
+    )

@@ -8,7 +8,6 @@ import pytest
 
 from replication.cli import main
 from replication.common.files import OUTPUT_MARKER, check_new_file, check_replaceable_folder, replace_folder
-from replication.publish.report import check_report_folder
 
 
 def test_a_users_folder_is_never_replaced(tmp_path, monkeypatch, capsys):
@@ -32,7 +31,7 @@ def test_a_users_folder_is_never_replaced(tmp_path, monkeypatch, capsys):
     with pytest.raises(ValueError, match="git repository"):
         check_replaceable_folder(tmp_path / "repo")
     # the command refuses before any work, and the folder keeps every byte
-    assert main(["report", "--out", "mine", "--claims", str(tmp_path / "none.csv")]) == 2
+    assert main(["report", "--out", "mine"]) == 2
     assert "did not write" in capsys.readouterr().err and thesis.read_text() == "years of work"
     assert main(["report", "--out", "."]) == 2
     assert "current folder" in capsys.readouterr().err and thesis.exists()
@@ -66,29 +65,17 @@ def test_check_new_file_refuses_to_overwrite_without_force(tmp_path):
     assert Path(path).read_bytes() == b"GIF"
 
 
-def test_regenerate_refuses_a_users_report_folder_before_any_work_and_adopts_an_old_report(tmp_path, capsys):
-    mine = tmp_path / "out" / "report" / "notes.md"
+def test_regenerate_refuses_a_users_site_folder_before_any_work(tmp_path, capsys):
+    mine = tmp_path / "out" / "site" / "notes.md"
     mine.parent.mkdir(parents=True)
     mine.write_text("mine")
     argv = ["regenerate", "--profile", "smoke", "--output", str(tmp_path / "runs"), "--out", str(tmp_path / "out")]
     assert main(argv) == 2
-    assert "the report folder" in capsys.readouterr().err and mine.read_text() == "mine"
+    assert "the site folder" in capsys.readouterr().err and mine.read_text() == "mine"
     assert not (tmp_path / "runs").exists()  # nothing trained
-    old = tmp_path / "old"  # a report built before the marker existed is recognised as ours
-    old.mkdir()
-    (old / "index.html").write_text("<h1>ATRTD3 replication: the report</h1>")
-    check_report_folder(old)
-    assert (old / OUTPUT_MARKER).exists()
 
 
-def test_an_old_report_is_adopted_only_if_it_holds_nothing_but_a_reports_files(tmp_path):
-    site = tmp_path / "site"  # the report's index copied into a user's own site
-    site.mkdir()
-    (site / "index.html").write_text("<h1>ATRTD3 replication: the report</h1>")
-    (site / "cv.pdf").write_text("mine")
-    with pytest.raises(ValueError, match="did not write"):
-        check_report_folder(site)
-    assert not (site / OUTPUT_MARKER).exists() and (site / "cv.pdf").exists()
+def test_a_symbolic_link_is_never_replaced(tmp_path):
     target = tmp_path / "real"
     target.mkdir()
     (tmp_path / "link").symlink_to(target)

@@ -1,5 +1,6 @@
 """The README's results tables equal the data (issue 11): they are written by ``replicate readme``."""
 
+import re
 import shutil
 from pathlib import Path
 
@@ -12,11 +13,24 @@ from replication.publish.readme import TABLES, render_readme
 REPO = Path(__file__).resolve().parents[2]
 
 
-def test_every_results_table_of_the_readme_equals_the_data():
+def test_every_results_table_of_the_readme_and_the_docs_equals_the_data():
+    readme, results = (REPO / "README.md").read_text(), (REPO / "docs" / "results.md").read_text()
+    for text, names in (
+        (readme, ("answer", "headline")),
+        (results, ("claims-quick", "claims-paper", "held-out-words")),
+    ):
+        for name in names:
+            assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text
+    for page in [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]:
+        assert render_readme(page.read_text(), REPO) == page.read_text(), f"{page.name} is stale: run replicate readme"
+
+
+def test_the_readme_is_one_screen_and_points_at_nothing_outside_the_repository():
     text = (REPO / "README.md").read_text()
-    for name in ("claims-quick", "claims-paper"):
-        assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text
-    assert render_readme(text, REPO) == text, "the README's tables are stale: run replicate readme"
+    assert len(text.splitlines()) <= 150
+    assert "REPLICATION_SPEC" not in text and "../" not in text
+    for link in re.findall(r"\]\(([^)#]+)\)", text):
+        assert link.startswith("https://") or (REPO / link).exists(), link
 
 
 def test_a_changed_number_in_the_data_changes_the_readme(tmp_path):

@@ -111,6 +111,7 @@ class _FakeExecution:
         self.figures = figures
         self.version = "v1"
         self.raises: dict[str, BaseException] = {}
+        self.sites: list[Path] = []
 
     def __call__(self, path, parameters=None, output=None):
         path, output = Path(path), Path(output)
@@ -141,6 +142,8 @@ def fake(tmp_path, monkeypatch):
     execution = _FakeExecution(out / "figures")
     monkeypatch.setattr(regenerate_module, "execute_notebook", execution)
     monkeypatch.setattr(regenerate_module.papermill, "inspect_notebook", _declared)
+    sites = execution.sites  # the site is built once every notebook ran (tests/publish/test_site.py builds one)
+    monkeypatch.setattr(regenerate_module, "build_site", lambda out, *paths: sites.append(out) or out / "index.html")
 
     def run(only=None):
         return regenerate("smoke", notebooks=notebooks, runs=runs, out=out, only=only, train=False, studies=studies)
@@ -149,8 +152,9 @@ def fake(tmp_path, monkeypatch):
 
 
 def test_a_full_regenerate_and_one_of_every_notebook_in_any_order_write_the_same_bytes(fake):
-    listing, _, run = fake
+    listing, execution, run = fake
     assert run() == 0
+    assert execution.sites == [listing.parent / "site"]  # built once every notebook ran
     full = listing.read_bytes()
     inputs = {a["notebook"]: a["data"] for a in json.loads(full)["artefacts"]}
     runs, studies = str(listing.parent.parent / "runs/smoke/group1/td3.csv"), str(listing.parent.parent / "studies")

@@ -1,0 +1,39 @@
+"""Sphinx configuration of the docs site (``replicate report``, :mod:`replication.publish.site`).
+
+The site is built from a staging folder that :func:`replication.publish.site.stage_site` assembles:
+these pages, the executed notebooks (rendered as stored: nothing is executed), the figures. Nothing
+loads from the network: MathJax is served from the site (sphinx-mathjax-offline), the theme bundles
+its assets, and search is Sphinx's own index.
+"""
+
+project = "ATRTD3 replication"
+author = "The ATRTD3 replication authors"
+extensions = [
+    "myst_nb",
+    "sphinx.ext.autodoc",
+    "sphinx.ext.napoleon",
+    "sphinx-mathjax-offline",
+]
+nb_execution_mode = "off"  # the notebooks are stored executed (replicate regenerate); the site renders them
+nb_merge_streams = True
+myst_enable_extensions = ["dollarmath", "amsmath"]
+myst_heading_anchors = 3
+html_theme = "furo"
+html_title = "ATRTD3 replication"
+html_show_search_summary = False  # summaries fetch() each page, which a browser refuses over file:// (the site works offline)
+html_static_path = ["_static"]
+html_css_files = ["site.css"]
+exclude_patterns = ["_build", "**.ipynb_checkpoints"]
+autodoc_member_order = "bysource"
+autodoc_typehints = "description"
+suppress_warnings = ["myst.header", "misc.highlighting_failure", "ref.python"]
+
+
+def _escape_bars(app, what, name, obj, options, lines):
+    """The docstrings write |x| for an absolute value or a norm, which reStructuredText reads as a
+    substitution: escape the bars (the docstrings use no reStructuredText tables)."""
+    lines[:] = [line.replace("|", "\\|") for line in lines]
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _escape_bars)

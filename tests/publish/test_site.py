@@ -1,0 +1,177 @@
+"""The docs site, built offline and opened in a real browser (headless Chromium, Debian's package,
+driven by Playwright): every page opens with no console error and no request off the disk, every
+image loads, no table overflows its column, the front page states the verdict computed from the
+data, and search finds "tetanic".
+Without the browser (or Playwright) the browser tests skip and say why, except where the environment
+variable CI is set: CI installs Chromium, and there a missing browser fails them."""
+
+import os
+import shutil
+from pathlib import Path
+from typing import NoReturn
+
+import nbformat
+import pandas as pd
+import pytest
+
+from replication.publish.site import SiteFailed, build_site
+from replication.publish.study_words import answer_text
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _in_ci() -> bool:
+    """Whether the environment variable CI is set (``CI=true``, as CI services set it; not to 0 or false)."""
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+
+def _missing(reason: str) -> NoReturn:
+    """No browser to run the test in: a failure in CI, which installs it, else a skip that says why."""
+    if _in_ci():
+        pytest.fail(f"{reason}; CI is set, where the browser tests must run, not skip")
+    pytest.skip(reason)
+
+
+def _chromium() -> str:
+    path = shutil.which("chromium") or shutil.which("chromium-browser")
+    if path is None:
+        _missing("headless Chromium not found: apt-get install chromium (.ci/run installs it)")
+    return path
+
+
+def _figures_in(notebook: Path) -> int:
+    cells = nbformat.read(notebook, as_version=4).cells
+    removed = {"parameters", "injected-parameters"}
+    return sum(
+        "image/png" in output.get("data", {})
+        for cell in cells
+        if cell.cell_type == "code" and not removed & set(cell.metadata.get("tags", []))
+        for output in cell.outputs
+    )
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Headless Chromium (the tests ask for it before the report, so that a skip builds no report)."""
+    if _in_ci():  # a missing Playwright fails there too
+        from playwright.sync_api import sync_playwright
+    else:
+        reason = "Playwright is not installed: pip install -r environment.lock"
+        sync_playwright = pytest.importorskip("playwright.sync_api", reason=reason).sync_playwright
+    executable = _chromium()
+    with sync_playwright() as playwright:
+        chromium = playwright.chromium.launch(executable_path=executable)
+        yield chromium
+        chromium.close()
+
+
+def _open(browser, path: Path) -> tuple[object, list[str], list[str]]:
+    """The page at ``path`` once loaded, its console errors and the requests that left the disk."""
+    page = browser.new_page()
+    errors: list[str] = []
+    remote: list[str] = []
+    page.on("console", lambda message: errors.append(message.text) if message.type == "error" else None)
+    page.on("pageerror", lambda error: errors.append(str(error)))
+
+    def only_files(route):
+        if route.request.url.startswith("file:"):
+            route.continue_()
+        else:
+            remote.append(route.request.url)
+            route.abort()
+
+    page.route("**/*", only_files)
+    page.goto(path.as_uri(), wait_until="load")
+    return page, errors, remote
+
+
+def _images(page) -> list[tuple[str, int]]:
+    return page.evaluate(
+        "Array.from(document.images).map(i => [i.getAttribute('src'), i.complete ? i.naturalWidth : 0])"
+    )
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory, browser):
+    """The site, built once from the repository's docs, notebooks and figures (after the browser: a
+    skip builds nothing)."""
+    out = tmp_path_factory.mktemp("site") / "site"
+    build_site(out, ROOT / "docs", ROOT / "notebooks", ROOT / "figures")
+    return out
+
+
+def _pages(site: Path) -> list[Path]:
+    return sorted(p for p in site.rglob("*.html") if "_static" not in p.parts and p.name != "genindex.html")
+
+
+def _overflowing_tables(page) -> list[str]:
+    """Tables that stick out of the page's main column, measured in the page: a wide table is fine
+    inside an element that scrolls it (furo's table wrapper, a cell's output) and fits the column."""
+    return page.evaluate(
+        """(() => {
+            const article = document.querySelector('article');
+            if (!article) return [];
+            const column = article.closest('.content') || article;  // furo's column: the article and its gutter
+            const right = column.getBoundingClientRect().right + 1;
+            return Array.from(column.querySelectorAll('table')).filter(t => {
+                for (let e = t.parentElement; e && e !== column; e = e.parentElement) {
+                    if (['auto', 'scroll', 'hidden'].includes(getComputedStyle(e).overflowX))
+                        return e.getBoundingClientRect().right > right;
+                }
+                return t.getBoundingClientRect().right > right;
+            }).map(t => t.innerText.slice(0, 60));
+        })()"""
+    )
+
+
+def test_the_front_page_states_the_verdict_computed_from_the_data(browser, site):
+    page, errors, remote = _open(browser, site / "index.html")
+    assert errors == [] and remote == []
+    answer = answer_text(
+        pd.read_csv(ROOT / "data/tables/held_out_summary.csv"), pd.read_csv(ROOT / "data/tables/held_out_contrasts.csv")
+    )
+    headline = answer.splitlines()[0].split("**")[1]  # e.g. "ATRTD3 trails TD3 where the agents learn."
+    assert page.locator("strong", has_text=headline).count() == 1
+    assert all(width > 0 for _, width in _images(page)) and len(_images(page)) >= 1
+    page.close()
+
+
+@pytest.mark.slow
+def test_every_page_opens_with_no_error_no_remote_request_its_images_loaded_and_no_table_overflowing(browser, site):
+    pages = _pages(site)
+    notebooks = sorted((ROOT / "notebooks").glob("[0-9]*.ipynb"))
+    assert {p.stem for p in pages} >= {n.stem for n in notebooks} | {"index", "results", "method", "howto", "api"}
+    for path in pages:
+        page, errors, remote = _open(browser, path)
+        where = str(path.relative_to(site))
+        assert errors == [] and remote == [], where
+        images = _images(page)
+        assert all(width > 0 for _, width in images), (where, [src for src, width in images if width == 0])
+        assert _overflowing_tables(page) == [], where
+        if path.parent.name == "notebooks":
+            assert len(images) >= _figures_in(ROOT / "notebooks" / f"{path.stem}.ipynb"), where
+            assert page.locator("text=# Parameters").count() == 0, "papermill's parameters cells are left out"
+        page.close()
+
+
+def test_search_finds_tetanic(browser, site):
+    page, errors, remote = _open(browser, site / "search.html")
+    page.goto((site / "search.html").as_uri() + "?q=tetanic", wait_until="load")
+    page.wait_for_selector("#search-results li", timeout=20_000)
+    assert page.locator("#search-results li").count() >= 3 and errors == [] and remote == []
+    page.close()
+
+
+def test_a_build_that_fails_leaves_the_previous_site(tmp_path):
+    out = tmp_path / "site"
+    out.mkdir()
+    (out / "index.html").write_text("the previous site")
+    (out / ".replication-output").write_text("")
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    (docs / "conf.py").write_text("raise RuntimeError('a broken configuration')\n")
+    with pytest.raises(SiteFailed):
+        build_site(out, docs, ROOT / "notebooks", ROOT / "figures")
+    assert (out / "index.html").read_text() == "the previous site"
+    with pytest.raises(ValueError, match="no Sphinx configuration"):
+        build_site(out, tmp_path / "nowhere", ROOT / "notebooks", ROOT / "figures")
