@@ -261,7 +261,25 @@ def _preregistration(path: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _interpretations(_: Path) -> str:
+    """Every configuration field whose docstring marks it as our interpretation, with its default and
+    its docstring, from the code (:func:`~replication.publish.configs.config_frame`)."""
+    from replication.domain.agents.config import AgentConfig
+    from replication.domain.env.config import EnvConfig
+    from replication.experiments.runs import RunConfig
+    from replication.publish.configs import config_frame
+
+    lines = ["| field | default | what it is, and why |", "|---|---|---|"]
+    for prefix, config in (("env", EnvConfig()), ("agent", AgentConfig()), ("run", RunConfig(episodes=1200))):
+        frame = config_frame(config)
+        for row in frame[frame["source"] == "interpretation"].reset_index().itertuples():
+            what = str(row.description).replace("|", "\\|")
+            lines.append(f"| `{prefix}.{row.field}` | `{row.value}` | {what} |")
+    return "\n".join(lines) + "\n"
+
+
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
+    "interpretations": ("replication/domain/agents/config.py", _interpretations),
     "preregistration": ("data/confirmatory/preregistration.yaml", _preregistration),
     "answer": ("data/tables/held_out_summary.csv", _answer),
     "headline": ("data/tables/held_out_summary.csv", _headline),
