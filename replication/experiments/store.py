@@ -192,7 +192,8 @@ def uncommitted(repo: Path, paths: Sequence[str | Path] = ()) -> list[str]:
     (the confirmatory study): changed or untracked files outside ``data/`` (ignored ones aside), and
     each of ``paths`` (e.g. the pre-registration, inside ``data/``) that is untracked or changed. An
     empty list: clean. ValueError where git cannot tell (no repository, no git)."""
-    git: dict[str, Any] = {"cwd": repo, "capture_output": True, "text": True, "timeout": 10}
+    # a fresh checkout's first status refreshes git's index (every file's stat): slow on a busy machine
+    git: dict[str, Any] = {"cwd": repo, "capture_output": True, "text": True, "timeout": 120}
     try:
         status = subprocess.run(["git", "status", "--porcelain", "--", ".", ":(exclude)data"], **git)
         named = [str(Path(p).resolve().relative_to(repo.resolve())) for p in paths]
