@@ -36,11 +36,13 @@ from replication.experiments.design import (
 from replication.experiments.runs import RunSpec, read_log
 
 __all__ = [
+    "COMPARISON_STATUS",
     "MEASURES",
     "ROLLING_WINDOW",
     "STUDY_CLAIMS",
     "Measure",
     "compare",
+    "comparison_status",
     "control_table",
     "episodes_to_share",
     "evidence_table",
@@ -252,8 +254,8 @@ def _verdict(kind: str, claimed: float | None, row: dict[str, Any]) -> str:
 
 def _baseline_runs(seeds: pd.DataFrame, reading: str, algorithm: str) -> pd.DataFrame | None:
     """``algorithm``'s runs (index group) in ``reading``, or in the base reading when ``reading`` changes
-    only the agent and does not train it (:attr:`Reading.agent_only`: the same runs); None if neither."""
-    for source in (reading, "base") if READINGS[reading].agent_only else (reading,):
+    nothing ``algorithm`` uses and does not train it (:meth:`Reading.borrows`: the same runs); None if neither."""
+    for source in (reading, "base") if READINGS[reading].borrows(algorithm) else (reading,):
         key = (source, algorithm)
         if key in seeds.index.droplevel("group"):
             return seeds.xs(key, level=("reading", "algorithm"))
@@ -380,3 +382,31 @@ def verdict_grid(evidence: pd.DataFrame) -> pd.DataFrame:
     claims = list(dict.fromkeys(evidence["claim"]))
     readings = list(dict.fromkeys(evidence["reading"]))
     return grid.loc[claims, readings]
+
+
+COMPARISON_STATUS = {
+    "counted": "can go either way",
+    "same runs": "compare the same runs on both sides (ATRTD3 with both mechanisms off is RTD3)",
+    "cannot reject": "have both sides censored in every seed, which the measure cannot tell apart",
+    "floor": "lie in a floor reading, where every algorithm's median late-window Case-1 share is 0",
+}
+"""What :func:`comparison_status` says of each row of the evidence table."""
+
+
+def comparison_status(evidence: pd.DataFrame, medians: pd.DataFrame) -> pd.Series:
+    """For each row of :func:`evidence_table`, whether it counts in a tally (:data:`COMPARISON_STATUS`):
+    rows comparing identical runs (a reading and baseline whose every measure ties in every seed: P(ATRTD3
+    better) exactly 0.5, every paired difference 0), rows whose measure is censored on both sides in every
+    seed, and rows of floor readings (``medians``: the study's per-reading, per-algorithm medians, with
+    ``late_success``) are named and left out."""
+    floor = medians.groupby(level="reading")["late_success"].max().eq(0).to_dict() if len(medians) else {}
+    point = evidence["poi_low"].eq(0.5) & evidence["poi_high"].eq(0.5)
+    censored = evidence["censored_ours"].eq(evidence["seeds"]) & evidence["censored_other"].eq(evidence["seeds"])
+    zero = evidence["difference_low"].fillna(0).eq(0) & evidence["difference_high"].fillna(0).eq(0)
+    # the same runs tie on every measure (continuous ones too), not on one measure at its ceiling
+    tie = (point & (zero | censored)).groupby([evidence["reading"], evidence["versus"]]).transform("all")
+    status = pd.Series("counted", index=evidence.index)
+    status[evidence["reading"].map(floor).eq(True)] = "floor"
+    status[censored] = "cannot reject"
+    status[tie] = "same runs"
+    return status

@@ -81,11 +81,11 @@ def load_grid(
 def load_reading(studies_dir: str | Path, reading: str, seeds: Iterable[int]) -> pd.DataFrame:
     """One reading of the readings study as :func:`load_grid` gives a grid (group and algorithm
     columns): its runs under ``<studies_dir>/<reading>/``; a reading that changes only the agent
-    takes the base reading's runs of the algorithms it does not train (the same runs, as notebook 10)."""
+    takes the base reading's runs of the algorithms it borrows (:meth:`Reading.borrows`: the same runs,
+    as notebook 10)."""
     specs = study_specs([reading], list(seeds), studies_dir)
-    if READINGS[reading].agent_only:
-        own = {spec.algorithm for spec in specs}
-        specs += [s for s in study_specs(["base"], list(seeds), studies_dir) if s.algorithm not in own]
+    borrowed = [a for a in ALGORITHM_NAMES if READINGS[reading].borrows(a)]
+    specs += [s for s in study_specs(["base"], list(seeds), studies_dir) if s.algorithm in borrowed]
     order = {name: i for i, name in enumerate(ALGORITHM_NAMES)}
     frames = []
     for spec in sorted(specs, key=lambda s: (s.group, order[s.algorithm])):

@@ -227,6 +227,24 @@ def sensitivity_specs(
     ]
 
 
+USED_ONLY_BY: dict[str, tuple[str, ...]] = {
+    **{f"agent.{name}": ("rtd3", "atrtd3") for name in ("rebirth_threshold", "rebirth_window", "rebirth_variant")},
+    **{
+        f"agent.{name}": ("atrtd3",)
+        for name in (
+            "plastic_layers",
+            "tetanic_top_t",
+            "tetanic_kappa",
+            "tetanic_selection",
+            "amnesia_threshold",
+            "amnesia_k",
+        )
+    },
+}
+"""The configuration fields that only some algorithms read (RTD3's rebirth; ATRTD3's plasticity, on top of
+it); every other field is read by all four (:meth:`Reading.borrows`)."""
+
+
 @dataclass(frozen=True)
 class Reading:
     """One reading of the paper where it is silent or contradicts itself: overrides of the ``study``
@@ -246,11 +264,15 @@ class Reading:
         """Its default seeds."""
         return list(range(self.first_seed, self.first_seed + self.seeds))
 
-    @property
-    def agent_only(self) -> bool:
-        """Whether it changes only the agent: an algorithm it does not train (e.g. TD3 for an ATRTD3
-        control) is then exactly that algorithm in the base reading, the same runs."""
-        return all(o.startswith("agent.") for o in self.overrides)
+    def borrows(self, algorithm: str) -> bool:
+        """Whether ``algorithm``'s runs in this reading are its runs in the base reading: true when the
+        reading does not train it and every field it changes is one that ``algorithm`` does not use
+        (:data:`USED_ONLY_BY`; e.g. TD3 for an ATRTD3 control). A field every algorithm uses
+        (``agent.hidden_sizes``, ``agent.reward_rewrite``, the task's) changes what each one is."""
+        if algorithm in self.algorithms:
+            return False
+        fields = [o.split("=", 1)[0] for o in self.overrides]
+        return all(algorithm not in USED_ONLY_BY.get(f, ALGORITHM_NAMES) for f in fields)
 
 
 READINGS: dict[str, Reading] = {

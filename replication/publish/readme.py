@@ -110,7 +110,8 @@ def _readings(_: Path) -> str:
 def _study_summary(path: Path) -> str:
     """The study's verdicts in words (notebook 10's), computed from its exported tables."""
     controls = path.with_name("robustness_controls.csv")
-    text = summary_text(pd.read_csv(path))
+    medians = pd.read_csv(path.with_name("study_medians.csv")).set_index(["reading", "algorithm"])
+    text = summary_text(pd.read_csv(path), medians)
     if controls.exists():
         text += "\n\n" + controls_text(pd.read_csv(controls))
     return text + "\n"

@@ -6,32 +6,65 @@ from __future__ import annotations
 
 import pandas as pd
 
-from replication.analysis.evidence import MEASURES, STUDY_CLAIMS
+from replication.analysis.evidence import COMPARISON_STATUS, MEASURES, STUDY_CLAIMS, comparison_status
 from replication.analysis.pilot import LEARNED, LEARNED_SEEDS
-from replication.experiments.design import ALGORITHM_NAMES
+from replication.experiments.design import ALGORITHM_NAMES, READINGS
 
 __all__ = ["claims_text", "controls_text", "held_out_text", "noise_text", "peer_text", "pilot_text", "summary_text"]
 
 
-def summary_text(evidence: pd.DataFrame) -> str:
-    """What the study shows, in words computed from ``evidence`` (so that they stay true when the data change)."""
-    paper = evidence[evidence["paper (%)"].notna()]
-    ours = evidence[evidence["paper (%)"].isna()]
-    counts = paper["verdict"].str.removesuffix(" (one seed)").value_counts()
-    better = ours["verdict"].str.removesuffix(" (one seed)").value_counts()
-    readings = evidence["reading"].nunique()
-    seeds = f"{evidence['seeds'].min()}–{evidence['seeds'].max()}"
-    lines = [
-        f"Over {readings} readings of the paper, with {seeds} seeds per comparison (paired by seed), "
-        f"the paper's percentage claims were tested {len(paper)} times (claim × reading × baseline): "
-        + ", ".join(f"{counts.get(v, 0)} {v}" for v in ("reproduced", "not reproduced", "inconclusive"))
-        + f", {counts.get('inconclusive (baseline near 0)', 0)} undefined (the baseline's mean is not "
-        "distinguishable from 0).",
-        f"On convergence speed and precision (our measures, {len(ours)} comparisons), ATRTD3 was better in "
-        f"{better.get('ATRTD3 better', 0)}, worse in {better.get('ATRTD3 worse', 0)}, and not shown different in "
-        f"{better.get('no difference shown', 0)} (whether the 95% interval of the probability of improvement "
-        f"excludes 0.5). {_chance(len(ours))}",
-    ]
+def _tally(rows: pd.DataFrame, verdicts: tuple[str, ...]) -> str:
+    counts = rows["verdict"].str.removesuffix(" (one seed)").value_counts()
+    return ", ".join(f"{counts.get(v, 0)} {v}" for v in verdicts)
+
+
+def summary_text(evidence: pd.DataFrame, medians: pd.DataFrame | None = None) -> str:
+    """What the study shows, in words computed from ``evidence`` (:func:`evidence_table`) and the
+    study's per-reading medians: tallies over the comparisons that can go either way, the readings of
+    the paper apart from ATRTD3's controls (ablations), the rows left out named with why
+    (:func:`~replication.analysis.evidence.comparison_status`), "not shown different" never read as
+    "no difference", and the evidence against ATRTD3 in the paper-like reading stated."""
+    status = comparison_status(evidence, medians if medians is not None else pd.DataFrame())
+    counted = evidence[status == "counted"]
+    controls = counted["reading"].map(lambda r: READINGS[r].algorithms == ("atrtd3",) if r in READINGS else False)
+    paper_verdicts = ("reproduced", "not reproduced", "inconclusive", "inconclusive (baseline near 0)")
+    ours_verdicts = ("ATRTD3 better", "ATRTD3 worse", "no difference shown")
+    lines = []
+    for label, rows in (
+        ("readings of the paper", counted[~controls]),
+        ("ATRTD3's controls (ablations)", counted[controls]),
+    ):
+        claims, ours = rows[rows["paper (%)"].notna()], rows[rows["paper (%)"].isna()]
+        low, high = (int(rows["seeds"].min()), int(rows["seeds"].max())) if len(rows) else (0, 0)
+        seeds = f"{low}–{high}" if low != high else str(low)
+        lines.append(
+            f"**{label[0].upper()}{label[1:]}** ({rows['reading'].nunique()} readings, {seeds} seeds, paired by seed): "
+            f"the paper's percentage claims {len(claims)} times ({_tally(claims, paper_verdicts)}); our measures "
+            f"of speed and precision {len(ours)} times ({_tally(ours, ours_verdicts)})."
+        )
+    left = []
+    for kind in ("same runs", "cannot reject", "floor"):
+        rows = evidence[status == kind]
+        if len(rows):
+            where = ", ".join(sorted({f"{r.reading} vs {r.versus.upper()}" for r in rows.itertuples()}))
+            left.append(f"{len(rows)} that {COMPARISON_STATUS[kind]} ({where})")
+    if left:
+        lines.append("Left out of these tallies: " + "; ".join(left) + ".")
+    lines.append(
+        '"No difference shown" is absence of evidence, not evidence of absence: with these seeds only large '
+        "effects are detectable, and no equivalence test was run here (the confirmatory study runs one). "
+        + _chance(len(counted[counted["paper (%)"].isna()]))
+    )
+    against = evidence[(evidence["reading"] == "paper_like") & (evidence["poi_high"] < 0.5) & (status == "counted")]
+    if len(against):
+        lines.append(
+            "In the paper-like reading the evidence runs against ATRTD3 where it is clear: "
+            + "; ".join(
+                f"{r.measure} vs {r.versus.upper()}, P(ATRTD3 better) {r.poi:.2f} [{r.poi_low:.2f}, {r.poi_high:.2f}]"
+                for r in against.itertuples()
+            )
+            + "."
+        )
     return "\n\n".join(lines)
 
 

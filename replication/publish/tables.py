@@ -8,13 +8,19 @@ import pandas as pd
 
 from replication.common.files import atomic_write_text
 
-__all__ = ["export_table", "rounded_text"]
+__all__ = ["CSV_FLOAT_FORMAT", "export_table", "rounded_text"]
+
+
+CSV_FLOAT_FORMAT = "%.9g"
+"""The CSV tables' precision: enough that whatever reads them (the README's blocks) rounds the value
+itself, not a rounded one (2038.2514 exported as 2038.25 would read back as 2038.2)."""
 
 
 def export_table(frame: pd.DataFrame, stem: str, directory: str | Path, float_format: str = "%.6g") -> list[Path]:
-    """Write ``frame`` as ``<directory>/<stem>.csv`` and ``.tex``; returns the two paths."""
+    """Write ``frame`` as ``<directory>/<stem>.csv`` (data: :data:`CSV_FLOAT_FORMAT`) and ``.tex`` (for a
+    paper: ``float_format``); returns the two paths."""
     directory = Path(directory)
-    csv = frame.to_csv(float_format=float_format, lineterminator="\n")
+    csv = frame.to_csv(float_format=CSV_FLOAT_FORMAT, lineterminator="\n")
     tex = frame.to_latex(float_format=lambda x: float_format % x, escape=True)
     return [atomic_write_text(directory / f"{stem}.csv", csv), atomic_write_text(directory / f"{stem}.tex", tex)]
 

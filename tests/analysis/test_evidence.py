@@ -87,11 +87,11 @@ def test_seed_table_and_the_verdicts_on_a_made_up_study():
     score = table.loc[("score_improvement", "td3")]
     assert score["percent"] == pytest.approx(100 * 1 / 4.5)  # seed means 5.5 vs 4.5
     assert score["verdict"] == "not reproduced"  # the whole interval is below 49.89%
-    text = summary_text(table)
+    text = summary_text(table.reset_index().assign(reading="base"))
     paper_rows = table["paper (%)"].notna().sum()
-    assert f"tested {paper_rows} times" in text and "by chance alone" in text
+    assert f"the paper's percentage claims {paper_rows} times" in text and "by chance alone" in text
     better = (table["verdict"] == "ATRTD3 better").sum()
-    assert f"ATRTD3 was better in {better}," in text
+    assert f"({better} ATRTD3 better," in text and "absence of evidence, not evidence of absence" in text
     one = evidence_table(seeds.loc[(slice(None), slice(None), [1]), :], n_resamples=100)
     assert all(v.endswith("(one seed)") for v in one["verdict"])
 
@@ -126,7 +126,16 @@ def test_bootstrap_of_censored_or_constant_measures_warns_nothing():
         low, high = bootstrap_interval(
             [censored, other], lambda a, b, axis=-1: np.mean(a - b, axis=axis), vectorized=True
         )
-        assert np.isnan(low) or low <= high
+        assert np.isnan(low) or low <= high  # a censored difference may have no finite interval
+        assert (
+            bootstrap_interval(
+                [np.array([1.0, 2.0, 3.0, 4.0])],
+                lambda a, axis=-1: np.mean(a, axis=axis),
+                vectorized=True,
+                n_resamples=500,
+            )[0]
+            < 2.5
+        )  # a real interval around the mean
         constant = bootstrap_interval([np.full(6, np.inf)], lambda a, axis=-1: np.mean(a, axis=axis), vectorized=True)
         assert constant == (np.inf, np.inf)
 
@@ -155,3 +164,126 @@ def test_the_peer_table_compares_our_td3_with_sb3s_in_each_reading_the_peer_trai
     text = peer_text(peer).splitlines()
     assert len(text) == 3 and text[2].startswith("- paper_like, ours, with the rewrite: better than SB3's TD3 on 0,")
     assert "worse on " in text[2] and "episodes to a rolling Case-1 share of 50%" in text[2]
+
+
+def test_the_tallies_leave_out_same_runs_comparisons_that_cannot_reject_and_floor_readings():
+    from replication.analysis.evidence import comparison_status
+
+    base = {"paper (%)": None, "seeds": 10, "difference": 0.1, "difference_low": -0.1, "difference_high": 0.3}
+    rows = [
+        {
+            **base,
+            "reading": "base",
+            "versus": "td3",
+            "poi": 0.6,
+            "poi_low": 0.4,
+            "poi_high": 0.8,
+            "censored_ours": 0,
+            "censored_other": 0,
+            "verdict": "no difference shown",
+            "measure": "late success",
+        },
+        {
+            **base,
+            "reading": "no_plasticity",
+            "versus": "rtd3",
+            "poi": 0.5,
+            "poi_low": 0.5,
+            "poi_high": 0.5,
+            "difference": 0.0,
+            "difference_low": 0.0,
+            "difference_high": 0.0,
+            "censored_ours": 0,
+            "censored_other": 0,
+            "verdict": "no difference shown",
+            "measure": "late success",
+        },
+        {
+            **base,
+            "reading": "paper_like",
+            "versus": "rtd3",
+            "poi": 0.5,
+            "poi_low": 0.5,
+            "poi_high": 0.5,
+            "censored_ours": 10,
+            "censored_other": 10,
+            "verdict": "no difference shown",
+            "measure": "to 90%",
+        },
+        {
+            **base,
+            "reading": "strict_stop",
+            "versus": "td3",
+            "poi": 0.3,
+            "poi_low": 0.1,
+            "poi_high": 0.45,
+            "censored_ours": 0,
+            "censored_other": 0,
+            "verdict": "ATRTD3 worse",
+            "measure": "late success",
+        },
+        {
+            **base,
+            "reading": "paper_like",
+            "versus": "rtd3",
+            "poi": 0.2,
+            "poi_low": 0.1,
+            "poi_high": 0.4,
+            "censored_ours": 0,
+            "censored_other": 0,
+            "verdict": "ATRTD3 worse",
+            "measure": "joint stability",
+        },
+    ]
+    evidence = pd.DataFrame(rows)
+    medians = pd.DataFrame(
+        {
+            "reading": ["base", "strict_stop", "strict_stop", "paper_like"],
+            "algorithm": ["td3", "td3", "atrtd3", "td3"],
+            "late_success": [0.7, 0.0, 0.0, 0.2],
+        }
+    ).set_index(["reading", "algorithm"])
+    status = comparison_status(evidence, medians)
+    assert status.tolist() == ["counted", "same runs", "cannot reject", "floor", "counted"]
+    text = summary_text(evidence, medians)
+    assert (
+        "our measures of speed and precision 2 times (0 ATRTD3 better, 1 ATRTD3 worse, 1 no difference shown)" in text
+    )
+    assert "1 that compare the same runs" in text and "(no_plasticity vs RTD3)" in text
+    assert "1 that have both sides censored" in text and "1 that lie in a floor reading" in text
+    assert "joint stability vs RTD3, P(ATRTD3 better) 0.20 [0.10, 0.40]" in text  # the evidence against, stated
+
+
+def test_the_verdict_grid_writes_one_character_per_baseline_in_order_and_a_dot_where_none():
+    from replication.analysis.evidence import verdict_grid
+
+    rows = [
+        ("late success", "base", "ddpg", "ATRTD3 better"),
+        ("late success", "base", "td3", "no difference shown (one seed)"),
+        ("late success", "base", "rtd3", "ATRTD3 worse"),
+        ("late success", "frequent_rebirth", "rtd3", "no difference shown"),
+        ("score_improvement", "base", "td3", "reproduced"),
+        ("score_improvement", "frequent_rebirth", "rtd3", "inconclusive (baseline near 0)"),
+    ]
+    grid = verdict_grid(pd.DataFrame(rows, columns=["claim", "reading", "versus", "verdict"]))
+    assert grid.loc["late success", "base"] == "+=-" and grid.loc["late success", "frequent_rebirth"] == "··="
+    assert grid.loc["score_improvement", "base"] == "·R·" and grid.loc["score_improvement", "frequent_rebirth"] == "··0"
+    assert list(grid.columns) == ["base", "frequent_rebirth"] and list(grid.index) == [
+        "late success",
+        "score_improvement",
+    ]
+
+
+def test_the_control_table_compares_the_full_atrtd3_with_each_control_by_seed():
+    from replication.analysis.evidence import control_table
+
+    n, frames = 200, []
+    good, poor = np.r_[np.zeros(20), np.ones(n - 20)], np.r_[np.zeros(150), np.ones(n - 150) * (np.arange(50) % 2)]
+    for group in range(1, 9):
+        frames.append(_log(good, np.full(n, 2.0)).assign(reading="base", algorithm="atrtd3", group=group))
+        frames.append(_log(poor, np.full(n, 1.0)).assign(reading="no_tetanic", algorithm="atrtd3", group=group))
+        frames.append(_log(poor, np.full(n, 1.0)).assign(reading="base", algorithm="td3", group=group))  # not a control
+    table = control_table(seed_table(pd.concat(frames, ignore_index=True)), n_resamples=300)
+    assert set(table["control"]) == {"no_tetanic"}
+    late = table.set_index("measure").loc["late-window Case-1 share"]
+    assert late["poi"] == 1.0 and late["verdict"] == "full ATRTD3 better"

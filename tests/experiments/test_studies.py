@@ -13,6 +13,7 @@ import pytest
 from replication.domain.env import EnvConfig, VectorReachEnv
 from replication.experiments.batch import train_batch
 from replication.experiments.design import (
+    ALGORITHM_NAMES,
     PILOT,
     PILOT_EPISODES,
     PILOT_PEER,
@@ -234,3 +235,14 @@ def test_every_committed_manifest_names_commits_in_the_history_but_the_known_los
             found[commit[:7], path.split("/group")[0]] += 1
     assert dict(found) == {(c, where): n for c, (where, n) in KNOWN_LOST_COMMITS.items()}
     assert len(manifests) > 600
+
+
+def test_a_reading_borrows_base_runs_only_of_algorithms_that_use_none_of_its_fields():
+    from replication.experiments.design import Reading
+
+    assert [a for a in ALGORITHM_NAMES if READINGS["no_tetanic"].borrows(a)] == ["ddpg", "td3", "rtd3"]
+    assert [a for a in ALGORITHM_NAMES if READINGS["frequent_rebirth"].borrows(a)] == ["ddpg", "td3"]  # rebirth
+    assert not any(READINGS["no_rewrite"].borrows(a) for a in ALGORITHM_NAMES)  # every algorithm trains on it
+    wider = Reading(("agent.hidden_sizes=[32,32]",), "a narrower network for ATRTD3 only", algorithms=("atrtd3",))
+    assert not any(wider.borrows(a) for a in ALGORITHM_NAMES)  # a network size changes what each one is
+    assert not READINGS["base"].borrows("td3") and not READINGS["paper_like"].borrows("td3")
