@@ -21,7 +21,8 @@ data for every algorithm), so the unit is the per-seed difference d_i = x_i − 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -37,6 +38,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Equivalence",
+    "StudyRuns",
     "Test",
     "benjamini_hochberg",
     "confirmatory_tests",
@@ -44,6 +46,7 @@ __all__ = [
     "endpoint_value",
     "equivalence",
     "holm",
+    "load_confirmatory_runs",
     "paired_differences",
     "paired_interval",
     "paired_test",
@@ -326,3 +329,75 @@ def control_outcomes(plan: Preregistration, tests: pd.DataFrame) -> dict[str, bo
         else:
             outcomes[name] = bool((~rejected).all())
     return outcomes
+
+
+@dataclass(frozen=True)
+class StudyRuns:
+    """The confirmatory study's runs as committed: the complete ones' episode logs (columns arm,
+    algorithm, group and the log's), how many the plan has, and every deviation from the plan found
+    in the runs' manifests (said, never silently dropped)."""
+
+    logs: pd.DataFrame
+    planned: int
+    complete: int
+    deviations: tuple[str, ...]
+
+    @property
+    def done(self) -> bool:
+        """Whether every planned run is complete: the analysis reads no result before (no interim look)."""
+        return self.complete == self.planned
+
+
+def _first_committed(path: Path) -> str | None:
+    """When ``path`` was first committed (ISO 8601), from git; None without git or history."""
+    import subprocess
+
+    try:
+        done = subprocess.run(
+            ["git", "log", "--diff-filter=A", "--format=%cI", "--", path.name],
+            cwd=path.parent,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    dates = done.stdout.split()
+    return dates[-1] if done.returncode == 0 and dates else None
+
+
+def load_confirmatory_runs(plan: Preregistration, preregistration: Path, root: Path | None = None) -> StudyRuns:
+    """The study's complete runs under ``root`` (default: the plan's ``runs_dir``), with the deviations
+    their manifests show: a run trained from an uncommitted tree (``--allow-dirty``), or started before
+    the pre-registration ``preregistration`` was first committed."""
+    import json
+    from datetime import datetime
+
+    import pandas as pd
+
+    from replication.experiments.preregistration import confirmatory_specs
+    from replication.experiments.runs import read_log
+
+    specs = confirmatory_specs(replace(plan, runs_dir=root) if root is not None else plan)
+    registered = _first_committed(Path(preregistration).resolve())
+    logs, deviations = [], []
+    for spec in specs:
+        manifest_path = spec.path(".manifest.json")
+        if not manifest_path.exists():
+            continue
+        manifest = json.loads(manifest_path.read_text())
+        if manifest.get("status") != "complete":
+            continue
+        arm = spec.directory.parts[-3]
+        logs.append(read_log(spec.path(".csv")).assign(arm=arm, algorithm=spec.algorithm, group=spec.group))
+        if manifest.get("git_dirty") or any(s.get("git_dirty") for s in manifest.get("sessions", [])):
+            deviations.append(f"{spec.name} was trained from an uncommitted tree (--allow-dirty)")
+        started = manifest.get("started")
+        if registered and started and datetime.fromisoformat(started) < datetime.fromisoformat(registered):
+            deviations.append(
+                f"{spec.name} started ({started}) before the pre-registration was committed ({registered})"
+            )
+    frame = (
+        pd.concat(logs, ignore_index=True) if logs else pd.DataFrame(columns=["arm", "algorithm", "group", "success"])
+    )
+    return StudyRuns(frame, len(specs), len(logs), tuple(deviations))

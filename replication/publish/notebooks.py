@@ -13,9 +13,10 @@ import papermill
 
 __all__ = ["READS", "NotebookFailed", "execute_notebook", "merged_streams", "notebook_paths", "notebook_reads"]
 
-READS = ("runs", "sensitivity", "studies", "pilot", "tuning", "held_out")
+READS = ("runs", "sensitivity", "studies", "pilot", "tuning", "held_out", "confirmatory")
 """What a notebook may declare that it reads (its metadata ``replication.reads``): the grid's runs of
-the profile, the sensitivity study, the readings study, the pilot, the tuning, the held-out comparison."""
+the profile, the sensitivity study, the readings study, the pilot, the tuning, the held-out comparison,
+the confirmatory study."""
 
 KERNEL = "python3"
 KERNEL_ARGUMENTS = ["--IPKernelApp.log_level=ERROR"]

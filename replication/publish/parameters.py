@@ -90,6 +90,7 @@ _RULES: dict[str, tuple[Callable[[Any], bool], Callable[[], str] | str]] = {
     "pilot_dir": _FOLDER,
     "tuning_dir": _FOLDER,
     "held_out_dir": _FOLDER,
+    "confirmatory_dir": _FOLDER,
     "planned_trials": _COUNT,
 }
 

@@ -112,7 +112,7 @@ def _sha256(path: Path) -> str:
 def _study_digest(root: Path) -> str:
     """One SHA-256 over the study's episode and evaluation logs (their paths and contents, in order)."""
     digest = hashlib.sha256()
-    for path in sorted([*root.rglob("*.csv.gz"), *root.rglob("*.sqlite3")]):  # a search's database too
+    for path in sorted([*root.rglob("*.csv.gz"), *root.rglob("*.sqlite3"), *root.rglob("*.yaml")]):  # a search, a plan
         if not path.name.endswith(".timing.csv.gz"):
             digest.update(f"{path.relative_to(root)} {_sha256(path)}\n".encode())
     return digest.hexdigest()
@@ -155,6 +155,7 @@ def regenerate(
     pilot: Path = Path("data/pilot"),
     tuning: Path = Path("data/tuning"),
     held_out: Path = Path("data/held_out"),
+    confirmatory: Path = Path("data/confirmatory"),
 ) -> int:
     """Train missing runs of ``profile`` (``seeds``; the notebooks read the paper's four groups), execute
     the notebooks, write ``<out>/artefacts.json`` (canonical order, :func:`write_manifest`; a partial or
@@ -207,8 +208,15 @@ def regenerate(
         "pilot_dir": relative(pilot),
         "tuning_dir": relative(tuning),
         "held_out_dir": relative(held_out),
+        "confirmatory_dir": relative(confirmatory),
     }
-    digested = {"studies": studies, "pilot": pilot, "tuning": tuning, "held_out": held_out}  # one digest each
+    digested = {
+        "studies": studies,
+        "pilot": pilot,
+        "tuning": tuning,
+        "held_out": held_out,
+        "confirmatory": confirmatory,
+    }
     data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
     run_logs = sorted(data)
     artefacts, failures = [], []

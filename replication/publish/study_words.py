@@ -10,7 +10,17 @@ from replication.analysis.evidence import COMPARISON_STATUS, MEASURES, STUDY_CLA
 from replication.analysis.pilot import LEARNED, LEARNED_SEEDS
 from replication.experiments.design import ALGORITHM_NAMES, READINGS
 
-__all__ = ["claims_text", "controls_text", "held_out_text", "noise_text", "peer_text", "pilot_text", "summary_text"]
+__all__ = [
+    "answer_text",
+    "claims_text",
+    "confirmatory_text",
+    "controls_text",
+    "held_out_text",
+    "noise_text",
+    "peer_text",
+    "pilot_text",
+    "summary_text",
+]
 
 
 def _tally(rows: pd.DataFrame, verdicts: tuple[str, ...]) -> str:
@@ -284,3 +294,40 @@ def answer_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
             "a positive and a negative control) decides; its runs are being trained.",
         ]
     )
+
+
+def confirmatory_text(
+    planned: int, complete: int, tests: pd.DataFrame | None, controls: dict[str, bool], deviations: tuple[str, ...]
+) -> str:
+    """The confirmatory study's answer in the pre-registered words (:func:`~replication.analysis.
+    confirmatory.confirmatory_tests`): the primary verdict with its interval and p-values, the
+    secondary ones, whether the controls did what they are for, and every deviation; or, until every
+    run is in, how many are, and that nothing is read before (no interim look)."""
+    if tests is None or complete < planned:
+        return (
+            f"The confirmatory study has {complete} of its {planned} runs complete. By its pre-registration no "
+            "result is read before all are in (no interim look): train the rest with `replicate confirm`."
+        )
+
+    def line(r: pd.Series) -> str:
+        return (
+            f"{r['x']} − {r['y']}, {r['endpoint']}: {r['mean_difference']:+.3g} [{r['low']:+.3g}, {r['high']:+.3g}] "
+            f"({r['seeds']} seeds; Wilcoxon p {r['p']:.3g}, corrected {r['p_adjusted']:.3g}; TOST p {r['tost_p']:.3g} "
+            f"at ±{r['margin']:g}; P(first better) {r['p_x_better']:.2f}): **{r['verdict']}**"
+        )
+
+    primary = tests[tests["family"] == "primary"]
+    secondary = tests[tests["family"] == "secondary"]
+    lines = [f"- Primary: {line(r)}." for _, r in primary.iterrows()]
+    lines += [f"- Secondary: {line(r)}." for _, r in secondary.iterrows()]
+    words = {
+        "positive_control": ("detected, as it must be", "NOT detected: the test missed a known effect"),
+        "negative_control": ("not detected, as it must not be", "detected: a false alarm"),
+    }
+    for name, passed in controls.items():
+        row = tests[tests["family"] == name].iloc[0]
+        lines.append(f"- {name.replace('_', ' ').capitalize()}: {words[name][0 if passed else 1]} ({line(row)}).")
+    lines.append(
+        "- Deviations from the pre-registration: " + ("; ".join(deviations) if deviations else "none found") + "."
+    )
+    return "\n".join(lines)

@@ -189,3 +189,38 @@ def test_a_control_that_fails_is_said_to_fail_and_a_small_effect_is_inconclusive
     assert primary["verdict"] == "inconclusive"  # neither a difference nor an equivalence within ±0.15
     assert control_outcomes(plan, table)["positive_control"] is False
     assert verdict_words(plan.secondary_endpoints[0], -800.0, 0.001, 1.0, 0.05) == "better"  # fewer episodes
+
+
+def test_the_runs_loader_counts_complete_runs_and_names_each_deviation(tmp_path):
+    import json
+    from dataclasses import replace
+
+    from replication.analysis.confirmatory import load_confirmatory_runs
+    from replication.experiments.preregistration import confirmatory_specs
+    from replication.experiments.runs import LOG_COLUMNS
+
+    plan = load_preregistration(PREREGISTRATION)
+    spec = confirmatory_specs(replace(plan, runs_dir=tmp_path))[0]
+    spec.directory.mkdir(parents=True)
+    log = pd.DataFrame({c: [1, 2] for c in LOG_COLUMNS}).assign(success=[False, True])
+    log.to_csv(spec.path(".csv"), index=False)
+    manifest = {"status": "complete", "git_dirty": True, "started": "2020-01-01T00:00:00+00:00", "sessions": []}
+    spec.path(".manifest.json").write_text(json.dumps(manifest))
+    runs = load_confirmatory_runs(plan, PREREGISTRATION, tmp_path)
+    assert (runs.planned, runs.complete, runs.done) == (156, 1, False)
+    assert runs.logs[["arm", "algorithm", "group"]].iloc[0].tolist() == ["comparison", "atrtd3", 301]
+    assert any("uncommitted tree" in d for d in runs.deviations)
+    assert any("before the pre-registration was committed" in d for d in runs.deviations)
+
+
+def test_the_answer_waits_for_every_run_then_says_the_verdicts_and_the_controls():
+    from replication.publish.study_words import confirmatory_text
+
+    plan = load_preregistration(PREREGISTRATION)
+    waiting = confirmatory_text(156, 100, None, {}, ())
+    assert "100 of its 156 runs" in waiting and "no interim look" in waiting
+    table = confirmatory_tests(plan, _values(plan, {"atrtd3": 0.3}, np.random.default_rng(0)), streams=0)
+    text = confirmatory_text(156, 156, table, control_outcomes(plan, table), ("one deviation",))
+    assert text.startswith("- Primary: comparison/atrtd3 − comparison/td3, late_success: +0.3")
+    assert "**better**" in text and "Positive control: detected, as it must be" in text
+    assert "Negative control: not detected" in text and "Deviations from the pre-registration: one deviation." in text
