@@ -103,7 +103,7 @@ class RunConfig:
         return dataclasses.asdict(self)
 
 
-RESULT_NEUTRAL_FIELDS = ("checkpoint_every", "log_format", "agent.hand_written_backward")
+RESULT_NEUTRAL_FIELDS = ("checkpoint_every", "log_format")
 """Fields (``section.name``) that do not change a run's results (left out of :func:`config_hash`)."""
 
 ADDED_FIELDS: dict[str, object] = {
@@ -112,6 +112,7 @@ ADDED_FIELDS: dict[str, object] = {
     "env.terminate_on_success": True,
     "agent.tetanic_selection": "top_delta",
     "agent.normalize_critic_actions": False,
+    "agent.hand_written_backward": True,  # bitwise autograd's on some CPUs only: part of a run's identity
 }
 """Fields added after runs were committed, each with the value that does what the code did before:
 at that value a field is left out of :func:`config_hash`, so that the committed runs keep their hash."""

@@ -211,6 +211,26 @@ def uncommitted(repo: Path, paths: Sequence[str | Path] = ()) -> list[str]:
     return dirty
 
 
+def _cpu() -> dict[str, str]:
+    """The CPU a run trained on: its model name and the vector instructions torch's kernels use (a
+    retrain on another kind of CPU can take other kernels, whose rounding training amplifies)."""
+    model = ""
+    try:
+        model = next(
+            (
+                line.split(":", 1)[1].strip()
+                for line in Path("/proc/cpuinfo").read_text().splitlines()
+                if line.startswith("model name")
+            ),
+            "",
+        )
+    except OSError:
+        pass
+    import platform
+
+    return {"model": model or platform.processor(), "torch_capability": torch.backends.cpu.get_cpu_capability()}
+
+
 def run_provenance() -> dict:
     lock = REPO / "environment.lock"
     commit, dirty = git_state(REPO)
@@ -223,6 +243,7 @@ def run_provenance() -> dict:
     return {
         "git_commit": commit,
         "git_dirty": dirty,
+        "cpu": _cpu(),  # float kernels differ between CPUs: a run reproduces byte for byte on its own kind
         "environment_lock_sha256": hashlib.sha256(lock.read_bytes()).hexdigest() if lock.exists() else None,
         "packages": packages,
     }

@@ -1,6 +1,9 @@
-"""The hand-written backward (replication.domain.agents.backprop) is autograd's, bitwise: layer by layer,
-through the actor's padded tanh, and over whole updates of the four algorithms against the reference
-update (the losses, ``backward()`` and the optimiser step, ``hand_written_backward=False``)."""
+"""The hand-written backward (replication.domain.agents.backprop) is autograd's: layer by layer, through
+the actor's padded tanh, and over whole updates of the four algorithms against the reference update
+(the losses, ``backward()`` and the optimiser step, ``hand_written_backward=False``). It calls the
+products and reductions autograd calls, so the two are bitwise equal where the CPU's BLAS blocks them
+alike (the machine that made the committed runs); elsewhere (seen: AMD EPYC, AVX2) a weight gradient
+can differ by a float32 rounding or two, which :func:`same` allows and nothing more."""
 
 import subprocess
 import sys
@@ -33,6 +36,12 @@ def autograd_run(module, x, every=1, constant=False):
     return x
 
 
+def same(mine: torch.Tensor, theirs: torch.Tensor) -> None:
+    """Equal up to float32 rounding in a product's blocking (a few ulps): a wrong gradient (a missing
+    term, a transposed product, a wrong mask) is off by orders of magnitude more."""
+    torch.testing.assert_close(mine, theirs, rtol=1e-5, atol=1e-6)
+
+
 SHAPES = [  # (members, rows, sizes): one member with a vector-shaped last layer, one row, odd sizes
     (1, 16, (12, 8, 32, 1)),
     (2, 16, (12, 8, 32, 1)),
@@ -60,7 +69,7 @@ def test_parameter_gradients_are_autograds(members, rows, sizes):
 
     assert torch.equal(out, reference.detach()) and torch.equal(module.differentiable(x), reference)
     assert ours.abs().sum() > 0
-    assert torch.equal(ours, module.flat.grad)
+    same(ours, module.flat.grad)
 
 
 @pytest.mark.parametrize(("members", "rows", "sizes"), SHAPES)
@@ -136,7 +145,7 @@ def autograd(config):
 
 @pytest.mark.parametrize("name", list(ALGORITHMS))
 @pytest.mark.parametrize("seeds", [[3], [1, 2, 3]])
-def test_updates_are_the_autograd_updates_bitwise(name, seeds):
+def test_updates_are_the_autograd_updates(name, seeds):
     config = AgentConfig(
         hidden_sizes=(16, 32), batch_size=24, warmup_steps=60, rebirth_window=4, rebirth_threshold=0.45, tetanic_top_t=8
     )
@@ -151,7 +160,7 @@ def test_updates_are_the_autograd_updates_bitwise(name, seeds):
             agent.update()
         assert ours.critics.flat.grad.abs().sum() > 0
         for mine, theirs in zip(everything(ours), everything(reference), strict=True):
-            assert torch.equal(mine, theirs)
+            same(mine, theirs)
     assert ours.updates == 12
     if name in ("rtd3", "atrtd3"):
         assert all(ours.rebirths) and ours.rebirths == reference.rebirths  # every seed reborn at least once
@@ -193,7 +202,7 @@ print(before, faults())
 
 
 def test_critics_that_see_normalised_actions_keep_autograds_updates_and_change_them():
-    """normalize_critic_actions: the critics see a / max_action; the update is still autograd's, bitwise."""
+    """normalize_critic_actions: the critics see a / max_action; the update is still autograd's."""
     config = AgentConfig(hidden_sizes=(16, 32), batch_size=24, warmup_steps=60, normalize_critic_actions=True)
     ours = warm_agent("td3", [1, 2], config)
     assert ours.critics.action_scale == 1 / MAX_ACTION
@@ -208,5 +217,5 @@ def test_critics_that_see_normalised_actions_keep_autograds_updates_and_change_t
         for agent in (ours, plain, reference):
             agent.update()
         for mine, theirs in zip(everything(ours), everything(reference), strict=True):
-            assert torch.equal(mine, theirs)
+            same(mine, theirs)
     assert not all(torch.equal(a, b) for a, b in zip(everything(ours), everything(plain), strict=True))

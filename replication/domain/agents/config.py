@@ -46,9 +46,11 @@ class AgentConfig:
     TD3 does (it works in a [−1, 1]-scaled action space); False: in the task's units (±0.5 rad/s² here),
     as the TD3 reference feeds them (its tasks' largest action is mostly 1). Ours."""
     hand_written_backward: bool = True
-    """Compute the update's gradients with the hand-written backward (``backprop.py``: bitwise
-    autograd's, about 14% faster on the quick grid) instead of autograd on the losses as ``core.py``
-    writes them. Changes no number (tested), so it is left out of a run's identity. Ours."""
+    """Compute the update's gradients with the hand-written backward (``backprop.py``: autograd's
+    products and reductions, about 14% faster on the quick grid) instead of autograd on the losses as
+    ``core.py`` writes them. Bitwise autograd's on the CPU that made the committed runs; on another
+    (seen: AMD EPYC, AVX2) a gradient may differ by a float32 rounding, which training amplifies, so
+    it is part of a run's identity (committed runs used it). Ours."""
     warmup_steps: int = 2000
     """Environment steps of uniform random actions before the policy acts and learning starts.
     Interpretation: the TD3 reference uses 25,000 for million-step runs; 2,000 (100 episodes of the
