@@ -108,9 +108,12 @@ def execute_notebook(
     fd, tmp_name = tempfile.mkstemp(suffix=".ipynb", dir=output.parent, prefix=f".{output.stem}.")
     os.close(fd)
     tmp = Path(tmp_name)
-    try:
+    source = nbformat.read(path, as_version=4)  # an earlier run's injected parameters go: papermill
+    source.cells = [c for c in source.cells if "injected-parameters" not in c.metadata.get("tags", [])]
+    source.metadata.pop("papermill", None)
+    try:  # injects this run's, if any
         papermill.execute_notebook(
-            str(path),
+            source,
             str(tmp),
             parameters=parameters or {},
             kernel_name=KERNEL,

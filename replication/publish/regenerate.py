@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -122,10 +123,23 @@ def _snapshot(folders: list[Path]) -> dict[Path, int]:
     return {p: p.stat().st_mtime_ns for folder in folders if folder.exists() for p in folder.rglob("*") if p.is_file()}
 
 
+_ENV_DEFAULT = re.compile(r"""os\.environ\.get\(\s*["']\w+["']\s*,\s*(?P<default>.+?)\s*\)""")
+"""A parameter whose default is ``os.environ.get(NAME, DEFAULT)`` (the export folders, which the test
+suite points elsewhere): its default is DEFAULT."""
+
+
 def _parameters(path: Path, wanted: dict[str, object]) -> dict[str, object]:
-    """The wanted parameters that the notebook declares and that differ from its defaults."""
+    """The wanted parameters that the notebook declares and that differ from its defaults. A folder
+    the notebook already defaults to is not injected, so that the stored notebook keeps reading the
+    environment's override (nbval's runs export to a temporary folder, never over the artefacts)."""
     declared = papermill.inspect_notebook(str(path))
-    return {k: v for k, v in wanted.items() if k in declared and declared[k]["default"] not in (repr(v), json.dumps(v))}
+
+    def default(name: str) -> str:
+        text = str(declared[name]["default"])
+        match = _ENV_DEFAULT.fullmatch(text)
+        return match["default"] if match else text
+
+    return {k: v for k, v in wanted.items() if k in declared and default(k) not in (repr(v), json.dumps(v))}
 
 
 def _chosen(notebooks: Path, only: list[str] | None) -> list[Path]:
