@@ -202,7 +202,11 @@ def _held_out_words(path: Path) -> str:
 
 def _answer(path: Path) -> str:
     """The answer in three lines (:func:`~replication.publish.study_words.answer_text`)."""
-    return answer_text(pd.read_csv(path), pd.read_csv(path.with_name("held_out_contrasts.csv"))) + "\n"
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = path.parents[1] / "confirmatory" / "preregistration.yaml"  # data/tables -> data/confirmatory
+    seeds = len(load_preregistration(plan).seeds) if plan.exists() else None
+    return answer_text(pd.read_csv(path), pd.read_csv(path.with_name("held_out_contrasts.csv")), seeds) + "\n"
 
 
 def _headline(path: Path) -> str:

@@ -264,7 +264,7 @@ def _difference(row: pd.Series) -> str:
     )
 
 
-def answer_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
+def answer_text(summary: pd.DataFrame, contrasts: pd.DataFrame, confirmatory_seeds: int | None = None) -> str:
     """The package's answer in three lines, from the strongest evidence committed so far, the held-out
     comparison (:func:`held_out_text`'s tables): does ATRTD3 beat the algorithms it builds on where they
     learn the paper-like task, at each one's tuned constants?"""
@@ -290,8 +290,9 @@ def answer_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
             f"per seed, ATRTD3 − TD3 = {versus} (95% CI).",
             f"- ATRTD3 {others}.",
             "- Exploratory: ATRTD3 kept the default learning rates and noise there, which TD3's search changed. "
-            "The pre-registered confirmatory study (ATRTD3 on TD3's tuned learning rates and noise, 26 seeds, "
-            "a positive and a negative control) decides; its runs are being trained.",
+            "The pre-registered confirmatory study (ATRTD3 on TD3's tuned learning rates and noise"
+            + (f", {confirmatory_seeds} seeds per arm" if confirmatory_seeds else "")
+            + ", a positive and a negative control) decides; its runs are being trained.",
         ]
     )
 
