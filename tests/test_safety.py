@@ -216,7 +216,8 @@ def test_regenerate_in_a_clean_clone_leaves_git_status_empty(tmp_path):
     list rewritten (canonical order, merged) and the report built, in a fresh clone of HEAD."""
     clone = tmp_path / "clone"
     subprocess.run(["git", "clone", "--quiet", str(REPO), str(clone)], check=True)
-    env = {**os.environ, "PYTHONPATH": str(clone)}  # the clone's own package
+    user = {k: v for k, v in os.environ.items() if not k.startswith("REPLICATION_")}  # not the suite's export folders
+    env = {**user, "PYTHONPATH": str(clone)}  # the clone's own package
     command = [sys.executable, "-m", "replication.cli", "regenerate", "--only", "00_table1_dh_model"]
     done = subprocess.run(command, cwd=clone, env=env, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
