@@ -26,7 +26,7 @@ from replication.publish.study_words import (
     summary_text,
 )
 
-__all__ = ["CLAIM_LABELS", "TABLES", "render_readme"]
+__all__ = ["CLAIM_LABELS", "TABLES", "answer", "render_readme"]
 
 CLAIM_LABELS = {
     "score_improvement": "Fig. 9: average score, at least …",
@@ -201,12 +201,22 @@ def _held_out_words(path: Path) -> str:
 
 
 def _answer(path: Path) -> str:
-    """The answer in three lines (:func:`~replication.publish.study_words.answer_text`)."""
+    """The answer in three lines (:func:`~replication.publish.study_words.answer_text`): the
+    confirmatory study's once notebook 13 has exported its tests (it does only when every planned run
+    is in), the held-out comparison's before."""
     from replication.experiments.preregistration import load_preregistration
 
-    plan = path.parents[1] / "confirmatory" / "preregistration.yaml"  # data/tables -> data/confirmatory
-    seeds = len(load_preregistration(plan).seeds) if plan.exists() else None
-    return answer_text(pd.read_csv(path), pd.read_csv(path.with_name("held_out_contrasts.csv")), seeds) + "\n"
+    plan_path = path.parents[1] / "confirmatory" / "preregistration.yaml"  # data/tables -> data/confirmatory
+    plan = load_preregistration(plan_path) if plan_path.exists() else None
+    tests_path = path.with_name("confirmatory_tests.csv")
+    tests = pd.read_csv(tests_path) if tests_path.exists() else None
+    return answer_text(pd.read_csv(path), pd.read_csv(path.with_name("held_out_contrasts.csv")), plan, tests) + "\n"
+
+
+def answer(root: Path) -> str:
+    """The answer that ``replicate readme`` writes into the README and the docs' front page, from the
+    tables committed under ``root``."""
+    return _answer(Path(root) / TABLES["answer"][0])
 
 
 def _headline(path: Path) -> str:

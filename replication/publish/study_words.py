@@ -9,6 +9,7 @@ import pandas as pd
 from replication.analysis.evidence import COMPARISON_STATUS, MEASURES, STUDY_CLAIMS, comparison_status
 from replication.analysis.pilot import LEARNED, LEARNED_SEEDS
 from replication.experiments.design import ALGORITHM_NAMES, READINGS
+from replication.experiments.preregistration import Preregistration
 
 __all__ = [
     "answer_text",
@@ -264,10 +265,17 @@ def _difference(row: pd.Series) -> str:
     )
 
 
-def answer_text(summary: pd.DataFrame, contrasts: pd.DataFrame, confirmatory_seeds: int | None = None) -> str:
-    """The package's answer in three lines, from the strongest evidence committed so far, the held-out
-    comparison (:func:`held_out_text`'s tables): does ATRTD3 beat the algorithms it builds on where they
-    learn the paper-like task, at each one's tuned constants?"""
+def answer_text(
+    summary: pd.DataFrame,
+    contrasts: pd.DataFrame,
+    plan: Preregistration | None = None,
+    tests: pd.DataFrame | None = None,
+) -> str:
+    """The package's answer in three lines, from the strongest evidence committed: the pre-registered
+    confirmatory study's tests (``tests``, :func:`~replication.analysis.confirmatory.confirmatory_tests`,
+    exported only once every planned run is in) judged by its ``plan``; until then the held-out
+    comparison (:func:`held_out_text`'s tables), said to be exploratory. The question: does ATRTD3 beat
+    the algorithms it builds on where they learn the paper-like task?"""
     primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label].set_index("contrast")
     cells = summary.set_index(["setting", "algorithm"])
     td3, atrtd3 = cells.loc[("tuned", "td3")], cells.loc[("tuned", "atrtd3")]
@@ -279,22 +287,72 @@ def answer_text(summary: pd.DataFrame, contrasts: pd.DataFrame, confirmatory_see
         return f"{row['difference']:+.2f} [{low:+.2f}, {high:+.2f}]", word
 
     versus, word = compared("td3")
+    seeds = int(primary.loc["tuned: atrtd3 vs td3", "seeds"])
+    held_out = (
+        f"at each algorithm's own tuned constants, ATRTD3 ends {atrtd3['late_success_median']:.2f} of its late "
+        f"training episodes reached and stopped, tuned TD3 {td3['late_success_median']:.2f} (medians over "
+        f"{seeds} held-out seeds); per seed, ATRTD3 − TD3 = {versus} (95% CI)"
+    )
+    if plan is not None and tests is not None:
+        return _confirmatory_answer(plan, tests) + f"\n- Exploratory, before it: {held_out}."
     headline = {"better": "ATRTD3 beats TD3", "worse": "ATRTD3 trails TD3"}.get(word, "No difference from TD3 shown")
     others = "; ".join(f"against {b.upper()} {d}, {w}" for b, (d, w) in ((b, compared(b)) for b in ("rtd3", "ddpg")))
-    seeds = int(primary.loc["tuned: atrtd3 vs td3", "seeds"])
     return "\n".join(
         [
-            f"- **{headline} where the agents learn.** In the paper-like task at each algorithm's tuned "
-            f"constants, ATRTD3 ends {atrtd3['late_success_median']:.2f} of its late training episodes reached "
-            f"and stopped, tuned TD3 {td3['late_success_median']:.2f} (medians over {seeds} held-out seeds); "
-            f"per seed, ATRTD3 − TD3 = {versus} (95% CI).",
+            f"- **{headline} where the agents learn.** In the paper-like task {held_out}.",
             f"- ATRTD3 {others}.",
             "- Exploratory: ATRTD3 kept the default learning rates and noise there, which TD3's search changed. "
             "The pre-registered confirmatory study (ATRTD3 on TD3's tuned learning rates and noise"
-            + (f", {confirmatory_seeds} seeds per arm" if confirmatory_seeds else "")
+            + (f", {len(plan.seeds)} seeds per arm" if plan is not None else "")
             + ", a positive and a negative control) decides; its runs are being trained.",
         ]
     )
+
+
+CORRECTIONS = {"holm": "Holm", "benjamini-hochberg": "Benjamini–Hochberg"}
+"""The multiple-comparison corrections' names as the answer writes them."""
+
+CONFIRMATORY_HEADLINES = {
+    "better": "ATRTD3 beats TD3",
+    "worse": "ATRTD3 trails TD3",
+    "equivalent": "ATRTD3 and TD3 are equivalent",
+    "inconclusive": "Inconclusive: ATRTD3 vs TD3",
+}
+"""The answer's first words for each pre-registered verdict of the primary test."""
+
+
+def _confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
+    """The first two lines of :func:`answer_text` from the confirmatory study: the primary verdict with
+    its effect, interval, p-values, power and margin; the secondary verdicts and the controls."""
+    from replication.analysis.confirmatory import control_outcomes
+
+    def shown(r: pd.Series) -> str:
+        return f"{r['mean_difference']:+.2f} [{r['low']:+.2f}, {r['high']:+.2f}]"
+
+    (_, primary), *_ = tests[tests["family"] == "primary"].iterrows()
+    endpoint = plan.endpoints[0]
+    verdict = str(primary["verdict"])
+    headline = CONFIRMATORY_HEADLINES[verdict.split(" ")[0]]
+    seeds = len(plan.seeds)
+    where = f"within ±{endpoint.margin:g}" if verdict.startswith("equivalent") else ""
+    first = (
+        f"- **{headline}{' ' + where if where else ''}** (pre-registered, {seeds} seeds per arm, power "
+        f"{plan.power['table'][seeds]:.2f} at an effect of {endpoint.smallest_effect:g}): on the late-window "
+        f"share of training episodes reached and stopped, ATRTD3 − TD3 = {shown(primary)} (95% BCa CI; Wilcoxon "
+        f"p {primary['p_adjusted']:.2g}, {CORRECTIONS[plan.primary_correction]}-corrected; equivalence within ±{endpoint.margin:g} "
+        f"TOST p {primary['tost_p']:.2g}), both on TD3's tuned learning rates and noise."
+    )
+    secondary = tests[(tests["family"] == "secondary") & (tests["endpoint"] == endpoint.name)]
+    others = "; ".join(
+        f"against {r['y'].split('/')[-1].upper()} {shown(r)}, {r['verdict']}" for _, r in secondary.iterrows()
+    )
+    controls = control_outcomes(plan, tests)
+    said = {
+        "positive_control": ("the positive control was detected", "the positive control was NOT detected"),
+        "negative_control": ("the negative control was not", "the negative control WAS detected (a false alarm)"),
+    }
+    checks = ", ".join(said[n][0 if ok else 1] for n, ok in controls.items() if n in said)
+    return first + f"\n- ATRTD3 {others} ({CORRECTIONS[plan.secondary_correction]}); {checks}."
 
 
 def confirmatory_text(

@@ -1,14 +1,17 @@
-"""Export of tables for papers: CSV for data, LaTeX (booktabs) for typesetting."""
+"""Tables: exported for papers (CSV for data, LaTeX for typesetting) and shown in the notebooks (an HTML
+table for the reader and the docs site, its text for nbval)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
 from replication.common.files import atomic_write_text
 
-__all__ = ["CSV_FLOAT_FORMAT", "export_table", "rounded_text"]
+__all__ = ["CSV_FLOAT_FORMAT", "RoundedTable", "export_table", "rounded_table", "rounded_text"]
 
 
 CSV_FLOAT_FORMAT = "%.9g"
@@ -25,9 +28,43 @@ def export_table(frame: pd.DataFrame, stem: str, directory: str | Path, float_fo
     return [atomic_write_text(directory / f"{stem}.csv", csv), atomic_write_text(directory / f"{stem}.tex", tex)]
 
 
-def rounded_text(frame: pd.DataFrame, decimals: int = 3) -> str:
-    """``frame`` as text with its numbers rounded, −0 shown as 0: a stable notebook output for nbval to compare."""
+def _rounded(frame: pd.DataFrame, decimals: int, scientific: bool) -> pd.DataFrame:
     floats = frame.select_dtypes("float").columns
     shown = frame.copy()
-    shown[floats] = shown[floats].round(decimals) + 0.0
-    return shown.to_string(float_format=lambda x: f"{x:.{decimals}f}")
+    if not scientific:
+        shown[floats] = shown[floats].round(decimals) + 0.0  # + 0.0 turns −0 into 0
+    return shown
+
+
+def _float_format(decimals: int, scientific: bool) -> Callable[[float], str]:
+    return (lambda x: f"{x:.{decimals}e}") if scientific else (lambda x: f"{x:.{decimals}f}")
+
+
+def rounded_text(frame: pd.DataFrame, decimals: int = 3, *, scientific: bool = False) -> str:
+    """``frame`` as text with its numbers rounded (``decimals`` after the point, or in scientific notation
+    with ``decimals`` after the mantissa's point), −0 shown as 0: a stable notebook output for nbval to
+    compare."""
+    return _rounded(frame, decimals, scientific).to_string(float_format=_float_format(decimals, scientific))
+
+
+@dataclass(frozen=True)
+class RoundedTable:
+    """A table as a notebook shows it: an HTML table (Jupyter, the docs site) and, as its text, exactly
+    :func:`rounded_text` (what nbval compares, and what a terminal prints)."""
+
+    frame: pd.DataFrame
+    decimals: int = 3
+    scientific: bool = False
+
+    def _repr_html_(self) -> str:
+        shown = _rounded(self.frame, self.decimals, self.scientific)
+        return shown.to_html(float_format=_float_format(self.decimals, self.scientific), border=0)
+
+    def __repr__(self) -> str:
+        return rounded_text(self.frame, self.decimals, scientific=self.scientific)
+
+
+def rounded_table(frame: pd.DataFrame, decimals: int = 3, *, scientific: bool = False) -> RoundedTable:
+    """``frame`` with its numbers rounded as :func:`rounded_text` rounds them, for a notebook to show (its
+    cell's last value, or ``display(...)``): an HTML table, not a block of text."""
+    return RoundedTable(frame, decimals, scientific)

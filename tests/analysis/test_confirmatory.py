@@ -224,3 +224,28 @@ def test_the_answer_waits_for_every_run_then_says_the_verdicts_and_the_controls(
     assert text.startswith("- Primary: comparison/atrtd3 − comparison/td3, late_success: +0.3")
     assert "**better**" in text and "Positive control: detected, as it must be" in text
     assert "Negative control: not detected" in text and "Deviations from the pre-registration: one deviation." in text
+
+
+@pytest.mark.parametrize(
+    ("shift", "headline"),
+    [
+        (0.3, "ATRTD3 beats TD3"),
+        (-0.3, "ATRTD3 trails TD3"),
+        (0.0, "ATRTD3 and TD3 are equivalent within ±0.15"),
+    ],
+)
+def test_the_readmes_answer_leads_with_the_confirmatory_verdict_once_its_tests_exist(shift, headline):
+    from replication.publish.study_words import answer_text
+
+    plan = load_preregistration(PREREGISTRATION)
+    tables = PREREGISTRATION.parents[1] / "tables"
+    summary, contrasts = (pd.read_csv(tables / f"held_out_{t}.csv") for t in ("summary", "contrasts"))
+    before = answer_text(summary, contrasts, plan)
+    assert "26 seeds per arm" in before and "its runs are being trained" in before
+    table = confirmatory_tests(plan, _values(plan, {"atrtd3": shift}, np.random.default_rng(0)), streams=0)
+    lines = answer_text(summary, contrasts, plan, table).splitlines()
+    assert len(lines) == 3 and lines[0].startswith(f"- **{headline}** (pre-registered, 26 seeds per arm, power 0.82")
+    assert f"ATRTD3 − TD3 = {table['mean_difference'].iloc[0]:+.2f}" in lines[0]
+    assert lines[1].startswith("- ATRTD3 against RTD3 ") and "against DDPG" in lines[1]
+    assert lines[1].endswith("the positive control was detected, the negative control was not.")
+    assert lines[2].startswith("- Exploratory, before it: at each algorithm's own tuned constants")

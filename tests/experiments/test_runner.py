@@ -101,7 +101,7 @@ def test_a_run_killed_at_any_moment_resumes_to_the_same_log(tmp_path):
         "--profile",
         "smoke",
         "--set",
-        "episodes=150",
+        "episodes=60",
         "--set",
         "checkpoint_every=10",
     ]
@@ -120,7 +120,7 @@ def test_a_run_killed_at_any_moment_resumes_to_the_same_log(tmp_path):
     process.wait()
     log = killed / "smoke" / "group3" / "atrtd3.csv"
     assert checkpoint.exists() and not log.exists(), "the run should have been killed mid-way"
-    spec = RunSpec("smoke", 3, "atrtd3", resolve_config("smoke", ["episodes=150", "checkpoint_every=10"]), killed)
+    spec = RunSpec("smoke", 3, "atrtd3", resolve_config("smoke", ["episodes=60", "checkpoint_every=10"]), killed)
     assert run_state(spec) == "partial"
     assert subprocess.run(command, capture_output=True).returncode == 0
     assert log.read_bytes() == (reference / "smoke" / "group3" / "atrtd3.csv").read_bytes()

@@ -95,14 +95,15 @@ def test_a_curve_drawn_exactly_under_another_is_named():
     assert _coinciding(runs[runs["algorithm"] != "rtd3"], "final_distance") == []
 
 
-def test_percentages_beyond_150_get_a_symlog_scale_ticked_every_50_within_100_and_at_1_2_5_beyond():
+def test_percentages_beyond_150_get_a_symlog_scale_ticked_every_50_within_100_and_at_1_2_5_beyond_to_a_tick():
     fig, ax = plt.subplots()
     ax.bar([0, 1], [-60.0, 3000.0])
     figures.paper._percent_scale(ax, [-60.0, 3000.0])
     assert ax.get_yscale() == "symlog"
-    assert list(ax.get_yticks()) == [-50.0, 0.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0]  # none off the data
+    assert list(ax.get_yticks()) == [-100.0, -50.0, 0.0, 50.0, 100.0, 200.0, 500.0, 1000.0, 2000.0, 5000.0]
+    assert ax.get_ylim() == (-100.0, 5000.0)  # the axis ends on the first tick beyond each extreme
     fig.canvas.draw()
-    assert [t.get_text() for t in ax.get_yticklabels()][-1] == "2,000"
+    assert [t.get_text() for t in ax.get_yticklabels()][-1] == "5,000"
     figures.paper._percent_scale(small := plt.subplots()[1], [-60.0, 120.0])
     assert small.get_yscale() == "linear"
     plt.close("all")

@@ -11,11 +11,10 @@ from pathlib import Path
 from typing import NoReturn
 
 import nbformat
-import pandas as pd
 import pytest
 
+from replication.publish.readme import answer
 from replication.publish.site import SiteFailed, build_site
-from replication.publish.study_words import answer_text
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -94,7 +93,12 @@ def _images(page) -> list[tuple[str, int]]:
 @pytest.fixture(scope="module")
 def site(tmp_path_factory, browser):
     """The site, built once from the repository's docs, notebooks and figures (after the browser: a
-    skip builds nothing)."""
+    skip builds nothing); or, where ``$REPLICATION_SITE`` names one, the site ``replicate report``
+    built there (CI builds the docs as a step of their own, then tests what that step built)."""
+    if built := os.environ.get("REPLICATION_SITE"):
+        if not (Path(built) / "index.html").is_file():
+            pytest.fail(f"REPLICATION_SITE={built} holds no built site (no index.html); build it with replicate report")
+        return Path(built)
     out = tmp_path_factory.mktemp("site") / "site"
     build_site(out, ROOT / "docs", ROOT / "notebooks", ROOT / "figures")
     return out
@@ -127,10 +131,7 @@ def _overflowing_tables(page) -> list[str]:
 def test_the_front_page_states_the_verdict_computed_from_the_data(browser, site):
     page, errors, remote = _open(browser, site / "index.html")
     assert errors == [] and remote == []
-    answer = answer_text(
-        pd.read_csv(ROOT / "data/tables/held_out_summary.csv"), pd.read_csv(ROOT / "data/tables/held_out_contrasts.csv")
-    )
-    headline = answer.splitlines()[0].split("**")[1]  # e.g. "ATRTD3 trails TD3 where the agents learn."
+    headline = answer(ROOT).splitlines()[0].split("**")[1]  # e.g. "ATRTD3 trails TD3 where the agents learn."
     assert page.locator("strong", has_text=headline).count() == 1
     assert all(width > 0 for _, width in _images(page)) and len(_images(page)) >= 1
     page.close()

@@ -132,17 +132,16 @@ def plot_improvement_bars(
             )
         means = [table[table["versus"] == o][column].mean() for o in others]
         ax.scatter(np.arange(len(others)), means, color="black", zorder=3, marker="D", s=18, label="mean over groups")
-        if claimed and column in claimed:
+        if claimed and column in claimed:  # its value in the title, where no bar covers it
             ax.axhline(claimed[column], color=ALGORITHM_COLORS["atrtd3"], linestyle="--", linewidth=1,
                        label="the paper's claimed bound")  # fmt: skip
-            ax.annotate(f"paper: {claimed[column]:g}%", (1.0, claimed[column]), xycoords=("axes fraction", "data"),
-                        xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom", fontsize=6,
-                        color=ALGORITHM_COLORS["atrtd3"])  # fmt: skip
+            title += f"\n(paper: at least {claimed[column]:g}%)"
         ax.axhline(0, color="black", linewidth=0.6)
         ax.set_ylabel("ATRTD3 improvement (%)")
         _percent_scale(ax, table[column])
         _mark_zero_and_missing(ax)
-        ax.set_xticks(np.arange(len(others)), [f"vs {ALGORITHM_LABELS[o]}" for o in others])
+        ax.set_xticks(np.arange(len(others)), [ALGORITHM_LABELS[o] for o in others])
+        ax.set_xlabel("ATRTD3 versus", fontsize=8)
         ax.set_title(title, fontsize=9)
     handles: dict[str, Any] = {}
     for ax in axes[0]:  # one legend for all panels, below them: none covers a bar
@@ -162,8 +161,11 @@ def _percent_scale(ax: Axes, values: ArrayLike) -> None:
         ax.set_ylabel(ax.get_ylabel() + "\nlinear within ±100%, logarithmic beyond")
         low, high = min(np.nanmin(values), 0.0), max(np.nanmax(values), 0.0)
         beyond = [m * 10.0**e for e in range(2, 9) for m in (1, 2, 5) if m * 10.0**e > 100]
-        ticks = [-t for t in beyond] + [-100.0, -50.0, 0.0, 50.0, 100.0] + beyond
-        ax.yaxis.set_major_locator(ticker.FixedLocator([t for t in ticks if low * 1.2 - 10 <= t <= high * 1.2 + 10]))
+        ticks = [-t for t in reversed(beyond)] + [-100.0, -50.0, 0.0, 50.0, 100.0] + beyond
+        bottom = max(t for t in ticks if t <= low)  # the axis ends on a tick at or beyond each extreme,
+        top = min(t for t in ticks if t >= high)  # so that the tallest bar can be read off it
+        ax.set_ylim(bottom, top)
+        ax.yaxis.set_major_locator(ticker.FixedLocator([t for t in ticks if bottom <= t <= top]))
         ax.yaxis.set_major_formatter(ticker.FuncFormatter(lambda value, _: f"{value:,.0f}".replace("-", "−")))
         ax.yaxis.set_minor_locator(ticker.NullLocator())
 
