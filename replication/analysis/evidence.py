@@ -182,6 +182,7 @@ def compare(
     - ``difference``: mean of ours − other (absolute, in the measure's unit);
     - ``poi``: P(ATRTD3 better than the baseline) of Agarwal et al., over the two sets of seeds;
     - ``iqm_ours`` / ``iqm_other``: interquartile means.
+
     Censored values (+inf: never reached) take part in ``poi`` and ``median_percent`` only.
     """
     x, y = np.asarray(ours, dtype=np.float64), np.asarray(other, dtype=np.float64)

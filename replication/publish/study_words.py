@@ -339,8 +339,8 @@ def _confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
         f"- **{headline}{' ' + where if where else ''}** (pre-registered, {seeds} seeds per arm, power "
         f"{plan.power['table'][seeds]:.2f} at an effect of {endpoint.smallest_effect:g}): on the late-window "
         f"share of training episodes reached and stopped, ATRTD3 − TD3 = {shown(primary)} (95% BCa CI; Wilcoxon "
-        f"p {primary['p_adjusted']:.2g}, {CORRECTIONS[plan.primary_correction]}-corrected; equivalence within ±{endpoint.margin:g} "
-        f"TOST p {primary['tost_p']:.2g}), both on TD3's tuned learning rates and noise."
+        f"p {primary['p_adjusted']:.2g}, {CORRECTIONS[plan.primary_correction]}-corrected; equivalence within "
+        f"±{endpoint.margin:g} TOST p {primary['tost_p']:.2g}), both on TD3's tuned learning rates and noise."
     )
     secondary = tests[(tests["family"] == "secondary") & (tests["endpoint"] == endpoint.name)]
     others = "; ".join(

@@ -144,6 +144,11 @@ class ReachEnv(gymnasium.Env):
         return self._observation(offset), {"distance": self.distance, "target": self.target.copy()}
 
     def step(self, action: ArrayLike) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """One control step (Eq. 3-6): ``action``'s accelerations, clipped, integrated over ``dt``.
+        Returns the observation, λ4 · r_step (Eq. 8's first term; r_step = −d_t + λ_p · (d_{t−1} − d_t)
+        is our interpretation), whether the episode ended on success (terminated) or at ``max_steps``
+        (truncated), and ``info``: the distance and the reward's terms, and at the episode's end its
+        outcome case, ``T_stop`` and ``R_joint_vel`` (Eq. 7)."""
         if self._done:
             raise RuntimeError("the episode has ended; call reset() before step()")
         cfg = self.config
