@@ -5,6 +5,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 import pytest
 
 from replication.domain.env import EnvConfig, ReachEnv
@@ -116,3 +117,22 @@ def test_every_committed_figure_is_drawn_at_the_size_a_paper_prints_it():
         image = Image.open(path)
         width = image.size[0] / image.info["dpi"][0]
         assert width <= figures.FULL_WIDTH + 0.5, f"{path.name} is {width:.1f} in wide, a page holds 7"
+
+
+def test_a_zero_bar_is_drawn_and_a_missing_one_says_so():
+    summary = pd.DataFrame(
+        {
+            "setting": ["defaults", "defaults", "no_amnesia", "no_amnesia"],
+            "group": [1, 2, 1, 2],
+            "success_rate": [0.0, 0.5, float("nan"), 0.25],
+            "final_distance": [0.01, 0.02, 0.03, 0.04],
+        }
+    ).set_index(["setting", "group"])
+    fig = figures.plot_sensitivity(summary)
+    success = fig.axes[0]
+    zero_bar = next(p for p in success.patches if p.get_height() == 0)
+    marks = [line for line in success.lines if line.get_linewidth() == 2.0]
+    assert [list(m.get_xdata()) for m in marks] == [[zero_bar.get_x(), zero_bar.get_x() + zero_bar.get_width()]]
+    assert [t.get_text() for t in success.texts] == ["n/a"]
+    assert len(fig.axes[1].lines) == 0 and len(fig.axes[1].texts) == 0  # no zero, nothing missing
+    plt.close(fig)

@@ -12,7 +12,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 import seaborn as sns
 from matplotlib import ticker
-from matplotlib.patches import Rectangle
 
 from replication.analysis.paper import seed_spread, smoothed
 from replication.domain.metrics import JOINTS, late_window_width
@@ -22,7 +21,7 @@ if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.axes import Axes
     from numpy.typing import ArrayLike
-from replication.publish.figures.style import ALGORITHM_COLORS, FULL_WIDTH
+from replication.publish.figures.style import ALGORITHM_COLORS, FULL_WIDTH, mark_zero_and_missing
 
 __all__ = ["plot_fig7", "plot_fig8", "plot_fig10", "plot_fig11", "plot_improvement_bars"]
 
@@ -139,7 +138,7 @@ def plot_improvement_bars(
         ax.axhline(0, color="black", linewidth=0.6)
         ax.set_ylabel("ATRTD3 improvement (%)")
         _percent_scale(ax, table[column])
-        _mark_zero_and_missing(ax)
+        mark_zero_and_missing(ax)
         ax.set_xticks(np.arange(len(others)), [ALGORITHM_LABELS[o] for o in others])
         ax.set_xlabel("ATRTD3 versus", fontsize=8)
         ax.set_title(title, fontsize=9)
@@ -168,19 +167,6 @@ def _percent_scale(ax: Axes, values: ArrayLike) -> None:
         ax.yaxis.set_major_locator(ticker.FixedLocator([t for t in ticks if bottom <= t <= top]))
         ax.yaxis.set_major_formatter(ticker.FuncFormatter(lambda value, _: f"{value:,.0f}".replace("-", "−")))
         ax.yaxis.set_minor_locator(ticker.NullLocator())
-
-
-def _mark_zero_and_missing(ax: Axes) -> None:
-    """A bar of exactly 0 is drawn as a short black mark, a missing one (NaN) as "n/a": neither looks
-    like the other, nor like a bar too small to see."""
-    for bar in ax.patches:
-        if not isinstance(bar, Rectangle):
-            continue
-        height, x = bar.get_height(), bar.get_x() + bar.get_width() / 2
-        if np.isnan(height):
-            ax.annotate("n/a", (x, 0), xytext=(0, 2), textcoords="offset points", ha="center", fontsize=5)
-        elif height == 0:
-            ax.plot([bar.get_x(), bar.get_x() + bar.get_width()], [0, 0], color="black", linewidth=2.0)
 
 
 def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Figure:
@@ -245,7 +231,7 @@ def plot_fig11(ours: pd.DataFrame, paper: pd.DataFrame) -> plt.Figure:
         ax.axhline(0, color="black", linewidth=0.6)
         ax.set_ylabel("ATRTD3 improvement (%)")
         _percent_scale(ax, np.concatenate([merged[column], merged[f"{column}_paper"]]))
-        _mark_zero_and_missing(ax)
+        mark_zero_and_missing(ax)
         ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
         ax.set_title(title, fontsize=9)
     handles, names = axes[0].get_legend_handles_labels()

@@ -19,7 +19,7 @@ from replication.experiments.design import ALGORITHM_LABELS, BASELINES
 
 if TYPE_CHECKING:
     import pandas as pd
-from replication.publish.figures.style import ALGORITHM_COLORS, COLUMN_WIDTH, FULL_WIDTH
+from replication.publish.figures.style import ALGORITHM_COLORS, COLUMN_WIDTH, FULL_WIDTH, mark_zero_and_missing
 
 __all__ = [
     "plot_forest",
@@ -55,6 +55,7 @@ def plot_sensitivity(summary: pd.DataFrame) -> plt.Figure:
                 color=palette[j],
                 label=f"Group{group}",
             )
+        mark_zero_and_missing(ax)  # a success rate of exactly 0 is drawn, not left looking missing
         ax.set_xticks(np.arange(len(settings)), [words_label(t) for t in settings], rotation=30, ha="right", fontsize=7)
         ax.set_ylabel(label)
         ax.legend(fontsize=7)

@@ -11,12 +11,15 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only; the notebooks display the returned figures themselves
 import matplotlib.pyplot as plt
+import numpy as np
 import seaborn as sns
+from matplotlib.patches import Rectangle
 
 from replication.common.files import atomic_write_bytes
 from replication.experiments.design import ALGORITHM_LABELS
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.typing import RcKeyType
 
 __all__ = [
@@ -27,6 +30,7 @@ __all__ = [
     "COLUMN_WIDTH",
     "FORMATS",
     "FULL_WIDTH",
+    "mark_zero_and_missing",
     "paper_style",
     "save_figure",
     "show",
@@ -88,3 +92,16 @@ def show(fig: plt.Figure, dpi: int = 100) -> None:
 
 ALGORITHM_COLORS = {"atrtd3": "#d62728", "rtd3": "#1f77b4", "td3": "#2ca02c", "ddpg": "#ff7f0e"}
 """One colour per algorithm in every figure; ATRTD3 red, as in the paper."""
+
+
+def mark_zero_and_missing(ax: Axes) -> None:
+    """A bar of exactly 0 is drawn as a short black mark, a missing one (NaN) as "n/a": neither looks
+    like the other, nor like a bar too small to see."""
+    for bar in ax.patches:
+        if not isinstance(bar, Rectangle):
+            continue
+        height, x = bar.get_height(), bar.get_x() + bar.get_width() / 2
+        if np.isnan(height):
+            ax.annotate("n/a", (x, 0), xytext=(0, 2), textcoords="offset points", ha="center", fontsize=5)
+        elif height == 0:
+            ax.plot([bar.get_x(), bar.get_x() + bar.get_width()], [0, 0], color="black", linewidth=2.0)
