@@ -34,6 +34,9 @@ from replication.experiments.runs import RUN_FILES, RunSpec
 
 __all__ = ["RAY_INSTALL_HINT", "RayExecutor", "import_ray"]
 
+WORKER_NICENESS = "RAY_worker_niceness"
+"""Ray's setting (an environment variable its raylet reads) for its workers' niceness; 15 by default."""
+
 RAY_INSTALL_HINT = "--executor ray needs Ray: pip install -e '.[ray]' (or pip install 'ray>=2.40')"
 
 TASK_RETRIES = 3
@@ -136,6 +139,11 @@ class RayExecutor:
         self._started = not ray.is_initialized()
         if self._started:
             if address is None:
+                # A local Ray's workers at the local executor's priority: Ray starts them at niceness 15,
+                # where beside any other busy process they barely run (measured beside two trainings: a
+                # grid of 4 smoke runs took 194 s on Ray, 16 s on local processes). Set before Ray
+                # starts its raylet, which reads it; a cluster keeps its own setting.
+                os.environ.setdefault(WORKER_NICENESS, "0")
                 ray.init(num_cpus=num_cpus, include_dashboard=False, log_to_driver=False)
             else:
                 ray.init(address=address, log_to_driver=False)

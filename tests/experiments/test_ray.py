@@ -42,6 +42,13 @@ def _logs(root: Path) -> dict[str, bytes]:
     return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*.csv")) if ".timing" not in p.name}
 
 
+def test_a_local_rays_workers_run_at_the_drivers_priority(ray_executor):
+    """Not at Ray's default niceness of 15, where beside any busy process they barely run."""
+    import ray
+
+    assert ray.get(ray.remote(lambda: os.nice(0)).remote()) == os.nice(0)
+
+
 def test_smoke_grid_on_ray_equals_the_local_executor(tmp_path, ray_executor):
     run_grid(_specs(tmp_path / "local"), jobs=2, show_progress=False)
     seen = []
