@@ -133,6 +133,6 @@ def test_a_zero_bar_is_drawn_and_a_missing_one_says_so():
     zero_bar = next(p for p in success.patches if p.get_height() == 0)
     marks = [line for line in success.lines if line.get_linewidth() == 2.0]
     assert [list(m.get_xdata()) for m in marks] == [[zero_bar.get_x(), zero_bar.get_x() + zero_bar.get_width()]]
-    assert [t.get_text() for t in success.texts] == ["n/a"]
+    assert sorted(t.get_text() for t in success.texts) == ["0", "n/a"]
     assert len(fig.axes[1].lines) == 0 and len(fig.axes[1].texts) == 0  # no zero, nothing missing
     plt.close(fig)

@@ -95,8 +95,8 @@ ALGORITHM_COLORS = {"atrtd3": "#d62728", "rtd3": "#1f77b4", "td3": "#2ca02c", "d
 
 
 def mark_zero_and_missing(ax: Axes) -> None:
-    """A bar of exactly 0 is drawn as a short black mark, a missing one (NaN) as "n/a": neither looks
-    like the other, nor like a bar too small to see."""
+    """A bar of exactly 0 is drawn as a short black mark labelled "0", a missing one (NaN) as "n/a":
+    neither looks like the other, nor like a bar too small to see."""
     for bar in ax.patches:
         if not isinstance(bar, Rectangle):
             continue
@@ -105,3 +105,4 @@ def mark_zero_and_missing(ax: Axes) -> None:
             ax.annotate("n/a", (x, 0), xytext=(0, 2), textcoords="offset points", ha="center", fontsize=5)
         elif height == 0:
             ax.plot([bar.get_x(), bar.get_x() + bar.get_width()], [0, 0], color="black", linewidth=2.0)
+            ax.annotate("0", (x, 0), xytext=(0, 2), textcoords="offset points", ha="center", fontsize=5)
