@@ -8,6 +8,7 @@ its assets, and search is Sphinx's own index.
 
 project = "ATRTD3 replication"
 author = "The ATRTD3 replication authors"
+copyright = f"2026, {author} (MIT licence)"  # noqa: A001 (Sphinx reads this name)
 extensions = [
     "myst_nb",
     "sphinx.ext.autodoc",

@@ -1,6 +1,7 @@
 """DDPG, RTD3 and ATRTD3 as small differences from the TD3 core.
 
 What each adds, in the paper's words:
+
 - DDPG: one critic, no target-policy smoothing, the actor updated every step (TD3 without its three changes).
 - RTD3: a target critic whose Q-value utilization ratio falls below Mini_utilization is reborn (Alg. A1 l. 16–22).
 - ATRTD3: RTD3 + amnesia before each action (Alg. 2, Alg. A1 l. 6) + tetanic stimulation after each
