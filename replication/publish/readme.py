@@ -7,7 +7,10 @@ when the README and the data disagree.
 
 from __future__ import annotations
 
+import functools
+import json
 import re
+import subprocess
 from collections.abc import Callable
 from pathlib import Path
 
@@ -293,9 +296,33 @@ def _interpretations(_: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _provenance(data: Path) -> str:
+    """What trained the committed runs, folder by folder, from their manifests: how many runs had a
+    training session on an uncommitted tree (``git_dirty``), and how many sessions name a commit the
+    repository's history does not hold. Said, since those runs cannot be retrained from their commit."""
+
+    @functools.cache
+    def in_history(commit: str) -> bool:
+        found = subprocess.run(["git", "cat-file", "-e", f"{commit}^{{commit}}"], cwd=data, capture_output=True)
+        return found.returncode == 0
+
+    folders: dict[str, list[int]] = {}
+    for path in sorted(data.rglob("*.manifest.json")):
+        sessions = json.loads(path.read_text()).get("sessions", [])
+        counts = folders.setdefault(path.relative_to(data).parts[0], [0, 0, 0])
+        counts[0] += 1
+        counts[1] += any(s.get("git_dirty") for s in sessions)
+        counts[2] += sum(not in_history(s["git_commit"]) for s in sessions if s.get("git_commit"))
+    lines = ["| data | runs | runs with a session on an uncommitted tree | sessions at a commit not in the history |"]
+    lines.append("|---|---|---|---|")
+    lines += [f"| `data/{name}` | {n} | {dirty} | {lost} |" for name, (n, dirty, lost) in folders.items()]
+    return "\n".join(lines) + "\n"
+
+
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "interpretations": ("replication/domain/agents/config.py", _interpretations),
     "preregistration": ("data/confirmatory/preregistration.yaml", _preregistration),
+    "provenance": ("data", _provenance),
     "answer": ("data/tables/held_out_summary.csv", _answer),
     "headline": ("data/tables/held_out_summary.csv", _headline),
     "readings": ("replication/experiments/design.py", _readings),

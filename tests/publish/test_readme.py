@@ -45,7 +45,7 @@ def test_a_changed_number_in_the_data_changes_the_readme(tmp_path):
 
 def test_readme_check_reports_a_stale_table(tmp_path, capsys):
     for source, _ in TABLES.values():
-        if (REPO / source).exists():
+        if (REPO / source).is_file():  # the provenance block reads a folder, not a file
             (tmp_path / source).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy(REPO / source, tmp_path / source)
     readme = tmp_path / "README.md"
@@ -61,3 +61,25 @@ def test_a_block_whose_table_is_not_exported_yet_is_named_with_what_to_run(tmp_p
     text = "# R\n\n<!-- results:tuning -->\n<!-- /results:tuning -->\n"
     with pytest.raises(ValueError, match=r"results:tuning reads .*tuning_budget.csv, which does not exist"):
         render_readme(text, tmp_path)
+
+
+def test_the_provenance_table_counts_dirty_runs_and_sessions_at_lost_commits(tmp_path):
+    import json
+    import subprocess
+
+    from replication.publish.readme import TABLES
+
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(["git", "init", "-q", str(tmp_path)], check=True)
+    subprocess.run([*git, "commit", "-q", "--allow-empty", "-m", "x"], cwd=tmp_path, check=True)
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=tmp_path, capture_output=True, text=True).stdout.strip()
+    sessions = {
+        "a/g1/td3": [{"git_commit": head, "git_dirty": True}, {"git_commit": "0" * 40, "git_dirty": False}],
+        "a/g2/td3": [{"git_commit": head, "git_dirty": False}],
+        "b/g1/td3": [{"git_commit": "0" * 40, "git_dirty": False}],
+    }
+    for run, listed in sessions.items():
+        (tmp_path / run).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / f"{run}.manifest.json").write_text(json.dumps({"sessions": listed}))
+    rows = TABLES["provenance"][1](tmp_path).splitlines()[2:]
+    assert rows == ["| `data/a` | 2 | 1 | 1 |", "| `data/b` | 1 | 0 | 1 |"]
