@@ -71,6 +71,15 @@ def endpoint_value(name: str, success: Any, fraction: float = 0.1) -> float:
     raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
 
 
+def endpoint_label(name: str) -> str:
+    """Endpoint ``name`` in words, as the figures and tables name it."""
+    if name == "late_success":
+        return "late-window Case-1 share"
+    if name in ENDPOINTS and name.startswith("restricted_episodes_to_"):
+        return f"episodes to a rolling Case-1 share of {name.rsplit('_', 1)[1]}% (the horizon where never)"
+    raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
+
+
 def per_seed_endpoints(logs: pd.DataFrame, endpoints: Sequence[str], by: Sequence[str]) -> pd.DataFrame:
     """One row per run (index ``by``, e.g. arm, algorithm, group) and one column per endpoint, from the
     runs' episode logs stacked in ``logs`` (each with its ``success`` column, in episode order)."""
@@ -240,7 +249,7 @@ def planned_tests(plan: Preregistration) -> list[Test]:
     return tests
 
 
-def _paired_by_position(values: pd.Series, x: tuple, y: tuple) -> tuple[np.ndarray, np.ndarray]:
+def paired_by_position(values: pd.Series, x: tuple, y: tuple) -> tuple[np.ndarray, np.ndarray]:
     """x's and y's values in seed order, paired by position (a control on other seeds pairs its
     first seed with the comparison's first)."""
     values = values.sort_index()  # a lexsorted index: selecting by a key's prefix stays fast and quiet
@@ -274,7 +283,7 @@ def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int
 
     rows = []
     for test in planned_tests(plan):
-        x, y = _paired_by_position(values[test.endpoint.name], test.x, test.y)
+        x, y = paired_by_position(values[test.endpoint.name], test.x, test.y)
         mean, low, high = paired_interval(x, y, n_resamples=plan.resamples, seed=0)
         others = [paired_interval(x, y, n_resamples=plan.resamples, seed=s)[1:] for s in range(1, streams + 1)]
         spread = (

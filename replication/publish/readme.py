@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from replication.analysis.confirmatory import endpoint_label
 from replication.analysis.evidence import VERDICT_CODES
 from replication.experiments.design import PILOT, READINGS
 from replication.publish.study_words import (
@@ -223,10 +224,18 @@ def answer(root: Path) -> str:
 
 
 def _headline(path: Path) -> str:
-    """The headline table: each algorithm's late-window Case-1 share on held-out seeds at its tuned
-    constants (and at its defaults where trained), median [quartiles], and its last evaluations."""
+    """The headline table, from the strongest evidence committed: the confirmatory study's tests on its
+    primary endpoint once notebook 13 has exported them (:func:`_confirmatory_headline`); before, each
+    algorithm's late-window Case-1 share on held-out seeds at its tuned constants (and at its defaults
+    where trained), median [quartiles], and its last evaluations."""
+    tests_path = path.with_name("confirmatory_tests.csv")
+    if tests_path.exists():
+        return _confirmatory_headline(pd.read_csv(tests_path))
     summary = pd.read_csv(path)
     lines = [
+        "Each algorithm in the setting where tuned TD3 learns the paper-like task (64-64 networks, 5,000 "
+        "episodes, a new target every episode), on seeds no tuning trial saw:",
+        "",
         "| algorithm | constants | seeds | late-window Case-1 share, median [quartiles] | last evaluations |",
         "|---|---|---|---|---|",
     ]
@@ -234,6 +243,34 @@ def _headline(path: Path) -> str:
         lines.append(
             f"| {row.algorithm.upper()} | {row.setting} | {row.seeds} | {row.late_success_median:.2f} "
             f"[{row.late_success_q25:.2f}–{row.late_success_q75:.2f}] | {row.eval_success_median:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def _side(side: str) -> str:
+    """ "comparison/atrtd3" → "ATRTD3"; "positive_control/td3" → "positive control (TD3)"."""
+    arm, algorithm = side.split("/")
+    return algorithm.upper() if arm == "comparison" else f"{arm.replace('_', ' ')} ({algorithm.upper()})"
+
+
+def _confirmatory_headline(tests: pd.DataFrame) -> str:
+    """The confirmatory study's tests on the primary endpoint (notebook 13's export), one row each: the
+    per-seed difference x − y with its interval, the corrected Wilcoxon p, TOST's p and the verdict."""
+    primary = tests.loc[tests["family"] == "primary", "endpoint"].iloc[0]
+    rows = tests[tests["endpoint"] == primary]
+    lines = [
+        f"The pre-registered tests on the {endpoint_label(primary)}, paired by seed, in the setting where tuned "
+        "TD3 learns the paper-like task:",
+        "",
+        "| test | x − y | seeds | mean difference [95% BCa CI] | IQM x / y | Wilcoxon p (corrected) "
+        "| TOST p (margin) | verdict |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows.itertuples():
+        lines.append(
+            f"| {r.family.replace('_', ' ')} | {_side(r.x)} − {_side(r.y)} | {r.seeds} | {r.mean_difference:+.2f} "
+            f"[{r.low:+.2f}, {r.high:+.2f}] | {r.iqm_x:.2f} / {r.iqm_y:.2f} | {r.p_adjusted:.2g} "
+            f"| {r.tost_p:.2g} (±{r.margin:g}) | {r.verdict} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -320,6 +320,14 @@ CONFIRMATORY_HEADLINES = {
 }
 """The answer's first words for each pre-registered verdict of the primary test."""
 
+CONSTANTS_SAID = {
+    "defaults": "each at its default constants",
+    "tuned": "each at its own tuned constants",
+    "tuned_td3_base": "both on TD3's tuned learning rates and noise",
+}
+"""How the answer names each set of constants (:data:`~replication.experiments.design.CONSTANTS`) that the
+pre-registration may name."""
+
 
 def _confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
     """The first two lines of :func:`answer_text` from the confirmatory study: the primary verdict with
@@ -340,7 +348,7 @@ def _confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
         f"{plan.power['table'][seeds]:.2f} at an effect of {endpoint.smallest_effect:g}): on the late-window "
         f"share of training episodes reached and stopped, ATRTD3 − TD3 = {shown(primary)} (95% BCa CI; Wilcoxon "
         f"p {primary['p_adjusted']:.2g}, {CORRECTIONS[plan.primary_correction]}-corrected; equivalence within "
-        f"±{endpoint.margin:g} TOST p {primary['tost_p']:.2g}), both on TD3's tuned learning rates and noise."
+        f"±{endpoint.margin:g} TOST p {primary['tost_p']:.2g}), {CONSTANTS_SAID[plan.constants]}."
     )
     secondary = tests[(tests["family"] == "secondary") & (tests["endpoint"] == endpoint.name)]
     others = "; ".join(

@@ -246,6 +246,33 @@ def test_the_readmes_answer_leads_with_the_confirmatory_verdict_once_its_tests_e
     lines = answer_text(summary, contrasts, plan, table).splitlines()
     assert len(lines) == 3 and lines[0].startswith(f"- **{headline}** (pre-registered, 26 seeds per arm, power 0.82")
     assert f"ATRTD3 − TD3 = {table['mean_difference'].iloc[0]:+.2f}" in lines[0]
+    assert lines[0].endswith("both on TD3's tuned learning rates and noise.")  # the plan's constants, in words
     assert lines[1].startswith("- ATRTD3 against RTD3 ") and "against DDPG" in lines[1]
     assert lines[1].endswith("the positive control was detected, the negative control was not.")
     assert lines[2].startswith("- Exploratory, before it: at each algorithm's own tuned constants")
+
+
+def test_every_named_set_of_constants_has_words_for_the_answer():
+    from replication.experiments.design import CONSTANTS
+    from replication.publish.study_words import CONSTANTS_SAID
+
+    assert set(CONSTANTS_SAID) == set(CONSTANTS)
+
+
+def test_the_headline_table_shows_every_test_of_the_primary_endpoint_once_the_tests_exist(tmp_path):
+    from replication.publish.readme import TABLES
+
+    plan = load_preregistration(PREREGISTRATION)
+    tables = PREREGISTRATION.parents[1] / "tables"
+    headline = TABLES["headline"][1]
+    assert headline(tables / "held_out_summary.csv").startswith("Each algorithm in the setting where tuned TD3")
+    table = confirmatory_tests(plan, _values(plan, {"atrtd3": 0.3}, np.random.default_rng(0)), streams=0)
+    (tmp_path / "held_out_summary.csv").write_bytes((tables / "held_out_summary.csv").read_bytes())
+    table.to_csv(tmp_path / "confirmatory_tests.csv", index=False)
+    lines = headline(tmp_path / "held_out_summary.csv").splitlines()
+    rows = [line for line in lines if line.startswith("| ") and not line.startswith("| test")]
+    assert len(rows) == 5  # the primary, two secondary comparisons and two controls on the late-window share
+    mean, low, high = table.iloc[0][["mean_difference", "low", "high"]]
+    assert rows[0].startswith(f"| primary | ATRTD3 − TD3 | 26 | {mean:+.2f} [{low:+.2f}, {high:+.2f}]")
+    assert rows[0].endswith("(±0.15) | better |")
+    assert rows[3].startswith("| positive control | positive control (TD3) − TD3 | 26 |")

@@ -136,3 +136,88 @@ def test_a_zero_bar_is_drawn_and_a_missing_one_says_so():
     assert sorted(t.get_text() for t in success.texts) == ["0", "n/a"]
     assert len(fig.axes[1].lines) == 0 and len(fig.axes[1].texts) == 0  # no zero, nothing missing
     plt.close(fig)
+
+
+def _confirmatory_values(plan, atrtd3_shift):
+    """Per-seed endpoints of every arm of ``plan``: TD3's drawn, ATRTD3 shifted, the positive control handicapped."""
+    rng = np.random.default_rng(0)
+    n = len(plan.seeds)
+    td3 = rng.uniform(0.4, 0.8, n)
+    arms = {("comparison", a): td3 + rng.normal(0, 0.05, n) for a in plan.algorithms}
+    arms["comparison", "td3"] = td3
+    arms["comparison", "atrtd3"] = td3 + atrtd3_shift + rng.normal(0, 0.05, n)
+    arms["positive_control", "td3"] = td3 - 0.3
+    arms["negative_control", "td3"] = td3 + rng.normal(0, 0.05, n)
+    rows = []
+    for (arm, algorithm), late in arms.items():
+        first = plan.seeds[0] + (plan.controls[arm].seed_offset if arm in plan.controls else 0)
+        rows += [
+            {
+                "arm": arm,
+                "algorithm": algorithm,
+                "group": first + i,
+                "late_success": v,
+                "restricted_episodes_to_50": 3000 - 2000 * v,
+            }
+            for i, v in enumerate(late)
+        ]
+    return pd.DataFrame(rows).set_index(["arm", "algorithm", "group"]).sort_index()
+
+
+def test_the_confirmatory_estimation_plot_draws_each_seed_and_each_tests_interval_and_verdict():
+    from replication.analysis.confirmatory import confirmatory_tests
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(Path(__file__).resolve().parents[2] / "data/confirmatory/preregistration.yaml")
+    values = _confirmatory_values(plan, 0.2)
+    tests = confirmatory_tests(plan, values, streams=0)
+    fig = figures.plot_confirmatory_differences(values, tests, "late_success")
+    ax = fig.axes[0]
+    shown = tests[tests["endpoint"] == "late_success"]
+    labels = [t.get_text() for t in ax.get_yticklabels()]
+    assert labels[0] == "ATRTD3 − TD3" and "positive control (TD3) − TD3" in labels and len(labels) == len(shown)
+    dots = [line for line in ax.lines if line.get_marker() == "o" and len(line.get_xdata()) > 0]
+    assert [len(d.get_xdata()) for d in dots] == [len(plan.seeds)] * len(shown)
+    primary = shown.iloc[0]
+    np.testing.assert_allclose(
+        np.sort(dots[0].get_xdata()),
+        np.sort(values.loc["comparison", "atrtd3"]["late_success"] - values.loc["comparison", "td3"]["late_success"]),
+    )
+    intervals = [list(line.get_xdata()) for line in ax.lines if line.get_linewidth() == 2.0]
+    assert intervals[0] == [primary["low"], primary["high"]]
+    assert [t.get_text() for t in ax.texts] == list(shown["verdict"])
+    assert "better" in ax.texts[0].get_text() and "late-window Case-1 share" in ax.get_xlabel()
+    with pytest.raises(ValueError, match="no test of endpoint 'speed'"):
+        figures.plot_confirmatory_differences(values, tests, "speed")
+    plt.close("all")
+
+
+def test_the_confirmatory_curves_draw_every_arm_with_the_controls_in_black():
+    episodes = np.arange(300)
+    logs = pd.concat(
+        pd.DataFrame(
+            {"arm": arm, "algorithm": algorithm, "group": seed, "episode": episodes, "success": episodes % k == 0}
+        )
+        for arm, algorithm, k in (
+            ("comparison", "td3", 2),
+            ("comparison", "atrtd3", 3),
+            ("positive_control", "td3", 5),
+            ("negative_control", "td3", 2),
+        )
+        for seed in (1, 2)
+    )
+    fig = figures.plot_confirmatory_curves(logs, smoothing=10)
+    drawn = {line.get_label(): line for line in fig.axes[0].lines}
+    assert set(drawn) == {
+        "TD3, 2 seeds",
+        "ATRTD3, 2 seeds",
+        "positive control (TD3), 2 seeds",
+        "negative control (TD3), 2 seeds",
+    }
+    assert (
+        drawn["positive control (TD3), 2 seeds"].get_linestyle() == "--"
+        and drawn["positive control (TD3), 2 seeds"].get_color() == "black"
+    )
+    centred = pd.Series(episodes % 3 == 0, dtype=float).rolling(10, min_periods=1, center=True).mean()
+    np.testing.assert_allclose(drawn["ATRTD3, 2 seeds"].get_ydata(), centred)  # both seeds alike: the median
+    plt.close("all")

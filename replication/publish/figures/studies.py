@@ -14,6 +14,7 @@ import numpy as np
 import seaborn as sns
 from matplotlib import ticker
 
+from replication.analysis.confirmatory import endpoint_label, paired_by_position
 from replication.analysis.paper import seed_spread
 from replication.experiments.design import ALGORITHM_LABELS, BASELINES
 
@@ -22,6 +23,8 @@ if TYPE_CHECKING:
 from replication.publish.figures.style import ALGORITHM_COLORS, COLUMN_WIDTH, FULL_WIDTH, mark_zero_and_missing
 
 __all__ = [
+    "plot_confirmatory_curves",
+    "plot_confirmatory_differences",
     "plot_forest",
     "plot_held_out_curves",
     "plot_pilot_curves",
@@ -232,4 +235,63 @@ def plot_held_out_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Figure
         ax.set_ylim(0, 1)
         ax.legend(fontsize=7, frameon=False, loc="upper left")
     axes[0][0].set_ylabel(f"Case-1 share (rolling {smoothing})")
+    return fig
+
+
+def _arm_label(side: str) -> str:
+    """ "comparison/atrtd3" → "ATRTD3"; "positive_control/td3" → "positive control (TD3)"."""
+    arm, algorithm = side.split("/")
+    label = ALGORITHM_LABELS.get(algorithm, algorithm)
+    return label if arm == "comparison" else f"{arm.replace('_', ' ')} ({label})"
+
+
+def plot_confirmatory_differences(values: pd.DataFrame, tests: pd.DataFrame, endpoint: str) -> plt.Figure:
+    """The confirmatory study's tests of one ``endpoint`` as an estimation plot, one row per test
+    (:func:`~replication.analysis.confirmatory.confirmatory_tests`): each seed's paired difference
+    x − y (dots), the mean with its 95% BCa interval (black), zero (line) and the pre-registered
+    equivalence margin (grey band), with the verdict at the right."""
+    rows = tests[tests["endpoint"] == endpoint].reset_index(drop=True)
+    if rows.empty:
+        raise ValueError(f"no test of endpoint {endpoint!r}; the tests have {sorted(set(tests['endpoint']))}")
+    fig, ax = plt.subplots(figsize=(FULL_WIDTH, 0.5 + 0.42 * len(rows)), layout="constrained")
+    margin = float(rows["margin"].iloc[0])
+    ax.axvspan(-margin, margin, color="0.9", linewidth=0, label=f"equivalence margin ±{margin:g}")
+    ax.axvline(0, color="0.4", linewidth=0.8)
+    jitter = np.random.default_rng(0)  # the dots' vertical spread only: the figure is the same every time
+    for i, r in rows.iterrows():
+        x, y = paired_by_position(values[endpoint], tuple(r["x"].split("/")), tuple(r["y"].split("/")))
+        d = x - y
+        ax.plot(d, i + jitter.uniform(-0.18, 0.18, len(d)), "o", color="tab:blue", alpha=0.45, markersize=3)
+        ax.plot([r["low"], r["high"]], [i, i], color="black", linewidth=2.0)
+        ax.plot(r["mean_difference"], i, "D", color="black", markersize=4)
+        ax.annotate(str(r["verdict"]), (1.01, i), xycoords=("axes fraction", "data"), va="center", fontsize=7)
+    ax.set_yticks(range(len(rows)), [f"{_arm_label(r.x)} − {_arm_label(r.y)}" for r in rows.itertuples()])
+    ax.invert_yaxis()
+    ax.tick_params(labelsize=7)
+    ax.set_xlabel(f"per-seed difference x − y: {endpoint_label(endpoint)}", fontsize=8)
+    ax.plot([], [], "o", color="tab:blue", alpha=0.45, markersize=3, label="one seed")
+    ax.plot([], [], "D-", color="black", markersize=4, label="mean, 95% BCa interval")
+    ax.legend(fontsize=7, frameon=False, loc="lower left", bbox_to_anchor=(0, 1), ncols=3)
+    return fig
+
+
+def plot_confirmatory_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Figure:
+    """The confirmatory study's learning curves: the rolling Case-1 share (``smoothing`` episodes) of
+    each arm's algorithms, median and interquartile band over the seeds; the comparison's algorithms in
+    their colours, the controls (TD3 changed by a known factor, or on other seeds) in black."""
+    fig, ax = plt.subplots(figsize=(FULL_WIDTH, 2.8), layout="constrained")
+    runs = logs.assign(success=logs["success"].astype(float), algorithm=logs["arm"] + "/" + logs["algorithm"])
+    spread = seed_spread(runs, "success", smoothing)
+    styles = {"positive_control": "--", "negative_control": ":"}
+    for name, band in spread.groupby("algorithm", sort=False):
+        arm, algorithm = str(name).split("/")
+        color = ALGORITHM_COLORS.get(algorithm, "black") if arm == "comparison" else "black"
+        seeds = runs.loc[runs["algorithm"] == name, "group"].nunique()
+        ax.fill_between(band["episode"], band["q25"], band["q75"], color=color, alpha=0.08, linewidth=0)
+        ax.plot(band["episode"], band["median"], styles.get(arm, "-"), color=color, linewidth=1.0,
+                label=f"{_arm_label(str(name))}, {seeds} seeds")  # fmt: skip
+    ax.set_xlabel("episode")
+    ax.set_ylabel(f"Case-1 share (rolling {smoothing})")
+    ax.set_ylim(0, 1)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside right center", fontsize=7, frameon=False)
     return fig
