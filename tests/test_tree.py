@@ -1,6 +1,57 @@
-"""The test suite writes only to temporary folders (issue 12): run last (the root conftest orders it)."""
+"""The test suite writes only to temporary folders (issue 12): the root conftest's session-finish hook
+compares ``git status`` before and after the whole run (every xdist worker's tests and every notebook)
+and fails it on any change. Here, that check, on scratch repositories."""
+
+import importlib.util
+import subprocess
+from pathlib import Path
+
+import pytest
+
+CONFTEST = Path(__file__).resolve().parents[1] / "conftest.py"
+GIT = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
 
 
-def test_the_suite_leaves_the_working_tree_as_it_found_it(working_tree_changes):
-    changed = working_tree_changes()
-    assert not changed, "the test suite changed the working tree:\n" + "\n".join(changed)
+def _root_conftest():
+    spec = importlib.util.spec_from_file_location("root_conftest", CONFTEST)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _commit_all(repo: Path) -> None:
+    subprocess.run(["git", "init", "-q", str(repo)], check=True)
+    subprocess.run([*GIT, "add", "."], cwd=repo, check=True)
+    subprocess.run([*GIT, "commit", "-q", "-m", "x"], cwd=repo, check=True)
+
+
+def test_the_tree_check_names_a_new_a_changed_and_a_deleted_file(tmp_path):
+    root = _root_conftest()
+    for name in ("kept.txt", "changed.txt", "deleted.txt"):
+        (tmp_path / name).write_text(name)
+    _commit_all(tmp_path)
+    before = root.git_status(str(tmp_path))
+    assert root.tree_changes(before, root.git_status(str(tmp_path))) == []
+    (tmp_path / "changed.txt").write_text("other")
+    (tmp_path / "deleted.txt").unlink()
+    (tmp_path / "new" / "deep").mkdir(parents=True)
+    (tmp_path / "new" / "deep" / "file.png").write_bytes(b"x")
+    after = root.git_status(str(tmp_path))
+    assert root.tree_changes(before, after) == [" D deleted.txt", " M changed.txt", "?? new/deep/file.png"]
+
+
+@pytest.mark.parametrize("workers", [[], ["-n", "2"]], ids=["plain", "xdist"])
+def test_a_run_that_writes_into_the_tree_fails_once_every_worker_is_done(pytester: pytest.Pytester, workers):
+    """The hook as pytest runs it: an inner session in a scratch repository, with the root conftest,
+    whose one test writes a stray file and whose other test passes."""
+    pytester.makeconftest(CONFTEST.read_text())
+    pytester.makepyfile(
+        test_writes="def test_writes():\n    open('stray.txt', 'w').write('x')\n",
+        test_passes="def test_passes():\n    assert True\n",
+    )
+    _commit_all(pytester.path)
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", *workers)
+    result.assert_outcomes(passed=2)
+    assert result.ret == pytest.ExitCode.TESTS_FAILED
+    result.stdout.fnmatch_lines(["*working tree changed*", "?? stray.txt"])

@@ -22,6 +22,7 @@ from replication.experiments.design import PILOT, READINGS
 from replication.publish.study_words import (
     answer_text,
     claims_text,
+    confirmatory_answer,
     controls_text,
     held_out_text,
     noise_text,
@@ -253,25 +254,49 @@ def _side(side: str) -> str:
     return algorithm.upper() if arm == "comparison" else f"{arm.replace('_', ' ')} ({algorithm.upper()})"
 
 
-def _confirmatory_headline(tests: pd.DataFrame) -> str:
-    """The confirmatory study's tests on the primary endpoint (notebook 13's export), one row each: the
-    per-seed difference x − y with its interval, the corrected Wilcoxon p, TOST's p and the verdict."""
-    primary = tests.loc[tests["family"] == "primary", "endpoint"].iloc[0]
-    rows = tests[tests["endpoint"] == primary]
+def _shown(value: float, sign: str = "") -> str:
+    """A share at two decimals, a count of episodes (10 or more) at none."""
+    return f"{value:{sign}.0f}" if abs(value) >= 10 else f"{value:{sign}.2f}"
+
+
+def _tests_table(rows: pd.DataFrame) -> list[str]:
+    """Confirmatory tests (notebook 13's export), one row each: the per-seed difference x − y with its
+    interval, both IQMs, the corrected Wilcoxon p, TOST's p and the verdict."""
     lines = [
-        f"The pre-registered tests on the {endpoint_label(primary)}, paired by seed, in the setting where tuned "
-        "TD3 learns the paper-like task:",
-        "",
         "| test | x − y | seeds | mean difference [95% BCa CI] | IQM x / y | Wilcoxon p (corrected) "
         "| TOST p (margin) | verdict |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows.itertuples():
+        difference = f"{_shown(r.mean_difference, '+')} [{_shown(r.low, '+')}, {_shown(r.high, '+')}]"
         lines.append(
-            f"| {r.family.replace('_', ' ')} | {_side(r.x)} − {_side(r.y)} | {r.seeds} | {r.mean_difference:+.2f} "
-            f"[{r.low:+.2f}, {r.high:+.2f}] | {r.iqm_x:.2f} / {r.iqm_y:.2f} | {r.p_adjusted:.2g} "
-            f"| {r.tost_p:.2g} (±{r.margin:g}) | {r.verdict} |"
+            f"| {r.family.replace('_', ' ')} | {_side(r.x)} − {_side(r.y)} | {r.seeds} | {difference} "
+            f"| {_shown(r.iqm_x)} / {_shown(r.iqm_y)} | {r.p_adjusted:.2g} | {r.tost_p:.2g} (±{r.margin:g}) "
+            f"| {r.verdict} |"
         )
+    return lines
+
+
+def _confirmatory_headline(tests: pd.DataFrame) -> str:
+    """The confirmatory study's tests on its primary endpoint (:func:`_tests_table`)."""
+    primary = tests.loc[tests["family"] == "primary", "endpoint"].iloc[0]
+    intro = (
+        f"The pre-registered tests on the {endpoint_label(primary)}, paired by seed, in the setting where tuned "
+        "TD3 learns the paper-like task:"
+    )
+    return "\n".join([intro, "", *_tests_table(tests[tests["endpoint"] == primary])]) + "\n"
+
+
+def _confirmatory_result(path: Path) -> str:
+    """The confirmatory study's result for its docs page: the answer's verdict lines, then every
+    pre-registered test, endpoint by endpoint, from notebook 13's export and the plan."""
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(path.parents[1] / "confirmatory" / "preregistration.yaml")
+    tests = pd.read_csv(path)
+    lines = [confirmatory_answer(plan, tests)]  # the answer's verdict lines
+    for endpoint, rows in tests.groupby("endpoint", sort=False):
+        lines += ["", f"On the {endpoint_label(str(endpoint))}:", "", *_tests_table(rows)]
     return "\n".join(lines) + "\n"
 
 
@@ -362,6 +387,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "provenance": ("data", _provenance),
     "answer": ("data/tables/held_out_summary.csv", _answer),
     "headline": ("data/tables/held_out_summary.csv", _headline),
+    "confirmatory": ("data/tables/confirmatory_tests.csv", _confirmatory_result),
     "readings": ("replication/experiments/design.py", _readings),
     "claims-quick": ("data/tables/claims.csv", _claims),
     "claims-paper": ("results/paper/tables/claims.csv", _claims),

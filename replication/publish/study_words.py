@@ -14,6 +14,7 @@ from replication.experiments.preregistration import Preregistration
 __all__ = [
     "answer_text",
     "claims_text",
+    "confirmatory_answer",
     "confirmatory_text",
     "controls_text",
     "held_out_text",
@@ -294,7 +295,7 @@ def answer_text(
         f"{seeds} held-out seeds); per seed, ATRTD3 − TD3 = {versus} (95% CI)"
     )
     if plan is not None and tests is not None:
-        return _confirmatory_answer(plan, tests) + f"\n- Exploratory, before it: {held_out}."
+        return confirmatory_answer(plan, tests) + f"\n- Exploratory, before it: {held_out}."
     headline = {"better": "ATRTD3 beats TD3", "worse": "ATRTD3 trails TD3"}.get(word, "No difference from TD3 shown")
     others = "; ".join(f"against {b.upper()} {d}, {w}" for b, (d, w) in ((b, compared(b)) for b in ("rtd3", "ddpg")))
     return "\n".join(
@@ -329,9 +330,10 @@ CONSTANTS_SAID = {
 pre-registration may name."""
 
 
-def _confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
-    """The first two lines of :func:`answer_text` from the confirmatory study: the primary verdict with
-    its effect, interval, p-values, power and margin; the secondary verdicts and the controls."""
+def confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
+    """The first two lines of :func:`answer_text`, and the confirmatory page's verdict, from the study:
+    the primary verdict with its effect, interval, p-values, power and margin; the secondary verdicts
+    and the controls."""
     from replication.analysis.confirmatory import control_outcomes
 
     def shown(r: pd.Series) -> str:

@@ -276,3 +276,21 @@ def test_the_headline_table_shows_every_test_of_the_primary_endpoint_once_the_te
     assert rows[0].startswith(f"| primary | ATRTD3 − TD3 | 26 | {mean:+.2f} [{low:+.2f}, {high:+.2f}]")
     assert rows[0].endswith("(±0.15) | better |")
     assert rows[3].startswith("| positive control | positive control (TD3) − TD3 | 26 |")
+
+
+def test_the_confirmatory_pages_result_says_the_verdicts_then_every_test_by_endpoint(tmp_path):
+    from replication.publish.readme import TABLES
+
+    plan = load_preregistration(PREREGISTRATION)
+    table = confirmatory_tests(plan, _values(plan, {"atrtd3": -0.3}, np.random.default_rng(0)), streams=0)
+    (tmp_path / "confirmatory").mkdir()
+    (tmp_path / "confirmatory" / "preregistration.yaml").write_bytes(PREREGISTRATION.read_bytes())
+    (tmp_path / "tables").mkdir()
+    table.to_csv(tmp_path / "tables" / "confirmatory_tests.csv", index=False)
+    text = TABLES["confirmatory"][1](tmp_path / "tables" / "confirmatory_tests.csv")
+    assert text.startswith("- **ATRTD3 trails TD3** (pre-registered, 26 seeds per arm")
+    assert "On the late-window Case-1 share:" in text
+    assert "On the episodes to a rolling Case-1 share of 50% (the horizon where never):" in text
+    rows = [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| test")]
+    assert len(rows) == len(table) == 8
+    assert any(r.startswith("| secondary | ATRTD3 − TD3 | 26 | ") and "| worse |" in r for r in rows)
