@@ -28,6 +28,8 @@ from replication.publish.study_words import (
     noise_text,
     peer_text,
     pilot_text,
+    side_label,
+    signed,
     summary_text,
 )
 
@@ -248,15 +250,12 @@ def _headline(path: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _side(side: str) -> str:
-    """ "comparison/atrtd3" → "ATRTD3"; "positive_control/td3" → "positive control (TD3)"."""
-    arm, algorithm = side.split("/")
-    return algorithm.upper() if arm == "comparison" else f"{arm.replace('_', ' ')} ({algorithm.upper()})"
-
-
-def _shown(value: float, sign: str = "") -> str:
-    """A share at two decimals, a count of episodes (10 or more) at none."""
-    return f"{value:{sign}.0f}" if abs(value) >= 10 else f"{value:{sign}.2f}"
+def _shown(value: float, endpoint: str, sign: str = "") -> str:
+    """A value of ``endpoint`` as the tables show it: a share at two decimals (:func:`signed`), a count
+    of episodes at none."""
+    if endpoint.startswith("restricted_episodes_to_"):
+        return f"{value:{sign}.0f}"
+    return signed(value) if sign else f"{value:.2f}"
 
 
 def _tests_table(rows: pd.DataFrame) -> list[str]:
@@ -268,10 +267,11 @@ def _tests_table(rows: pd.DataFrame) -> list[str]:
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows.itertuples():
-        difference = f"{_shown(r.mean_difference, '+')} [{_shown(r.low, '+')}, {_shown(r.high, '+')}]"
+        e = r.endpoint
+        difference = f"{_shown(r.mean_difference, e, '+')} [{_shown(r.low, e, '+')}, {_shown(r.high, e, '+')}]"
         lines.append(
-            f"| {r.family.replace('_', ' ')} | {_side(r.x)} − {_side(r.y)} | {r.seeds} | {difference} "
-            f"| {_shown(r.iqm_x)} / {_shown(r.iqm_y)} | {r.p_adjusted:.2g} | {r.tost_p:.2g} (±{r.margin:g}) "
+            f"| {r.family.replace('_', ' ')} | {side_label(r.x)} − {side_label(r.y)} | {r.seeds} | {difference} "
+            f"| {_shown(r.iqm_x, e)} / {_shown(r.iqm_y, e)} | {r.p_adjusted:.2g} | {r.tost_p:.2g} (±{r.margin:g}) "
             f"| {r.verdict} |"
         )
     return lines

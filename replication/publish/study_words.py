@@ -4,12 +4,15 @@
 
 from __future__ import annotations
 
+import re
+
 import pandas as pd
 
+from replication.analysis.confirmatory import endpoint_label
 from replication.analysis.evidence import COMPARISON_STATUS, MEASURES, STUDY_CLAIMS, comparison_status
 from replication.analysis.pilot import LEARNED, LEARNED_SEEDS
-from replication.experiments.design import ALGORITHM_NAMES, READINGS
-from replication.experiments.preregistration import Preregistration
+from replication.experiments.design import ALGORITHM_LABELS, ALGORITHM_NAMES, READINGS
+from replication.experiments.preregistration import Control, Preregistration
 
 __all__ = [
     "answer_text",
@@ -21,6 +24,8 @@ __all__ = [
     "noise_text",
     "peer_text",
     "pilot_text",
+    "side_label",
+    "signed",
     "summary_text",
 ]
 
@@ -316,10 +321,19 @@ CORRECTIONS = {"holm": "Holm", "benjamini-hochberg": "Benjamini–Hochberg"}
 CONFIRMATORY_HEADLINES = {
     "better": "ATRTD3 beats TD3",
     "worse": "ATRTD3 trails TD3",
-    "equivalent": "ATRTD3 and TD3 are equivalent",
-    "inconclusive": "Inconclusive: ATRTD3 vs TD3",
+    "equivalent": "ATRTD3 and TD3 are equivalent within ±{margin:g}",
+    "inconclusive": "Inconclusive: ATRTD3 is neither shown to differ from TD3 nor to match it within ±{margin:g}",
 }
-"""The answer's first words for each pre-registered verdict of the primary test."""
+"""The answer's first words for each pre-registered verdict of the primary test (``margin``: its
+equivalence margin)."""
+
+SECONDARY_VERBS = {
+    "better": "beats",
+    "worse": "trails",
+    "equivalent": "matches within ±{margin:g}",
+    "inconclusive": "is neither shown to differ from nor to match",
+}
+"""How the answer says each secondary verdict of ATRTD3 against an algorithm."""
 
 CONSTANTS_SAID = {
     "defaults": "each at its default constants",
@@ -330,39 +344,74 @@ CONSTANTS_SAID = {
 pre-registration may name."""
 
 
+def side_label(side: str) -> str:
+    """One side of a confirmatory test in words: "comparison/atrtd3" → "ATRTD3";
+    "positive_control/td3" → "positive control (TD3)"."""
+    arm, algorithm = side.split("/")
+    label = ALGORITHM_LABELS.get(algorithm, algorithm)
+    return label if arm == "comparison" else f"{arm.replace('_', ' ')} ({label})"
+
+
+def signed(value: float) -> str:
+    """``value`` with its sign at two decimals, or at one significant digit where two decimals would
+    round it to zero (an interval's end at +0.005 is not at 0)."""
+    return f"{value:+.2f}" if round(value, 2) != 0 or value == 0 else f"{value:+.1g}"
+
+
+def _shown(r: pd.Series) -> str:
+    return f"{signed(r['mean_difference'])} [{signed(r['low'])}, {signed(r['high'])}]"
+
+
+def _control_words(name: str, control: Control, row: pd.Series, passed: bool) -> str:
+    """One control's outcome, with its difference from the comparison and what a failure means."""
+    what = re.sub(r"\s*\([^)]*\)$", "", control.why)  # its description, without the reason in brackets
+    if control.expected_sign:
+        if passed:
+            return f"the positive control ({what}) was detected: {_shown(row)}"
+        expected = "worse" if control.expected_sign < 0 else "better"
+        return (
+            f"the positive control failed: {what} differed from it by {_shown(row)}, {row['verdict']} rather than "
+            f"{expected}, so no "
+            "planted effect vouches for the test's sensitivity (its power analysis alone does)"
+        )
+    if passed:
+        return f"the negative control ({what}) was not detected: {_shown(row)}"
+    return f"the negative control WAS detected, a false alarm ({what}): {_shown(row)}"
+
+
 def confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
     """The first two lines of :func:`answer_text`, and the confirmatory page's verdict, from the study:
-    the primary verdict with its effect, interval, p-values, power and margin; the secondary verdicts
-    and the controls."""
+    the primary verdict with its effect, interval, p-values, power and margin; the secondary verdicts;
+    each control's outcome and what it means for the verdicts."""
     from replication.analysis.confirmatory import control_outcomes
-
-    def shown(r: pd.Series) -> str:
-        return f"{r['mean_difference']:+.2f} [{r['low']:+.2f}, {r['high']:+.2f}]"
 
     (_, primary), *_ = tests[tests["family"] == "primary"].iterrows()
     endpoint = plan.endpoints[0]
     verdict = str(primary["verdict"])
-    headline = CONFIRMATORY_HEADLINES[verdict.split(" ")[0]]
+    headline = CONFIRMATORY_HEADLINES[verdict.split(" ")[0]].format(margin=endpoint.margin)
     seeds = len(plan.seeds)
-    where = f"within ±{endpoint.margin:g}" if verdict.startswith("equivalent") else ""
+    side = "ATRTD3's" if primary["mean_difference"] > 0 else "TD3's"
+    leaning = f"; the estimate is on {side} side" if verdict == "inconclusive" else ""
     first = (
-        f"- **{headline}{' ' + where if where else ''}** (pre-registered, {seeds} seeds per arm, power "
-        f"{plan.power['table'][seeds]:.2f} at an effect of {endpoint.smallest_effect:g}): on the late-window "
-        f"share of training episodes reached and stopped, ATRTD3 − TD3 = {shown(primary)} (95% BCa CI; Wilcoxon "
-        f"p {primary['p_adjusted']:.2g}, {CORRECTIONS[plan.primary_correction]}-corrected; equivalence within "
-        f"±{endpoint.margin:g} TOST p {primary['tost_p']:.2g}), {CONSTANTS_SAID[plan.constants]}."
+        f"- **{headline}** (pre-registered, {seeds} seeds per arm, power {plan.power['table'][seeds]:.2f} at "
+        f"an effect of {endpoint.smallest_effect:g}): on the late-window share of training episodes reached and "
+        f"stopped, ATRTD3 − TD3 = {_shown(primary)} (95% BCa CI; Wilcoxon p {primary['p_adjusted']:.2g}, "
+        f"{CORRECTIONS[plan.primary_correction]}-corrected; TOST p {primary['tost_p']:.2g} at ±{endpoint.margin:g}"
+        f"{leaning}), {CONSTANTS_SAID[plan.constants]}."
     )
     secondary = tests[(tests["family"] == "secondary") & (tests["endpoint"] == endpoint.name)]
-    others = "; ".join(
-        f"against {r['y'].split('/')[-1].upper()} {shown(r)}, {r['verdict']}" for _, r in secondary.iterrows()
+    by_verb: dict[str, list[str]] = {}  # "beats RTD3 (…) and DDPG (…)": one verb per verdict, in order
+    for _, r in secondary.iterrows():
+        verb = SECONDARY_VERBS[str(r["verdict"]).split(" ")[0]].format(margin=r["margin"])
+        by_verb.setdefault(verb, []).append(f"{side_label(r['y'])} ({_shown(r)})")
+    others = "; ".join(f"{verb} {' and '.join(names)}" for verb, names in by_verb.items())
+    outcomes = control_outcomes(plan, tests)
+    checks = "; ".join(
+        _control_words(name, plan.controls[name], tests[tests["family"] == name].iloc[0], passed)
+        for name, passed in outcomes.items()
     )
-    controls = control_outcomes(plan, tests)
-    said = {
-        "positive_control": ("the positive control was detected", "the positive control was NOT detected"),
-        "negative_control": ("the negative control was not", "the negative control WAS detected (a false alarm)"),
-    }
-    checks = ", ".join(said[n][0 if ok else 1] for n, ok in controls.items() if n in said)
-    return first + f"\n- ATRTD3 {others} ({CORRECTIONS[plan.secondary_correction]}); {checks}."
+    controls = checks[:1].upper() + checks[1:]
+    return first + f"\n- ATRTD3 {others} ({CORRECTIONS[plan.secondary_correction]}-corrected). {controls}."
 
 
 def confirmatory_text(
@@ -380,7 +429,8 @@ def confirmatory_text(
 
     def line(r: pd.Series) -> str:
         return (
-            f"{r['x']} − {r['y']}, {r['endpoint']}: {r['mean_difference']:+.3g} [{r['low']:+.3g}, {r['high']:+.3g}] "
+            f"{side_label(r['x'])} − {side_label(r['y'])}, {endpoint_label(r['endpoint'])}: "
+            f"{r['mean_difference']:+.3g} [{r['low']:+.3g}, {r['high']:+.3g}] "
             f"({r['seeds']} seeds; Wilcoxon p {r['p']:.3g}, corrected {r['p_adjusted']:.3g}; TOST p {r['tost_p']:.3g} "
             f"at ±{r['margin']:g}; P(first better) {r['p_x_better']:.2f}): **{r['verdict']}**"
         )
@@ -390,7 +440,10 @@ def confirmatory_text(
     lines = [f"- Primary: {line(r)}." for _, r in primary.iterrows()]
     lines += [f"- Secondary: {line(r)}." for _, r in secondary.iterrows()]
     words = {
-        "positive_control": ("detected, as it must be", "NOT detected: the test missed a known effect"),
+        "positive_control": (
+            "detected, as it must be",
+            "NOT detected, though planted to be: no planted effect vouches for the test's sensitivity",
+        ),
         "negative_control": ("not detected, as it must not be", "detected: a false alarm"),
     }
     for name, passed in controls.items():

@@ -221,7 +221,7 @@ def test_the_answer_waits_for_every_run_then_says_the_verdicts_and_the_controls(
     assert "100 of its 156 runs" in waiting and "no interim look" in waiting
     table = confirmatory_tests(plan, _values(plan, {"atrtd3": 0.3}, np.random.default_rng(0)), streams=0)
     text = confirmatory_text(156, 156, table, control_outcomes(plan, table), ("one deviation",))
-    assert text.startswith("- Primary: comparison/atrtd3 − comparison/td3, late_success: +0.3")
+    assert text.startswith("- Primary: ATRTD3 − TD3, late-window Case-1 share: +0.3")
     assert "**better**" in text and "Positive control: detected, as it must be" in text
     assert "Negative control: not detected" in text and "Deviations from the pre-registration: one deviation." in text
 
@@ -247,8 +247,11 @@ def test_the_readmes_answer_leads_with_the_confirmatory_verdict_once_its_tests_e
     assert len(lines) == 3 and lines[0].startswith(f"- **{headline}** (pre-registered, 26 seeds per arm, power 0.82")
     assert f"ATRTD3 − TD3 = {table['mean_difference'].iloc[0]:+.2f}" in lines[0]
     assert lines[0].endswith("both on TD3's tuned learning rates and noise.")  # the plan's constants, in words
-    assert lines[1].startswith("- ATRTD3 against RTD3 ") and "against DDPG" in lines[1]
-    assert lines[1].endswith("the positive control was detected, the negative control was not.")
+    assert lines[1].startswith("- ATRTD3 ") and " RTD3 (" in lines[1] and " DDPG (" in lines[1]
+    assert "The positive control (TD3 with exploration noise 0.1 instead of its tuned 0.022) was detected: " in lines[1]
+    assert (
+        "; the negative control (TD3 exactly as in the comparison, on the next 26 seeds) was not detected: " in lines[1]
+    )
     assert lines[2].startswith("- Exploratory, before it: at each algorithm's own tuned constants")
 
 
@@ -265,9 +268,10 @@ def test_the_headline_table_shows_every_test_of_the_primary_endpoint_once_the_te
     plan = load_preregistration(PREREGISTRATION)
     tables = PREREGISTRATION.parents[1] / "tables"
     headline = TABLES["headline"][1]
-    assert headline(tables / "held_out_summary.csv").startswith("Each algorithm in the setting where tuned TD3")
-    table = confirmatory_tests(plan, _values(plan, {"atrtd3": 0.3}, np.random.default_rng(0)), streams=0)
     (tmp_path / "held_out_summary.csv").write_bytes((tables / "held_out_summary.csv").read_bytes())
+    before = headline(tmp_path / "held_out_summary.csv")  # no confirmatory tests exported: the held-out table
+    assert before.startswith("Each algorithm in the setting where tuned TD3")
+    table = confirmatory_tests(plan, _values(plan, {"atrtd3": 0.3}, np.random.default_rng(0)), streams=0)
     table.to_csv(tmp_path / "confirmatory_tests.csv", index=False)
     lines = headline(tmp_path / "held_out_summary.csv").splitlines()
     rows = [line for line in lines if line.startswith("| ") and not line.startswith("| test")]
@@ -294,3 +298,17 @@ def test_the_confirmatory_pages_result_says_the_verdicts_then_every_test_by_endp
     rows = [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| test")]
     assert len(rows) == len(table) == 8
     assert any(r.startswith("| secondary | ATRTD3 − TD3 | 26 | ") and "| worse |" in r for r in rows)
+
+
+def test_a_failed_positive_control_is_said_with_its_difference_and_what_it_costs_the_verdict():
+    from replication.publish.study_words import confirmatory_answer, signed
+
+    plan = load_preregistration(PREREGISTRATION)
+    values = _values(plan, {"atrtd3": 0.0}, np.random.default_rng(1))
+    values.loc["positive_control", "late_success"] = values.loc["comparison"].loc["td3", "late_success"].to_numpy()
+    table = confirmatory_tests(plan, values, streams=0)
+    first, second = confirmatory_answer(plan, table).splitlines()
+    assert first.startswith("- **ATRTD3 and TD3 are equivalent within ±0.15**")
+    assert "The positive control failed: TD3 with exploration noise 0.1 instead of its tuned 0.022 differed" in second
+    assert "rather than worse, so no planted effect vouches for the test's sensitivity" in second
+    assert (signed(0.00478), signed(-0.126), signed(0.0), signed(-0.004)) == ("+0.005", "-0.13", "+0.00", "-0.004")

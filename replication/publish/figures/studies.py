@@ -17,6 +17,7 @@ from matplotlib import ticker
 from replication.analysis.confirmatory import endpoint_label, paired_by_position
 from replication.analysis.paper import seed_spread
 from replication.experiments.design import ALGORITHM_LABELS, BASELINES
+from replication.publish.study_words import side_label
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -238,13 +239,6 @@ def plot_held_out_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Figure
     return fig
 
 
-def _arm_label(side: str) -> str:
-    """ "comparison/atrtd3" → "ATRTD3"; "positive_control/td3" → "positive control (TD3)"."""
-    arm, algorithm = side.split("/")
-    label = ALGORITHM_LABELS.get(algorithm, algorithm)
-    return label if arm == "comparison" else f"{arm.replace('_', ' ')} ({label})"
-
-
 def plot_confirmatory_differences(values: pd.DataFrame, tests: pd.DataFrame, endpoint: str) -> plt.Figure:
     """The confirmatory study's tests of one ``endpoint`` as an estimation plot, one row per test
     (:func:`~replication.analysis.confirmatory.confirmatory_tests`): each seed's paired difference
@@ -265,7 +259,7 @@ def plot_confirmatory_differences(values: pd.DataFrame, tests: pd.DataFrame, end
         ax.plot([r["low"], r["high"]], [i, i], color="black", linewidth=2.0)
         ax.plot(r["mean_difference"], i, "D", color="black", markersize=4)
         ax.annotate(str(r["verdict"]), (1.01, i), xycoords=("axes fraction", "data"), va="center", fontsize=7)
-    ax.set_yticks(range(len(rows)), [f"{_arm_label(r.x)} − {_arm_label(r.y)}" for r in rows.itertuples()])
+    ax.set_yticks(range(len(rows)), [f"{side_label(r.x)} − {side_label(r.y)}" for r in rows.itertuples()])
     ax.invert_yaxis()
     ax.tick_params(labelsize=7)
     ax.set_xlabel(f"per-seed difference x − y: {endpoint_label(endpoint)}", fontsize=8)
@@ -289,7 +283,7 @@ def plot_confirmatory_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Fi
         seeds = runs.loc[runs["algorithm"] == name, "group"].nunique()
         ax.fill_between(band["episode"], band["q25"], band["q75"], color=color, alpha=0.08, linewidth=0)
         ax.plot(band["episode"], band["median"], styles.get(arm, "-"), color=color, linewidth=1.0,
-                label=f"{_arm_label(str(name))}, {seeds} seeds")  # fmt: skip
+                label=f"{side_label(str(name))}, {seeds} seeds")  # fmt: skip
     ax.set_xlabel("episode")
     ax.set_ylabel(f"Case-1 share (rolling {smoothing})")
     ax.set_ylim(0, 1)
