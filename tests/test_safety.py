@@ -4,6 +4,7 @@ damaged files are named and block only their own run."""
 import json
 import os
 import shlex
+import shutil
 import signal
 import subprocess
 import sys
@@ -231,6 +232,8 @@ def test_the_confirmatory_study_trains_only_from_a_committed_tree_and_records_an
     them, and trains nothing; with --allow-dirty it trains and the manifests say so (git_dirty)."""
     clone = tmp_path / "clone"
     subprocess.run(["git", "clone", "--quiet", str(REPO), str(clone)], check=True)
+    runs = clone / "data" / "confirmatory" / "negative_control"
+    shutil.rmtree(runs, ignore_errors=True)  # the committed arm; data/ is outside the code whose state is judged
     env = {**os.environ, "PYTHONPATH": str(clone)}  # the clone's own package: its checkout is the one judged
     command = [sys.executable, "-m", "replication.cli", "confirm", "--arms", "negative_control", "--jobs", "1"]
     command += ["--set", "episodes=2"]
@@ -246,7 +249,6 @@ def test_the_confirmatory_study_trains_only_from_a_committed_tree_and_records_an
         code.write("# a change\n")
     refused = confirm()
     assert refused.returncode == 2 and "not committed: replication/__init__.py" in refused.stderr
-    runs = clone / "data" / "confirmatory" / "negative_control"
     assert not runs.exists()
     allowed = confirm("--allow-dirty")
     assert allowed.returncode == 0, allowed.stderr

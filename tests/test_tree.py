@@ -41,10 +41,13 @@ def test_the_tree_check_names_a_new_a_changed_and_a_deleted_file(tmp_path):
     assert root.tree_changes(before, after) == [" D deleted.txt", " M changed.txt", "?? new/deep/file.png"]
 
 
-@pytest.mark.parametrize("workers", [[], ["-n", "2"]], ids=["plain", "xdist"])
-def test_a_run_that_writes_into_the_tree_fails_once_every_worker_is_done(pytester: pytest.Pytester, workers):
+@pytest.mark.parametrize("workers", [[], ["-p", "xdist", "-n", "2"]], ids=["plain", "xdist"])
+def test_a_run_that_writes_into_the_tree_fails_once_every_worker_is_done(
+    pytester: pytest.Pytester, monkeypatch: pytest.MonkeyPatch, workers: list[str]
+):
     """The hook as pytest runs it: an inner session in a scratch repository, with the root conftest,
-    whose one test writes a stray file and whose other test passes."""
+    whose one test writes a stray file and whose other test passes (no other plugin loads: faster)."""
+    monkeypatch.setenv("PYTEST_DISABLE_PLUGIN_AUTOLOAD", "1")
     pytester.makeconftest(CONFTEST.read_text())
     pytester.makepyfile(
         test_writes="def test_writes():\n    open('stray.txt', 'w').write('x')\n",
