@@ -275,8 +275,10 @@ def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int
     algorithm, group; one column per endpoint), one row each: the seeds, the mean paired difference
     x − y with its BCa interval, the Wilcoxon p and its correction within the family (Holm for the
     primary, Benjamini–Hochberg for the secondary, none for a control), TOST's p against the margin,
-    P(x > y) over seed pairs, both IQMs, the verdict (:func:`verdict_words`), and how far the interval's
-    ends move over ``streams`` other bootstrap streams (the tests themselves draw nothing)."""
+    P(x > y) over seed pairs, both IQMs, the verdict (:func:`verdict_words`), how far the interval's
+    ends move over ``streams`` other bootstrap streams and the share of those streams whose interval
+    holds zero where this one does, or excludes it where this one does (the tests themselves draw
+    nothing: their verdicts agree in every stream)."""
     import pandas as pd
 
     from replication.analysis.stats import iqm, probability_of_improvement
@@ -290,6 +292,8 @@ def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int
             max((abs(lo - low) for lo, _ in others), default=0.0),
             max((abs(hi - high) for _, hi in others), default=0.0),
         )
+        holds_zero = low <= 0 <= high
+        agreeing = [(lo <= 0 <= hi) == holds_zero for lo, hi in others]
         rows.append(
             {
                 "family": test.family,
@@ -301,6 +305,7 @@ def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int
                 "low": low,
                 "high": high,
                 "interval_end_shift": max(spread),
+                "streams_agreeing": float(np.mean(agreeing)) if agreeing else float("nan"),
                 "p": paired_test(x, y),
                 "tost_p": equivalence(x, y, test.endpoint.margin).p,
                 "margin": test.endpoint.margin,

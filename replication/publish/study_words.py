@@ -449,6 +449,22 @@ def confirmatory_text(
     for name, passed in controls.items():
         row = tests[tests["family"] == name].iloc[0]
         lines.append(f"- {name.replace('_', ' ').capitalize()}: {words[name][0 if passed else 1]} ({line(row)}).")
+    if tests["streams_agreeing"].notna().any():
+        shifts = tests.groupby("endpoint", sort=False)["interval_end_shift"].max()
+        moved = "; ".join(f"{endpoint_label(str(e))} {shift:.2g}" for e, shift in shifts.items())
+        unstable = tests[tests["streams_agreeing"] < 1]
+        flips = "; ".join(
+            f"{side_label(r['x'])} − {side_label(r['y'])} on the {endpoint_label(r['endpoint'])}, whose interval "
+            f"{'holds' if r['low'] <= 0 <= r['high'] else 'excludes'} zero here and not in "
+            f"{1 - r['streams_agreeing']:.0%} of the other streams"
+            for _, r in unstable.iterrows()
+        )
+        where = f"in every stream but: {flips}." if flips else "in every stream."
+        lines.append(
+            f"- Stability over other bootstrap streams: the intervals' ends move by at most ({moved}). Every "
+            f"interval holds or excludes zero as here {where} The tests draw nothing: their verdicts are the "
+            "same in every stream."
+        )
     lines.append(
         "- Deviations from the pre-registration: " + ("; ".join(deviations) if deviations else "none found") + "."
     )

@@ -174,6 +174,7 @@ def test_the_planned_tests_decide_as_the_preregistration_says_on_planted_effects
     assert row["mean_difference"] == pytest.approx(0.3, abs=0.02) and row["p_x_better"] > 0.5
     assert row["low"] < row["mean_difference"] < row["high"]
     assert row["p_adjusted"] == row["p"]  # one primary test: Holm leaves it
+    assert row["streams_agreeing"] == 1.0 and 0 < row["interval_end_shift"] < 0.05  # far from zero: no stream flips
     assert control_outcomes(plan, table.reset_index()) == {"positive_control": True, "negative_control": True}
 
 
@@ -224,6 +225,14 @@ def test_the_answer_waits_for_every_run_then_says_the_verdicts_and_the_controls(
     assert text.startswith("- Primary: ATRTD3 − TD3, late-window Case-1 share: +0.3")
     assert "**better**" in text and "Positive control: detected, as it must be" in text
     assert "Negative control: not detected" in text and "Deviations from the pre-registration: one deviation." in text
+    assert "Stability" not in text  # no other stream drawn (streams=0), none reported
+    streamed = confirmatory_tests(plan, _values(plan, {"atrtd3": 0.3}, np.random.default_rng(0)), streams=2)
+    text = confirmatory_text(156, 156, streamed, control_outcomes(plan, streamed), ())
+    assert (
+        "- Stability over other bootstrap streams: the intervals' ends move by at most (late-window Case-1 share "
+        in text
+    )
+    assert "Every interval holds or excludes zero as here in every stream." in text
 
 
 @pytest.mark.parametrize(
