@@ -319,13 +319,16 @@ CORRECTIONS = {"holm": "Holm", "benjamini-hochberg": "Benjamini–Hochberg"}
 """The multiple-comparison corrections' names as the answer writes them."""
 
 CONFIRMATORY_HEADLINES = {
-    "better": "ATRTD3 beats TD3",
-    "worse": "ATRTD3 trails TD3",
-    "equivalent": "ATRTD3 and TD3 are equivalent within ±{margin:g}",
-    "inconclusive": "Inconclusive: ATRTD3 is neither shown to differ from TD3 nor to match it within ±{margin:g}",
+    "better": "Confirmed: ATRTD3 beats TD3",
+    "worse": "Contradicted: ATRTD3 trails TD3",
+    "equivalent": "Not confirmed: ATRTD3 and TD3 are equivalent within ±{margin:g}",
+    "inconclusive": (
+        "Not confirmed: ATRTD3 is not shown to beat TD3 (inconclusive: neither a difference nor an equivalence "
+        "within ±{margin:g})"
+    ),
 }
-"""The answer's first words for each pre-registered verdict of the primary test (``margin``: its
-equivalence margin)."""
+"""The answer's first words for each pre-registered verdict of the primary test, said of the paper's
+claim that ATRTD3 improves on TD3 (``margin``: the test's equivalence margin)."""
 
 SECONDARY_VERBS = {
     "better": "beats",
@@ -392,6 +395,8 @@ def confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
     seeds = len(plan.seeds)
     side = "ATRTD3's" if primary["mean_difference"] > 0 else "TD3's"
     leaning = f"; the estimate is on {side} side" if verdict == "inconclusive" else ""
+    if not verdict.startswith("better") and primary["high"] < endpoint.smallest_effect:
+        leaning += "; the interval excludes a gain as large as the smallest effect of interest"
     first = (
         f"- **{headline}** (pre-registered, {seeds} seeds per arm, power {plan.power['table'][seeds]:.2f} at "
         f"an effect of {endpoint.smallest_effect:g}): on the late-window share of training episodes reached and "

@@ -238,9 +238,9 @@ def test_the_answer_waits_for_every_run_then_says_the_verdicts_and_the_controls(
 @pytest.mark.parametrize(
     ("shift", "headline"),
     [
-        (0.3, "ATRTD3 beats TD3"),
-        (-0.3, "ATRTD3 trails TD3"),
-        (0.0, "ATRTD3 and TD3 are equivalent within ±0.15"),
+        (0.3, "Confirmed: ATRTD3 beats TD3"),
+        (-0.3, "Contradicted: ATRTD3 trails TD3"),
+        (0.0, "Not confirmed: ATRTD3 and TD3 are equivalent within ±0.15"),
     ],
 )
 def test_the_readmes_answer_leads_with_the_confirmatory_verdict_once_its_tests_exist(shift, headline):
@@ -301,7 +301,7 @@ def test_the_confirmatory_pages_result_says_the_verdicts_then_every_test_by_endp
     (tmp_path / "tables").mkdir()
     table.to_csv(tmp_path / "tables" / "confirmatory_tests.csv", index=False)
     text = TABLES["confirmatory"][1](tmp_path / "tables" / "confirmatory_tests.csv")
-    assert text.startswith("- **ATRTD3 trails TD3** (pre-registered, 26 seeds per arm")
+    assert text.startswith("- **Contradicted: ATRTD3 trails TD3** (pre-registered, 26 seeds per arm")
     assert "On the late-window Case-1 share:" in text
     assert "On the episodes to a rolling Case-1 share of 50% (the horizon where never):" in text
     rows = [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| test")]
@@ -317,7 +317,8 @@ def test_a_failed_positive_control_is_said_with_its_difference_and_what_it_costs
     values.loc["positive_control", "late_success"] = values.loc["comparison"].loc["td3", "late_success"].to_numpy()
     table = confirmatory_tests(plan, values, streams=0)
     first, second = confirmatory_answer(plan, table).splitlines()
-    assert first.startswith("- **ATRTD3 and TD3 are equivalent within ±0.15**")
+    assert first.startswith("- **Not confirmed: ATRTD3 and TD3 are equivalent within ±0.15**")
+    assert "; the interval excludes a gain as large as the smallest effect of interest)" in first
     assert "The positive control failed: TD3 with exploration noise 0.1 instead of its tuned 0.022 differed" in second
     assert "rather than worse, so no planted effect vouches for the test's sensitivity" in second
     assert (signed(0.00478), signed(-0.126), signed(0.0), signed(-0.004)) == ("+0.005", "-0.13", "+0.00", "-0.004")

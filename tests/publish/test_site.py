@@ -131,7 +131,7 @@ def _overflowing_tables(page) -> list[str]:
 def test_the_front_page_states_the_verdict_computed_from_the_data(browser, site):
     page, errors, remote = _open(browser, site / "index.html")
     assert errors == [] and remote == []
-    headline = answer(ROOT).splitlines()[0].split("**")[1]  # e.g. "ATRTD3 trails TD3 where the agents learn."
+    headline = answer(ROOT).splitlines()[0].split("**")[1]  # e.g. "Not confirmed: ATRTD3 is not shown to beat TD3 (…)"
     assert page.locator("strong", has_text=headline).count() == 1
     assert all(width > 0 for _, width in _images(page)) and len(_images(page)) >= 1
     page.close()
