@@ -365,7 +365,7 @@ def _shown(r: pd.Series) -> str:
     return f"{signed(r['mean_difference'])} [{signed(r['low'])}, {signed(r['high'])}]"
 
 
-def _control_words(name: str, control: Control, row: pd.Series, passed: bool) -> str:
+def _control_words(control: Control, row: pd.Series, passed: bool) -> str:
     """One control's outcome, with its difference from the comparison and what a failure means."""
     what = re.sub(r"\s*\([^)]*\)$", "", control.why)  # its description, without the reason in brackets
     if control.expected_sign:
@@ -373,9 +373,9 @@ def _control_words(name: str, control: Control, row: pd.Series, passed: bool) ->
             return f"the positive control ({what}) was detected: {_shown(row)}"
         expected = "worse" if control.expected_sign < 0 else "better"
         return (
-            f"the positive control failed: {what} differed from it by {_shown(row)}, {row['verdict']} rather than "
-            f"{expected}, so no "
-            "planted effect vouches for the test's sensitivity (its power analysis alone does)"
+            f"the positive control failed: {what} differed from it by {_shown(row)}, {row['verdict']} rather "
+            f"than {expected}, so no planted effect vouches for the test's sensitivity (its power analysis "
+            "alone does)"
         )
     if passed:
         return f"the negative control ({what}) was not detected: {_shown(row)}"
@@ -412,7 +412,7 @@ def confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
     others = "; ".join(f"{verb} {' and '.join(names)}" for verb, names in by_verb.items())
     outcomes = control_outcomes(plan, tests)
     checks = "; ".join(
-        _control_words(name, plan.controls[name], tests[tests["family"] == name].iloc[0], passed)
+        _control_words(plan.controls[name], tests[tests["family"] == name].iloc[0], passed)
         for name, passed in outcomes.items()
     )
     controls = checks[:1].upper() + checks[1:]
