@@ -132,6 +132,7 @@ def _same_logs(reference: Path, other: Path) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.usefixtures("ctrl_c_reaches_python")
 @pytest.mark.parametrize(
     ("argv", "sig"),
     [

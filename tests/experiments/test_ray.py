@@ -101,6 +101,7 @@ def test_a_killed_worker_is_retried_and_resumes_from_its_checkpoint(tmp_path, ra
     assert _logs(tmp_path / "ray") == _logs(tmp_path / "local")
 
 
+@pytest.mark.usefixtures("ctrl_c_reaches_python")
 def test_an_interrupted_grid_cancels_its_tasks_and_a_rerun_gives_the_uninterrupted_logs(tmp_path, ray_executor):
     specs = _specs(tmp_path / "ray", groups=(1,), algorithms=("td3",), episodes=30, checkpoint_every=5)
     checkpoint = specs[0].path(".ckpt")
