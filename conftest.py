@@ -20,6 +20,7 @@ os.environ["REPLICATION_FIGURES_DIR"] = os.path.join(_EXPORTS, "figures")
 os.environ["REPLICATION_TABLES_DIR"] = os.path.join(_EXPORTS, "tables")
 
 ROOT = os.path.dirname(os.path.abspath(__file__))
+_BEFORE = pytest.StashKey[str]()  # git status at the session's start, on the controller
 
 
 def git_status(root: str = ROOT) -> str:
@@ -56,6 +57,3 @@ def pytest_sessionfinish(session, exitstatus):
             reporter.write_sep("=", "working tree changed", red=True)
             reporter.write_line(message)
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
-
-
-_BEFORE = pytest.StashKey[str]()
