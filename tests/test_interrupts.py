@@ -17,10 +17,6 @@ from replication.experiments.runs import BUSY, RunSpec, lock_path
 from replication.experiments.store import run_locks, run_state
 
 
-def _spec(output, algorithm="td3", group=1, overrides=("episodes=6",)):
-    return RunSpec("smoke", group, algorithm, resolve_config("smoke", list(overrides)), output)
-
-
 def _interrupted(command: list[str], checkpoint: Path, sig: int = signal.SIGINT) -> tuple[int, str, float]:
     """Start ``command`` in its own process group, send ``sig`` to the group once ``checkpoint``
     exists, and return its exit status, its stderr and the seconds it took to stop."""
@@ -72,7 +68,7 @@ def test_an_interrupted_command_stops_within_seconds_and_a_rerun_gives_the_unint
 
 
 def test_a_run_locked_by_a_live_process_is_busy_and_a_killed_ones_lock_blocks_nothing(tmp_path):
-    spec = _spec(tmp_path)
+    spec = RunSpec("smoke", 1, "td3", resolve_config("smoke", ["episodes=6"]), tmp_path)
     holder = subprocess.Popen(
         [
             sys.executable,

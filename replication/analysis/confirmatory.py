@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats
 
-from replication.analysis.evidence import episodes_to_share
+from replication.analysis.evidence import MEASURES, episodes_to_share
 from replication.domain.metrics import late_window_width
 from replication.experiments.preregistration import ENDPOINTS, Endpoint, Preregistration
 
@@ -72,11 +72,12 @@ def endpoint_value(name: str, success: Any, fraction: float = 0.1) -> float:
 
 
 def endpoint_label(name: str) -> str:
-    """Endpoint ``name`` in words, as the figures and tables name it."""
+    """Endpoint ``name`` in words: the readings study's label of the same measure
+    (:data:`~replication.analysis.evidence.MEASURES`), a restricted time saying so."""
     if name == "late_success":
-        return "late-window Case-1 share"
+        return MEASURES["late_success"].label
     if name in ENDPOINTS and name.startswith("restricted_episodes_to_"):
-        return f"episodes to a rolling Case-1 share of {name.rsplit('_', 1)[1]}% (the horizon where never)"
+        return f"{MEASURES[name.removeprefix('restricted_')].label} (the horizon where never)"
     raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
 
 

@@ -207,13 +207,18 @@ def _held_out_words(path: Path) -> str:
     return words + "\n\n" + noise_text(constants) + "\n"
 
 
+def _plan_path(table: Path) -> Path:
+    """The confirmatory pre-registration beside an exported table: data/tables → data/confirmatory."""
+    return table.parents[1] / "confirmatory" / "preregistration.yaml"
+
+
 def _answer(path: Path) -> str:
     """The answer in three lines (:func:`~replication.publish.study_words.answer_text`): the
     confirmatory study's once notebook 13 has exported its tests (it does only when every planned run
     is in), the held-out comparison's before."""
     from replication.experiments.preregistration import load_preregistration
 
-    plan_path = path.parents[1] / "confirmatory" / "preregistration.yaml"  # data/tables -> data/confirmatory
+    plan_path = _plan_path(path)
     plan = load_preregistration(plan_path) if plan_path.exists() else None
     tests_path = path.with_name("confirmatory_tests.csv")
     tests = pd.read_csv(tests_path) if tests_path.exists() else None
@@ -250,7 +255,7 @@ def _headline(path: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _shown(value: float, endpoint: str, sign: str = "") -> str:
+def _cell(value: float, endpoint: str, sign: str = "") -> str:
     """A value of ``endpoint`` as the tables show it: a share at two decimals (:func:`signed`), a count
     of episodes at none."""
     if endpoint.startswith("restricted_episodes_to_"):
@@ -268,10 +273,10 @@ def _tests_table(rows: pd.DataFrame) -> list[str]:
     ]
     for r in rows.itertuples():
         e = r.endpoint
-        difference = f"{_shown(r.mean_difference, e, '+')} [{_shown(r.low, e, '+')}, {_shown(r.high, e, '+')}]"
+        difference = f"{_cell(r.mean_difference, e, '+')} [{_cell(r.low, e, '+')}, {_cell(r.high, e, '+')}]"
         lines.append(
             f"| {r.family.replace('_', ' ')} | {side_label(r.x)} − {side_label(r.y)} | {r.seeds} | {difference} "
-            f"| {_shown(r.iqm_x, e)} / {_shown(r.iqm_y, e)} | {r.p_adjusted:.2g} | {r.tost_p:.2g} (±{r.margin:g}) "
+            f"| {_cell(r.iqm_x, e)} / {_cell(r.iqm_y, e)} | {r.p_adjusted:.2g} | {r.tost_p:.2g} (±{r.margin:g}) "
             f"| {r.verdict} |"
         )
     return lines
@@ -292,7 +297,7 @@ def _confirmatory_result(path: Path) -> str:
     pre-registered test, endpoint by endpoint, from notebook 13's export and the plan."""
     from replication.experiments.preregistration import load_preregistration
 
-    plan = load_preregistration(path.parents[1] / "confirmatory" / "preregistration.yaml")
+    plan = load_preregistration(_plan_path(path))
     tests = pd.read_csv(path)
     lines = [confirmatory_answer(plan, tests)]  # the answer's verdict lines
     for endpoint, rows in tests.groupby("endpoint", sort=False):
