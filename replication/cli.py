@@ -13,6 +13,7 @@
     replicate readme [--check]
     replicate report [--out DIR]   (the docs site)
     replicate animate [--profile P] [--group G] [--runs DIR] [--output FILE]
+    replicate verify [--sample K] [--runs DIR] [--seed S] [--run NAME ...] [--golden [--write]]
 
 ``study`` trains the readings study (``design.READINGS``), ``pilot`` the pilot of the paper-like
 task (``design.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
@@ -33,6 +34,7 @@ import os
 import shlex
 import signal
 import sys
+import tempfile
 import time
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
@@ -75,6 +77,7 @@ from replication.experiments.design import (
 )
 from replication.experiments.runs import BUSY, RunInTheWay, RunSpec, lock_path
 from replication.experiments.tuning import TUNING_SEEDS, TUNING_SETTING
+from replication.experiments.verify import GOLDEN_PATH
 from replication.publish.layout import ANIMATION_PATH, SITE_DIR
 
 if TYPE_CHECKING:
@@ -384,6 +387,53 @@ def _regenerate(args: argparse.Namespace) -> int:
         )
     print(f"regenerate --profile {args.profile}: {time.perf_counter() - start:.1f} s")
     return status
+
+
+def _verify(args: argparse.Namespace) -> int:
+    from replication.analysis.verification import VERIFY_MARGIN, drift_lines
+    from replication.experiments.grid import run_grid
+    from replication.experiments.verify import (
+        committed_runs,
+        compare_golden,
+        draw_runs,
+        estimate_seconds,
+        golden_digests,
+        outcome_line,
+        summary_line,
+        verify_runs,
+        write_golden,
+    )
+
+    def train(specs: list[RunSpec]) -> None:
+        run_grid(specs, jobs=args.jobs, show_progress=True)
+
+    start = time.perf_counter()
+    if args.golden:
+        with tempfile.TemporaryDirectory(prefix="replicate-golden-") as scratch:
+            digests = golden_digests(Path(scratch), train)
+        if args.write:
+            print(f"{write_golden(args.golden_file, digests)}: the golden digests of this CPU")
+            return 0
+        lines, same = compare_golden(args.golden_file, digests)
+        print("\n".join(lines))
+        return 0 if same else 1
+    runs = committed_runs(Path(args.runs))
+    chosen = [r for r in runs if r.spec.name in args.names] if args.names else draw_runs(runs, args.sample, args.seed)
+    missing = sorted(set(args.names or ()) - {r.spec.name for r in chosen})
+    if missing:
+        raise ValueError(f"no complete run {missing} under {args.runs}; its runs are named like {runs[0].spec.name}")
+    what = "named" if args.names else f"drawn with seed {args.seed}"
+    print(
+        f"retraining {len(chosen)} of the {len(runs)} committed runs under {args.runs} ({what}; smallest first) "
+        f"into a scratch folder: about {estimate_seconds(chosen, args.jobs) / 60:.0f} min on {args.jobs} process(es)"
+    )
+    results = verify_runs(chosen, train)
+    drifted = [r for r in results if r.outcome == "drift"]
+    shares = [r.retrained_late_success for r in drifted], [r.committed_late_success for r in drifted]
+    for line in [outcome_line(r) for r in results] + drift_lines(*shares, VERIFY_MARGIN):
+        print(line)
+    print(f"{summary_line(results)} ({time.perf_counter() - start:.0f} s)")
+    return 1 if any(r.outcome == "defect" for r in results) else 0
 
 
 def _config_options(parser: argparse.ArgumentParser) -> None:
@@ -752,6 +802,27 @@ def build_parser() -> argparse.ArgumentParser:
     _seed_options(regenerate)
     _executor_options(regenerate)
     regenerate.set_defaults(run=_regenerate)
+
+    verify = commands.add_parser(
+        "verify",
+        help="retrain committed runs into a scratch folder and say whether their bytes came back",
+        description="Retrain a seeded draw (or named runs) of the committed runs into a scratch folder, "
+        "smallest first, and report each: identical; different where the bytes are promised (a portable run, "
+        "or a native one on the same kind of CPU): a defect, exit status 1; or, for a native run from another "
+        "kind of CPU, compared by its late-window Case-1 share in an equivalence test. Writes nothing in data/. "
+        "--golden trains the short golden runs instead and compares their digests with the committed ones.",
+    )
+    verify.add_argument("--runs", default="data/runs/quick", help="where to draw from (default: data/runs/quick)")
+    verify.add_argument("--sample", type=int, default=4, metavar="K", help="runs to draw (default: 4)")
+    verify.add_argument("--seed", type=int, default=0, metavar="S", help="the draw's seed (default: 0)")
+    verify.add_argument(
+        "--run", dest="names", nargs="+", metavar="NAME", help="these runs instead of a draw, e.g. quick/group1/td3"
+    )
+    verify.add_argument("--golden", action="store_true", help="the golden digests (GOLDEN_PATH) instead")
+    verify.add_argument("--write", action="store_true", help="with --golden: write this CPU's digests there")
+    verify.add_argument("--golden-file", type=Path, default=GOLDEN_PATH, help=f"default: {GOLDEN_PATH}")
+    _jobs_option(verify)
+    verify.set_defaults(run=_verify)
     return parser
 
 

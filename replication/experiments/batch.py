@@ -24,6 +24,7 @@ from replication.domain.metrics import episode_summary
 from replication.domain.policy import POLICY_SUFFIX, policy_bytes
 from replication.experiments.design import group_seed
 from replication.experiments.evaluation import evaluate, evaluation_targets
+from replication.experiments.kernels import use_kernels
 from replication.experiments.malloc import retain_freed_memory
 from replication.experiments.runs import EVAL_COLUMNS, LOG_FORMATS, RunConfig, RunSpec, config_hash, log_columns
 from replication.experiments.store import (
@@ -152,6 +153,7 @@ def train_batch(
     """
     check_batch(specs)
     cfg = specs[0].config
+    use_kernels(cfg.kernels)  # before any torch operation of the batch; refused here, before any file changes
     seeds = [group_seed(spec.group) for spec in specs]
     VectorReachEnv(len(specs), cfg.env).reset(seed=seeds)  # a task that cannot be set up fails before any file goes
     if not force:

@@ -60,14 +60,20 @@ class LocalProcessExecutor:
     """Tasks in local worker processes (``spawn``: each starts clean, no state shared with the parent).
 
     Workers report progress through a queue (:meth:`drain_progress`) and exit by themselves if the
-    parent dies, so that a killed grid leaves no orphan training the same run twice.
+    parent dies, so that a killed grid leaves no orphan training the same run twice. With
+    ``fresh_workers``, each task has a process of its own (a process computes in one kernel mode:
+    :mod:`replication.experiments.kernels`).
     """
 
-    def __init__(self, jobs: int) -> None:
+    def __init__(self, jobs: int, fresh_workers: bool = False) -> None:
         context = multiprocessing.get_context("spawn")
         self.queue = context.Queue()
         self._pool = ProcessPoolExecutor(
-            max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(self.queue, os.getpid())
+            max_workers=jobs,
+            mp_context=context,
+            initializer=_init_worker,
+            initargs=(self.queue, os.getpid()),
+            max_tasks_per_child=1 if fresh_workers else None,
         )
 
     def submit(self, fn: Callable, specs: list[RunSpec], *args: Any) -> Future:
@@ -270,7 +276,8 @@ def _run_units(
     for unit in units:
         check_batch(unit)
     owned = executor is None
-    executor = executor or LocalProcessExecutor(jobs)
+    modes = {spec.config.kernels for spec in todo}
+    executor = executor or LocalProcessExecutor(jobs, fresh_workers=len(modes) > 1)
     total = sum(s.config.episodes for s in todo)
     largest = max(len(u) for u in units)
     description = f"grid ({len(todo)} runs in {len(units)} batches of up to {largest} seeds)"

@@ -152,7 +152,8 @@ class RayExecutor:
         here = NodeAffinitySchedulingStrategy(node_id=ray.get_runtime_context().get_node_id(), soft=False)
         self._ray = ray
         self.sink = ray.remote(num_cpus=0)(_ResultSink).options(scheduling_strategy=here).remote()
-        self._task = ray.remote(max_retries=TASK_RETRIES)(_run_task)
+        # one task a worker: a process computes in one kernel mode (replication.experiments.kernels)
+        self._task = ray.remote(max_retries=TASK_RETRIES, max_calls=1)(_run_task)
         self.workers: dict[int, list[str]] = {}
         """The tasks running at the last :meth:`drain_progress`: worker pid → its runs."""
         self._tasks: list[Any] = []

@@ -38,6 +38,7 @@ __all__ = [
     "BUSY",
     "DERIVED_COLUMNS",
     "EVAL_COLUMNS",
+    "KERNEL_MODES",
     "LOG_COLUMNS",
     "LOG_FORMATS",
     "RESULT_NEUTRAL_FIELDS",
@@ -50,6 +51,10 @@ __all__ = [
     "log_columns",
     "read_log",
 ]
+
+
+KERNEL_MODES = ("native", "portable")
+"""The float-kernel modes a run can train in (:mod:`replication.experiments.kernels`)."""
 
 
 @dataclass(frozen=True)
@@ -81,12 +86,18 @@ class RunConfig:
     :data:`LOG_COLUMNS` with 9 significant digits (float32's round trip); ``"compact"``, without the
     columns :func:`read_log` derives (:data:`DERIVED_COLUMNS`) and with 6 significant digits, about
     half the bytes, for studies of many long runs within the data budget. Changes no result. Ours."""
+    kernels: str = "native"
+    """Which CPU float kernels the run computes with (:mod:`replication.experiments.kernels`):
+    ``"native"``, the machine's own (bytes repeat on the same kind of CPU), or ``"portable"``, pinned
+    so that they repeat on any x86-64 CPU with AVX2, at a measured cost (``benchmarks/README.md``). Ours."""
 
     def __post_init__(self) -> None:
         for name in ("episodes", "checkpoint_every", "torch_threads", "eval_targets"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"RunConfig.{name} must be a positive integer, got {value!r}")
+        if self.kernels not in KERNEL_MODES:
+            raise ValueError(f"RunConfig.kernels must be one of {list(KERNEL_MODES)}, got {self.kernels!r}")
         if self.log_format not in LOG_FORMATS:
             raise ValueError(f"RunConfig.log_format must be one of {list(LOG_FORMATS)}, got {self.log_format!r}")
         if isinstance(self.eval_every, bool) or not isinstance(self.eval_every, int) or self.eval_every < 0:
@@ -113,6 +124,7 @@ ADDED_FIELDS: dict[str, object] = {
     "agent.tetanic_selection": "top_delta",
     "agent.normalize_critic_actions": False,
     "agent.hand_written_backward": True,  # bitwise autograd's on some CPUs only: part of a run's identity
+    "kernels": "native",
 }
 """Fields added after runs were committed, each with the value that does what the code did before:
 at that value a field is left out of :func:`config_hash`, so that the committed runs keep their hash."""

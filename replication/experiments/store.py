@@ -24,6 +24,7 @@ from filelock import FileLock, Timeout
 from replication.common.files import atomic_write_bytes, stored_bytes
 from replication.domain.agents.core import TD3
 from replication.experiments.design import group_seed
+from replication.experiments.kernels import kernel_state
 from replication.experiments.runs import (
     ADDED_FIELDS,
     LOG_COLUMNS,
@@ -228,7 +229,14 @@ def _cpu() -> dict[str, str]:
         pass
     import platform
 
-    return {"model": model or platform.processor(), "torch_capability": torch.backends.cpu.get_cpu_capability()}
+    return {"model": model or platform.processor(), **_kernels()}
+
+
+def _kernels() -> dict[str, str]:
+    """The kernels the process computes with (:func:`~replication.experiments.kernels.kernel_state`),
+    under the manifest's older name for ATen's capability."""
+    state = kernel_state()
+    return {"torch_capability": state["aten"], "mkl_cbwr": state["mkl_cbwr"]}
 
 
 def run_provenance() -> dict:
