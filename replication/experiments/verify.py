@@ -66,12 +66,13 @@ GOLDEN_PATH = Path("data/kernels/golden.json")
 GOLDEN_CONFIG = replace(
     PROFILES["quick"],
     episodes=25,
-    agent=replace(PROFILES["quick"].agent, warmup_steps=300),
+    agent=replace(PROFILES["quick"].agent, warmup_steps=300, rebirth_window=50, rebirth_threshold=0.45),
     kernels="portable",
 )
 """The golden run: the quick profile's networks (64-64, mini-batch 256: MKL's products at the size
 the studies use), 300 warm-up steps and 25 episodes (about 200 updates: enough for one rounding to
-reach the final weights), portable kernels."""
+reach the final weights), a rebirth window and threshold at which RTD3's and ATRTD3's rebirths fire
+within them, portable kernels."""
 
 
 def _content(path: Path) -> bytes:
@@ -95,44 +96,41 @@ def golden_specs(output: Path) -> list[RunSpec]:
     return [RunSpec("golden", 1, algorithm, GOLDEN_CONFIG, output) for algorithm in ALGORITHM_NAMES]
 
 
-def golden_digests(output: Path, train: Callable[[list[RunSpec]], object]) -> dict[str, str]:
-    """Train the golden runs with ``train`` (e.g. the grid, which gives each batch a fresh process)
-    and return each algorithm's digest."""
+def golden_digests(output: Path, train: Callable[[list[RunSpec]], object]) -> dict[str, Any]:
+    """Train the golden runs with ``train`` (e.g. the grid, which gives each batch a fresh process):
+    each algorithm's digest (``digests``), and the CPU and kernels they trained on, as their manifests
+    record them (``cpu``), with the code's commit and packages."""
     specs = golden_specs(output)
     train(specs)
-    return {spec.algorithm: run_digest(spec) for spec in specs}
-
-
-def write_golden(path: Path, digests: dict[str, str]) -> Path:
-    """Commit-ready golden digests: each algorithm's, with the CPU and kernels that made them."""
-    from replication.experiments.store import run_provenance
-
-    provenance = run_provenance()
-    record = {
-        "what": "run_digest of each golden run (replication.experiments.verify.GOLDEN_CONFIG), portable kernels",
-        "command": "replicate verify --golden --write",
-        "cpu": provenance["cpu"],
-        "git_commit": provenance["git_commit"],
-        "packages": provenance["packages"],
-        "digests": digests,
+    manifest = json.loads(specs[0].path(".manifest.json").read_text())
+    return {
+        "cpu": manifest["cpu"],
+        "git_commit": manifest["git_commit"],
+        "git_dirty": manifest["git_dirty"],
+        "packages": manifest["packages"],
+        "digests": {spec.algorithm: run_digest(spec) for spec in specs},
     }
+
+
+def write_golden(path: Path, golden: dict[str, Any]) -> Path:
+    """Commit-ready golden digests (:func:`golden_digests`), saying what they are and what made them."""
+    what = "run_digest of each golden run (replication.experiments.verify.GOLDEN_CONFIG), portable kernels"
+    record = {"what": what, "command": "replicate verify --golden --write", **golden}
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, json.dumps(record, indent=2) + "\n")
     return path
 
 
-def compare_golden(path: Path, digests: dict[str, str]) -> tuple[list[str], bool]:
-    """Lines that say, algorithm by algorithm, whether ``digests`` (made on this CPU) are the committed
-    ones at ``path``, naming the CPU that made those and this one; and whether all are."""
-    from replication.experiments.store import run_provenance
-
+def compare_golden(path: Path, golden: dict[str, Any]) -> tuple[list[str], bool]:
+    """Lines that say, algorithm by algorithm, whether the digests of ``golden`` (:func:`golden_digests`,
+    made here) are the committed ones at ``path``, naming the CPU that made those and this one; and
+    whether all are."""
     record = json.loads(Path(path).read_text())
-    made, here = record["cpu"], run_provenance()["cpu"]
-    lines = [f"golden digests made on {_cpu_words(made)}, checked on {_cpu_words(here)}:"]
-    for algorithm, digest in digests.items():
+    lines = [f"golden digests made on {_cpu_words(record['cpu'])}, checked on {_cpu_words(golden['cpu'])}:"]
+    for algorithm, digest in golden["digests"].items():
         same = record["digests"].get(algorithm) == digest
         lines.append(f"  {algorithm}: {'identical' if same else 'DIFFERENT'} ({digest[:16]})")
-    return lines, all(record["digests"].get(a) == d for a, d in digests.items())
+    return lines, all(record["digests"].get(a) == d for a, d in golden["digests"].items())
 
 
 def _cpu_words(cpu: dict[str, str]) -> str:

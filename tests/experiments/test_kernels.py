@@ -20,7 +20,7 @@ import pytest
 from replication.experiments.design import PROFILES, resolve_config
 from replication.experiments.grid import run_grid
 from replication.experiments.kernels import KERNEL_KNOBS, PORTABLE
-from replication.experiments.runs import RunConfig, RunSpec, config_hash
+from replication.experiments.runs import RunConfig, RunSpec, config_hash, read_log
 from replication.experiments.verify import GOLDEN_CONFIG, GOLDEN_PATH, committed_runs, compare_golden, golden_digests
 
 REPO = Path(__file__).resolve().parents[2]
@@ -131,10 +131,13 @@ def test_a_portable_run_gives_the_same_bytes_under_every_knob_this_machine_allow
 def test_the_golden_digests_are_the_committed_ones_on_this_cpu(tmp_path):
     """(b) of issue 33: short portable runs of the four algorithms, whose digests were committed with
     the CPU that made them. On another kind of CPU this is the cross-CPU proof; a failure names both."""
-    digests = golden_digests(tmp_path, lambda specs: run_grid(specs, jobs=2, show_progress=False))
-    lines, same = compare_golden(REPO / GOLDEN_PATH, digests)
+    golden = golden_digests(tmp_path, lambda specs: run_grid(specs, jobs=2, show_progress=False))
+    lines, same = compare_golden(REPO / GOLDEN_PATH, golden)
     assert same, "\n".join(lines)
-    assert set(digests) == {"ddpg", "td3", "rtd3", "atrtd3"}
+    assert len(set(golden["digests"].values())) == 4  # each algorithm's difference shows within the golden run
+    assert golden["cpu"]["mkl_cbwr"] == PORTABLE["MKL_CBWR"]
+    rebirths = {a: read_log(tmp_path / f"golden/group1/{a}.csv")["rebirths"].sum() for a in ("rtd3", "atrtd3")}
+    assert min(rebirths.values()) > 0, rebirths
 
 
 def test_a_grid_of_both_modes_trains_each_batch_in_its_own_kernels(tmp_path, monkeypatch):
