@@ -103,11 +103,14 @@ PROFILES: dict[str, RunConfig] = {
         ),
         checkpoint_every=5,
     ),
-    # The default main job: the whole grid in about 8 minutes on 2 cores, long enough to show learning.
+    # The default main job: the whole grid in a few minutes on 2 cores, long enough to show learning;
+    # the paper's artefacts read it, so it trains in the portable kernels (the same bytes on any CPU
+    # with AVX2, at about twice the time: benchmarks/README.md).
     "quick": RunConfig(
         episodes=1200,
         agent=replace(AgentConfig(), hidden_sizes=(64, 64), tetanic_top_t=16),
         checkpoint_every=250,
+        kernels="portable",
     ),
     # Paper scale: the default (TD3 reference) networks and 3,000 episodes (60,000 steps) per run.
     "paper": RunConfig(episodes=3000, checkpoint_every=250),
@@ -197,6 +200,10 @@ SENSITIVITY: dict[str, tuple[str, ...]] = {
 times stronger. It shows how much the mechanisms matter; the defaults were not tuned on it."""
 
 
+SENSITIVITY_KERNELS = "native"
+"""The sensitivity study's kernel mode: it was trained, and committed, before the portable mode existed
+(the quick profile it overrides now trains portable)."""
+
 SENSITIVITY_GROUPS = (1, 2)
 """The groups the sensitivity study trains (``replicate sensitivity``'s default; notebook 09 reads them)."""
 
@@ -218,7 +225,7 @@ def sensitivity_specs(
             profile,
             g,
             "atrtd3",
-            resolve_config(profile, [*overrides, f"episodes={episodes}"]),
+            resolve_config(profile, [*overrides, f"episodes={episodes}", f"kernels={SENSITIVITY_KERNELS}"]),
             Path(output) / name,
             study=name,
         )
