@@ -34,7 +34,7 @@ import shlex
 import signal
 import sys
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
@@ -46,7 +46,6 @@ from replication.common.files import (
     atomic_write_text,
     check_new_file,
     check_writable,
-    tracked_by_git,
 )
 from replication.common.signals import raise_keyboard_interrupt
 from replication.experiments.design import (
@@ -64,7 +63,6 @@ from replication.experiments.design import (
     SEED_BLOCKS,
     SENSITIVITY_EPISODES,
     SENSITIVITY_GROUPS,
-    STUDY_PROFILE,
     check_grid,
     constant_overrides,
     reading_specs,
@@ -102,30 +100,25 @@ REPLACE_COMMITTED_HELP = (
 )
 
 
-def _guard_committed(specs: Sequence[RunSpec], args: argparse.Namespace) -> None:
-    """Refuse, before any work, a --force that would replace committed runs without --replace-committed."""
-    if not getattr(args, "force", False) or getattr(args, "replace_committed", False):
-        return
-    committed = tracked_by_git([spec.path(".manifest.json") for spec in specs])
-    if committed:
-        shown = ", ".join(str(p.parent / p.name.split(".")[0]) for p in committed[:3])
-        more = f" and {len(committed) - 3} more" if len(committed) > 3 else ""
-        raise ValueError(
-            f"--force would replace {len(committed)} committed run(s) ({shown}{more}), the package's reference "
-            "data; add --replace-committed to replace them (git checkout restores them), or choose another --output"
-        )
+def _guard_committed(
+    specs: Sequence[RunSpec], args: argparse.Namespace, state: Callable[[RunSpec], str] | None = None
+) -> None:
+    """Refuse, before any work, what would write over committed runs without --replace-committed
+    (:mod:`replication.experiments.guard`): --force on them, or a committed run not complete in the tree;
+    ``state`` tells a run's state (default: ours, :func:`~replication.experiments.store.run_state`)."""
+    from replication.experiments.guard import check_runs
+    from replication.experiments.store import run_state
+
+    check_runs(specs, args.force, args.replace_committed, state or run_state)
 
 
 def _train(args: argparse.Namespace) -> int:
     from replication.experiments.batch import train_batch
     from replication.experiments.grid import plan_batches
-    from replication.experiments.store import run_locks, run_state
+    from replication.experiments.store import run_locks
 
     specs = _specs(args, [args.group] if args.group is not None else seed_list(args.seeds), [args.algorithm])
-    _guard_committed(specs, args)
-    if not args.force:
-        for spec in specs:
-            run_state(spec)  # a corrupt or foreign run is reported before anything starts
+    _guard_committed(specs, args)  # a corrupt, foreign or committed run is reported before anything starts
     start = time.perf_counter()
     total = sum(spec.config.episodes for spec in specs)
     name = specs[0].name if len(specs) == 1 else f"{args.algorithm}, a batch of {len(specs)} seeds"
@@ -174,10 +167,16 @@ def _run_all(specs: Sequence[RunSpec], args: argparse.Namespace) -> int:
     """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
     from replication.experiments.grid import run_grid
 
-    _guard_committed(specs, args)
     start = time.perf_counter()
     with _executor(args) as executor:
-        results = run_grid(specs, jobs=args.jobs, force=args.force, batch_size=args.batch_size, executor=executor)
+        results = run_grid(
+            specs,
+            jobs=args.jobs,
+            force=args.force,
+            batch_size=args.batch_size,
+            executor=executor,
+            replace_committed=args.replace_committed,
+        )
     return _summary(list(results.values()), start)
 
 
@@ -272,8 +271,9 @@ def _tune(args: argparse.Namespace) -> int:
         from replication.experiments.grid import run_grid
 
         def train(specs: list[RunSpec]) -> None:
-            _guard_committed(specs, args)
-            results = run_grid(specs, jobs=args.jobs, force=args.force, executor=executor)
+            results = run_grid(
+                specs, jobs=args.jobs, force=args.force, executor=executor, replace_committed=args.replace_committed
+            )
             busy = [name for name, result in results.items() if result == BUSY]
             if busy:  # scoring another process's partial runs would tell Optuna a wrong value
                 raise ValueError(f"another process is training {busy}; rerun once it is done")
@@ -288,7 +288,7 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _peer(args: argparse.Namespace) -> int:
     from replication.experiments.design import peer_specs
-    from replication.experiments.peer import train_peer
+    from replication.experiments.peer import peer_state, train_peer
     from replication.experiments.store import run_locks
 
     output = args.output or ("data/pilot" if args.pilot else "data/studies")
@@ -298,7 +298,7 @@ def _peer(args: argparse.Namespace) -> int:
     else:
         specs = peer_specs(args.readings or list(PEER_READINGS), seed_list(args.seeds or [10]), output)
     check_writable(output)
-    _guard_committed(specs, args)
+    _guard_committed(specs, args, peer_state)
     start = time.perf_counter()
     with run_locks(specs) as (mine, busy):  # one writer per run
         results = [train_peer(spec, force=args.force) for spec in tqdm(mine, desc="SB3 TD3 (peer)", unit="run")]
@@ -755,33 +755,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _replace_hint(argv: list[str], args: argparse.Namespace, spec: RunSpec) -> str:
-    """What to do about ``spec``'s files in the way. Committed data: train elsewhere (``--output``),
-    replacing it named only in words. Otherwise the user's own command with --force, or, for a
-    command without --force, the one that trains that run."""
-    if tracked_by_git([spec.path(".manifest.json")]):
-        return (
-            "it is committed data (the package's reference runs): train into another folder with --output DIR; "
-            "replacing committed runs takes --force --replace-committed (git checkout restores them)"
-        )
-    flags = ["--force"]
-    if hasattr(args, "force"):
-        return "to replace it: " + shlex.join(["replicate", *argv, *(f for f in flags if f not in argv)])
-    output = ["--output", str(Path(spec.output).parent)]
-    if spec.study and spec.profile != STUDY_PROFILE:  # the sensitivity study, of the quick profile
-        words = ["sensitivity", "--groups", str(spec.group), *output]
-    elif spec.study in READINGS:
-        words = ["study", "--readings", spec.study, "--seeds", str(spec.group), *output]
-    elif spec.study in PILOT:
-        words = ["pilot", "--settings", spec.study, "--seeds", str(spec.group), *output]
-    elif spec.study in HELD_OUT:
-        words = ["held-out", "--settings", spec.study, "--seeds", str(spec.group), *output]
-    else:
-        words = ["train", "--algorithm", spec.algorithm, "--group", str(spec.group), "--profile", spec.profile]
-        words += ["--output", str(spec.output)]
-    return "to replace it: " + shlex.join(["replicate", *words, *flags])
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
@@ -802,8 +775,10 @@ def main(argv: list[str] | None = None) -> int:
             what = "what was checkpointed is kept: rerun the same command to resume"
         print(f"\nreplicate: interrupted; {what}", file=sys.stderr)
         return 130
-    except RunInTheWay as err:  # a run's files block the work: say which command replaces them
-        print(f"replicate: error: {err}\n  {_replace_hint(argv, args, err.spec)}", file=sys.stderr)
+    except RunInTheWay as err:  # a run's files block the work: say which command mends just that run
+        from replication.experiments.guard import mend_hint
+
+        print(f"replicate: error: {err}\n  {mend_hint(err.spec, ['replicate', *argv])}", file=sys.stderr)
         return 2
     except ValueError as err:  # bad input, found before any long work
         print(f"replicate: error: {err}", file=sys.stderr)

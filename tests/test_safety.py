@@ -63,12 +63,12 @@ def test_force_refuses_committed_runs_and_the_hint_points_elsewhere(clone, capsy
     assert {p: p.read_bytes() for p in committed.glob("td3.*")} == before
 
 
-def test_a_mismatch_outside_the_repository_suggests_the_users_command_with_force(tmp_path, capsys):
+def test_a_mismatch_outside_the_repository_suggests_the_command_of_that_run_with_force(tmp_path, capsys):
     train_run(_spec(tmp_path))
     argv = ["train", "--algorithm", "td3", "--group", "1", "--profile", "smoke", "--output", str(tmp_path)]
     assert main([*argv, "--set", "episodes=7"]) == 2
     hint = capsys.readouterr().err.split("to replace it: ")[1].strip()
-    assert shlex.split(hint) == ["replicate", *argv, "--set", "episodes=7", "--force"]
+    assert shlex.split(hint) == ["replicate", *argv[:-2], "--set=episodes=7", "--output", str(tmp_path), "--force"]
 
 
 def test_train_leaves_a_run_another_process_holds_to_it(tmp_path):
@@ -90,7 +90,8 @@ def test_a_damaged_checkpoint_is_named_and_blocks_only_its_run(tmp_path, capsys)
     with pytest.raises(RuntimeError) as failed:
         run_grid([damaged, fine], jobs=1, show_progress=False)
     assert f"{damaged.path('.ckpt')} is truncated or not a checkpoint of this package" in str(failed.value)
-    assert "delete it, or replace the run with --force" in str(failed.value)
+    command = "replicate train --algorithm td3 --group 1 --profile smoke --set=episodes=6"  # that run alone
+    assert f"to replace it: {command} --output {tmp_path} --force" in str(failed.value)
     assert run_state(fine) == "complete"  # the other run trained
     with pytest.raises(RunInTheWay, match="truncated"):  # alone, it is refused before any work
         run_grid([damaged], jobs=1, show_progress=False)

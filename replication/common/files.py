@@ -155,30 +155,53 @@ def check_new_file(path: str | Path, force: bool, option: str = "--output", flag
         raise ValueError(f"{option} {str(path)!r} exists; pass {flag} to replace it (or name another file)")
 
 
-def tracked_by_git(paths: list[Path]) -> list[Path]:
-    """Those of ``paths`` that git tracks (committed data), in their order; none outside a repository
-    or without git."""
-    folders: dict[Path, list[Path]] = {}
-    for path in paths:
-        folders.setdefault(Path(path).parent, []).append(Path(path))
-    tracked: set[Path] = set()
-    for folder, members in folders.items():
-        if not folder.is_dir():
-            continue
-        try:
-            listed = subprocess.run(
-                ["git", "-C", str(folder), "ls-files", "-z", "--", *(p.name for p in members)],
-                capture_output=True,
-                timeout=30,
-                env={**os.environ, "GIT_OPTIONAL_LOCKS": "0"},
-            )
-        except (OSError, subprocess.SubprocessError):
-            return []
-        if listed.returncode != 0:
-            message = listed.stderr.decode(errors="replace").strip()
-            if "not a git repository" in message:
-                continue  # outside any repository: nothing there is committed
-            raise ValueError(f"cannot tell whether the runs in {folder} are committed to git ({message})")
-        names = set(listed.stdout.decode(errors="replace").split("\0"))
-        tracked.update(p for p in members if p.name in names)
-    return [Path(p) for p in paths if Path(p) in tracked]
+def _existing_folder(path: Path) -> Path:
+    """The nearest folder above ``path`` that exists (a deleted run's folder may be gone whole)."""
+    folder = path.parent
+    while not folder.is_dir() and folder != folder.parent:
+        folder = folder.parent
+    return folder
+
+
+def tracked_by_git(paths: list[Path], changed: bool = False) -> list[Path]:
+    """Those of ``paths`` that git tracks (committed data, in the index: a tracked file deleted from the
+    working tree, or whose folder was deleted, still counts), in their order; none outside a repository
+    or without git. With ``changed``, only the tracked ones that differ from the index (modified or
+    deleted). One git call for paths under one repository (a study's hundreds of runs)."""
+    paths = [Path(p) for p in paths]
+    if not paths:
+        return []
+    common = _existing_folder(Path(os.path.commonpath([p.absolute() for p in paths])) / "-")
+    try:
+        tracked = _ls_files(common, paths, changed)
+    except ValueError:  # paths outside the repository of their common folder
+        tracked = None
+    if tracked is None:  # not one repository: ask folder by folder
+        folders: dict[Path, list[Path]] = {}
+        for path in paths:
+            folders.setdefault(_existing_folder(path), []).append(path)
+        tracked = set().union(*(_ls_files(folder, members, changed) or set() for folder, members in folders.items()))
+    return [p for p in paths if p in tracked]
+
+
+def _ls_files(folder: Path, paths: list[Path], changed: bool) -> set[Path] | None:
+    """Those of ``paths`` (under ``folder``) that ``git ls-files`` lists, run in ``folder``; none
+    without git; None outside a repository; ValueError if git fails otherwise."""
+    names = [os.path.relpath(p.absolute(), folder.absolute()) for p in paths]
+    flags = ["--modified", "--deleted"] if changed else []
+    try:
+        listed = subprocess.run(
+            ["git", "-C", str(folder), "ls-files", "-z", *flags, "--", *names],
+            capture_output=True,
+            timeout=30,
+            env={**os.environ, "GIT_OPTIONAL_LOCKS": "0"},
+        )
+    except (OSError, subprocess.SubprocessError):
+        return set()
+    if listed.returncode != 0:
+        message = listed.stderr.decode(errors="replace").strip()
+        if "not a git repository" in message:
+            return None  # outside any repository: nothing there is committed
+        raise ValueError(f"cannot tell whether the runs in {folder} are committed to git ({message})")
+    found = set(listed.stdout.decode(errors="replace").split("\0"))
+    return {p for p, name in zip(paths, names, strict=True) if name in found}

@@ -29,6 +29,7 @@ from replication.experiments.runs import (
 if TYPE_CHECKING:
     from multiprocessing.queues import Queue
 from replication.experiments.batch import check_batch, train_batch
+from replication.experiments.guard import committed_refusals, mend_hint
 from replication.experiments.store import checkpoint_step, run_locks, run_state
 
 __all__ = [
@@ -225,22 +226,30 @@ def run_grid(
     executor: Executor | None = None,
     show_progress: bool = True,
     batch_size: int | None = None,
+    replace_committed: bool = False,
 ) -> dict[str, str]:
     """Train every run of ``specs`` (skipping complete ones unless ``force``) in batches of seeds
     (:func:`plan_batches`), ``jobs`` batches at a time, on ``executor`` (the caller's, which the caller
     shuts down; by default a :class:`LocalProcessExecutor` of ``jobs`` processes, shut down here).
+    Committed runs are written over only with ``replace_committed``
+    (:func:`~replication.experiments.guard.committed_refusals`): ``force`` on them is a ValueError
+    before any work, and a committed run that is not complete is left out like a damaged one.
 
     Shows one progress bar over all episodes of the grid, with the latest average score and final
     distance. Returns each run's result ("complete", "trained"); a failed batch raises after the others finish.
     """
     specs = list(specs)
     states, blocked = _check_runs(specs, force)
+    refused = committed_refusals(specs, states, force, replace_committed)
+    for way in refused:
+        del states[way.spec.name]
+    blocked += refused
     todo = [s for s in specs if states.get(s.name, "complete") != "complete"]
     results = {s.name: "complete" for s in specs if states.get(s.name) == "complete"}
     if blocked and not todo:
         raise blocked[0]
     for way in blocked:
-        tqdm.write(f"skipped: {way}")
+        tqdm.write(f"skipped: {way}\n  {mend_hint(way.spec)}")
     if not todo:
         return results
     with run_locks(todo) as (mine, busy):  # one writer per run: another grid's runs are left to it
@@ -249,10 +258,15 @@ def run_grid(
             results[spec.name] = BUSY
         trained, failures = _run_units(mine, jobs, force, executor, show_progress, batch_size) if mine else ({}, [])
     results.update(trained)
-    failures += [f"{way.spec.name}: not trained: {way}" for way in blocked]
+    failures += [f"{way.spec.name}: not trained: {way}\n    {_hint(way)}" for way in blocked]
     if failures:
         raise RuntimeError("runs failed:\n  " + "\n  ".join(failures))
     return results
+
+
+def _hint(way: RunInTheWay) -> str:
+    """The hint that mends ``way``'s run, indented under the failure it follows."""
+    return mend_hint(way.spec).replace("\n  ", "\n    ")
 
 
 def _run_units(

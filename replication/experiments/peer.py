@@ -30,7 +30,7 @@ from replication.experiments.design import PEER, group_seed
 from replication.experiments.evaluation import evaluate, evaluation_targets
 from replication.experiments.runs import EVAL_COLUMNS, LOG_COLUMNS, RunSpec, config_hash
 
-__all__ = ["PEER_INSTALL_HINT", "train_peer"]
+__all__ = ["PEER_INSTALL_HINT", "peer_state", "train_peer"]
 
 PEER_INSTALL_HINT = "the SB3 peer needs Stable-Baselines3: pip install -e '.[peer]' (or pip install stable-baselines3)"
 
@@ -64,6 +64,14 @@ def _model(spec: RunSpec, env: ReachEnv) -> Any:
     )
 
 
+def peer_state(spec: RunSpec) -> str:
+    """ "complete" if the peer run's manifest says so, else "missing" (the peer does not resume)."""
+    manifest_path = spec.path(".manifest.json")
+    if manifest_path.exists() and json.loads(manifest_path.read_text()).get("status") == "complete":
+        return "complete"
+    return "missing"
+
+
 def train_peer(spec: RunSpec, force: bool = False) -> str:
     """Train SB3's TD3 for ``spec.config.episodes`` episodes and write its episode log, timing,
     evaluations (as ours, every ``eval_every × max_steps`` steps) and manifest. Returns "complete" if
@@ -72,7 +80,7 @@ def train_peer(spec: RunSpec, force: bool = False) -> str:
     from stable_baselines3.common.callbacks import BaseCallback
 
     manifest_path = spec.path(".manifest.json")
-    if not force and manifest_path.exists() and json.loads(manifest_path.read_text()).get("status") == "complete":
+    if not force and peer_state(spec) == "complete":
         return "complete"
     cfg = spec.config
     torch.set_num_threads(cfg.torch_threads)

@@ -255,10 +255,11 @@ BUSY = "busy"
 
 
 class RunInTheWay(ValueError):
-    """A run's files stand in the way of the work asked for: damaged, or made by another config. The
-    message says what is wrong and with which file; ``--force`` replaces the run (the command line
-    says with which command), or another ``--output`` leaves it alone."""
+    """A run's files stand in the way of the work asked for: damaged, made by another config, or
+    committed and not complete. The message says what is wrong and with which file; what mends it
+    (the command that replaces just that run, or trains it elsewhere) is the hint of
+    :func:`replication.experiments.guard.mend_hint`, which depends on whether git tracks the run."""
 
     def __init__(self, spec: RunSpec, problem: str) -> None:
-        super().__init__(f"{problem}; delete it, or replace the run with --force, or choose another --output")
+        super().__init__(problem)
         self.spec = spec

@@ -7,6 +7,7 @@ import hashlib
 import json
 import os
 import re
+import shlex
 import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -15,7 +16,7 @@ from typing import Any
 import papermill
 from tqdm import tqdm
 
-from replication.common.files import atomic_write_text, check_writable
+from replication.common.files import atomic_write_text, check_writable, tracked_by_git
 from replication.experiments.design import (
     ALGORITHM_NAMES,
     GROUPS,
@@ -100,10 +101,18 @@ def read_listing(listing: Path) -> Manifest:
     try:
         manifest = json.loads(listing.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ValueError(f"{listing} is damaged ({err}); restore it (git checkout {listing}) or delete it") from None
+        raise ValueError(f"{listing} is damaged ({err}); {_listing_remedy(listing)}") from None
     if not isinstance(manifest, dict) or not isinstance(manifest.get("artefacts", []), list):
-        raise ValueError(f"{listing} is not an artefacts listing; restore it (git checkout {listing}) or delete it")
+        raise ValueError(f"{listing} is not an artefacts listing; {_listing_remedy(listing)}")
     return manifest
+
+
+def _listing_remedy(listing: Path) -> str:
+    """What mends a damaged listing: git restores a committed one; one of the user's own output, which
+    nothing else reads, may go."""
+    if tracked_by_git([listing]):
+        return f"restore it: {shlex.join(['git', 'checkout', '--', str(listing)])}"
+    return "it is not committed: remove it, and the next complete regenerate writes it afresh"
 
 
 def _sha256(path: Path) -> str:

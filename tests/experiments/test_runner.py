@@ -132,8 +132,7 @@ def test_existing_runs_from_another_config_or_corrupt_are_reported(tmp_path):
     other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
     with pytest.raises(
         ValueError,
-        match=r"made by a different config \(agent.tau: 0.005 there, 0.01 asked for\); delete it, or replace the run "
-        r"with --force",
+        match=r"made by a different config \(agent.tau: 0.005 there, 0.01 asked for\)$",  # what mends it: the hint
     ):
         run_state(other)
     assert train_run(other, force=True) == "trained"

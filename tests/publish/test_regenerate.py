@@ -235,6 +235,26 @@ def test_a_damaged_listing_is_named_before_any_work(tmp_path, capsys):
     assert not (tmp_path / "runs").exists()  # nothing trained
 
 
+def test_a_damaged_committed_listing_is_restored_by_git_not_deleted(tmp_path):
+    """Issue 32: no message suggests deleting a tracked file."""
+    import subprocess
+
+    from replication.publish.regenerate import read_listing
+
+    listing = tmp_path / "data" / "artefacts.json"
+    listing.parent.mkdir()
+    listing.write_text('{"artefacts": []}')
+    subprocess.run(["git", "init", "--quiet", str(tmp_path)], check=True)
+    subprocess.run(["git", "-C", str(tmp_path), "add", "data"], check=True)
+    listing.write_text("{not json")
+    with pytest.raises(ValueError, match="damaged") as damaged:
+        read_listing(listing)
+    assert str(damaged.value).endswith(f"restore it: git checkout -- {listing}") and "remove" not in str(damaged.value)
+    subprocess.run(["git", "-C", str(tmp_path), "rm", "--quiet", "--cached", "--force", str(listing)], check=True)
+    with pytest.raises(ValueError, match="it is not committed: remove it"):
+        read_listing(listing)
+
+
 def test_git_state_counts_code_changes_but_not_outputs_under_data(tmp_path):
     """A tuning search rewrites its committed database as it trains: that must not mark the code dirty."""
     import subprocess
