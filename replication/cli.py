@@ -426,7 +426,7 @@ def _batch_option(parser: argparse.ArgumentParser) -> None:
 SET_HELP = (
     "override a field: episodes=100, env.stop_threshold=0.1, agent.tetanic_kappa=0.3 (the fields, "
     "documented: RunConfig in replication/experiments/runs.py, EnvConfig in replication/domain/env/config.py, "
-    "AgentConfig in replication/domain/agents/config.py; the README's 'Our interpretations' lists the choices)"
+    "AgentConfig in replication/domain/agents/config.py; docs/method.md's 'Our interpretations' lists the choices)"
 )
 SEEDS_HELP = "seeds: a count N for seeds 1…N, or a list; seed k ≤ 4 is the paper's Group k"
 BATCH_HELP = "seeds per batch of one algorithm (default: as many as keep the workers busy, at most 32)"

@@ -128,6 +128,24 @@ def test_every_subcommand_has_a_description_and_every_option_a_help():
         assert not bare, f"replicate {name}: options without help {bare}"
 
 
+def test_every_file_or_section_a_help_text_names_exists():
+    """Issue 32: the --set help pointed at "the README's 'Our interpretations'", which moved to docs/method.md."""
+    import argparse
+
+    from replication.cli import SET_HELP, build_parser
+    from replication.publish.pointers import broken_references
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    texts = [parser.description or ""]
+    for command in commands.choices.values():
+        texts += [command.description or "", *(a.help or "" for a in command._actions)]
+    texts += [a.help or "" for a in commands._choices_actions]
+    root = Path(__file__).resolve().parents[1]
+    assert SET_HELP in texts and "docs/method.md's 'Our interpretations'" in SET_HELP
+    assert [problem for text in texts for problem in broken_references(text, root)] == []
+
+
 def test_adjacent_stream_outputs_are_merged_so_reruns_store_the_same_notebook():
     from nbformat.v4 import new_output
 

@@ -210,5 +210,5 @@ def ours_not_the_papers(profile: str, smoothing: int, late_fraction: float, read
         f"**Ours, not the paper's:** the training length ({length}: {config.episodes:,} episodes per "
         f"run, {hidden} networks), the smoothing of the curves ({smoothing} episodes) and the late window "
         f"(the last {late_fraction:.0%} of episodes). The runs come from `{command}`; "
-        "see the README for every interpretation of the task and the algorithms."
+        "see 'Our interpretations' in docs/method.md for every interpretation of the task and the algorithms."
     )

@@ -1,0 +1,53 @@
+"""Issue 32: every pointer a reader follows resolves: links and their anchors in the README, the pages
+and the notebooks, "see …" references, and files named in the text (the help texts: tests/test_cli.py)."""
+
+from pathlib import Path
+
+from replication.publish.pointers import broken_links, broken_pointers, broken_references, slug
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_every_link_reference_and_named_file_in_the_pages_and_notebooks_resolves():
+    assert broken_pointers(REPO) == []
+
+
+def test_anchors_are_made_as_github_and_myst_make_them():
+    assert slug("Many seeds") == "many-seeds"
+    assert slug("The model, the task, the algorithms") == "the-model-the-task-the-algorithms"
+    assert slug("Running one notebook with `papermill`") == "running-one-notebook-with-papermill"
+
+
+def test_a_link_to_a_missing_file_or_heading_is_found(tmp_path):
+    (tmp_path / "howto.md").write_text("# How-tos\n\n## Many seeds\n\n```bash\n# not a heading\n```\n")
+    page = "[ok](howto.md#many-seeds) [gone](nowhere.md) [no](howto.md#not-a-heading) [self](#here)\n\n## Here\n"
+    assert broken_links(page, tmp_path) == [
+        "nowhere.md: no such file",
+        "howto.md#not-a-heading: no heading #not-a-heading there",
+    ]
+    assert broken_links("[web](https://example.org/x.md#y) ![fig](howto.md)", tmp_path) == []
+
+
+def test_see_references_resolve_to_a_heading_where_they_say(tmp_path):
+    (tmp_path / "README.md").write_text("# Title\n\n## The answer\n")
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "method.md").write_text("## Our interpretations\n")
+    assert (
+        broken_references(
+            "see 'Our interpretations' in docs/method.md; docs/method.md's 'Our interpretations'", tmp_path
+        )
+        == []
+    )
+    assert broken_references('## Many seeds\n\nsee "Many seeds" above', tmp_path, "page.md") == []
+    assert broken_references('see "Many seeds" below\n\n## Elsewhere', tmp_path, "page.md") == [
+        "'see \"Many seeds\" below': no heading 'Many seeds' below"
+    ]
+    assert broken_references("the README's 'Our interpretations' lists them", tmp_path) == [
+        "\"the README's 'Our interpretations'\": no heading 'Our interpretations' in the README"
+    ]
+    assert broken_references("see the README for every interpretation", tmp_path) == [
+        "'see the README for every interpretation': no section on 'interpretation' in the README"
+    ]
+    assert broken_references(
+        "documented in docs/method.md and docs/gone.md, per <profile>: data/runs/<p>.csv", tmp_path
+    ) == ["docs/gone.md: no such file or folder"]
