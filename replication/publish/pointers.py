@@ -123,9 +123,8 @@ def broken_references(text: str, root: Path, here: str | None = None) -> list[st
         if not _resolves(match["section"], _file(match["file"], root)):
             broken.append(f"{match[0]!r}: no heading {match['section']!r} in {match['file']}")
     for match in _PATH.finditer(text):
-        path = match["path"].rstrip(".")
-        if not (root / path).exists():
-            broken.append(f"{path}: no such file or folder")
+        if not (root / match["path"]).exists():
+            broken.append(f"{match['path']}: no such file or folder")
     return broken
 
 
