@@ -46,7 +46,7 @@ def test_regenerate_writes_artefacts_with_their_notebook_and_data(tmp_path, caps
     )
     assert not stale.exists() and not list((out / "notebooks").glob(".*.ipynb"))
     assert (out / "figures" / "smoke.txt").read_text() == "smoke"  # the profile reached the notebook as a parameter
-    assert "executing 00_writes.ipynb" in capsys.readouterr().out  # not a terminal: a plain line per notebook
+    assert "[1/1] executing 00_writes.ipynb" in capsys.readouterr().out  # not a terminal: a plain line per notebook
     manifest = json.loads((out / "artefacts.json").read_text())
     paths = {a["path"]: a for a in manifest["artefacts"]}
     figure = paths[str(out / "figures" / "smoke.txt")]
@@ -76,6 +76,24 @@ def test_execute_notebook_injects_parameters_and_strips_timings(tmp_path, capfd)
     assert nb.metadata["papermill"] == {"parameters": {"x": 21}}
     assert all("papermill" not in c.metadata and "execution" not in c.metadata for c in nb.cells)
     assert path.stat().st_mode & 0o777 == 0o644  # readable by all, like the committed notebooks
+
+
+@pytest.mark.slow
+def test_a_kernel_that_ran_its_notebook_is_shut_down_without_an_interrupt(tmp_path, capfd):
+    """Issue 32: jupyter_client interrupts a kernel (SIGINT) before asking it to shut down; one still
+    finishing a message then logged "KeyboardInterrupt caught in kernel." at ERROR in a successful
+    regenerate. Here the kernel keeps a SIGINT handler that leaves a mark: no SIGINT may reach it."""
+    marker = tmp_path / "interrupted"
+    keep_handler = (
+        "import signal\nfrom pathlib import Path\n"
+        "get_ipython().kernel.pre_handler_hook = lambda: None  # the handler stays through later messages\n"
+        "get_ipython().kernel.post_handler_hook = lambda: None\n"
+        f"signal.signal(signal.SIGINT, lambda *_: Path({str(marker)!r}).write_text('SIGINT'))"
+    )
+    execute_notebook(_notebook(tmp_path / "00_quiet.ipynb", keep_handler, "print('done')"))
+    assert nbformat.read(tmp_path / "00_quiet.ipynb", as_version=4).cells[-1].outputs[0]["text"] == "done\n"
+    assert not marker.exists()
+    assert "KeyboardInterrupt" not in capfd.readouterr().err
 
 
 @pytest.mark.slow

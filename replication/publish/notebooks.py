@@ -10,6 +10,7 @@ from typing import Any
 
 import nbformat
 import papermill
+from jupyter_client import AsyncKernelManager
 
 __all__ = ["READS", "NotebookFailed", "execute_notebook", "merged_streams", "notebook_paths", "notebook_reads"]
 
@@ -22,6 +23,20 @@ KERNEL = "python3"
 KERNEL_ARGUMENTS = ["--IPKernelApp.log_level=ERROR"]
 """The kernel's own log at errors only: ipykernel warns on every start that its local TCP connection is
 not encrypted, which a report's reader need not see (the kernel listens on 127.0.0.1 only)."""
+
+
+class QuietShutdownKernelManager(AsyncKernelManager):
+    """jupyter_client's kernel manager (nbclient's default), less the SIGINT it sends a kernel just
+    before asking it to shut down. A kernel that has run its notebook to the end has nothing to
+    interrupt; interrupted anyway while it still finishes a message, ipykernel logs
+    ``[IPKernelApp] ERROR | KeyboardInterrupt caught in kernel.``, a spurious error line in a
+    successful regenerate. Interrupts at any other time (a user's, a restart's) go through; a kernel
+    that does not shut down when asked is still killed after jupyter_client's ``shutdown_wait_time``."""
+
+    async def _async_interrupt_kernel(self) -> None:  # what shutdown_kernel calls first (jupyter_client 8)
+        if self.shutting_down:
+            return
+        await super()._async_interrupt_kernel()
 
 
 @dataclass
@@ -120,6 +135,7 @@ def execute_notebook(
             cwd=str(path.parent),
             progress_bar=False,
             extra_arguments=KERNEL_ARGUMENTS,
+            kernel_manager_class=QuietShutdownKernelManager,
         )
     except papermill.PapermillExecutionError as err:
         failed = output.with_name(f"{output.stem}.failed.ipynb")

@@ -9,6 +9,7 @@ import os
 import re
 import shlex
 import sys
+import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,7 @@ from replication.publish.layout import SITE_DIR
 from replication.publish.notebooks import NotebookFailed, execute_notebook, notebook_paths, notebook_reads
 from replication.publish.site import build_site, check_site_folder
 
-__all__ = ["REFERENCE_PROFILE", "manifest_text", "merge_manifest", "regenerate", "write_manifest"]
+__all__ = ["REFERENCE_PROFILE", "manifest_text", "merge_manifest", "progress_line", "regenerate", "write_manifest"]
 
 REFERENCE_PROFILE = "quick"
 """The profile whose notebooks, figures and tables are committed; regenerating it works in place."""
@@ -151,6 +152,24 @@ def _parameters(path: Path, wanted: dict[str, object]) -> dict[str, object]:
     return {k: v for k, v in wanted.items() if k in declared and default(k) not in (repr(v), json.dumps(v))}
 
 
+def _duration(seconds: float) -> str:
+    """``seconds`` as a reader says it: "45 s", "3 min 05 s", "1 h 02 min"."""
+    seconds = round(seconds)
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
+def progress_line(done: int, total: int, name: str, elapsed: float) -> str:
+    """The line a regenerate prints (outside a terminal) before its notebook number ``done + 1`` of
+    ``total``: the count and, once a notebook has run, the time left, estimated as the mean time per
+    notebook so far (``elapsed`` seconds for ``done``) times the notebooks left, this one included."""
+    eta = f" (eta {_duration(elapsed / done * (total - done))})" if done else ""
+    return f"[{done + 1}/{total}] executing {name}{eta}"
+
+
 def _chosen(notebooks: Path, only: list[str] | None) -> list[Path]:
     """The notebooks to execute: all, or those ``only`` names (ValueError for an unknown name)."""
     paths = notebook_paths(notebooks)
@@ -243,11 +262,12 @@ def regenerate(
     data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
     run_logs = sorted(data)
     artefacts, failures = [], []
-    bar = tqdm(paths, desc="notebooks", unit="nb", disable=None)  # disabled when not on a terminal
-    for path in bar:
+    bar = tqdm(paths, desc="notebooks", unit="nb", disable=None)  # count and ETA; disabled when not on a terminal
+    started = time.perf_counter()
+    for done, path in enumerate(bar):
         bar.set_postfix_str(path.name)
-        if bar.disable:
-            print(f"executing {path.name}", flush=True)  # plain lines in logs and pipes
+        if bar.disable:  # plain lines in logs and pipes, with the count and ETA too
+            print(progress_line(done, len(paths), path.name, time.perf_counter() - started), flush=True)
         before = _snapshot([figures, tables])
         target = executed / path.name
         try:

@@ -172,6 +172,26 @@ def test_a_full_regenerate_and_one_of_every_notebook_in_any_order_write_the_same
     assert listing.read_bytes() == full
 
 
+def test_regenerate_counts_its_notebooks_and_estimates_the_time_left(fake, capsys, monkeypatch):
+    """Issue 32: one line per notebook outside a terminal, with its count and, after the first, an ETA."""
+    from replication.publish.regenerate import progress_line
+
+    assert progress_line(0, 14, "00_table1.ipynb", 0.0) == "[1/14] executing 00_table1.ipynb"
+    assert progress_line(3, 14, "03_fig8.ipynb", 90.0) == "[4/14] executing 03_fig8.ipynb (eta 5 min 30 s)"
+    assert progress_line(1, 2, "x.ipynb", 4000.0) == "[2/2] executing x.ipynb (eta 1 h 06 min)"
+    listing, _, run = fake
+    executed = listing.parent / "notebooks"
+    clock = lambda: 20.0 * len(list(executed.glob("*.ipynb")))  # noqa: E731 - each notebook takes 20 s
+    monkeypatch.setattr(regenerate_module.time, "perf_counter", clock)
+    assert run() == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if "executing" in line]
+    assert lines == [
+        "[1/3] executing 00_tables.ipynb",
+        "[2/3] executing 01_figures.ipynb (eta 40 s)",
+        "[3/3] executing 10_readings.ipynb (eta 20 s)",
+    ]
+
+
 def test_a_partial_regenerate_keeps_the_other_notebooks_entries_and_the_top_level_fields(fake):
     listing, execution, run = fake
     assert run() == 0
