@@ -64,3 +64,64 @@ def test_the_file_is_plain_numpy_and_loads_without_torch(tmp_path):
     np.testing.assert_allclose(eval(out.split(" False")[0])[0], expected, rtol=1e-6)
     with pytest.raises(ValueError, match="no saved policy at"):
         load_policy(tmp_path / "ddpg")
+
+
+def _rollout(policy, env):
+    """One greedy episode from the env's current target: (steps, outcome, final distance)."""
+    obs, _ = env.reset()  # no seed: the run's fixed target stays
+    for steps in range(1, env.config.max_steps + 1):
+        obs, _, terminated, truncated, info = env.step(policy.act(obs))
+        if terminated or truncated:
+            return steps, info["outcome"], info["distance"]
+    raise AssertionError("the episode did not end")
+
+
+def test_a_committed_policy_rebuilds_the_task_it_was_trained_on_and_reaches_its_target():
+    """Issue 32: the committed quick TD3 run of group 1 (read only) reaches its own target, which only
+    its seed (2021 + 1) draws; on another seed's target the same policy misses."""
+    from pathlib import Path
+
+    from replication.domain.env import ReachEnv
+    from replication.domain.env.config import EnvConfig
+
+    run = Path(__file__).resolve().parents[2] / "data" / "runs" / "quick" / "group1" / "td3"
+    policy = load_policy(run)
+    assert policy.seed == 2022 and policy.env_config == EnvConfig()  # the quick profile's task
+    env = policy.make_env()
+    steps, outcome, distance = _rollout(policy, env)
+    assert (steps, outcome) == (16, 1) and distance == pytest.approx(0.0113, abs=5e-5)  # Case 1 at step 16
+    elsewhere = ReachEnv(policy.env_config)
+    elsewhere.reset(seed=1)
+    assert not np.allclose(elsewhere.target, env.target) and _rollout(policy, elsewhere)[1] != 1
+
+
+def test_a_policy_without_its_manifest_says_its_task_is_unknown(tmp_path):
+    specs, _ = _run(tmp_path, "td3", (1,))
+    specs[0].path(".manifest.json").unlink()
+    with pytest.raises(ValueError, match="without its run's manifest"):
+        load_policy(specs[0].directory / "td3").make_env()
+
+
+def test_fields_added_to_the_task_after_runs_were_committed_default_to_their_former_behaviour():
+    """A manifest without a later field rebuilds the task the run had (run_task takes the defaults)."""
+    from replication.domain.env.config import EnvConfig
+    from replication.experiments.runs import ADDED_FIELDS
+
+    for path, former in ADDED_FIELDS.items():
+        if path.startswith("env."):
+            assert getattr(EnvConfig(), path.removeprefix("env.")) == former, path
+
+
+def test_the_howtos_rollout_runs_as_written_and_prints_what_it_says(monkeypatch, capsys):
+    """docs/howto.md, 'A trained policy and its task': its code block, run from the repository root."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    section = (root / "docs" / "howto.md").read_text().split("## A trained policy and its task", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.DOTALL)[1]
+    monkeypatch.chdir(root)
+    exec(compile(code, "docs/howto.md", "exec"), {})
+    printed = capsys.readouterr().out.strip()
+    assert printed == "16 1 0.0113"
+    assert f"# {printed}: Case 1" in code  # the comment says what it prints
