@@ -7,7 +7,9 @@ import hashlib
 import json
 import os
 import re
+import shlex
 import sys
+import time
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -15,7 +17,7 @@ from typing import Any
 import papermill
 from tqdm import tqdm
 
-from replication.common.files import atomic_write_text, check_writable
+from replication.common.files import atomic_write_text, check_writable, tracked_by_git
 from replication.experiments.design import (
     ALGORITHM_NAMES,
     GROUPS,
@@ -30,7 +32,7 @@ from replication.publish.layout import SITE_DIR
 from replication.publish.notebooks import NotebookFailed, execute_notebook, notebook_paths, notebook_reads
 from replication.publish.site import build_site, check_site_folder
 
-__all__ = ["REFERENCE_PROFILE", "manifest_text", "merge_manifest", "regenerate", "write_manifest"]
+__all__ = ["REFERENCE_PROFILE", "manifest_text", "merge_manifest", "progress_line", "regenerate", "write_manifest"]
 
 REFERENCE_PROFILE = "quick"
 """The profile whose notebooks, figures and tables are committed; regenerating it works in place."""
@@ -100,10 +102,18 @@ def read_listing(listing: Path) -> Manifest:
     try:
         manifest = json.loads(listing.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ValueError(f"{listing} is damaged ({err}); restore it (git checkout {listing}) or delete it") from None
+        raise ValueError(f"{listing} is damaged ({err}); {_listing_remedy(listing)}") from None
     if not isinstance(manifest, dict) or not isinstance(manifest.get("artefacts", []), list):
-        raise ValueError(f"{listing} is not an artefacts listing; restore it (git checkout {listing}) or delete it")
+        raise ValueError(f"{listing} is not an artefacts listing; {_listing_remedy(listing)}")
     return manifest
+
+
+def _listing_remedy(listing: Path) -> str:
+    """What mends a damaged listing: git restores a committed one; one of the user's own output, which
+    nothing else reads, may go."""
+    if tracked_by_git([listing]):
+        return f"restore it: {shlex.join(['git', 'checkout', '--', str(listing)])}"
+    return "it is not committed: remove it, and the next complete regenerate writes it afresh"
 
 
 def _sha256(path: Path) -> str:
@@ -140,6 +150,24 @@ def _parameters(path: Path, wanted: dict[str, object]) -> dict[str, object]:
         return match["default"] if match else text
 
     return {k: v for k, v in wanted.items() if k in declared and default(k) not in (repr(v), json.dumps(v))}
+
+
+def _duration(seconds: float) -> str:
+    """``seconds`` as a reader says it: "45 s", "3 min 05 s", "1 h 02 min"."""
+    seconds = round(seconds)
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
+def progress_line(done: int, total: int, name: str, elapsed: float) -> str:
+    """The line a regenerate prints (outside a terminal) before its notebook number ``done + 1`` of
+    ``total``: the count and, once a notebook has run, the time left, estimated as the mean time per
+    notebook so far (``elapsed`` seconds for ``done``) times the notebooks left, this one included."""
+    eta = f" (eta {_duration(elapsed / done * (total - done))})" if done else ""
+    return f"[{done + 1}/{total}] executing {name}{eta}"
 
 
 def _chosen(notebooks: Path, only: list[str] | None) -> list[Path]:
@@ -234,11 +262,12 @@ def regenerate(
     data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
     run_logs = sorted(data)
     artefacts, failures = [], []
-    bar = tqdm(paths, desc="notebooks", unit="nb", disable=None)  # disabled when not on a terminal
-    for path in bar:
+    bar = tqdm(paths, desc="notebooks", unit="nb", disable=None)  # count and ETA; disabled when not on a terminal
+    started = time.perf_counter()
+    for done, path in enumerate(bar):
         bar.set_postfix_str(path.name)
-        if bar.disable:
-            print(f"executing {path.name}", flush=True)  # plain lines in logs and pipes
+        if bar.disable:  # plain lines in logs and pipes, with the count and ETA too
+            print(progress_line(done, len(paths), path.name, time.perf_counter() - started), flush=True)
         before = _snapshot([figures, tables])
         target = executed / path.name
         try:

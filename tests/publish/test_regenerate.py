@@ -172,6 +172,26 @@ def test_a_full_regenerate_and_one_of_every_notebook_in_any_order_write_the_same
     assert listing.read_bytes() == full
 
 
+def test_regenerate_counts_its_notebooks_and_estimates_the_time_left(fake, capsys, monkeypatch):
+    """Issue 32: one line per notebook outside a terminal, with its count and, after the first, an ETA."""
+    from replication.publish.regenerate import progress_line
+
+    assert progress_line(0, 14, "00_table1.ipynb", 0.0) == "[1/14] executing 00_table1.ipynb"
+    assert progress_line(3, 14, "03_fig8.ipynb", 90.0) == "[4/14] executing 03_fig8.ipynb (eta 5 min 30 s)"
+    assert progress_line(1, 2, "x.ipynb", 4000.0) == "[2/2] executing x.ipynb (eta 1 h 06 min)"
+    listing, _, run = fake
+    executed = listing.parent / "notebooks"
+    clock = lambda: 20.0 * len(list(executed.glob("*.ipynb")))  # noqa: E731 - each notebook takes 20 s
+    monkeypatch.setattr(regenerate_module.time, "perf_counter", clock)
+    assert run() == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if "executing" in line]
+    assert lines == [
+        "[1/3] executing 00_tables.ipynb",
+        "[2/3] executing 01_figures.ipynb (eta 40 s)",
+        "[3/3] executing 10_readings.ipynb (eta 20 s)",
+    ]
+
+
 def test_a_partial_regenerate_keeps_the_other_notebooks_entries_and_the_top_level_fields(fake):
     listing, execution, run = fake
     assert run() == 0
@@ -233,6 +253,26 @@ def test_a_damaged_listing_is_named_before_any_work(tmp_path, capsys):
     assert main(argv) == 2
     assert f"{out / 'artefacts.json'} is damaged" in capsys.readouterr().err
     assert not (tmp_path / "runs").exists()  # nothing trained
+
+
+def test_a_damaged_committed_listing_is_restored_by_git_not_deleted(tmp_path):
+    """Issue 32: no message suggests deleting a tracked file."""
+    import subprocess
+
+    from replication.publish.regenerate import read_listing
+
+    listing = tmp_path / "data" / "artefacts.json"
+    listing.parent.mkdir()
+    listing.write_text('{"artefacts": []}')
+    subprocess.run(["git", "init", "--quiet", str(tmp_path)], check=True)
+    subprocess.run(["git", "-C", str(tmp_path), "add", "data"], check=True)
+    listing.write_text("{not json")
+    with pytest.raises(ValueError, match="damaged") as damaged:
+        read_listing(listing)
+    assert str(damaged.value).endswith(f"restore it: git checkout -- {listing}") and "remove" not in str(damaged.value)
+    subprocess.run(["git", "-C", str(tmp_path), "rm", "--quiet", "--cached", "--force", str(listing)], check=True)
+    with pytest.raises(ValueError, match="it is not committed: remove it"):
+        read_listing(listing)
 
 
 def test_git_state_counts_code_changes_but_not_outputs_under_data(tmp_path):
