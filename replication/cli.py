@@ -13,6 +13,7 @@
     replicate readme [--check]
     replicate report [--out DIR]   (the docs site)
     replicate animate [--profile P] [--group G] [--runs DIR] [--output FILE]
+    replicate diagnose [--arms ARM ...] [--seeds S ...] [--jobs N]
     replicate verify [--sample K] [--runs DIR] [--seed S] [--run NAME ...] [--golden [--write]]
 
 ``study`` trains the readings study (``design.READINGS``), ``pilot`` the pilot of the paper-like
@@ -261,6 +262,15 @@ def _confirm(args: argparse.Namespace) -> int:
             "record as git_dirty)"
         )
     check_writable(plan.runs_dir)
+    return _run_all(specs, args)
+
+
+def _diagnose(args: argparse.Namespace) -> int:
+    from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS, diagnosis_specs
+
+    seeds = args.seeds or [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]]
+    specs = diagnosis_specs(Path(args.preregistration), args.arms or DIAGNOSIS_ARMS, seeds, Path(args.output))
+    check_writable(Path(args.output))
     return _run_all(specs, args)
 
 
@@ -802,6 +812,22 @@ def build_parser() -> argparse.ArgumentParser:
     _seed_options(regenerate)
     _executor_options(regenerate)
     regenerate.set_defaults(run=_regenerate)
+
+    diagnose = commands.add_parser(
+        "diagnose",
+        help="why ATRTD3 falls late: its confirmatory runs with the diagnostics log, each mechanism off in turn",
+        description="Retrain the confirmatory study's ATRTD3 runs of seeds that collapsed and seeds that did not "
+        "(experiments.diagnosis.DIAGNOSIS_SEEDS) with the diagnostics log, in the full arm and with tetanic "
+        "stimulation, amnesia and rebirth off in turn, under data/diagnosis/ARM (exploratory).",
+    )
+    diagnose.add_argument(
+        "--preregistration", default="data/confirmatory/preregistration.yaml", help="the confirmatory plan"
+    )
+    diagnose.add_argument("--arms", nargs="+", metavar="ARM", help="default: full no_tetanic no_amnesia no_rebirth")
+    diagnose.add_argument("--seeds", nargs="+", type=int, metavar="S", help="default: 301 302 325 305 307 321")
+    diagnose.add_argument("--output", default="data/diagnosis", help="root of the runs (default: data/diagnosis)")
+    _study_options(diagnose)
+    diagnose.set_defaults(run=_diagnose)
 
     verify = commands.add_parser(
         "verify",

@@ -18,6 +18,7 @@ from gymnasium.vector import AutoresetMode
 
 from replication.domain.agents.algorithms import make_agent
 from replication.domain.agents.core import TD3
+from replication.domain.agents.diagnostics import DIAGNOSTIC_COLUMNS, agent_diagnostics
 from replication.domain.env import VectorReachEnv
 from replication.domain.env.reach import action_space, observation_space
 from replication.domain.metrics import episode_summary
@@ -105,6 +106,8 @@ class _Run:
     """The agent's rebirth count for this seed when its running episode started."""
     evaluations: list[dict] = field(default_factory=list)
     """Rows of the evaluation log so far (:data:`~replication.experiments.runs.EVAL_COLUMNS`)."""
+    diagnostics: list[dict] = field(default_factory=list)
+    """Rows of the diagnostics log so far (:data:`~replication.domain.agents.diagnostics.DIAGNOSTIC_COLUMNS`)."""
 
     @property
     def done(self) -> bool:
@@ -119,6 +122,7 @@ class _Run:
             saved["history"],
         )
         self.evaluations = saved.get("evaluations", [])
+        self.diagnostics = saved.get("diagnostics", [])
 
     def saved(self) -> dict[str, Any]:
         return {
@@ -127,6 +131,7 @@ class _Run:
             "started": self.started,
             "history": self.history,
             "evaluations": self.evaluations,
+            "diagnostics": self.diagnostics,
         }
 
 
@@ -217,13 +222,21 @@ def _train_batch(
                 results[run.spec.name] = "trained"
                 if on_complete is not None:
                     on_complete(run.spec, agent, k)
-        if cfg.eval_every and agent.env_steps % (cfg.eval_every * cfg.env.max_steps) == 0:
-            _evaluate(runs, agent, targets)
+        _observe(runs, agent, targets)
         if agent.env_steps % every == 0:
             for k, run in enumerate(runs):
                 if not run.done:
                     _write_checkpoint(run.spec, k, agent, loop, env, run.saved())
     return results
+
+
+def _observe(runs: list[_Run], agent: TD3, targets: np.ndarray) -> None:
+    """After a step: the evaluation episodes and the diagnostics record, where they are due."""
+    cfg = runs[0].spec.config
+    if cfg.eval_every and agent.env_steps % (cfg.eval_every * cfg.env.max_steps) == 0:
+        _evaluate(runs, agent, targets)
+    if cfg.diagnostics_every and agent.updates and agent.updates % cfg.diagnostics_every == 0:
+        _diagnose(runs, agent)
 
 
 def _evaluate(runs: list[_Run], agent: TD3, targets: np.ndarray) -> None:
@@ -232,6 +245,15 @@ def _evaluate(runs: list[_Run], agent: TD3, targets: np.ndarray) -> None:
         if not run.done:
             steps = {"env_steps": agent.env_steps, "episodes": len(run.rows)}
             run.evaluations += [{**steps, **row} for row in rows]
+
+
+def _diagnose(runs: list[_Run], agent: TD3) -> None:
+    """A diagnostics record of every unfinished seed (the update that just ran)."""
+    for run, record in zip(runs, agent_diagnostics(agent), strict=True):
+        if not run.done:
+            run.diagnostics.append(
+                {"update": agent.updates, "env_steps": agent.env_steps, "episodes": len(run.rows), **record}
+            )
 
 
 def _write_checkpoint(
@@ -283,6 +305,8 @@ def _complete(run: _Run, agent: TD3, k: int) -> None:
     write_file(spec.path(".timing.csv"), seconds.encode())
     if spec.config.eval_every:
         write_file(spec.path(".eval.csv"), _frame(run.evaluations, EVAL_COLUMNS, fmt).encode())
+    if spec.config.diagnostics_every:
+        write_file(spec.path(".diagnostics.csv"), _frame(run.diagnostics, DIAGNOSTIC_COLUMNS, "compact").encode())
     write_manifest(spec, "complete", run.started, len(run.rows), run.history, agent)
     remove_file(spec.path(".ckpt"))
     drop_replaced(spec)  # the run that --force replaced

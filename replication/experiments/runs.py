@@ -9,6 +9,7 @@ Files of one run, under ``<output>/<profile>/group<G>/``:
 - ``<algorithm>.timing.csv`` — wall-clock seconds per episode, kept apart so that the log itself is
   identical from run to run;
 - ``<algorithm>.eval.csv`` — the evaluation episodes (:data:`EVAL_COLUMNS`), when the run has them;
+- ``<algorithm>.diagnostics.csv`` — the networks' diagnostics (``RunConfig.diagnostics_every``), when asked for;
 - ``<algorithm>.manifest.json`` — resolved config, seeds, code and environment versions, status;
 - ``<algorithm>.ckpt`` — the last checkpoint while the run is partial (removed when it completes).
 
@@ -30,7 +31,7 @@ if TYPE_CHECKING:
 from replication.domain.agents.config import AgentConfig
 from replication.domain.env.config import EnvConfig
 
-RUN_FILES = (".csv", ".timing.csv", ".eval.csv", ".policy.npz", ".manifest.json", ".ckpt")
+RUN_FILES = (".csv", ".timing.csv", ".eval.csv", ".diagnostics.csv", ".policy.npz", ".manifest.json", ".ckpt")
 """The suffixes of one run's files (above), after ``<algorithm>``."""
 
 __all__ = [
@@ -86,6 +87,11 @@ class RunConfig:
     :data:`LOG_COLUMNS` with 9 significant digits (float32's round trip); ``"compact"``, without the
     columns :func:`read_log` derives (:data:`DERIVED_COLUMNS`) and with 6 significant digits, about
     half the bytes, for studies of many long runs within the data budget. Changes no result. Ours."""
+    diagnostics_every: int = 0
+    """Updates between two records of the diagnostics log (``<algorithm>.diagnostics.csv``:
+    :data:`~replication.domain.agents.diagnostics.DIAGNOSTIC_COLUMNS`, weight norms, the critic's
+    scale, action saturation, what amnesia, tetanic stimulation and rebirth changed); 0: none.
+    Observation only: changes no result. Ours."""
     kernels: str = "native"
     """Which CPU float kernels the run computes with (:mod:`replication.experiments.kernels`):
     ``"native"``, the machine's own (bytes repeat on the same kind of CPU), or ``"portable"``, pinned
@@ -100,8 +106,10 @@ class RunConfig:
             raise ValueError(f"RunConfig.kernels must be one of {list(KERNEL_MODES)}, got {self.kernels!r}")
         if self.log_format not in LOG_FORMATS:
             raise ValueError(f"RunConfig.log_format must be one of {list(LOG_FORMATS)}, got {self.log_format!r}")
-        if isinstance(self.eval_every, bool) or not isinstance(self.eval_every, int) or self.eval_every < 0:
-            raise ValueError(f"RunConfig.eval_every must be a non-negative integer, got {self.eval_every!r}")
+        for name in ("eval_every", "diagnostics_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ValueError(f"RunConfig.{name} must be a non-negative integer, got {value!r}")
         needed = self.agent.batch_size + self.env.max_steps - 1
         if self.agent.warmup_steps < needed:
             raise ValueError(
@@ -114,7 +122,7 @@ class RunConfig:
         return dataclasses.asdict(self)
 
 
-RESULT_NEUTRAL_FIELDS = ("checkpoint_every", "log_format")
+RESULT_NEUTRAL_FIELDS = ("checkpoint_every", "log_format", "diagnostics_every")
 """Fields (``section.name``) that do not change a run's results (left out of :func:`config_hash`)."""
 
 ADDED_FIELDS: dict[str, object] = {

@@ -246,3 +246,24 @@ def test_a_reading_borrows_base_runs_only_of_algorithms_that_use_none_of_its_fie
     wider = Reading(("agent.hidden_sizes=[32,32]",), "a narrower network for ATRTD3 only", algorithms=("atrtd3",))
     assert not any(wider.borrows(a) for a in ALGORITHM_NAMES)  # a network size changes what each one is
     assert not READINGS["base"].borrows("td3") and not READINGS["paper_like"].borrows("td3")
+
+
+def test_the_diagnosis_arms_are_the_committed_atrtd3_runs_up_to_one_mechanism():
+    """The full arm is the committed confirmatory run (its config hash: the diagnostics log changes no
+    result), each other arm that run with one constant of Alg. 1, Alg. 2 or the rebirth set to off."""
+    from replication.experiments.diagnosis import DIAGNOSIS_ARMS, diagnosis_specs
+
+    specs = diagnosis_specs(REPO / "data/confirmatory/preregistration.yaml", seeds=[301, 305], output=Path("d"))
+    assert [s.name for s in specs[:2]] == ["full/study/group301/atrtd3", "full/study/group305/atrtd3"]
+    assert len(specs) == 2 * len(DIAGNOSIS_ARMS)
+    by_arm = {(s.study, s.group): s for s in specs}
+    committed = json.loads((REPO / "data/confirmatory/comparison/study/group301/atrtd3.manifest.json").read_text())
+    assert config_hash(by_arm["full", 301].config) == committed["config_hash"]
+    assert by_arm["full", 301].config.diagnostics_every > 0
+    full = by_arm["full", 301].config.agent
+    assert by_arm["no_tetanic", 301].config.agent == replace(full, tetanic_kappa=0.0)
+    assert by_arm["no_amnesia", 301].config.agent == replace(full, amnesia_threshold=0.0)
+    assert by_arm["no_rebirth", 301].config.agent == replace(full, rebirth_threshold=0.0)
+    assert by_arm["no_rebirth", 301].path(".csv") == Path("d/no_rebirth/study/group301/atrtd3.csv.gz")
+    with pytest.raises(ValueError, match=r"seeds \[999\] are not the confirmatory study's"):
+        diagnosis_specs(REPO / "data/confirmatory/preregistration.yaml", seeds=[999])

@@ -105,6 +105,11 @@ class ATRTD3(RTD3):
 
     name = "atrtd3"
 
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.plasticity_changes = np.zeros((len(self.seeds), 2), dtype=np.int64)
+        """Per seed, the actor weights that amnesia (column 0) and tetanic stimulation (1) have changed so far."""
+
     def plastic_weights(self) -> list[torch.Tensor]:
         """The weights (S, fan_out, fan_in) that amnesia and tetanic stimulation act on (views)."""
         return [self.actor.layer_weight(name) for name in self.config.plastic_layers]
@@ -118,7 +123,7 @@ class ATRTD3(RTD3):
         with torch.no_grad():
             for weight in self.plastic_weights():
                 for k, generator in enumerate(self.streams("plasticity")):
-                    weight[k] = amnesia(weight[k], cfg.amnesia_threshold, cfg.amnesia_k, generator)
+                    self._change(k, 0, weight, amnesia(weight[k], cfg.amnesia_threshold, cfg.amnesia_k, generator))
 
     def update_actor(self, batch: Batch) -> None:
         """The policy gradient step, then tetanic stimulation of what it strengthened most (Alg. 1; Alg. A1 l. 27)."""
@@ -129,11 +134,23 @@ class ATRTD3(RTD3):
             for weight, old in zip(self.plastic_weights(), before, strict=True):
                 for k, generator in enumerate(self.streams("plasticity")):
                     if cfg.tetanic_selection == "random":  # the sham control: no selection
-                        weight[k] = sham_tetanic_stimulation(weight[k], cfg.tetanic_top_t, cfg.tetanic_kappa, generator)
+                        new = sham_tetanic_stimulation(weight[k], cfg.tetanic_top_t, cfg.tetanic_kappa, generator)
                     else:
-                        weight[k] = tetanic_stimulation(
-                            old[k], weight[k], cfg.tetanic_top_t, cfg.tetanic_kappa, generator
-                        )
+                        new = tetanic_stimulation(old[k], weight[k], cfg.tetanic_top_t, cfg.tetanic_kappa, generator)
+                    self._change(k, 1, weight, new)
+
+    def _change(self, k: int, mechanism: int, weight: torch.Tensor, new: torch.Tensor) -> None:
+        """Seed ``k``'s part of ``weight`` becomes ``new``, counted in :attr:`plasticity_changes`."""
+        self.plasticity_changes[k, mechanism] += int((new != weight[k]).sum())
+        weight[k] = new
+
+    def seed_state(self, k: int) -> dict[str, Any]:
+        return {**super().seed_state(k), "plasticity_changes": self.plasticity_changes[k].tolist()}
+
+    def load_seed_states(self, states: Sequence[dict[str, Any]]) -> None:
+        super().load_seed_states(states)
+        for k, state in enumerate(states):  # checkpoints from before the counts resume from zero
+            self.plasticity_changes[k] = state.get("plasticity_changes", [0, 0])
 
 
 ALGORITHMS: dict[str, type[TD3]] = {cls.name: cls for cls in (DDPG, TD3, RTD3, ATRTD3)}

@@ -1,0 +1,87 @@
+"""Why ATRTD3 falls late in training (exploratory): the confirmatory study's ATRTD3 runs, retrained
+with the diagnostics log (:mod:`replication.domain.agents.diagnostics`) and with each of its
+mechanisms off in turn, on seeds that collapsed and seeds that did not.
+
+In the confirmatory study 8 of 26 ATRTD3 seeds end more than 0.2 below their best 500-episode
+window (:data:`COLLAPSE_DROP`), against 2 of 26 TD3 seeds. The ``full`` arm is the committed run
+itself, retrained with its diagnostics: on the CPU kind that trained it (the manifests say an AMD
+EPYC with AVX2, native kernels) its episode log comes back byte for byte, so every arm pairs
+bitwise with the committed run up to the mechanism switched off. Each switch keeps the random
+streams aligned: a mechanism switched off still draws its random numbers
+(:mod:`replication.domain.agents.plasticity`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from replication.experiments.preregistration import confirmatory_specs, load_preregistration
+from replication.experiments.runs import RunSpec
+
+__all__ = [
+    "COLLAPSE_DROP",
+    "COLLAPSE_WINDOW",
+    "DIAGNOSIS_ARMS",
+    "DIAGNOSIS_EVERY",
+    "DIAGNOSIS_OUTPUT",
+    "DIAGNOSIS_SEEDS",
+    "diagnosis_specs",
+]
+
+DIAGNOSIS_ARMS: dict[str, Mapping[str, Any]] = {
+    "full": {},
+    "no_tetanic": {"tetanic_kappa": 0.0},
+    "no_amnesia": {"amnesia_threshold": 0.0},
+    "no_rebirth": {"rebirth_threshold": 0.0},
+}
+"""Each arm's change to ATRTD3's constants (``AgentConfig`` fields): none, or one mechanism off
+(κ = 0: no weight stimulated; τ_a = 0: no row forgotten; a rebirth threshold of 0: no utilization
+falls below it)."""
+
+DIAGNOSIS_SEEDS = {"collapsed": (301, 302, 325), "kept": (305, 307, 321)}
+"""Seeds of the confirmatory study: three whose ATRTD3 run collapsed most (best 500-episode window
+0.66, 0.39, 0.66; last 0.00, 0.01, 0.02) and three that kept their level (0.73 → 0.72, 0.73 → 0.71,
+0.74 → 0.71)."""
+
+DIAGNOSIS_EVERY = 500
+"""Updates between two diagnostics records (about 200 records in a run of 5,000 episodes)."""
+
+COLLAPSE_WINDOW = 500
+"""Episodes of the sliding window in which a run's Case-1 share is measured."""
+
+COLLAPSE_DROP = 0.2
+"""A run collapsed when its last window's Case-1 share is more than this below its best window's."""
+
+DIAGNOSIS_OUTPUT = Path("data/diagnosis")
+"""Where the arms train, one folder each."""
+
+
+def diagnosis_specs(
+    preregistration: Path,
+    arms: Iterable[str] = tuple(DIAGNOSIS_ARMS),
+    seeds: Iterable[int] = (*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]),
+    output: Path = DIAGNOSIS_OUTPUT,
+) -> list[RunSpec]:
+    """ATRTD3's runs of the confirmatory comparison for ``seeds``, in each of ``arms``
+    (:data:`DIAGNOSIS_ARMS`), with the diagnostics log, under ``<output>/<arm>/``."""
+    arms, seeds = list(arms), list(seeds)
+    unknown = [a for a in arms if a not in DIAGNOSIS_ARMS]
+    if unknown:
+        raise ValueError(f"unknown diagnosis arm(s) {unknown}; expected some of {list(DIAGNOSIS_ARMS)}")
+    plan = load_preregistration(preregistration)
+    runs = confirmatory_specs(plan, ["comparison"], ["log_format=compact"])
+    committed = {s.group: s for s in runs if s.algorithm == "atrtd3"}
+    missing = [g for g in seeds if g not in committed]
+    if missing:
+        raise ValueError(f"seeds {missing} are not the confirmatory study's; expected some of {sorted(committed)}")
+    specs = []
+    for arm in arms:
+        for group in seeds:
+            base = committed[group]
+            agent = replace(base.config.agent, **DIAGNOSIS_ARMS[arm])
+            config = replace(base.config, diagnostics_every=DIAGNOSIS_EVERY, agent=agent)
+            specs.append(replace(base, config=config, output=Path(output) / arm, study=arm))
+    return specs
