@@ -27,6 +27,7 @@ import shutil
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,7 @@ __all__ = [
     "classify",
     "committed_runs",
     "compare_golden",
+    "cpu_words",
     "draw_runs",
     "estimate_seconds",
     "golden_digests",
@@ -126,14 +128,15 @@ def compare_golden(path: Path, golden: dict[str, Any]) -> tuple[list[str], bool]
     made here) are the committed ones at ``path``, naming the CPU that made those and this one; and
     whether all are."""
     record = json.loads(Path(path).read_text())
-    lines = [f"golden digests made on {_cpu_words(record['cpu'])}, checked on {_cpu_words(golden['cpu'])}:"]
+    lines = [f"golden digests made on {cpu_words(record['cpu'])}, checked on {cpu_words(golden['cpu'])}:"]
     for algorithm, digest in golden["digests"].items():
         same = record["digests"].get(algorithm) == digest
         lines.append(f"  {algorithm}: {'identical' if same else 'DIFFERENT'} ({digest[:16]})")
     return lines, all(record["digests"].get(a) == d for a, d in golden["digests"].items())
 
 
-def _cpu_words(cpu: dict[str, str]) -> str:
+def cpu_words(cpu: dict[str, str]) -> str:
+    """A manifest's CPU record in words: model, ATen capability, MKL branch."""
     if not cpu.get("model"):
         return "a CPU that its manifest does not record"
     return f"{cpu['model']} (ATen {cpu.get('torch_capability')}, MKL {cpu.get('mkl_cbwr', 'OFF')})"
@@ -165,12 +168,22 @@ class CommittedRun:
 
     @property
     def seconds(self) -> float:
-        """Its recorded training time (its share of its batch's wall clock), 0 without a timing file."""
+        """Its recorded training time, its share of its batch's wall clock: from its timing file, or,
+        where that is not committed, from its manifest (start to finish, over the batch's seeds)."""
         path = self.spec.path(".timing.csv")
-        if not path.exists():
+        if path.exists():
+            lines = _content(path).decode().splitlines()[1:]
+            return float(sum(float(line.split(",")[1]) for line in lines if line))
+        started, finished = self.manifest.get("started"), self.manifest.get("finished")
+        if not (started and finished):
             return 0.0
-        lines = _content(path).decode().splitlines()[1:]
-        return float(sum(float(line.split(",")[1]) for line in lines if line))
+        wall = datetime.fromisoformat(finished) - datetime.fromisoformat(started)
+        return wall.total_seconds() / max(1, self.batch_size)
+
+    @property
+    def batch_size(self) -> int:
+        """The most seeds it trained beside in one session (1 where its manifest does not say)."""
+        return max((len(s.get("batch", [])) for s in self.manifest.get("sessions", [])), default=1) or 1
 
 
 def committed_runs(root: Path) -> list[CommittedRun]:
@@ -220,10 +233,7 @@ in a batch and is retrained alone."""
 def estimate_seconds(runs: Sequence[CommittedRun], jobs: int) -> float:
     """The wall-clock time to retrain ``runs`` alone on ``jobs`` processes: each run's recorded time
     (its share of its batch), times :data:`BATCHING_SPEEDUP` or its batch's size if smaller."""
-    total = 0.0
-    for run in runs:
-        batch = max((len(s.get("batch", [])) for s in run.manifest.get("sessions", [])), default=1)
-        total += run.seconds * min(BATCHING_SPEEDUP, max(1, batch))
+    total = sum(run.seconds * min(BATCHING_SPEEDUP, run.batch_size) for run in runs)
     return total / max(1, min(jobs, len(runs)))
 
 
@@ -243,7 +253,7 @@ class Verified:
 
 def outcome_line(result: Verified) -> str:
     """One run's outcome in words."""
-    where = f"committed on {_cpu_words(result.committed_cpu)}, retrained on {_cpu_words(result.retrained_cpu)}"
+    where = f"committed on {cpu_words(result.committed_cpu)}, retrained on {cpu_words(result.retrained_cpu)}"
     if result.outcome == "identical":
         return f"{result.name}: identical ({result.mode} kernels)"
     promise = "a portable run" if result.mode == "portable" else "the same CPU kind and kernels"

@@ -386,10 +386,37 @@ def _provenance(data: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _reproducibility(data: Path) -> str:
+    """What reproduces byte for byte where, from the manifests: per data folder (a profile's grid under
+    ``data/runs``, else a study's folder), its runs by kernel mode and by the CPU that trained them."""
+    from replication.experiments.verify import cpu_words
+
+    folders: dict[str, dict[tuple[str, str], int]] = {}
+    for path in sorted(data.rglob("*.manifest.json")):
+        manifest = json.loads(path.read_text())
+        parts = path.relative_to(data).parts
+        folder = "/".join(parts[:2] if parts[0] == "runs" else parts[:1])
+        mode = "SB3 (peer)" if "peer" in manifest else manifest["config"].get("kernels", "native")
+        kinds = folders.setdefault(folder, {})
+        key = (mode, cpu_words(manifest.get("cpu", {})))
+        kinds[key] = kinds.get(key, 0) + 1
+    where = {
+        "portable": "on any x86-64 CPU with AVX2",
+        "native": "on the CPU kind that trained them, with its kernels",
+        "SB3 (peer)": "not promised (Stable-Baselines3's own training)",
+    }
+    lines = ["| data | runs | kernels | trained on | bytes repeat |", "|---|---|---|---|---|"]
+    for folder, kinds in folders.items():
+        for (mode, cpu), n in kinds.items():
+            lines.append(f"| `data/{folder}` | {n} | {mode} | {cpu} | {where[mode]} |")
+    return "\n".join(lines) + "\n"
+
+
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "interpretations": ("replication/domain/agents/config.py", _interpretations),
     "preregistration": ("data/confirmatory/preregistration.yaml", _preregistration),
     "provenance": ("data", _provenance),
+    "reproducibility": ("data", _reproducibility),
     "answer": ("data/tables/held_out_summary.csv", _answer),
     "headline": ("data/tables/held_out_summary.csv", _headline),
     "confirmatory": ("data/tables/confirmatory_tests.csv", _confirmatory_result),

@@ -210,5 +210,19 @@ def ours_not_the_papers(profile: str, smoothing: int, late_fraction: float, read
         f"**Ours, not the paper's:** the training length ({length}: {config.episodes:,} episodes per "
         f"run, {hidden} networks), the smoothing of the curves ({smoothing} episodes) and the late window "
         f"(the last {late_fraction:.0%} of episodes). The runs come from `{command}`; "
-        "see 'Our interpretations' in docs/method.md for every interpretation of the task and the algorithms."
+        "see 'Our interpretations' in docs/method.md for every interpretation of the task and the algorithms. "
+        f"{_one_seed_words(config.kernels)}"
+    )
+
+
+def _one_seed_words(kernels: str) -> str:
+    """Why a group's numbers are one draw, and on which CPUs they repeat (docs/reproducibility.md)."""
+    where = (
+        "so that they repeat byte for byte on any x86-64 CPU with AVX2"
+        if kernels == "portable"
+        else "whose bytes repeat only on the kind of CPU that trained them"
+    )
+    return (
+        "Each group is one seed, and one seed's training is chaotic: a float rounding can send it to another "
+        f"end (see docs/reproducibility.md). These runs train in the {kernels} kernels, {where}."
     )

@@ -77,19 +77,19 @@ def _rollout(policy, env):
 
 
 def test_a_committed_policy_rebuilds_the_task_it_was_trained_on_and_reaches_its_target():
-    """Issue 32: the committed quick TD3 run of group 1 (read only) reaches its own target, which only
-    its seed (2021 + 1) draws; on another seed's target the same policy misses."""
+    """Issue 32: the committed quick TD3 run of group 4 (read only) reaches its own target, which only
+    its seed (2021 + 4) draws; on another seed's target the same policy misses."""
     from pathlib import Path
 
     from replication.domain.env import ReachEnv
     from replication.domain.env.config import EnvConfig
 
-    run = Path(__file__).resolve().parents[2] / "data" / "runs" / "quick" / "group1" / "td3"
+    run = Path(__file__).resolve().parents[2] / "data" / "runs" / "quick" / "group4" / "td3"
     policy = load_policy(run)
-    assert policy.seed == 2022 and policy.env_config == EnvConfig()  # the quick profile's task
+    assert policy.seed == 2025 and policy.env_config == EnvConfig()  # the quick profile's task
     env = policy.make_env()
     steps, outcome, distance = _rollout(policy, env)
-    assert (steps, outcome) == (16, 1) and distance == pytest.approx(0.0113, abs=5e-5)  # Case 1 at step 16
+    assert (steps, outcome) == (18, 1) and distance == pytest.approx(0.0123, abs=5e-5)  # Case 1 at step 18
     elsewhere = ReachEnv(policy.env_config)
     elsewhere.reset(seed=1)
     assert not np.allclose(elsewhere.target, env.target) and _rollout(policy, elsewhere)[1] != 1
@@ -123,5 +123,5 @@ def test_the_howtos_rollout_runs_as_written_and_prints_what_it_says(monkeypatch,
     monkeypatch.chdir(root)
     exec(compile(code, "docs/howto.md", "exec"), {})
     printed = capsys.readouterr().out.strip()
-    assert printed == "16 1 0.0113"
+    assert printed == "18 1 0.0123"
     assert f"# {printed}: Case 1" in code  # the comment says what it prints

@@ -131,3 +131,14 @@ def _change_a_result(log: Path) -> None:
     episode, _, rest = lines[-1].split(",", 2)
     lines[-1] = f"{episode},999,{rest}"
     log.write_text("\n".join(lines) + "\n")
+
+
+def test_a_run_without_its_timing_file_takes_its_time_from_its_manifest(committed, tmp_path):
+    from datetime import datetime
+
+    copy = tmp_path / "runs"
+    shutil.copytree(committed, copy)
+    (copy / "smoke/group1/td3.timing.csv").unlink()
+    (run,) = [r for r in committed_runs(copy) if r.spec.algorithm == "td3"]
+    wall = datetime.fromisoformat(run.manifest["finished"]) - datetime.fromisoformat(run.manifest["started"])
+    assert run.batch_size == 1 and run.seconds == wall.total_seconds()

@@ -71,6 +71,9 @@ def test_the_shared_paragraph_states_the_profiles_own_values():
     text = words.ours_not_the_papers("paper", 25, 0.2)
     assert "profile `paper`: 3,000 episodes per run, 256-256 networks" in text
     assert "(25 episodes)" in text and "the last 20% of episodes" in text
+    assert "These runs train in the native kernels, whose bytes repeat only on the kind of CPU" in text
+    quick = words.ours_not_the_papers("quick", 50, 0.1)
+    assert "These runs train in the portable kernels, so that they repeat byte for byte on any x86-64" in quick
 
 
 def _by_group_and_algorithm(values: dict[tuple[int, str], dict[str, float]]) -> pd.DataFrame:
