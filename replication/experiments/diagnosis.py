@@ -3,12 +3,11 @@ with the diagnostics log (:mod:`replication.domain.agents.diagnostics`) and with
 mechanisms off in turn, on seeds that collapsed and seeds that did not.
 
 In the confirmatory study 8 of 26 ATRTD3 seeds end more than 0.2 below their best 500-episode
-window (:data:`COLLAPSE_DROP`), against 2 of 26 TD3 seeds. The ``full`` arm is the committed run
-itself, retrained with its diagnostics: on the CPU kind that trained it (the manifests say an AMD
-EPYC with AVX2, native kernels) its episode log comes back byte for byte, so every arm pairs
-bitwise with the committed run up to the mechanism switched off. Each switch keeps the random
-streams aligned: a mechanism switched off still draws its random numbers
-(:mod:`replication.domain.agents.plasticity`).
+window (:func:`replication.analysis.diagnosis.collapse`), against 2 of 26 TD3 seeds. The ``full``
+arm is the committed run itself (its config hash), retrained with its diagnostics on the CPU kind
+that trained it (an AMD EPYC with AVX2, native kernels), so that every arm pairs bitwise with the
+committed run up to the mechanism switched off. Each switch keeps the random streams aligned: a
+mechanism switched off still draws its random numbers (:mod:`replication.domain.agents.plasticity`).
 """
 
 from __future__ import annotations
@@ -22,8 +21,6 @@ from replication.experiments.preregistration import confirmatory_specs, load_pre
 from replication.experiments.runs import RunSpec
 
 __all__ = [
-    "COLLAPSE_DROP",
-    "COLLAPSE_WINDOW",
     "DIAGNOSIS_ARMS",
     "DIAGNOSIS_EVERY",
     "DIAGNOSIS_OUTPUT",
@@ -48,12 +45,6 @@ DIAGNOSIS_SEEDS = {"collapsed": (301, 302, 325), "kept": (305, 307, 321)}
 
 DIAGNOSIS_EVERY = 500
 """Updates between two diagnostics records (about 200 records in a run of 5,000 episodes)."""
-
-COLLAPSE_WINDOW = 500
-"""Episodes of the sliding window in which a run's Case-1 share is measured."""
-
-COLLAPSE_DROP = 0.2
-"""A run collapsed when its last window's Case-1 share is more than this below its best window's."""
 
 DIAGNOSIS_OUTPUT = Path("data/diagnosis")
 """Where the arms train, one folder each."""

@@ -322,3 +322,38 @@ def test_a_failed_positive_control_is_said_with_its_difference_and_what_it_costs
     assert "The positive control failed: TD3 with exploration noise 0.1 instead of its tuned 0.022 differed" in second
     assert "rather than worse, so no planted effect vouches for the test's sensitivity" in second
     assert (signed(0.00478), signed(-0.126), signed(0.0), signed(-0.004)) == ("+0.005", "-0.13", "+0.00", "-0.004")
+
+
+def test_a_collapse_is_the_drop_from_the_best_sliding_window_to_the_last():
+    from replication.analysis.diagnosis import collapse
+
+    # 4-episode windows over 1 1 1 1 0 0 0 1: best 1.0 (episodes 1-4), last 0.25 (episodes 5-8)
+    c = collapse([1, 1, 1, 1, 0, 0, 0, 1], window=4)
+    assert (c.best, c.last, c.best_end) == (1.0, 0.25, 4) and c.drop == 0.75 and c.collapsed
+    steady = collapse([0, 1] * 8, window=4)
+    assert steady.drop == 0.0 and not steady.collapsed
+    late_peak = collapse([0, 0, 0, 0, 1, 1, 1, 1], window=4)
+    assert (late_peak.best, late_peak.last, late_peak.best_end, late_peak.collapsed) == (1.0, 1.0, 8, False)
+    with pytest.raises(ValueError, match="a run of 3 episodes has no window of 4"):
+        collapse([1, 0, 1], window=4)
+    # a drop of exactly 0.2 is not more than 0.2 (0.7 - 0.5 is 0.19999999999999996 in floats: counted instead)
+    exactly = collapse([1] * 7 + [0] * 3 + [1] * 5 + [0] * 5, window=10)
+    assert (exactly.best, exactly.last, exactly.collapsed) == (0.7, 0.5, False)
+    assert collapse([1] * 7 + [0] * 3 + [1] * 4 + [0] * 6, window=10).collapsed
+
+
+def test_the_committed_confirmatory_atrtd3_runs_collapse_as_the_issue_counts():
+    """8 of 26 ATRTD3 seeds of the confirmatory comparison end more than 0.2 below their best
+    500-episode window, 2 of 26 TD3 seeds (counted from the committed logs; TD3's seed 302 drops by
+    exactly 0.2, from 0.70 to 0.50, which is not more)."""
+    from replication.analysis.diagnosis import collapse
+    from replication.experiments.runs import read_log
+
+    root = Path(__file__).resolve().parents[2] / "data/confirmatory/comparison/study"
+    counts = {
+        algorithm: sum(
+            collapse(read_log(root / f"group{g}" / f"{algorithm}.csv.gz")["success"]).collapsed for g in range(301, 327)
+        )
+        for algorithm in ("atrtd3", "td3")
+    }
+    assert counts == {"atrtd3": 8, "td3": 2}
