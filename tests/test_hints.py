@@ -156,9 +156,20 @@ def test_the_mend_command_of_each_kind_of_run_trains_exactly_that_run():
 
     sensitivity = next(s for s in sensitivity_specs([2]) if s.study == "no_tetanic")
     assert mend_command(sensitivity) == [
-        "replicate", "train", "--algorithm", "atrtd3", "--group", "2", "--profile", "quick",
-        "--set=agent.tetanic_kappa=0", "--set=episodes=600", "--output", "data/sensitivity/no_tetanic",
-    ]  # fmt: skip
+        "replicate",
+        "train",
+        "--algorithm",
+        "atrtd3",
+        "--group",
+        "2",
+        "--profile",
+        "quick",
+        "--set=agent.tetanic_kappa=0",
+        "--set=episodes=600",
+        "--set=kernels=native",
+        "--output",
+        "data/sensitivity/no_tetanic",
+    ]  # fmt: skip  (the study trained native, before the quick profile's portable kernels)
     reading = next(iter(READINGS))
     study = reading_specs(READINGS, [reading], [3])[0]
     assert mend_command(study) == shlex.split(f"replicate study --readings {reading} --seeds 3 --output data/studies")

@@ -5,7 +5,6 @@ writer per run: ``tests/test_interrupts.py``."""
 import json
 import os
 import shlex
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -30,12 +29,21 @@ def _spec(output, algorithm="td3", group=1, overrides=("episodes=6",)):
 
 def test_only_the_fields_the_user_changed_differ_from_a_committed_run():
     manifest = json.loads((COMMITTED / "td3.manifest.json").read_text())
-    assert "eval_every" not in manifest["config"]  # committed before the field existed, at its former value
     assert config_differences(manifest["config"], resolve_config("quick").to_dict()) == {}
     changed = resolve_config("quick", ["episodes=10", "agent.hidden_sizes=[32,32]"]).to_dict()
     assert config_differences(manifest["config"], changed) == {
         "agent.hidden_sizes": ([64, 64], (32, 32)),
         "episodes": (1200, 10),
+    }
+
+
+def test_a_field_added_after_a_run_was_committed_reads_as_its_former_value():
+    older = json.loads((REPO / "data/sensitivity/defaults/quick/group1/atrtd3.manifest.json").read_text())
+    assert "eval_every" not in older["config"] and "kernels" not in older["config"]  # committed before both
+    same = resolve_config("quick", ["episodes=600", "kernels=native"]).to_dict()
+    assert config_differences(older["config"], same) == {}
+    assert config_differences(older["config"], resolve_config("quick", ["episodes=600"]).to_dict()) == {
+        "kernels": ("native", "portable")
     }
 
 
@@ -138,7 +146,9 @@ def test_the_confirmatory_study_trains_only_from_a_committed_tree_and_records_an
     clone = tmp_path / "clone"
     subprocess.run(["git", "clone", "--quiet", str(REPO), str(clone)], check=True)
     runs = clone / "data" / "confirmatory" / "negative_control"
-    shutil.rmtree(runs, ignore_errors=True)  # the committed arm; data/ is outside the code whose state is judged
+    # the committed arm, removed from git's index too (the guard keeps deleted committed files); data/
+    # is outside the code whose state is judged
+    subprocess.run(["git", "rm", "-r", "-q", str(runs.relative_to(clone))], cwd=clone, check=True)
     env = {**os.environ, "PYTHONPATH": str(clone)}  # the clone's own package: its checkout is the one judged
     command = [sys.executable, "-m", "replication.cli", "confirm", "--arms", "negative_control", "--jobs", "1"]
     command += ["--set", "episodes=2"]

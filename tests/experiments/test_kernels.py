@@ -41,14 +41,13 @@ def _python(code: str, env: dict[str, str] | None = None) -> str:
 
 
 def test_kernels_is_a_run_field_that_keeps_the_committed_hashes():
-    portable = resolve_config("quick", ["kernels=portable"])
-    assert portable.kernels == "portable"
-    assert config_hash(portable) != config_hash(PROFILES["quick"])
-    # a native run's identity is what it was before the field existed: every committed quick run's
-    # manifest config, rebuilt, gives the hash that manifest records (committed_runs checks it)
-    runs = committed_runs(REPO / "data/runs/quick")
-    assert len(runs) == 16
-    assert {run.spec.config.kernels for run in runs} == {"native"}
+    native = resolve_config("quick", ["kernels=native"])
+    assert PROFILES["quick"].kernels == "portable" and native.kernels == "native"
+    assert config_hash(native) != config_hash(PROFILES["quick"])
+    # every committed run's manifest config, rebuilt, gives the hash that manifest records
+    # (committed_runs checks it): the native ones of before the field, the portable quick grid
+    assert {run.spec.config.kernels for run in committed_runs(REPO / "data/sensitivity")} == {"native"}
+    assert {run.spec.config.kernels for run in committed_runs(REPO / "data/runs/quick")} == {"portable"}
 
 
 def test_an_unknown_kernel_mode_is_refused_naming_it():
@@ -87,7 +86,8 @@ _DIGEST = (
     "from replication.experiments.batch import train_batch\n"
     "from replication.experiments.runs import RunSpec\n"
     "from replication.experiments.verify import GOLDEN_CONFIG, run_digest\n"
-    "spec = RunSpec('kernels', 1, 'td3', replace(GOLDEN_CONFIG, kernels=sys.argv[1]), Path(tempfile.mkdtemp()))\n"
+    "config = replace(GOLDEN_CONFIG, kernels=sys.argv[1], episodes=18)  # 60 updates: enough to differ\n"
+    "spec = RunSpec('kernels', 1, 'td3', config, Path(tempfile.mkdtemp()))\n"
     "train_batch([spec]); print(run_digest(spec))"
 )
 

@@ -100,15 +100,14 @@ def test_a_changed_result_on_the_same_cpu_is_a_defect_with_exit_status_1(committ
     assert "may be, 1 defect(s)" in rest[-1]
 
 
-def test_verify_refuses_bad_input_before_any_work(committed):
-    def verify(*words: str) -> subprocess.CompletedProcess:
-        command = [sys.executable, "-m", "replication.cli", "verify", "--runs", str(committed), *words]
-        return subprocess.run(command, capture_output=True, text=True, timeout=120)
+def test_verify_refuses_bad_input_before_any_work(committed, capsys):
+    from replication.cli import main
 
-    unknown = verify("--run", "smoke/group9/td3")
-    assert unknown.returncode == 2
-    assert "no complete run ['smoke/group9/td3']" in unknown.stderr and "smoke/group1/ddpg" in unknown.stderr
-    assert verify("--sample", "0").returncode == 2
+    assert main(["verify", "--runs", str(committed), "--run", "smoke/group9/td3"]) == 2
+    unknown = capsys.readouterr().err
+    assert "no complete run ['smoke/group9/td3']" in unknown and "smoke/group1/ddpg" in unknown
+    assert main(["verify", "--runs", str(committed), "--sample", "0"]) == 2
+    assert "--sample must be a positive integer, got 0" in capsys.readouterr().err
 
 
 def test_a_changed_result_from_another_cpu_is_a_drift_compared_by_its_endpoint(committed, tmp_path):
