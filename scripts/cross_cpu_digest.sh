@@ -24,11 +24,12 @@ from replication.experiments.verify import GOLDEN_CONFIG, run_digest
 spec = RunSpec("cross", 1, "td3", replace(GOLDEN_CONFIG, kernels=sys.argv[1]), Path(tempfile.mkdtemp()))
 train_batch([spec])
 state = kernel_state()
-print(f"{run_digest(spec)[:16]}  (ATen {state[\"aten\"]}, MKL {state[\"mkl_cbwr\"]})")
+print(run_digest(spec)[:16], "(ATen", state["aten"] + ", MKL", state["mkl_cbwr"] + ")")
 '
 for mode in portable native; do
   echo "$mode, this CPU ($(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)): $("$python" -c "$digest" "$mode")"
   for cpu in "${cpus[@]}"; do
-    echo "$mode, QEMU -cpu $cpu: $(qemu-x86_64 -cpu "$cpu" "$python" -c "$digest" "$mode" 2>/dev/null)"
+    # QEMU warns of each CPUID feature it cannot emulate: those lines are left out
+    echo "$mode, QEMU -cpu $cpu: $(qemu-x86_64 -cpu "$cpu" "$python" -c "$digest" "$mode" 2> >(grep -v '^qemu-x86_64: warning' >&2))"
   done
 done

@@ -83,10 +83,10 @@ def _content(path: Path) -> bytes:
     return gzip.decompress(data) if path.suffix == ".gz" else data
 
 
-def run_digest(spec: RunSpec) -> str:
-    """The sha256 of a run's results: each of :data:`DIGEST_SUFFIXES` that it has, by name and content."""
+def run_digest(spec: RunSpec, suffixes: Sequence[str] = DIGEST_SUFFIXES) -> str:
+    """The sha256 of a run's results: each of ``suffixes`` that it has, by name and content."""
     digest = hashlib.sha256()
-    for suffix in DIGEST_SUFFIXES:
+    for suffix in suffixes:
         path = spec.path(suffix)
         if path.exists():
             digest.update(suffix.encode() + b"\0" + _content(path) + b"\0")
@@ -313,7 +313,8 @@ def verify_runs(
         for run, copy in zip(runs, copies, strict=True):
             retrained_cpu = json.loads(copy.path(".manifest.json").read_text()).get("cpu", {})
             committed_cpu = run.manifest.get("cpu", {})
-            same = run_digest(copy) == run_digest(run.spec)
+            kept = [suffix for suffix in DIGEST_SUFFIXES if run.spec.path(suffix).exists()]  # what was committed
+            same = run_digest(copy, kept) == run_digest(run.spec, kept)
             results.append(
                 Verified(
                     run.spec.name,

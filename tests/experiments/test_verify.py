@@ -81,6 +81,16 @@ def test_verify_retrains_into_a_scratch_folder_and_finds_the_same_bytes(committe
     assert {p: p.read_bytes() for p in committed.rglob("*") if p.is_file()} == before  # nothing written beside them
 
 
+def test_a_run_committed_without_its_policy_is_compared_on_what_was_committed(committed, tmp_path):
+    """The confirmatory study committed its logs, not its policies: a retrain is judged on the logs."""
+    copy = tmp_path / "runs"
+    shutil.copytree(committed, copy)
+    (copy / "smoke/group1/td3.policy.npz").unlink()
+    runs = [r for r in committed_runs(copy) if r.spec.algorithm == "td3"]
+    (result,) = verify_runs(runs, lambda specs: [train_batch([s]) for s in specs], tmp_path / "scratch")
+    assert result.outcome == "identical"
+
+
 def test_a_changed_result_on_the_same_cpu_is_a_defect_with_exit_status_1(committed, tmp_path):
     copy = tmp_path / "runs"
     shutil.copytree(committed, copy)
