@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike
 
 from replication.experiments.runs import read_log
 
-__all__ = ["COLLAPSE_DROP", "COLLAPSE_WINDOW", "Collapse", "collapse", "diagnosis_outcomes"]
+__all__ = ["COLLAPSE_DROP", "COLLAPSE_WINDOW", "Collapse", "collapse", "diagnosis_outcomes", "final_diagnostics"]
 
 COLLAPSE_WINDOW = 500
 """Episodes of the sliding window in which a run's Case-1 share is measured."""
@@ -87,3 +87,28 @@ def diagnosis_outcomes(root: Path, arms: Iterable[str], seeds: Iterable[int]) ->
     if full is not None:
         table["vs_full"] = table["late_success"] - full.reindex(table.index.get_level_values("seed")).to_numpy()
     return table
+
+
+def final_diagnostics(root: Path, arms: Iterable[str], seeds: Iterable[int]) -> pd.DataFrame:
+    """Per arm and seed, the diagnostics log's first and last record
+    (:data:`~replication.domain.agents.diagnostics.DIAGNOSTIC_COLUMNS`): the plastic layers' weight
+    norm at both, critic 1's largest |Q| over the run, the last record's action saturation and counts."""
+    rows = []
+    for arm in arms:
+        for seed in seeds:
+            log = pd.read_csv(Path(root) / arm / "study" / f"group{seed}" / "atrtd3.diagnostics.csv.gz")
+            first, last = log.iloc[0], log.iloc[-1]
+            rows.append(
+                {
+                    "arm": arm,
+                    "seed": seed,
+                    "plastic_norm_first": float(first["plastic_norm"]),
+                    "plastic_norm_last": float(last["plastic_norm"]),
+                    "q_abs_max": float(log["q_abs_max"].max()),
+                    "saturation_last": float(last["saturation"]),
+                    "tetanic_changed": int(last["tetanic_changed"]),
+                    "amnesia_changed": int(last["amnesia_changed"]),
+                    "rebirths": int(last["rebirths"]),
+                }
+            )
+    return pd.DataFrame(rows).set_index(["arm", "seed"])

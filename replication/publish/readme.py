@@ -412,11 +412,45 @@ def _reproducibility(data: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _diagnosis(root: Path) -> str:
+    """The diagnosis of ATRTD3's late collapse (exploratory), from its runs under ``root``: per seed,
+    each arm's late-window Case-1 share (a collapse marked) and the plastic layer's weight norm at the
+    end; the arms whose runs are not all in are left out, and said so."""
+    from replication.analysis.diagnosis import diagnosis_outcomes, final_diagnostics
+    from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
+
+    seeds = [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]]
+    done = [
+        a for a in DIAGNOSIS_ARMS if all((root / a / "study" / f"group{g}" / "atrtd3.csv.gz").exists() for g in seeds)
+    ]
+    if not done:
+        raise FileNotFoundError(0, "no diagnosis arm is complete", str(root))
+    outcomes, finals = diagnosis_outcomes(root, done, seeds), final_diagnostics(root, done, seeds)
+    kind = {g: k for k, group in DIAGNOSIS_SEEDS.items() for g in group}
+    shares = " | ".join(f"late share, `{a}`" for a in done)
+    norms = " | ".join(f"plastic norm at the end, `{a}`" for a in done)
+    lines = [f"| seed (in the study) | {shares} | {norms} |", "|---|" + "---|" * (2 * len(done))]
+    for g in seeds:
+        shares = " | ".join(
+            f"{outcomes.loc[(a, g), 'late_success']:.2f}{' (collapsed)' if outcomes.loc[(a, g), 'collapsed'] else ''}"
+            for a in done
+        )
+        norms = " | ".join(f"{finals.loc[(a, g), 'plastic_norm_last']:,.0f}" for a in done)
+        lines.append(f"| {g} ({kind[g]}) | {shares} | {norms} |")
+    missing = [a for a in DIAGNOSIS_ARMS if a not in done]
+    note = f"\n\nNot yet trained in full: {', '.join(f'`{a}`' for a in missing)}." if missing else ""
+    first = finals["plastic_norm_first"]
+    return (
+        "\n".join(lines) + f"\n\nAt the first record every arm's norm is {first.min():.1f}–{first.max():.1f}.{note}\n"
+    )
+
+
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "interpretations": ("replication/domain/agents/config.py", _interpretations),
     "preregistration": ("data/confirmatory/preregistration.yaml", _preregistration),
     "provenance": ("data", _provenance),
     "reproducibility": ("data", _reproducibility),
+    "diagnosis": ("data/diagnosis", _diagnosis),
     "answer": ("data/tables/held_out_summary.csv", _answer),
     "headline": ("data/tables/held_out_summary.csv", _headline),
     "confirmatory": ("data/tables/confirmatory_tests.csv", _confirmatory_result),

@@ -83,3 +83,37 @@ def test_the_provenance_table_counts_dirty_runs_and_sessions_at_lost_commits(tmp
         (tmp_path / f"{run}.manifest.json").write_text(json.dumps({"sessions": listed}))
     rows = TABLES["provenance"][1](tmp_path).splitlines()[2:]
     assert rows == ["| `data/a` | 2 | 1 | 1 |", "| `data/b` | 1 | 0 | 1 |"]
+
+
+def test_the_diagnosis_table_marks_collapses_and_reads_each_arm_that_is_complete(tmp_path):
+    """A fake diagnosis: the full arm collapses on seed 301 (700 episodes, best window 1.0, last 0.0),
+    the no_tetanic arm does not; the other two arms are not trained and are named as such."""
+    import gzip
+
+    from replication.experiments.diagnosis import DIAGNOSIS_SEEDS
+    from replication.experiments.runs import log_columns
+    from replication.publish.readme import _diagnosis
+
+    def write(arm: str, seed: int, success: list[int], norm: float) -> None:
+        folder = tmp_path / arm / "study" / f"group{seed}"
+        folder.mkdir(parents=True)
+        columns = log_columns("compact")
+        rows = [",".join(columns)]
+        for e, s in enumerate(success, start=1):
+            values = {"episode": e, "steps": 20, "outcome": 1 if s else 3}
+            rows.append(",".join(str(values.get(c, 0)) for c in columns))
+        (folder / "atrtd3.csv.gz").write_bytes(gzip.compress(("\n".join(rows) + "\n").encode()))
+        header = "update,plastic_norm,q_abs_max,saturation,tetanic_changed,amnesia_changed,rebirths"
+        diagnostics = f"{header}\n500,8.0,1,0,1,1,0\n1000,{norm},2,0.5,9,9,1\n"
+        (folder / "atrtd3.diagnostics.csv.gz").write_bytes(gzip.compress(diagnostics.encode()))
+
+    for seed in (*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]):
+        collapsed = seed == 301
+        write("full", seed, [1] * 500 + [0] * 200 if collapsed else [1, 0] * 350, 20000.0 if collapsed else 100.0)
+        write("no_tetanic", seed, [1, 0] * 350, 7.5)
+    table = _diagnosis(tmp_path)
+    assert "| seed (in the study) | late share, `full` | late share, `no_tetanic` |" in table
+    assert "| 301 (collapsed) | 0.00 (collapsed) | 0.50 | 20,000 | 8 |" in table
+    assert "| 305 (kept) | 0.50 | 0.50 | 100 | 8 |" in table
+    assert "At the first record every arm's norm is 8.0–8.0." in table
+    assert "Not yet trained in full: `no_amnesia`, `no_rebirth`." in table
