@@ -8,7 +8,7 @@ its assets, and search is Sphinx's own index.
 
 project = "ATRTD3 replication"
 author = "The ATRTD3 replication authors"
-copyright = f"2026, {author} (MIT licence)"  # noqa: A001 (Sphinx reads this name)
+copyright = f"2026, {author} (MIT licence)"
 extensions = [
     "myst_nb",
     "sphinx.ext.autodoc",
@@ -21,7 +21,8 @@ myst_enable_extensions = ["dollarmath", "amsmath"]
 myst_heading_anchors = 3
 html_theme = "furo"
 html_title = "ATRTD3 replication"
-html_show_search_summary = False  # summaries fetch() each page, which a browser refuses over file:// (the site works offline)
+# search summaries fetch() each page, which a browser refuses over file:// (the site works offline)
+html_show_search_summary = False
 html_static_path = ["_static"]
 html_css_files = ["site.css"]
 exclude_patterns = ["_build", "**.ipynb_checkpoints"]

@@ -461,7 +461,7 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
         choices=list(CONSTANTS),
         default="defaults",
         help="each algorithm's constants: the configuration's defaults, or the equal-budget tuning's best "
-        "(experiment.TUNED); --set applies on top (default: defaults)",
+        "(experiments.design.TUNED); --set applies on top (default: defaults)",
     )
     parser.add_argument("--output", default="data/runs", help="root of the episode logs (default: data/runs)")
     _force_options(parser)
@@ -572,7 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
     sensitivity = commands.add_parser(
         "sensitivity",
         help="train ATRTD3's sensitivity study (T, κ, τ_a, k)",
-        description="Train ATRTD3 under each setting of experiment.SENSITIVITY (each mechanism off, both off, "
+        description="Train ATRTD3 under each setting of experiments.design.SENSITIVITY (each mechanism off, both off, "
         "each ten times stronger), profile quick; complete runs are skipped, partial ones resume.",
     )
     sensitivity.add_argument(

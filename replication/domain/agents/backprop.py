@@ -1,6 +1,6 @@
 """The hand-written backward of TD3's two losses: the gradients that autograd computes for the
 reference update (:meth:`~replication.domain.agents.core.TD3.step_critics` and
-:meth:`~replication.domain.agents.core.TD3.step_actor` with ``hand_written_backward`` off),
+:meth:`~replication.domain.agents.core.TD3.update_actor` with ``hand_written_backward`` off),
 bitwise, without autograd's graph.
 
 It keeps each layer's input from the forward pass and calls the same products and reductions that
