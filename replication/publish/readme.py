@@ -427,16 +427,22 @@ def _diagnosis(root: Path) -> str:
         raise FileNotFoundError(0, "no diagnosis arm is complete", str(root))
     outcomes, finals = diagnosis_outcomes(root, done, seeds), final_diagnostics(root, done, seeds)
     kind = {g: k for k, group in DIAGNOSIS_SEEDS.items() for g in group}
-    shares = " | ".join(f"late share, `{a}`" for a in done)
-    norms = " | ".join(f"plastic norm at the end, `{a}`" for a in done)
-    lines = [f"| seed (in the study) | {shares} | {norms} |", "|---|" + "---|" * (2 * len(done))]
+    header = "| seed (in the study) | " + " | ".join(f"`{a}`" for a in done) + " |"
+    rule = "|---|" + "---|" * len(done)
+    shares, norms = (
+        ["Late-window Case-1 share:", "", header, rule],
+        ["Plastic layer's weight norm at the end:", "", header, rule],
+    )
     for g in seeds:
-        shares = " | ".join(
-            f"{outcomes.loc[(a, g), 'late_success']:.2f}{' (collapsed)' if outcomes.loc[(a, g), 'collapsed'] else ''}"
-            for a in done
+        share = [f"{outcomes.loc[(a, g), 'late_success']:.2f}" for a in done]
+        marked = [
+            f"{v} (collapsed)" if outcomes.loc[(a, g), "collapsed"] else v for a, v in zip(done, share, strict=True)
+        ]
+        shares.append(f"| {g} ({kind[g]}) | " + " | ".join(marked) + " |")
+        norms.append(
+            f"| {g} ({kind[g]}) | " + " | ".join(f"{finals.loc[(a, g), 'plastic_norm_last']:,.0f}" for a in done) + " |"
         )
-        norms = " | ".join(f"{finals.loc[(a, g), 'plastic_norm_last']:,.0f}" for a in done)
-        lines.append(f"| {g} ({kind[g]}) | {shares} | {norms} |")
+    lines = [*shares, "", *norms]
     missing = [a for a in DIAGNOSIS_ARMS if a not in done]
     note = f"\n\nNot yet trained in full: {', '.join(f'`{a}`' for a in missing)}." if missing else ""
     first = finals["plastic_norm_first"]

@@ -112,8 +112,9 @@ def test_the_diagnosis_table_marks_collapses_and_reads_each_arm_that_is_complete
         write("full", seed, [1] * 500 + [0] * 200 if collapsed else [1, 0] * 350, 20000.0 if collapsed else 100.0)
         write("no_tetanic", seed, [1, 0] * 350, 7.5)
     table = _diagnosis(tmp_path)
-    assert "| seed (in the study) | late share, `full` | late share, `no_tetanic` |" in table
-    assert "| 301 (collapsed) | 0.00 (collapsed) | 0.50 | 20,000 | 8 |" in table
-    assert "| 305 (kept) | 0.50 | 0.50 | 100 | 8 |" in table
+    shares, norms = table.split("Plastic layer's weight norm at the end:")
+    assert "| seed (in the study) | `full` | `no_tetanic` |" in shares
+    assert "| 301 (collapsed) | 0.00 (collapsed) | 0.50 |" in shares and "| 305 (kept) | 0.50 | 0.50 |" in shares
+    assert "| 301 (collapsed) | 20,000 | 8 |" in norms and "| 305 (kept) | 100 | 8 |" in norms
     assert "At the first record every arm's norm is 8.0–8.0." in table
     assert "Not yet trained in full: `no_amnesia`, `no_rebirth`." in table
