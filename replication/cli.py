@@ -74,6 +74,7 @@ from replication.experiments.design import (
     sensitivity_specs,
     study_specs,
 )
+from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
 from replication.experiments.runs import BUSY, RunInTheWay, RunSpec, lock_path
 from replication.experiments.tuning import TUNING_SEEDS, TUNING_SETTING
 from replication.experiments.verify import GOLDEN_PATH
@@ -266,7 +267,7 @@ def _confirm(args: argparse.Namespace) -> int:
 
 
 def _diagnose(args: argparse.Namespace) -> int:
-    from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS, diagnosis_specs
+    from replication.experiments.diagnosis import diagnosis_specs
 
     seeds = args.seeds or [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]]
     specs = diagnosis_specs(Path(args.preregistration), args.arms or DIAGNOSIS_ARMS, seeds, Path(args.output))
@@ -823,8 +824,9 @@ def build_parser() -> argparse.ArgumentParser:
     diagnose.add_argument(
         "--preregistration", default="data/confirmatory/preregistration.yaml", help="the confirmatory plan"
     )
-    diagnose.add_argument("--arms", nargs="+", metavar="ARM", help="default: full no_tetanic no_amnesia no_rebirth")
-    diagnose.add_argument("--seeds", nargs="+", type=int, metavar="S", help="default: 301 302 325 305 307 321")
+    diagnose.add_argument("--arms", nargs="+", metavar="ARM", help=f"default: {' '.join(DIAGNOSIS_ARMS)}")
+    seeds = " ".join(str(s) for group in DIAGNOSIS_SEEDS.values() for s in group)
+    diagnose.add_argument("--seeds", nargs="+", type=int, metavar="S", help=f"default: {seeds}")
     diagnose.add_argument("--output", default="data/diagnosis", help="root of the runs (default: data/diagnosis)")
     _study_options(diagnose)
     diagnose.set_defaults(run=_diagnose)
