@@ -73,6 +73,7 @@ from replication.experiments.design import (
     seed_list,
     sensitivity_specs,
     study_specs,
+    with_overrides,
 )
 from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
 from replication.experiments.runs import BUSY, RunInTheWay, RunSpec, lock_path
@@ -205,13 +206,15 @@ def _grid(args: argparse.Namespace) -> int:
 
 
 def _sensitivity(args: argparse.Namespace) -> int:
-    specs = sensitivity_specs(args.groups, args.episodes, args.output)
+    specs = with_overrides(sensitivity_specs(args.groups, args.episodes, args.output), args.set)
     check_writable(args.output)
     return _run_all(specs, args)
 
 
 def _study(args: argparse.Namespace) -> int:
-    specs = study_specs(args.readings, seed_list(args.seeds) if args.seeds else None, args.output)
+    specs = with_overrides(
+        study_specs(args.readings, seed_list(args.seeds) if args.seeds else None, args.output), args.set
+    )
     check_writable(args.output)
     return _run_all(specs, args)
 
@@ -228,7 +231,9 @@ def _pilot_seeds(args: argparse.Namespace) -> list[int] | None:
 
 
 def _pilot(args: argparse.Namespace) -> int:
-    specs = reading_specs(PILOT, args.settings, _pilot_seeds(args), args.output, "pilot setting")
+    specs = with_overrides(
+        reading_specs(PILOT, args.settings, _pilot_seeds(args), args.output, "pilot setting"), args.set
+    )
     check_writable(args.output)
     return _run_all(specs, args)
 
@@ -270,7 +275,9 @@ def _diagnose(args: argparse.Namespace) -> int:
     from replication.experiments.diagnosis import diagnosis_specs
 
     seeds = args.seeds or [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]]
-    specs = diagnosis_specs(Path(args.preregistration), args.arms or DIAGNOSIS_ARMS, seeds, Path(args.output))
+    specs = with_overrides(
+        diagnosis_specs(Path(args.preregistration), args.arms or DIAGNOSIS_ARMS, seeds, Path(args.output)), args.set
+    )
     check_writable(Path(args.output))
     return _run_all(specs, args)
 
@@ -507,6 +514,13 @@ def _executor_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _set_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help=SET_LAST_HELP)
+
+
+SET_LAST_HELP = "override a field of every run, last (e.g. kernels=portable); the fields as for train --set"
+
+
 def _study_options(parser: argparse.ArgumentParser) -> None:
     """--jobs, --force, --batch-size and the executor, as a study (sensitivity, readings) takes them."""
     _jobs_option(parser)
@@ -590,6 +604,7 @@ def build_parser() -> argparse.ArgumentParser:
     sensitivity.add_argument(
         "--output", default="data/sensitivity", help="root of the study's runs (default: data/sensitivity)"
     )
+    _set_option(sensitivity)
     _study_options(sensitivity)
     sensitivity.set_defaults(run=_sensitivity)
 
@@ -607,6 +622,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + " (default: each reading's, 20 or 10)"
     )
     study.add_argument("--output", default="data/studies", help="root of the study's runs (default: data/studies)")
+    _set_option(study)
     _study_options(study)
     study.set_defaults(run=_study)
 
@@ -623,6 +639,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--seeds", nargs="+", type=int, metavar="N", help=f"seeds (default: {PILOT_SEEDS[0]}–{PILOT_SEEDS[-1]})"
     )
     pilot.add_argument("--output", default="data/pilot", help="root of the pilot's runs (default: data/pilot)")
+    _set_option(pilot)
     _study_options(pilot)
     pilot.set_defaults(run=_pilot)
 
@@ -828,6 +845,7 @@ def build_parser() -> argparse.ArgumentParser:
     seeds = " ".join(str(s) for group in DIAGNOSIS_SEEDS.values() for s in group)
     diagnose.add_argument("--seeds", nargs="+", type=int, metavar="S", help=f"default: {seeds}")
     diagnose.add_argument("--output", default="data/diagnosis", help="root of the runs (default: data/diagnosis)")
+    _set_option(diagnose)
     _study_options(diagnose)
     diagnose.set_defaults(run=_diagnose)
 

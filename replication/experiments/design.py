@@ -45,6 +45,7 @@ __all__ = [
     "TUNED_TD3_BASE",
     "TUNING_SETTING",
     "Reading",
+    "apply_overrides",
     "check_grid",
     "constant_overrides",
     "group_seed",
@@ -55,6 +56,7 @@ __all__ = [
     "seed_list",
     "sensitivity_specs",
     "study_specs",
+    "with_overrides",
 ]
 
 GROUPS = (1, 2, 3, 4)
@@ -146,7 +148,16 @@ def resolve_config(profile: str, overrides: list[str] | tuple[str, ...] = ()) ->
     """The profile's RunConfig with ``overrides`` applied; unknown profiles, fields or bad values raise ValueError."""
     if profile not in PROFILES:
         raise ValueError(f"unknown profile {profile!r}; expected one of {list(PROFILES)}")
-    config = PROFILES[profile]
+    return apply_overrides(PROFILES[profile], overrides)
+
+
+def with_overrides(specs: Iterable[RunSpec], overrides: list[str] | tuple[str, ...]) -> list[RunSpec]:
+    """``specs`` with ``overrides`` (``--set``) applied to each one's config, last (e.g. ``kernels=portable``)."""
+    return [dataclasses.replace(s, config=apply_overrides(s.config, overrides)) if overrides else s for s in specs]
+
+
+def apply_overrides(config: RunConfig, overrides: list[str] | tuple[str, ...] = ()) -> RunConfig:
+    """``config`` with ``overrides`` (``field=value``) applied; unknown fields or bad values raise ValueError."""
     sections: dict[str, type[RunConfig | EnvConfig | AgentConfig]] = {
         "": RunConfig,
         "env": EnvConfig,

@@ -154,3 +154,17 @@ def test_a_grid_of_both_modes_trains_each_batch_in_its_own_kernels(tmp_path, mon
     }
     assert recorded == {"native": "OFF", "portable": PORTABLE["MKL_CBWR"]}
     assert GOLDEN_CONFIG.kernels == "portable"
+
+
+def test_every_study_command_takes_set_last_and_applies_it_to_every_run():
+    from replication.cli import build_parser
+    from replication.experiments.design import sensitivity_specs, with_overrides
+
+    specs = sensitivity_specs([1])
+    portable = with_overrides(specs, ["kernels=portable"])
+    assert [s.config for s in portable] == [replace(s.config, kernels="portable") for s in specs]
+    assert with_overrides(specs, []) == specs
+    with pytest.raises(ValueError, match="unknown field kernel"):
+        with_overrides(specs, ["kernel=portable"])
+    for command in (["sensitivity"], ["study"], ["pilot"], ["diagnose"]):
+        assert build_parser().parse_args([*command, "--set", "kernels=portable"]).set == ["kernels=portable"]
