@@ -187,6 +187,7 @@ def _train_batch(
     env = VectorReachEnv(len(runs), cfg.env, autoreset_mode=AutoresetMode.SAME_STEP)
     obs_dim, act_dim = observation_space(cfg.env).shape[0], action_space(cfg.env).shape[0]
     agent = make_agent(runs[0].spec.algorithm, obs_dim, act_dim, cfg.env.max_acceleration, cfg.agent, seeds=seeds)
+    agent.diagnosing = bool(cfg.diagnostics_every)
     # the task's reward (Eq. 8) for the metrics; the agent's config decides what it learns from
     loop = BatchTraining(env, agent, rewrite_weight=cfg.env.joint_velocity_reward_weight, reset_seeds=seeds)
     for run, state in zip(runs, _resume([r.spec for r in runs], agent, loop, env), strict=False):

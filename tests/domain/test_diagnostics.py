@@ -70,3 +70,12 @@ def test_the_plasticity_counts_follow_each_mechanism(tmp_path):
     assert counts["both"]["tetanic_changed"] > 0 and counts["both"]["amnesia_changed"] > 0
     # each amnesia event scales a whole row of fc1 (fan-in 9): its count is a multiple of 9
     assert counts["both"]["amnesia_changed"] % 9 == 0
+
+
+def test_the_mechanisms_count_their_changes_only_when_the_run_records_diagnostics(tmp_path):
+    """Counting costs about 8 µs a seed and step: off the training loop unless diagnostics are asked for."""
+    counts = {}
+    for every in (0, 10):
+        spec = RunSpec("smoke", 1, "atrtd3", replace(SMOKE, diagnostics_every=every), tmp_path / str(every))
+        train_batch([spec], on_complete=lambda s, agent, k, e=every: counts.__setitem__(e, agent.plasticity_changes[k]))
+    assert counts[0].tolist() == [0, 0] and (counts[10] > 0).all()

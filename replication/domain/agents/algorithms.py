@@ -108,7 +108,8 @@ class ATRTD3(RTD3):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.plasticity_changes = np.zeros((len(self.seeds), 2), dtype=np.int64)
-        """Per seed, the actor weights that amnesia (column 0) and tetanic stimulation (1) have changed so far."""
+        """Per seed, the actor weights that amnesia (column 0) and tetanic stimulation (1) have changed so
+        far, counted while :attr:`diagnosing`."""
 
     def plastic_weights(self) -> list[torch.Tensor]:
         """The weights (S, fan_out, fan_in) that amnesia and tetanic stimulation act on (views)."""
@@ -140,8 +141,9 @@ class ATRTD3(RTD3):
                     self._change(k, 1, weight, new)
 
     def _change(self, k: int, mechanism: int, weight: torch.Tensor, new: torch.Tensor) -> None:
-        """Seed ``k``'s part of ``weight`` becomes ``new``, counted in :attr:`plasticity_changes`."""
-        self.plasticity_changes[k, mechanism] += int((new != weight[k]).sum())
+        """Seed ``k``'s part of ``weight`` becomes ``new``, counted in :attr:`plasticity_changes` while diagnosing."""
+        if self.diagnosing:
+            self.plasticity_changes[k, mechanism] += int((new != weight[k]).sum())
         weight[k] = new
 
     def seed_state(self, k: int) -> dict[str, Any]:

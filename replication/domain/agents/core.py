@@ -86,6 +86,9 @@ class TD3:
         self.delay: int = self.policy_delay or config.policy_delay
         """The policy delay d this agent uses."""
         self.updates = 0
+        self.diagnosing = False
+        """Whether the run records diagnostics: the mechanisms then count what they change (off by default,
+        to keep the counting off the training loop)."""
         self.env_steps = 0
 
     def streams(self, name: str) -> list[torch.Generator]:
