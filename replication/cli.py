@@ -77,7 +77,7 @@ from replication.experiments.design import (
 )
 from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
 from replication.experiments.runs import BUSY, RunInTheWay, RunSpec, lock_path
-from replication.experiments.tuning import TUNING_SEEDS, TUNING_SETTING
+from replication.experiments.tuning import ROUNDS, TUNING_SETTING
 from replication.experiments.verify import GOLDEN_PATH
 from replication.publish.layout import ANIMATION_PATH, SITE_DIR
 
@@ -285,7 +285,9 @@ def _diagnose(args: argparse.Namespace) -> int:
 def _tune(args: argparse.Namespace) -> int:
     from replication.experiments.tuning import check_tuning_seeds, tune
 
-    seeds = check_tuning_seeds(args.seeds)
+    tuning_round = ROUNDS[args.round]
+    seeds = check_tuning_seeds(args.seeds or list(tuning_round.seeds))
+    trials = args.trials or tuning_round.trials
     check_writable(args.output)
     start = time.perf_counter()
     with _executor(args) as executor:
@@ -299,7 +301,7 @@ def _tune(args: argparse.Namespace) -> int:
             if busy:  # scoring another process's partial runs would tell Optuna a wrong value
                 raise ValueError(f"another process is training {busy}; rerun once it is done")
 
-        study = tune(args.algorithm, args.setting, args.trials, seeds, Path(args.output), train)
+        study = tune(args.algorithm, args.setting, trials, seeds, Path(args.output), train, tuning_round=tuning_round)
     best = study.best_trial
     print(f"{study.study_name}: {len(study.trials)} trials; best: trial {best.number}, value {best.value:.3f}")
     print(f"  its settings: {best.params}")
@@ -733,7 +735,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     tune.add_argument("--algorithm", required=True, help=f"one of {list(ALGORITHM_NAMES)}")
     tune.add_argument(
-        "--trials", type=int, required=True, help="complete trials to reach (the same for every algorithm)"
+        "--round",
+        choices=list(ROUNDS),
+        default="first",
+        help="the declared round of replication.experiments.tuning.ROUNDS: "
+        + "; ".join(f"{name}: {r.doc}, seeds {list(r.seeds)}" for name, r in ROUNDS.items())
+        + " (default: first)",
+    )
+    tune.add_argument(
+        "--trials",
+        type=int,
+        help="complete trials to reach (the same for every algorithm; default: the round's)",
     )
     tune.add_argument(
         "--setting", default=TUNING_SETTING, help=f"the pilot setting trials train in (default: {TUNING_SETTING})"
@@ -742,9 +754,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--seeds",
         nargs="+",
         type=int,
-        default=list(TUNING_SEEDS),
         metavar="S",
-        help=f"the seeds of every trial, in the tuning block (default: {list(TUNING_SEEDS)})",
+        help="the seeds of every trial, in the tuning block (default: the round's)",
     )
     tune.add_argument(
         "--output", default="data/tuning", help="root of the trials and the database (default: data/tuning)"

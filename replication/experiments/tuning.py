@@ -16,8 +16,8 @@ checkpoints), so a killed search ends with the same trials as one never interrup
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -26,6 +26,7 @@ from replication.experiments.design import (
     PILOT,
     SEED_BLOCKS,
     STUDY_PROFILE,
+    TUNED,
     TUNING_SETTING,
     Reading,
     check_grid,
@@ -40,13 +41,17 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ENDPOINT",
+    "FIRST",
+    "ROUNDS",
     "SEARCH_SPACES",
+    "SECOND",
     "STARTUP_TRIALS",
     "TUNING_SEED",
     "TUNING_SEEDS",
     "TUNING_SETTING",
     "TUNING_TRIALS",
     "Param",
+    "Round",
     "best_constants",
     "budget_table",
     "check_tuning_seeds",
@@ -136,6 +141,57 @@ default learning rates and noise. Every algorithm gets the same trials and seeds
 about a decade either side of the defaults."""
 
 
+@dataclass(frozen=True)
+class Round:
+    """One declared round of tuning: the algorithms it searches and over what, the seeds and budget of
+    every algorithm's search, the settings each search tries first, and the algorithm whose best
+    settings another's trials train on. A round is declared (committed) before its first trial."""
+
+    name: str
+    """The round's name in its study names and trial folders ('' for the first round's, which predate rounds)."""
+    doc: str
+    seeds: tuple[int, ...]
+    trials: int
+    spaces: Mapping[str, dict[str, Param]]
+    first: Mapping[str, dict[str, object]] = field(default_factory=dict)
+    """Per algorithm: the settings enqueued as its trial 0."""
+    base_from: Mapping[str, str] = field(default_factory=dict)
+    """Per algorithm: the algorithm of the same round whose best trial's settings its trials train on
+    (that search must be complete first)."""
+
+
+FIRST = Round(
+    "",
+    "the first round (issue 19): the four algorithms, 8 trials of 2 seeds, each at the default learning rates "
+    "and noise but for its own searched settings",
+    TUNING_SEEDS,
+    TUNING_TRIALS,
+    SEARCH_SPACES,
+)
+
+SECOND = Round(
+    "second",
+    "the second round (issue 30): TD3 over its learning rates and noise, its first-round best as trial 0; "
+    "then ATRTD3 over its mechanisms' constants on TD3's best of this round, its first-round best as "
+    "trial 0; 12 trials of 4 fresh tuning seeds each, the same budget for both, scored by ENDPOINT",
+    tuple(SEED_BLOCKS["tuning"][2:6]),
+    12,
+    {"td3": dict(_BASELINE), "atrtd3": dict(SEARCH_SPACES["atrtd3"])},
+    {"td3": dict(TUNED["td3"]), "atrtd3": dict(TUNED["atrtd3"])},
+    {"atrtd3": "td3"},
+)
+"""ATRTD3 tuned on TD3's base (issue 30): the first round searched ATRTD3's constants at the default
+learning rates and noise, and the confirmatory study ran them on TD3's tuned ones, a combination no
+trial had tried. TD3 searches first, so that ATRTD3 searches on TD3's final base; both get 12 trials
+of 4 seeds (203–206, which no trial of the first round used: its best settings were chosen on 201 and
+202, where trial 0 would start ahead). The objective is the first round's (:data:`ENDPOINT`), the
+confirmatory study's primary endpoint. The space is the first round's, which reaches small κ·T
+(κ from 0, T from 2), where the collapse diagnosis points. Ours."""
+
+ROUNDS = {"first": FIRST, "second": SECOND}
+"""The rounds of tuning, by name (``replicate tune --round``)."""
+
+
 def check_tuning_seeds(seeds: list[int]) -> list[int]:
     """The seeds, if every one lies in the tuning block (:data:`~replication.experiments.design.SEED_BLOCKS`),
     disjoint from every seed a reported comparison uses; else ValueError before any work."""
@@ -150,9 +206,12 @@ def check_tuning_seeds(seeds: list[int]) -> list[int]:
     return groups
 
 
-def _check(algorithm: str, setting: str, trials: int, settings: dict[str, Reading]) -> None:
-    if algorithm not in ALGORITHM_NAMES:
-        raise ValueError(f"unknown algorithm {algorithm!r}; expected one of {list(ALGORITHM_NAMES)}")
+def _check(
+    algorithm: str, setting: str, trials: int, settings: dict[str, Reading], tuning_round: Round = FIRST
+) -> None:
+    if algorithm not in tuning_round.spaces:
+        where = f"the {tuning_round.name} round searches" if tuning_round.name else "expected one of"
+        raise ValueError(f"unknown algorithm {algorithm!r}; {where} {list(tuning_round.spaces)}")
     if setting not in settings:
         raise ValueError(f"unknown pilot setting {setting!r}; expected one of {list(settings)}")
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
@@ -167,13 +226,17 @@ def trial_specs(
     seeds: list[int],
     output: Path,
     settings: dict[str, Reading] = PILOT,
+    base: Mapping[str, object] | None = None,
+    tuning_round: Round = FIRST,
 ) -> list[RunSpec]:
     """Trial ``number``'s runs: ``algorithm`` on ``seeds`` in ``setting`` (of ``settings``) with
-    ``params`` (``--set`` fields) on top, under ``<output>/<algorithm>/trial<NNN>/<setting>/``."""
-    base = settings[setting]
-    overrides = (*base.overrides, *(f"{name}={value}" for name, value in sorted(params.items())))
-    table = {setting: replace(base, overrides=overrides, algorithms=(algorithm,))}
-    return reading_specs(table, [setting], seeds, Path(output) / algorithm / f"trial{number:03d}")
+    ``base`` then ``params`` (``--set`` fields) on top, under
+    ``<output>/[<round>/]<algorithm>/trial<NNN>/<setting>/``."""
+    reading = settings[setting]
+    chosen = {**(base or {}), **params}
+    overrides = (*reading.overrides, *(f"{name}={value}" for name, value in sorted(chosen.items())))
+    table = {setting: replace(reading, overrides=overrides, algorithms=(algorithm,))}
+    return reading_specs(table, [setting], seeds, Path(output) / tuning_round.name / algorithm / f"trial{number:03d}")
 
 
 def objective_value(specs: list[RunSpec], fraction: float = 0.1) -> float:
@@ -184,36 +247,45 @@ def objective_value(specs: list[RunSpec], fraction: float = 0.1) -> float:
     return float(sum(shares) / len(shares))
 
 
-def study_name(algorithm: str, setting: str) -> str:
-    return f"{setting}/{algorithm}"
+def study_name(algorithm: str, setting: str, tuning_round: Round = FIRST) -> str:
+    return f"{setting}/{algorithm}" + (f"/{tuning_round.name}" if tuning_round.name else "")
 
 
-def load_study(storage: Path, algorithm: str, setting: str) -> optuna.Study:
-    """The search of ``algorithm`` in ``setting`` from the SQLite database ``storage`` (made if new)."""
+def load_study(storage: Path, algorithm: str, setting: str, tuning_round: Round = FIRST) -> optuna.Study:
+    """The search of ``algorithm`` in ``setting`` (and round) from the SQLite database ``storage`` (made if new)."""
     optuna = _optuna()
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage.parent.mkdir(parents=True, exist_ok=True)
     return optuna.create_study(
         storage=f"sqlite:///{storage}",
-        study_name=study_name(algorithm, setting),
+        study_name=study_name(algorithm, setting, tuning_round),
         direction="maximize",
         load_if_exists=True,
     )
 
 
-def open_study(storage: Path, algorithm: str, setting: str = TUNING_SETTING) -> optuna.Study:
-    """The search of ``algorithm`` in ``setting`` from the SQLite database ``storage``, to read
-    (ValueError if there is none; nothing is created)."""
+def open_study(
+    storage: Path, algorithm: str, setting: str = TUNING_SETTING, tuning_round: Round = FIRST
+) -> optuna.Study:
+    """The search of ``algorithm`` in ``setting`` (and round) from the SQLite database ``storage``,
+    to read (ValueError if there is none; nothing is created)."""
     optuna = _optuna()
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     if not Path(storage).is_file():
         raise ValueError(f"no tuning database at {storage}; run: replicate tune")
     try:
-        return optuna.load_study(study_name=study_name(algorithm, setting), storage=f"sqlite:///{storage}")
+        return optuna.load_study(
+            study_name=study_name(algorithm, setting, tuning_round), storage=f"sqlite:///{storage}"
+        )
     except KeyError:
-        raise ValueError(f"no search of {algorithm!r} in {setting!r} in {storage}; run: replicate tune") from None
+        command = f"replicate tune --algorithm {algorithm}" + (
+            f" --round {tuning_round.name}" if tuning_round.name else ""
+        )
+        raise ValueError(
+            f"no search {study_name(algorithm, setting, tuning_round)!r} in {storage}; run: {command}"
+        ) from None
 
 
 def tune(
@@ -225,19 +297,25 @@ def tune(
     train: Callable[[list[RunSpec]], object],
     seed: int = TUNING_SEED,
     settings: dict[str, Reading] = PILOT,
+    tuning_round: Round = FIRST,
 ) -> optuna.Study:
-    """Run ``algorithm``'s search in ``setting`` until it has ``trials`` complete trials: each trial's
-    runs are trained by ``train`` (e.g. :func:`~replication.experiments.grid.run_grid`), then scored by
-    :func:`objective_value`. Finishes first a trial that a killed search left RUNNING. ``settings``
-    holds ``setting`` (the pilot's by default)."""
+    """Run ``algorithm``'s search of ``tuning_round`` in ``setting`` until it has ``trials`` complete trials:
+    each trial's runs are trained by ``train`` (e.g. :func:`~replication.experiments.grid.run_grid`),
+    then scored by :func:`objective_value`. The round's settings for the algorithm are its trial 0,
+    and its trials train on the best settings of the search it builds on (which must be complete).
+    Finishes first a trial that a killed search left RUNNING. ``settings`` holds ``setting`` (the
+    pilot's by default)."""
     optuna = _optuna()
 
-    _check(algorithm, setting, trials, settings)
+    _check(algorithm, setting, trials, settings, tuning_round)
     seeds = check_tuning_seeds(seeds)
-    space = SEARCH_SPACES[algorithm]
-    study = load_study(Path(output) / "tuning.sqlite3", algorithm, setting)
-    _check_same_search(study, algorithm, setting, seeds, seed)
-    distributions = {name: _distribution(param) for name, param in space.items()}
+    storage = Path(output) / "tuning.sqlite3"
+    base = _base(storage, algorithm, setting, tuning_round)
+    study = load_study(storage, algorithm, setting, tuning_round)
+    _check_same_search(study, algorithm, setting, seeds, seed, tuning_round, base)
+    distributions = {name: _distribution(param) for name, param in tuning_round.spaces[algorithm].items()}
+    if not study.trials and algorithm in tuning_round.first:
+        study.enqueue_trial(tuning_round.first[algorithm])
     while True:
         done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
         if len(done) >= trials:
@@ -249,9 +327,29 @@ def tune(
             study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.trials), n_startup_trials=STARTUP_TRIALS)
             trial = study.ask(distributions)
             number, params = trial.number, trial.params
-        specs = trial_specs(algorithm, setting, params, number, seeds, output, settings)
+        specs = trial_specs(algorithm, setting, params, number, seeds, output, settings, base, tuning_round)
         train(specs)
         study.tell(number, objective_value(specs))
+
+
+def _base(storage: Path, algorithm: str, setting: str, tuning_round: Round) -> dict[str, object]:
+    """The settings ``algorithm``'s trials train on in ``tuning_round``: the best complete trial's of the
+    search it builds on, once that search has its budget; none for a search that builds on none."""
+    under = tuning_round.base_from.get(algorithm)
+    if under is None:
+        return {}
+    command = f"replicate tune --algorithm {under} --round {tuning_round.name}"
+    if not storage.is_file():
+        raise ValueError(f"{algorithm}'s {tuning_round.name} round trains on {under}'s best; run first: {command}")
+    study = open_study(storage, under, setting, tuning_round)
+    complete = [t for t in study.trials if t.state.name == "COMPLETE"]
+    if len(complete) < tuning_round.trials:
+        raise ValueError(
+            f"{algorithm}'s {tuning_round.name} round trains on {under}'s best, whose search has "
+            f"{len(complete)} of {tuning_round.trials} trials; run first: {command}"
+        )
+    best = max(complete, key=lambda t: (t.value, -t.number))  # the first of equals
+    return {name: _python(best.params[name], tuning_round.spaces[under][name]) for name in tuning_round.spaces[under]}
 
 
 def _distribution(param: Param) -> optuna.distributions.BaseDistribution:
@@ -262,15 +360,30 @@ def _distribution(param: Param) -> optuna.distributions.BaseDistribution:
     return optuna.distributions.FloatDistribution(param.low, param.high, log=param.log)
 
 
-def _check_same_search(study: optuna.Study, algorithm: str, setting: str, seeds: list[int], seed: int) -> None:
-    """A search resumes only with the seeds, sampler seed and space it began with (recorded in the study)."""
-    record = {
+def _check_same_search(
+    study: optuna.Study,
+    algorithm: str,
+    setting: str,
+    seeds: list[int],
+    seed: int,
+    tuning_round: Round = FIRST,
+    base: Mapping[str, object] | None = None,
+) -> None:
+    """A search resumes only with the seeds, sampler seed, space (and a round's trial 0 and base) it
+    began with (recorded in the study)."""
+    record: dict[str, object] = {
         "seeds": list(seeds),
         "sampler_seed": seed,
-        "space": {n: [p.low, p.high, p.log, p.integer] for n, p in SEARCH_SPACES[algorithm].items()},
+        "space": {n: [p.low, p.high, p.log, p.integer] for n, p in tuning_round.spaces[algorithm].items()},
         "setting": setting,
         "endpoint": ENDPOINT,
     }
+    if tuning_round.name:  # the first round's studies predate these records
+        record |= {
+            "round": tuning_round.name,
+            "first": dict(tuning_round.first.get(algorithm, {})),
+            "base": dict(base or {}),
+        }
     known = study.user_attrs
     if not known:
         for key, value in record.items():
@@ -330,12 +443,12 @@ def constants_table(best: dict[str, dict[str, object]], setting: str = TUNING_SE
     defaults = resolve_config(STUDY_PROFILE, list(PILOT[setting].overrides))
     rows = []
     for algorithm, values in best.items():
-        for field, value in values.items():
-            section, _, name = field.partition(".")
+        for setting_name, value in values.items():
+            section, _, name = setting_name.partition(".")
             rows.append(
                 {
                     "algorithm": algorithm,
-                    "setting": field,
+                    "setting": setting_name,
                     "default": getattr(getattr(defaults, section), name),
                     "tuned": value,
                 }

@@ -215,3 +215,38 @@ def test_the_committed_search_gave_every_algorithm_the_same_budget_and_tuned_is_
             specs = trial_specs(algorithm, TUNING_SETTING, trial.params, trial.number, list(TUNING_SEEDS), root)
             assert all(run_state(spec) == "complete" for spec in specs)
             assert objective_value(specs) == trial.value
+
+
+def test_the_second_round_starts_at_the_first_rounds_best_and_atrtd3_searches_on_td3s_best(tmp_path):
+    from replication.experiments.tuning import SECOND, Round, study_name
+
+    assert SECOND.seeds == (203, 204, 205, 206) and SECOND.trials == 12
+    assert not set(SECOND.seeds) & set(TUNING_SEEDS) and SECOND.base_from == {"atrtd3": "td3"}
+    for algorithm, first in SECOND.first.items():  # trial 0 lies in its own space
+        space = SECOND.spaces[algorithm]
+        assert set(first) == set(space) and all(space[n].low <= v <= space[n].high for n, v in first.items())
+    tiny = Round("again", "tiny", (201,), 2, SECOND.spaces, SECOND.first, SECOND.base_from)
+    with pytest.raises(
+        ValueError, match="trains on td3's best; run first: replicate tune --algorithm td3 --round again"
+    ):
+        tune("atrtd3", "tiny", 2, [201], tmp_path, _train, settings=TINY, tuning_round=tiny)
+    with pytest.raises(ValueError, match="the again round searches"):
+        tune("ddpg", "tiny", 2, [201], tmp_path, _train, settings=TINY, tuning_round=tiny)
+
+    td3 = tune("td3", "tiny", 2, [201], tmp_path, _train, settings=TINY, tuning_round=tiny)
+    assert td3.study_name == study_name("td3", "tiny", tiny) == "tiny/td3/again"
+    assert td3.trials[0].params == pytest.approx(SECOND.first["td3"])
+    best = max(td3.trials, key=lambda t: (t.value, -t.number)).params
+
+    trained = []
+    atrtd3 = tune("atrtd3", "tiny", 2, [201], tmp_path, lambda s: (trained.append(s), _train(s)), settings=TINY,
+                  tuning_round=tiny)  # fmt: skip
+    assert atrtd3.trials[0].params == pytest.approx(SECOND.first["atrtd3"])
+    assert atrtd3.user_attrs["base"] == pytest.approx(best)
+    for specs in trained:
+        agent = specs[0].config.agent
+        assert (agent.actor_lr, agent.critic_lr, agent.exploration_noise) == pytest.approx(
+            (best["agent.actor_lr"], best["agent.critic_lr"], best["agent.exploration_noise"])
+        )
+        assert specs[0].directory.parts[-6:-3] == ("again", "atrtd3", f"trial{trained.index(specs):03d}")
+    assert trained[0][0].config.agent.tetanic_top_t == SECOND.first["atrtd3"]["agent.tetanic_top_t"]
