@@ -13,6 +13,8 @@ data for every algorithm), so the unit is the per-seed difference d_i = x_i − 
 - :func:`power` and :func:`seeds_for_power`: how often the paired test detects a shift of the per-seed
   differences' distribution by the smallest effect of interest, resampling seeds from earlier data
   (Colas et al. 2018's pilot → power → sample size);
+- :func:`power_erratum`: the first study's stated power recomputed, with many more simulations and on
+  the study's own spread;
 - :func:`planned_tests`, :func:`confirmatory_tests` and :func:`control_outcomes`: every test the
   pre-registration names, decided as it says (:func:`verdict_words`), and whether the controls did
   what they are for.
@@ -30,7 +32,7 @@ from numpy.typing import ArrayLike
 from scipy import stats
 
 from replication.analysis.evidence import MEASURES, episodes_to_share
-from replication.domain.metrics import late_window_width
+from replication.domain.metrics import LATE_FRACTION, late_window_width
 from replication.experiments.preregistration import ENDPOINTS, Endpoint, Preregistration
 
 if TYPE_CHECKING:
@@ -53,12 +55,15 @@ __all__ = [
     "per_seed_endpoints",
     "planned_tests",
     "power",
+    "power_differences",
+    "power_erratum",
+    "power_error",
     "seeds_for_power",
     "verdict_words",
 ]
 
 
-def endpoint_value(name: str, success: Any, fraction: float = 0.1) -> float:
+def endpoint_value(name: str, success: Any, fraction: float = LATE_FRACTION) -> float:
     """Endpoint ``name`` (:data:`~replication.experiments.preregistration.ENDPOINTS`) of one run from
     its per-episode Case-1 outcomes (``success``, in order): the late-window share, or the restricted
     episodes to a rolling share (the horizon, the run's length, where the share is never reached)."""
@@ -223,6 +228,60 @@ def seeds_for_power(
         if tried[n] >= target:
             return n, tried
     return None, tried
+
+
+def power_error(power_value: float, n_simulations: int) -> float:
+    """The Monte-Carlo standard error of a :func:`power` estimate: sqrt(p (1 − p) / simulations)."""
+    return float(np.sqrt(power_value * (1.0 - power_value) / n_simulations))
+
+
+def power_differences(plan: Preregistration, values: pd.DataFrame, level: str) -> np.ndarray:
+    """The per-seed differences of the pair and endpoint that ``plan``'s power analysis names, from
+    :func:`per_seed_endpoints` ``values`` whose first index level is ``level``: the basis study's
+    setting (``plan.power["basis"]["setting"]``), or the study's own ``comparison`` arm."""
+    basis = plan.power["basis"]
+    a, b = basis["pair"]
+    return paired_differences(values[basis["endpoint"]], (level, a), (level, b))
+
+
+ERRATUM_SIMULATIONS = 200_000
+"""Simulated studies per row of :func:`power_erratum` (its Monte-Carlo error is then below 0.0012)."""
+
+
+def power_erratum(
+    plan: Preregistration,
+    basis: ArrayLike,
+    own: ArrayLike,
+    n_simulations: int = ERRATUM_SIMULATIONS,
+) -> pd.DataFrame:
+    """The power a study's pre-registration states, beside the same simulation with ``n_simulations``
+    studies, on its basis (``basis``: the per-seed differences it was computed from) and on the
+    study's own per-seed differences (``own``), at the study's seeds and smallest effect. One row
+    each (``basis``, ``simulations``, ``seeds``, ``power``, ``mc_error``): what the plan said, what
+    more draws say, and what the study's spread says it had."""
+    import pandas as pd
+
+    seeds = len(plan.seeds)
+    effect = next(e.smallest_effect for e in plan.endpoints if e.name == plan.power["basis"]["endpoint"])
+    stated, planned = float(plan.power["table"][seeds]), int(plan.power["simulations"])
+    rows = [("stated in the plan (its basis)", basis, planned, stated)]
+    for label, differences in (("its basis", basis), ("the study's own per-seed differences", own)):
+        value = power(differences, effect, seeds, plan.alpha, n_simulations, int(plan.power["seed"]))
+        rows.append((label, differences, n_simulations, value))
+    return pd.DataFrame(
+        [
+            {
+                "basis": label,
+                "sd": float(np.std(np.asarray(differences, dtype=np.float64), ddof=1)),
+                "simulations": n,
+                "seeds": seeds,
+                "effect": effect,
+                "power": value,
+                "mc_error": power_error(value, n),
+            }
+            for label, differences, n, value in rows
+        ]
+    )
 
 
 @dataclass(frozen=True)

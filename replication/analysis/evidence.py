@@ -22,7 +22,14 @@ from numpy.typing import ArrayLike
 
 from replication.analysis.claims import claimed
 from replication.analysis.stats import bootstrap_interval, iqm, probability_of_improvement, verdict
-from replication.domain.metrics import improvement, joint_stability, joint_velocity_statistics, late_window, skill_level
+from replication.domain.metrics import (
+    LATE_FRACTION,
+    improvement,
+    joint_stability,
+    joint_velocity_statistics,
+    late_window,
+    skill_level,
+)
 from replication.experiments.design import (
     ALGORITHM_NAMES,
     BASELINES,
@@ -128,7 +135,9 @@ def load_complete_runs(specs: Iterable[RunSpec], label: str, missing: str) -> tu
     return frame, pd.concat(evaluations, ignore_index=True) if evaluations else frame.iloc[:0]
 
 
-def seed_table(logs: pd.DataFrame, evaluations: pd.DataFrame | None = None, fraction: float = 0.1) -> pd.DataFrame:
+def seed_table(
+    logs: pd.DataFrame, evaluations: pd.DataFrame | None = None, fraction: float = LATE_FRACTION
+) -> pd.DataFrame:
     """One row per run (index reading, algorithm, group), one column per measure of :data:`MEASURES`."""
     keys = ["reading", "algorithm", "group"]
     evals = dict(iter(evaluations.groupby(keys))) if evaluations is not None and len(evaluations) else {}

@@ -17,6 +17,7 @@ from replication.analysis.claims import claims_table
 from replication.analysis.stats import bootstrap_interval, episode_bootstrap, verdict
 from replication.domain.metrics import (
     JOINTS,
+    LATE_FRACTION,
     improvement,
     joint_stability,
     joint_statistics_of,
@@ -134,13 +135,13 @@ def seed_spread(grid: pd.DataFrame, column: str, window: int) -> pd.DataFrame:
     return quantiles.rename(columns={0.25: "q25", 0.5: "median", 0.75: "q75"}).reset_index()
 
 
-def late_episodes(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+def late_episodes(grid: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
     """:func:`late_window` of every run at once."""
     runs = grid.groupby(["group", "algorithm"], sort=False)["episode"]
     return grid[grid["episode"] > runs.transform("max") - late_window_width(runs.transform("nunique"), fraction)]
 
 
-def late_summary(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+def late_summary(grid: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
     """Per run, over the late window: mean average score, mean and variance of the final distance, success rate."""
     late = late_episodes(grid, fraction)
     summary = late.groupby(["group", "algorithm"]).agg(
@@ -152,7 +153,7 @@ def late_summary(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
     return summary
 
 
-def late_spread(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+def late_spread(grid: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
     """Fig. 8's "spikes".
 
     Standard deviation of the average score and of the final distance over each run's late window.
@@ -164,7 +165,7 @@ def late_spread(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
     )
 
 
-def fig9_improvements(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+def fig9_improvements(grid: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
     """Fig. 9: ATRTD3's improvement (%) over each other algorithm in each group, of the late-window mean
     average score (higher is better), mean final distance and final-distance variance ("stability"; lower is better)."""
     summary = late_summary(grid, fraction)
@@ -187,7 +188,7 @@ def fig9_improvements(grid: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame
     return pd.DataFrame(rows)
 
 
-def joint_velocity_table(grid: pd.DataFrame, group: int, fraction: float = 0.1) -> pd.DataFrame:
+def joint_velocity_table(grid: pd.DataFrame, group: int, fraction: float = LATE_FRACTION) -> pd.DataFrame:
     """Tables 2–3 reproduced for ``group``.
 
     Per algorithm, mean and variance of each joint's final ω in the late window.
@@ -229,7 +230,7 @@ def _fig11(tables: dict[int, pd.DataFrame]) -> pd.DataFrame:
 
 
 def fig11_improvements(
-    grid: pd.DataFrame, groups: Iterable[int] = PAPER_TABLE_GROUPS, fraction: float = 0.1
+    grid: pd.DataFrame, groups: Iterable[int] = PAPER_TABLE_GROUPS, fraction: float = LATE_FRACTION
 ) -> pd.DataFrame:
     """Fig. 11: ATRTD3's improvement (%) over each other algorithm.
 
@@ -243,7 +244,9 @@ def paper_fig11() -> pd.DataFrame:
     return _fig11({g: paper_joint_table(g) for g in PAPER_TABLE_GROUPS})
 
 
-def claims_report(grid: pd.DataFrame, fraction: float = 0.1, n_resamples: int = 2000, seed: int = 0) -> pd.DataFrame:
+def claims_report(
+    grid: pd.DataFrame, fraction: float = LATE_FRACTION, n_resamples: int = 2000, seed: int = 0
+) -> pd.DataFrame:
     """Every percentage the paper states beside ours, a 95% bootstrap interval, a plain verdict and notes.
 
     Fig. 9 claims are over the four groups: our value is the smallest, over DDPG, TD3 and RTD3, of the
@@ -413,7 +416,7 @@ def load_study(
     return pd.concat(frames, ignore_index=True)
 
 
-def sensitivity_summary(study: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+def sensitivity_summary(study: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
     """Per setting and group, over the late window: success rate, mean final distance, mean average
     score, and Fig. 11's skill level (Σ|mean ω|) and stability (Σ var ω)."""
     rows = []

@@ -13,7 +13,7 @@ from typing import Any
 import pandas as pd
 
 from replication.analysis.evidence import MEASURES, compare, load_complete_runs
-from replication.domain.metrics import late_window
+from replication.domain.metrics import LATE_FRACTION, late_window
 from replication.experiments.design import ALGORITHM_NAMES, HELD_OUT, PEER, PILOT, PILOT_PEER, peer_specs, reading_specs
 from replication.experiments.runs import RunSpec
 
@@ -51,7 +51,7 @@ def load_pilot_runs(root: str | Path = "data/pilot") -> tuple[pd.DataFrame, pd.D
 
 
 def pilot_measures(
-    logs: pd.DataFrame, evaluations: pd.DataFrame, fraction: float = 0.1, order: Iterable[str] = PILOT
+    logs: pd.DataFrame, evaluations: pd.DataFrame, fraction: float = LATE_FRACTION, order: Iterable[str] = PILOT
 ) -> pd.DataFrame:
     """One row per run (index setting, algorithm, group): the late-window Case-1 share (the primary
     endpoint), the share at episode 1,500 (the readings study's length: episodes 1,351–1,500), the

@@ -16,6 +16,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "JOINTS",
+    "LATE_FRACTION",
     "average_score",
     "episode_summary",
     "final_distance",
@@ -84,15 +85,20 @@ def episode_summary(
 
 JOINTS = ("base", "shoulder", "elbow")
 
+LATE_FRACTION = 0.1
+"""The late window's share of a run's episodes (its last 10%): the paper's "local magnification" of
+Figs. 7–8, the primary endpoint of the confirmatory study and the tuning's objective. Ours (the paper
+shows the window but gives no size)."""
 
-def late_window_width(n_episodes: ArrayLike, fraction: float = 0.1) -> Any:
+
+def late_window_width(n_episodes: ArrayLike, fraction: float = LATE_FRACTION) -> Any:
     """How many of a run's last episodes form the late window: round(fraction · n), at least one."""
     if not 0 < fraction <= 1:
         raise ValueError(f"late-window fraction must be in (0, 1], got {fraction!r}")
     return np.maximum(1, np.round(fraction * np.asarray(n_episodes)).astype(int))
 
 
-def late_window(log: pd.DataFrame, fraction: float = 0.1) -> pd.DataFrame:
+def late_window(log: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
     """The last ``fraction`` of a run's episodes (at least one): the paper's "local magnification"."""
     episodes = log["episode"]
     return log[episodes > episodes.max() - late_window_width(episodes.nunique(), fraction)]

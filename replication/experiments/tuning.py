@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from replication.domain.metrics import LATE_FRACTION
 from replication.experiments.design import (
     ALGORITHM_NAMES,
     PILOT,
@@ -239,7 +240,7 @@ def trial_specs(
     return reading_specs(table, [setting], seeds, Path(output) / tuning_round.name / algorithm / f"trial{number:03d}")
 
 
-def objective_value(specs: list[RunSpec], fraction: float = 0.1) -> float:
+def objective_value(specs: list[RunSpec], fraction: float = LATE_FRACTION) -> float:
     """:data:`ENDPOINT` of complete runs: the mean over runs of their late-window success share."""
     from replication.domain.metrics import late_window
 

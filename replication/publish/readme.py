@@ -212,47 +212,30 @@ def _plan_path(table: Path) -> Path:
     return table.parents[1] / "confirmatory" / "preregistration.yaml"
 
 
+def _erratum(table: Path) -> pd.DataFrame | None:
+    """The confirmatory study's power recomputed (notebook 13's export beside ``table``), if exported."""
+    path = table.with_name("confirmatory_power_erratum.csv")
+    return pd.read_csv(path) if path.exists() else None
+
+
 def _answer(path: Path) -> str:
-    """The answer in three lines (:func:`~replication.publish.study_words.answer_text`): the
-    confirmatory study's once notebook 13 has exported its tests (it does only when every planned run
-    is in), the held-out comparison's before."""
+    """The answer (:func:`~replication.publish.study_words.answer_text`): the confirmatory study's in
+    plain words once notebook 13 has exported its tests (it does only when every planned run is in),
+    the held-out comparison's before."""
     from replication.experiments.preregistration import load_preregistration
 
     plan_path = _plan_path(path)
     plan = load_preregistration(plan_path) if plan_path.exists() else None
     tests_path = path.with_name("confirmatory_tests.csv")
     tests = pd.read_csv(tests_path) if tests_path.exists() else None
-    return answer_text(pd.read_csv(path), pd.read_csv(path.with_name("held_out_contrasts.csv")), plan, tests) + "\n"
+    contrasts = pd.read_csv(path.with_name("held_out_contrasts.csv"))
+    return answer_text(pd.read_csv(path), contrasts, plan, tests, _erratum(path)) + "\n"
 
 
 def answer(root: Path) -> str:
     """The answer that ``replicate readme`` writes into the README and the docs' front page, from the
     tables committed under ``root``."""
     return _answer(Path(root) / TABLES["answer"][0])
-
-
-def _headline(path: Path) -> str:
-    """The headline table, from the strongest evidence committed: the confirmatory study's tests on its
-    primary endpoint once notebook 13 has exported them (:func:`_confirmatory_headline`); before, each
-    algorithm's late-window Case-1 share on held-out seeds at its tuned constants (and at its defaults
-    where trained), median [quartiles], and its last evaluations."""
-    tests_path = path.with_name("confirmatory_tests.csv")
-    if tests_path.exists():
-        return _confirmatory_headline(pd.read_csv(tests_path))
-    summary = pd.read_csv(path)
-    lines = [
-        "Each algorithm in the setting where tuned TD3 learns the paper-like task (64-64 networks, 5,000 "
-        "episodes, a new target every episode), on seeds no tuning trial saw:",
-        "",
-        "| algorithm | constants | seeds | late-window Case-1 share, median [quartiles] | last evaluations |",
-        "|---|---|---|---|---|",
-    ]
-    for row in summary.itertuples():
-        lines.append(
-            f"| {row.algorithm.upper()} | {row.setting} | {row.seeds} | {row.late_success_median:.2f} "
-            f"[{row.late_success_q25:.2f}–{row.late_success_q75:.2f}] | {row.eval_success_median:.2f} |"
-        )
-    return "\n".join(lines) + "\n"
 
 
 def _cell(value: float, endpoint: str, sign: str = "") -> str:
@@ -282,16 +265,6 @@ def _tests_table(rows: pd.DataFrame) -> list[str]:
     return lines
 
 
-def _confirmatory_headline(tests: pd.DataFrame) -> str:
-    """The confirmatory study's tests on its primary endpoint (:func:`_tests_table`)."""
-    primary = tests.loc[tests["family"] == "primary", "endpoint"].iloc[0]
-    intro = (
-        f"The pre-registered tests on the {endpoint_label(primary)}, paired by seed, in the setting where tuned "
-        "TD3 learns the paper-like task:"
-    )
-    return "\n".join([intro, "", *_tests_table(tests[tests["endpoint"] == primary])]) + "\n"
-
-
 def _confirmatory_result(path: Path) -> str:
     """The confirmatory study's result for its docs page: the answer's verdict lines, then every
     pre-registered test, endpoint by endpoint, from notebook 13's export and the plan."""
@@ -299,10 +272,24 @@ def _confirmatory_result(path: Path) -> str:
 
     plan = load_preregistration(_plan_path(path))
     tests = pd.read_csv(path)
-    lines = [confirmatory_answer(plan, tests)]  # the answer's verdict lines
+    lines = [confirmatory_answer(plan, tests, _erratum(path))]  # the verdict lines
     for endpoint, rows in tests.groupby("endpoint", sort=False):
         lines += ["", f"On the {endpoint_label(str(endpoint))}:", "", *_tests_table(rows)]
     return "\n".join(lines) + "\n"
+
+
+def _erratum_rows(erratum: pd.DataFrame | None) -> list[tuple[str, str]]:
+    """The plan table's erratum rows: its power recomputed (notebook 13), with the Monte-Carlo error."""
+    if erratum is None:
+        return []
+    return [
+        (
+            f"erratum: the power, recomputed on {r.basis}",
+            f"{r.power:.2f} ± {r.mc_error:.3f} at {r.seeds} seeds ({r.simulations:,} simulated studies; "
+            f"per-seed SD {r.sd:.3f})",
+        )
+        for r in erratum.iloc[1:].itertuples()
+    ]
 
 
 def _preregistration(path: Path) -> str:
@@ -335,6 +322,7 @@ def _preregistration(path: Path) -> str:
             f"{plan.power['table'][len(plan.seeds)]:.2f} at {len(plan.seeds)} seeds "
             f"(target {plan.power['target']:g}; {plan.power['simulations']} simulated studies)",
         ),
+        *_erratum_rows(_erratum(path.parents[1] / "tables" / "confirmatory_tests.csv")),
         *(
             (name.replace("_", " "), f"{c.why}; seeds from {plan.seeds[0] + c.seed_offset}")
             for name, c in plan.controls.items()
@@ -458,7 +446,6 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "reproducibility": ("data", _reproducibility),
     "diagnosis": ("data/diagnosis", _diagnosis),
     "answer": ("data/tables/held_out_summary.csv", _answer),
-    "headline": ("data/tables/held_out_summary.csv", _headline),
     "confirmatory": ("data/tables/confirmatory_tests.csv", _confirmatory_result),
     "readings": ("replication/experiments/design.py", _readings),
     "claims-quick": ("data/tables/claims.csv", _claims),

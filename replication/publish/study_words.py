@@ -11,6 +11,7 @@ import pandas as pd
 from replication.analysis.confirmatory import endpoint_label
 from replication.analysis.evidence import COMPARISON_STATUS, MEASURES, STUDY_CLAIMS, comparison_status
 from replication.analysis.pilot import LEARNED, LEARNED_SEEDS
+from replication.domain.metrics import LATE_FRACTION
 from replication.experiments.design import ALGORITHM_LABELS, ALGORITHM_NAMES, READINGS
 from replication.experiments.preregistration import Control, Preregistration
 
@@ -24,6 +25,8 @@ __all__ = [
     "noise_text",
     "peer_text",
     "pilot_text",
+    "plain_answer",
+    "power_words",
     "side_label",
     "signed",
     "summary_text",
@@ -276,10 +279,12 @@ def answer_text(
     contrasts: pd.DataFrame,
     plan: Preregistration | None = None,
     tests: pd.DataFrame | None = None,
+    erratum: pd.DataFrame | None = None,
 ) -> str:
-    """The package's answer in three lines, from the strongest evidence committed: the pre-registered
-    confirmatory study's tests (``tests``, :func:`~replication.analysis.confirmatory.confirmatory_tests`,
-    exported only once every planned run is in) judged by its ``plan``; until then the held-out
+    """The package's answer, from the strongest evidence committed: the pre-registered confirmatory
+    study's tests (``tests``, :func:`~replication.analysis.confirmatory.confirmatory_tests`, exported
+    only once every planned run is in) judged by its ``plan``, in plain words first
+    (:func:`plain_answer`, with its power as recomputed in ``erratum``); until then the held-out
     comparison (:func:`held_out_text`'s tables), said to be exploratory. The question: does ATRTD3 beat
     the algorithms it builds on where they learn the paper-like task?"""
     primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label].set_index("contrast")
@@ -300,7 +305,7 @@ def answer_text(
         f"{seeds} held-out seeds); per seed, ATRTD3 − TD3 = {versus} (95% CI)"
     )
     if plan is not None and tests is not None:
-        return confirmatory_answer(plan, tests) + f"\n- Exploratory, before it: {held_out}."
+        return plain_answer(plan, tests, (versus, word, seeds), erratum)
     headline = {"better": "ATRTD3 beats TD3", "worse": "ATRTD3 trails TD3"}.get(word, "No difference from TD3 shown")
     others = "; ".join(f"against {b.upper()} {d}, {w}" for b, (d, w) in ((b, compared(b)) for b in ("rtd3", "ddpg")))
     return "\n".join(
@@ -374,18 +379,17 @@ def _control_words(control: Control, row: pd.Series, passed: bool) -> str:
         expected = "worse" if control.expected_sign < 0 else "better"
         return (
             f"the positive control failed: {what} differed from it by {_shown(row)}, {row['verdict']} rather "
-            f"than {expected}, so no planted effect vouches for the test's sensitivity (its power analysis "
-            "alone does)"
+            f"than {expected}, so no planted effect vouches for the test's sensitivity"
         )
     if passed:
         return f"the negative control ({what}) was not detected: {_shown(row)}"
     return f"the negative control WAS detected, a false alarm ({what}): {_shown(row)}"
 
 
-def confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
-    """The first two lines of :func:`answer_text`, and the confirmatory page's verdict, from the study:
-    the primary verdict with its effect, interval, p-values, power and margin; the secondary verdicts;
-    each control's outcome and what it means for the verdicts."""
+def confirmatory_answer(plan: Preregistration, tests: pd.DataFrame, erratum: pd.DataFrame | None = None) -> str:
+    """The confirmatory page's verdict, from the study: the primary verdict with its effect, interval,
+    p-values, power (:func:`power_words`) and margin; the secondary verdicts; each control's outcome and
+    what it means for the verdicts."""
     from replication.analysis.confirmatory import control_outcomes
 
     (_, primary), *_ = tests[tests["family"] == "primary"].iterrows()
@@ -398,7 +402,7 @@ def confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
     if not verdict.startswith("better") and primary["high"] < endpoint.smallest_effect:
         leaning += "; the interval excludes a gain as large as the smallest effect of interest"
     first = (
-        f"- **{headline}** (pre-registered, {seeds} seeds per arm, power {plan.power['table'][seeds]:.2f} at "
+        f"- **{headline}** (pre-registered, {seeds} seeds per arm, {power_words(plan, erratum)}, at "
         f"an effect of {endpoint.smallest_effect:g}): on the late-window share of training episodes reached and "
         f"stopped, ATRTD3 − TD3 = {_shown(primary)} (95% BCa CI; Wilcoxon p {primary['p_adjusted']:.2g}, "
         f"{CORRECTIONS[plan.primary_correction]}-corrected; TOST p {primary['tost_p']:.2g} at ±{endpoint.margin:g}"
@@ -417,6 +421,108 @@ def confirmatory_answer(plan: Preregistration, tests: pd.DataFrame) -> str:
     )
     controls = checks[:1].upper() + checks[1:]
     return first + f"\n- ATRTD3 {others} ({CORRECTIONS[plan.secondary_correction]}-corrected). {controls}."
+
+
+PLAIN_HEADLINES = {
+    "better": "ATRTD3 beat TD3.",
+    "worse": "ATRTD3 did worse than TD3.",
+    "equivalent": "ATRTD3 did as well as TD3, and no better.",
+    "inconclusive": "ATRTD3 was not shown to beat TD3.",
+}
+"""The answer's first sentence for each pre-registered verdict of the primary test, for a reader who
+is not a statistician."""
+
+PLAIN_CHANCE = {
+    "better": "Chance alone would rarely give a difference this large (p {p:.2g}).",
+    "worse": "Chance alone would rarely give a difference this large (p {p:.2g}).",
+    "equivalent": "Any difference is smaller than {points:.0f} points either way (TOST p {tost:.2g}).",
+    "inconclusive": "Chance alone could give a difference this size (p {p:.2g}), so neither is shown better.",
+}
+"""How sure, in words, for each verdict of the primary test (``p``: its corrected Wilcoxon p-value;
+``tost``: TOST's; ``points``: the equivalence margin in percentage points)."""
+
+
+def _points(share: float) -> str:
+    """A difference of shares in percentage points, to one decimal where it is below one point."""
+    points = 100 * share
+    return f"{points:+.0f}" if abs(points) >= 1 or points == 0 else f"{points:+.1f}"
+
+
+def power_words(plan: Preregistration, erratum: pd.DataFrame | None) -> str:
+    """The study's power at its smallest effect of interest as planned and, where ``erratum``
+    (:func:`~replication.analysis.confirmatory.power_erratum`) recomputed it, as recomputed."""
+    seeds = len(plan.seeds)
+    stated = f"power {plan.power['table'][seeds]:.2f} as planned"
+    if erratum is None:
+        return stated
+    more, own = erratum.iloc[1], erratum.iloc[2]
+    return (
+        f"{stated}; erratum: {more['power']:.2f} with {int(more['simulations']):,} simulated studies, "
+        f"{own['power']:.2f} on the study's own spread"
+    )
+
+
+def plain_answer(
+    plan: Preregistration, tests: pd.DataFrame, exploratory: tuple[str, str, int], erratum: pd.DataFrame | None
+) -> str:
+    """The answer from the confirmatory study, for any reader: one paragraph (what was compared, what
+    was found, how sure, how sensitive the study was), a compact table of ATRTD3 against each
+    algorithm, the controls, and why the exploratory and the confirmatory estimates against TD3
+    differ. ``exploratory``: the held-out comparison's ATRTD3 − TD3 (its shown interval, its word
+    and its seeds); ``erratum``: the study's power recomputed, or None."""
+    from replication.analysis.confirmatory import control_outcomes
+
+    primary = tests[tests["family"] == "primary"].iloc[0]
+    endpoint = plan.endpoints[0]
+    verdict = str(primary["verdict"]).split(" ")[0]
+    difference, low, high = (float(primary[k]) for k in ("mean_difference", "low", "high"))
+    direction = "fewer" if difference < 0 else "more"
+    sentences = [
+        f"**{PLAIN_HEADLINES[verdict]}** In a pre-registered study ({len(plan.seeds)} seeds per algorithm, "
+        f"{CONSTANTS_SAID[plan.constants]}), over the last {100 * LATE_FRACTION:.0f}% of training ATRTD3 reached "
+        f"the target and stopped in {abs(100 * difference):.0f} percentage points {direction} of its episodes than "
+        f"TD3, on average over seeds (95% interval {_points(low)} to {_points(high)} points).",
+        PLAIN_CHANCE[verdict].format(p=primary["p_adjusted"], tost=primary["tost_p"], points=100 * endpoint.margin),
+    ]
+    if verdict != "better" and high < endpoint.smallest_effect:
+        sentences.append(f"A gain of {100 * endpoint.smallest_effect:.0f} points or more is ruled out.")
+    if erratum is not None:
+        own, stated = float(erratum.iloc[2]["power"]), float(plan.power["table"][len(plan.seeds)])
+        if own < plan.power["target"]:
+            sentences.append(
+                f"The study was less sensitive than planned: it would have detected a gain of "
+                f"{100 * endpoint.smallest_effect:.0f} points about {100 * own:.0f}% of the time, not the "
+                f"{100 * stated:.0f}% its plan stated, so smaller differences either way remain open."
+            )
+    lines = [
+        " ".join(sentences),
+        "",
+        "| ATRTD3 against | difference in the late-window Case-1 share [95% CI] | verdict |",
+        "|---|---|---|",
+    ]
+    for _, r in tests[(tests["endpoint"] == endpoint.name) & tests["family"].isin(["primary", "secondary"])].iterrows():
+        role = "pre-registered, the primary test" if r["family"] == "primary" else "pre-registered"
+        lines.append(f"| {side_label(r['y'])}, {role} | {_shown(r)} | {str(r['verdict']).split(' (')[0]} |")
+    versus, word, held_out_seeds = exploratory
+    lines.append(
+        f"| TD3, exploratory ({held_out_seeds} held-out seeds, each at its own tuned constants) | {versus} | {word} |"
+    )
+    outcomes = control_outcomes(plan, tests)
+    checks = "; ".join(
+        _control_words(plan.controls[name], tests[tests["family"] == name].iloc[0], passed)
+        for name, passed in outcomes.items()
+    )
+    exploratory_value = versus.split(" ")[0]
+    lines += [
+        "",
+        f"Controls: {checks}.",
+        "",
+        f"Why the two estimates against TD3 differ ({exploratory_value} exploratory, {signed(difference)} "
+        "pre-registered): in the exploratory comparison ATRTD3 kept the default learning rates and noise that "
+        "TD3's tuning had changed; in the pre-registered one both ran on TD3's tuned ones, so that they differ "
+        "by ATRTD3's mechanisms alone.",
+    ]
+    return "\n".join(lines)
 
 
 def confirmatory_text(

@@ -238,13 +238,13 @@ def test_the_answer_waits_for_every_run_then_says_the_verdicts_and_the_controls(
 @pytest.mark.parametrize(
     ("shift", "headline"),
     [
-        (0.3, "Confirmed: ATRTD3 beats TD3"),
-        (-0.3, "Contradicted: ATRTD3 trails TD3"),
-        (0.0, "Not confirmed: ATRTD3 and TD3 are equivalent within ±0.15"),
+        (0.3, "ATRTD3 beat TD3."),
+        (-0.3, "ATRTD3 did worse than TD3."),
+        (0.0, "ATRTD3 did as well as TD3, and no better."),
     ],
 )
-def test_the_readmes_answer_leads_with_the_confirmatory_verdict_once_its_tests_exist(shift, headline):
-    from replication.publish.study_words import answer_text
+def test_the_readmes_answer_leads_with_the_confirmatory_verdict_in_plain_words_once_its_tests_exist(shift, headline):
+    from replication.publish.study_words import answer_text, signed
 
     plan = load_preregistration(PREREGISTRATION)
     tables = PREREGISTRATION.parents[1] / "tables"
@@ -252,16 +252,55 @@ def test_the_readmes_answer_leads_with_the_confirmatory_verdict_once_its_tests_e
     before = answer_text(summary, contrasts, plan)
     assert "26 seeds per arm" in before and "its runs are being trained" in before
     table = confirmatory_tests(plan, _values(plan, {"atrtd3": shift}, np.random.default_rng(0)), streams=0)
+    mean = table["mean_difference"].iloc[0]
     lines = answer_text(summary, contrasts, plan, table).splitlines()
-    assert len(lines) == 3 and lines[0].startswith(f"- **{headline}** (pre-registered, 26 seeds per arm, power 0.82")
-    assert f"ATRTD3 − TD3 = {table['mean_difference'].iloc[0]:+.2f}" in lines[0]
-    assert lines[0].endswith("both on TD3's tuned learning rates and noise.")  # the plan's constants, in words
-    assert lines[1].startswith("- ATRTD3 ") and " RTD3 (" in lines[1] and " DDPG (" in lines[1]
-    assert "The positive control (TD3 with exploration noise 0.1 instead of its tuned 0.022) was detected: " in lines[1]
-    assert (
-        "; the negative control (TD3 exactly as in the comparison, on the next 26 seeds) was not detected: " in lines[1]
+    assert lines[0].startswith(
+        f"**{headline}** In a pre-registered study (26 seeds per algorithm, both on TD3's tuned learning rates and "
+        "noise), over the last 10% of training ATRTD3 reached the target and stopped in "
+        f"{abs(100 * mean):.0f} percentage points {'fewer' if mean < 0 else 'more'} of its episodes than TD3"
     )
-    assert lines[2].startswith("- Exploratory, before it: at each algorithm's own tuned constants")
+    assert ("less sensitive than planned" in lines[0]) is False  # no erratum given: the power as planned
+    rows = [line for line in lines if line.startswith("| ") and not line.startswith("| ATRTD3 against")]
+    assert [r.split(" | ")[0] for r in rows] == [
+        "| TD3, pre-registered, the primary test",
+        "| RTD3, pre-registered",
+        "| DDPG, pre-registered",
+        "| TD3, exploratory (20 held-out seeds, each at its own tuned constants)",
+    ]
+    assert rows[0].startswith(f"| TD3, pre-registered, the primary test | {signed(mean)} [")
+    assert (
+        rows[3]
+        == "| TD3, exploratory (20 held-out seeds, each at its own tuned constants) | -0.29 [-0.40, -0.19] | worse |"
+    )
+    controls = next(line for line in lines if line.startswith("Controls: "))
+    assert "the positive control (TD3 with exploration noise 0.1 instead of its tuned 0.022) was detected: " in controls
+    assert (
+        "; the negative control (TD3 exactly as in the comparison, on the next 26 seeds) was not detected: " in controls
+    )
+    assert lines[-1].startswith(
+        f"Why the two estimates against TD3 differ (-0.29 exploratory, {signed(mean)} pre-registered)"
+    )
+
+
+def test_the_answer_says_a_power_below_the_target_in_words_and_the_page_gives_the_erratum():
+    from replication.publish.study_words import answer_text, confirmatory_answer
+
+    plan = load_preregistration(PREREGISTRATION)
+    tables = PREREGISTRATION.parents[1] / "tables"
+    summary, contrasts = (pd.read_csv(tables / f"held_out_{t}.csv") for t in ("summary", "contrasts"))
+    table = confirmatory_tests(plan, _values(plan, {"atrtd3": 0.0}, np.random.default_rng(0)), streams=0)
+
+    def erratum(own):
+        return pd.DataFrame({"power": [0.8155, 0.797, own], "simulations": [2000, 200_000, 200_000]})
+
+    low = answer_text(summary, contrasts, plan, table, erratum(0.49)).splitlines()[0]
+    assert low.endswith(
+        "The study was less sensitive than planned: it would have detected a gain of 15 points about 49% of the "
+        "time, not the 82% its plan stated, so smaller differences either way remain open."
+    )
+    assert "less sensitive" not in answer_text(summary, contrasts, plan, table, erratum(0.85))
+    page = confirmatory_answer(plan, table, erratum(0.49))
+    assert "power 0.82 as planned; erratum: 0.80 with 200,000 simulated studies, 0.49 on the study's own spread" in page
 
 
 def test_every_named_set_of_constants_has_words_for_the_answer():
@@ -269,26 +308,6 @@ def test_every_named_set_of_constants_has_words_for_the_answer():
     from replication.publish.study_words import CONSTANTS_SAID
 
     assert set(CONSTANTS_SAID) == set(CONSTANTS)
-
-
-def test_the_headline_table_shows_every_test_of_the_primary_endpoint_once_the_tests_exist(tmp_path):
-    from replication.publish.readme import TABLES
-
-    plan = load_preregistration(PREREGISTRATION)
-    tables = PREREGISTRATION.parents[1] / "tables"
-    headline = TABLES["headline"][1]
-    (tmp_path / "held_out_summary.csv").write_bytes((tables / "held_out_summary.csv").read_bytes())
-    before = headline(tmp_path / "held_out_summary.csv")  # no confirmatory tests exported: the held-out table
-    assert before.startswith("Each algorithm in the setting where tuned TD3")
-    table = confirmatory_tests(plan, _values(plan, {"atrtd3": 0.3}, np.random.default_rng(0)), streams=0)
-    table.to_csv(tmp_path / "confirmatory_tests.csv", index=False)
-    lines = headline(tmp_path / "held_out_summary.csv").splitlines()
-    rows = [line for line in lines if line.startswith("| ") and not line.startswith("| test")]
-    assert len(rows) == 5  # the primary, two secondary comparisons and two controls on the late-window share
-    mean, low, high = table.iloc[0][["mean_difference", "low", "high"]]
-    assert rows[0].startswith(f"| primary | ATRTD3 − TD3 | 26 | {mean:+.2f} [{low:+.2f}, {high:+.2f}]")
-    assert rows[0].endswith("(±0.15) | better |")
-    assert rows[3].startswith("| positive control | positive control (TD3) − TD3 | 26 |")
 
 
 def test_the_confirmatory_pages_result_says_the_verdicts_then_every_test_by_endpoint(tmp_path):
@@ -357,3 +376,36 @@ def test_the_committed_confirmatory_atrtd3_runs_collapse_as_the_issue_counts():
         for algorithm in ("atrtd3", "td3")
     }
     assert counts == {"atrtd3": 8, "td3": 2}
+
+
+def test_the_power_erratum_recomputes_the_plans_power_on_its_basis_and_on_the_studys_own_spread():
+    from replication.analysis.confirmatory import power, power_erratum
+
+    plan = load_preregistration(PREREGISTRATION)
+    rng = np.random.default_rng(3)
+    basis, wide = rng.normal(0.0, 0.25, 20), rng.normal(0.0, 0.5, 26)
+    erratum = power_erratum(plan, basis, wide, n_simulations=4000)
+    assert erratum["simulations"].tolist() == [2000, 4000, 4000] and set(erratum["seeds"]) == {26}
+    assert erratum["power"].iloc[0] == plan.power["table"][26]  # as the plan stated it
+    assert erratum["power"].iloc[1] == power(basis, 0.15, 26, 0.05, 4000, 0)
+    assert erratum["power"].iloc[2] < erratum["power"].iloc[1] - 0.2  # twice the spread, far less power
+    p = erratum["power"].iloc[1]
+    assert erratum["mc_error"].iloc[1] == pytest.approx((p * (1 - p) / 4000) ** 0.5)
+    assert erratum["sd"].tolist() == pytest.approx([np.std(basis, ddof=1)] * 2 + [np.std(wide, ddof=1)])
+
+
+@pytest.mark.slow
+def test_the_committed_power_erratum_is_what_the_committed_runs_give():
+    """2,000 simulations gave the plan 0.82; 200,000 give 0.80; the study's own spread gives about 0.49."""
+    from replication.analysis.confirmatory import load_confirmatory_runs, power_differences, power_erratum
+
+    plan = load_preregistration(PREREGISTRATION)
+    committed = pd.read_csv(PREREGISTRATION.parents[1] / "tables" / "confirmatory_power_erratum.csv")
+    logs, _ = load_held_out_runs()
+    basis = per_seed_endpoints(logs, ["late_success"], ["setting", "algorithm", "group"])
+    runs = load_confirmatory_runs(plan, PREREGISTRATION, PREREGISTRATION.parent)
+    own = per_seed_endpoints(runs.logs, ["late_success"], ["arm", "algorithm", "group"])
+    erratum = power_erratum(
+        plan, power_differences(plan, basis, plan.power["basis"]["setting"]), power_differences(plan, own, "comparison")
+    )
+    assert erratum["power"].round(3).tolist() == committed["power"].round(3).tolist() == [0.816, 0.797, 0.492]

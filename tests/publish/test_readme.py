@@ -16,7 +16,7 @@ REPO = Path(__file__).resolve().parents[2]
 def test_every_results_table_of_the_readme_and_the_docs_equals_the_data():
     readme, results = (REPO / "README.md").read_text(), (REPO / "docs" / "results.md").read_text()
     for text, names in (
-        (readme, ("answer", "headline")),
+        (readme, ("answer",)),
         (results, ("claims-quick", "claims-paper", "held-out-words")),
     ):
         for name in names:

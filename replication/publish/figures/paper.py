@@ -14,7 +14,7 @@ import seaborn as sns
 from matplotlib import ticker
 
 from replication.analysis.paper import seed_spread, smoothed
-from replication.domain.metrics import JOINTS, late_window_width
+from replication.domain.metrics import JOINTS, LATE_FRACTION, late_window_width
 from replication.experiments.design import ALGORITHM_LABELS, BASELINES, GROUPS, PAPER_TABLE_GROUPS
 
 if TYPE_CHECKING:
@@ -169,7 +169,9 @@ def _percent_scale(ax: Axes, values: ArrayLike) -> None:
         ax.yaxis.set_minor_locator(ticker.NullLocator())
 
 
-def plot_fig10(grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, fraction: float = 0.1) -> plt.Figure:
+def plot_fig10(
+    grid: pd.DataFrame, groups: Sequence[int] = PAPER_TABLE_GROUPS, fraction: float = LATE_FRACTION
+) -> plt.Figure:
     """Fig. 10: final angular velocity of each joint against episode; under each panel, the late window
     (grey band) magnified in its own panel, where the paper has an inset (an inset would cover curves)."""
     fig, axes = plt.subplots(
