@@ -13,6 +13,9 @@ data for every algorithm), so the unit is the per-seed difference d_i = x_i − 
 - :func:`power` and :func:`seeds_for_power`: how often the paired test detects a shift of the per-seed
   differences' distribution by the smallest effect of interest, resampling seeds from earlier data
   (Colas et al. 2018's pilot → power → sample size);
+- :func:`primaries_power` and :func:`seeds_for_primaries_power`: the same for a study of several primary
+  endpoints, each tested one-sided under Holm, seeds drawn jointly so that the endpoints keep their
+  correlation;
 - :func:`power_erratum`: the first study's stated power recomputed, with many more simulations and on
   the study's own spread;
 - :func:`planned_tests`, :func:`confirmatory_tests` and :func:`control_outcomes`: every test the
@@ -48,6 +51,7 @@ __all__ = [
     "endpoint_value",
     "equivalence",
     "holm",
+    "holm_rejections",
     "load_confirmatory_runs",
     "paired_differences",
     "paired_interval",
@@ -58,7 +62,9 @@ __all__ = [
     "power_differences",
     "power_erratum",
     "power_error",
+    "primaries_power",
     "seeds_for_power",
+    "seeds_for_primaries_power",
     "verdict_words",
 ]
 
@@ -226,6 +232,81 @@ def seeds_for_power(
     for n in candidates:
         tried[n] = power(differences, effect, n, alpha, n_simulations, seed)
         if tried[n] >= target:
+            return n, tried
+    return None, tried
+
+
+def holm_rejections(p_values: ArrayLike, alpha: float = 0.05) -> np.ndarray:
+    """Which hypotheses Holm's step-down procedure rejects at family-wise ``alpha``, row by row of
+    ``p_values`` (studies × hypotheses): the i-th smallest p-value rejects when it and every smaller
+    one lie below alpha / (k − j) (j = 0, 1, …); the same decisions as :func:`holm`'s adjusted p < alpha."""
+    p = np.atleast_2d(np.asarray(p_values, dtype=np.float64))
+    k = p.shape[1]
+    order = np.argsort(p, axis=1, kind="stable")
+    ordered = np.take_along_axis(p, order, axis=1)
+    passing = np.logical_and.accumulate(ordered < alpha / (k - np.arange(k)), axis=1)
+    rejected = np.empty_like(passing)
+    np.put_along_axis(rejected, order, passing, axis=1)
+    return rejected
+
+
+def primaries_power(
+    differences: dict[str, ArrayLike],
+    effects: dict[str, float],
+    n_seeds: int,
+    alpha: float = 0.05,
+    n_simulations: int = 20_000,
+    seed: int = 0,
+) -> dict[str, float]:
+    """The power of a study with several primary endpoints: the share of ``n_simulations`` simulated
+    studies of ``n_seeds`` seeds in which each endpoint's one-sided Wilcoxon signed-rank test rejects
+    under Holm at ``alpha`` (and under ``"all"``, the share in which every one does). A simulated study
+    draws ``n_seeds`` seeds with replacement from the earlier per-seed ``differences`` (one array per
+    endpoint, seeds in the same order, drawn jointly so that the endpoints keep their correlation),
+    each centred and shifted by its smallest effect ``effects[name]``, signed in its better direction
+    (positive: higher is better; negative: lower is), which the one-sided test takes as its alternative."""
+    names = list(differences)
+    if set(effects) != set(names):
+        raise ValueError(f"effects {sorted(effects)} must name the endpoints of differences {sorted(names)}")
+    d = [np.asarray(differences[name], dtype=np.float64) for name in names]
+    if any(a.ndim != 1 or len(a) != len(d[0]) or len(a) < 2 or not np.isfinite(a).all() for a in d):
+        raise ValueError(f"every endpoint needs the same ≥ 2 finite per-seed differences, got {[a.shape for a in d]}")
+    if any(effects[name] == 0 for name in names):
+        raise ValueError(f"a one-sided test needs a nonzero effect for each endpoint, got {effects}")
+    if n_seeds < 2:
+        raise ValueError(f"a study needs at least 2 seeds, got {n_seeds}")
+    draws = np.random.default_rng(seed).integers(0, len(d[0]), size=(n_simulations, n_seeds))
+    method = "exact" if n_seeds <= 50 else "asymptotic"
+    p = np.empty((n_simulations, len(names)))
+    for j, (name, a) in enumerate(zip(names, d, strict=True)):
+        shifted = (a - a.mean() + effects[name])[draws]
+        alternative = "greater" if effects[name] > 0 else "less"
+        with np.errstate(invalid="ignore", divide="ignore"):  # a draw of zeros has no p-value: not rejected
+            p[:, j] = np.nan_to_num(
+                stats.wilcoxon(shifted, alternative=alternative, axis=1, method=method).pvalue, nan=1.0
+            )
+    rejected = holm_rejections(p, alpha)
+    return {
+        **{name: float(rejected[:, j].mean()) for j, name in enumerate(names)},
+        "all": float(rejected.all(axis=1).mean()),
+    }
+
+
+def seeds_for_primaries_power(
+    differences: dict[str, ArrayLike],
+    effects: dict[str, float],
+    target: float = 0.8,
+    alpha: float = 0.05,
+    candidates: Sequence[int] = range(20, 101, 2),
+    n_simulations: int = 20_000,
+    seed: int = 0,
+) -> tuple[int | None, dict[int, dict[str, float]]]:
+    """The smallest of ``candidates`` at which every primary endpoint's :func:`primaries_power`
+    reaches ``target`` (None if none does), and the powers of every candidate tried, in order, up to it."""
+    tried: dict[int, dict[str, float]] = {}
+    for n in candidates:
+        tried[n] = primaries_power(differences, effects, n, alpha, n_simulations, seed)
+        if all(tried[n][name] >= target for name in differences):
             return n, tried
     return None, tried
 

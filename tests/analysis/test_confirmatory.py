@@ -409,3 +409,46 @@ def test_the_committed_power_erratum_is_what_the_committed_runs_give():
         plan, power_differences(plan, basis, plan.power["basis"]["setting"]), power_differences(plan, own, "comparison")
     )
     assert erratum["power"].round(3).tolist() == committed["power"].round(3).tolist() == [0.816, 0.797, 0.492]
+
+
+def test_holm_rejections_are_holms_adjusted_p_values_below_alpha_row_by_row():
+    from replication.analysis.confirmatory import holm, holm_rejections
+
+    rng = np.random.default_rng(5)
+    p = rng.uniform(0, 0.08, size=(500, 3))
+    expected = np.array([[q < 0.05 for q in holm(row)] for row in p])
+    assert (holm_rejections(p, 0.05) == expected).all() and expected.any() and not expected.all()
+    assert holm_rejections([[0.01, 0.04]]).tolist() == [[True, True]]  # 0.01 < 0.025, then 0.04 < 0.05
+    assert holm_rejections([[0.03, 0.04]]).tolist() == [[False, False]]  # 0.03 > 0.025 stops the steps
+
+
+def test_primaries_power_is_a_loop_of_one_sided_wilcoxon_tests_under_holm_on_jointly_drawn_seeds():
+    from replication.analysis.confirmatory import holm, primaries_power, seeds_for_primaries_power
+
+    rng = np.random.default_rng(6)
+    late = rng.normal(0.0, 0.3, 26)
+    speed = -2000 * late + rng.normal(0, 500, 26)  # correlated, lower is better
+    differences, effects = {"late": late, "speed": speed}, {"late": 0.15, "speed": -400.0}
+    got = primaries_power(differences, effects, 12, n_simulations=300, seed=4)
+    draws = np.random.default_rng(4).integers(0, 26, size=(300, 12))  # the same draws, one study at a time
+    hits = {"late": 0, "speed": 0, "all": 0}
+    for row in draws:
+        a = (late - late.mean() + 0.15)[row]
+        b = (speed - speed.mean() - 400.0)[row]
+        p = [stats.wilcoxon(a, alternative="greater", method="exact").pvalue,
+             stats.wilcoxon(b, alternative="less", method="exact").pvalue]  # fmt: skip
+        rejected = [q < 0.05 for q in holm(p)]
+        hits["late"] += rejected[0]
+        hits["speed"] += rejected[1]
+        hits["all"] += all(rejected)
+    assert got == {name: count / 300 for name, count in hits.items()}
+    symmetric = np.concatenate([late, -late])  # about zero by construction: no effect
+    null = primaries_power({"late": symmetric}, {"late": 1e-12}, 26, n_simulations=4000, seed=1)["late"]
+    assert 0.03 < null < 0.07  # a one-sided test at 0.05 rejects about 5% of the time
+    n, tried = seeds_for_primaries_power(differences, effects, 0.8, candidates=range(10, 80, 10), n_simulations=2000)
+    assert n is not None and all(tried[n][k] >= 0.8 for k in differences)
+    assert all(min(tried[m]["late"], tried[m]["speed"]) < 0.8 for m in tried if m < n)
+    with pytest.raises(ValueError, match="must name the endpoints"):
+        primaries_power(differences, {"late": 0.15}, 10)
+    with pytest.raises(ValueError, match="nonzero effect"):
+        primaries_power(differences, {"late": 0.15, "speed": 0.0}, 10)
