@@ -80,15 +80,22 @@ def _study(path: Path, readings: tuple[str, ...] = ("base", "paper_like")) -> st
     ]
     for v in table.to_dict("records"):
         poi = f"{v['poi']:.2f} [{v['poi_low']:.2f}, {v['poi_high']:.2f}]"
-        percent = (
-            f"{_number(v['percent'])} [{_number(v['percent_low'])}, {_number(v['percent_high'])}]"
-            if pd.notna(v["percent"])
-            else "—"
-        )
+        if v["verdict"] == "inconclusive (baseline near 0)":  # a ratio to a mean near 0: no stable value
+            percent = "undefined (baseline near 0)"
+        elif pd.notna(v["percent"]):
+            percent = f"{_number(v['percent'])} [{_number(v['percent_low'])}, {_number(v['percent_high'])}]"
+        else:
+            percent = "—"
         lines.append(
             f"| {v['claim']} | {v['reading']} | {v['versus'].upper()} | {v['seeds']} | {poi} | {percent} "
             f"| {v['verdict']} |"
         )
+    lines += [
+        "",
+        "Where the baseline's own 95% interval for its seed mean contains 0, the change in % is a ratio to a "
+        "mean that may be 0: it has no stable value (its bootstrap interval need not even contain the "
+        "estimate), so none is shown and the claim is inconclusive; P(ATRTD3 better) still is defined.",
+    ]
     return "\n".join(lines) + "\n"
 
 

@@ -118,3 +118,18 @@ def test_the_diagnosis_table_marks_collapses_and_reads_each_arm_that_is_complete
     assert "| 301 (collapsed) | 20,000 | 8 |" in norms and "| 305 (kept) | 100 | 8 |" in norms
     assert "At the first record every arm's norm is 8.0–8.0." in table
     assert "Not yet trained in full: `no_amnesia`, `no_rebirth`." in table
+
+
+def test_no_page_shows_an_estimate_outside_its_own_interval():
+    """A cell "x [a, b]" (a value and its 95% interval) on a docs page or the README has a ≤ x ≤ b."""
+    cell = re.compile(r"(?<![\w.])([+\-−]?\d[\d,]*\.?\d*) \[([+\-−]?\d[\d,]*\.?\d*), ([+\-−]?\d[\d,]*\.?\d*)\]")
+
+    def number(text: str) -> float:
+        return float(text.replace("−", "-").replace(",", ""))
+
+    checked = 0
+    for page in [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]:
+        for value, low, high in cell.findall(page.read_text()):
+            checked += 1
+            assert number(low) <= number(value) <= number(high), f"{page.name}: {value} [{low}, {high}]"
+    assert checked > 100
