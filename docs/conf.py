@@ -25,6 +25,8 @@ html_title = "ATRTD3 replication"
 html_show_search_summary = False
 html_static_path = ["_static"]
 html_css_files = ["site.css"]
+# no module index page: the API page lists the modules, and the index loads an image furo does not ship
+html_domain_indices = False
 exclude_patterns = ["_build", "**.ipynb_checkpoints"]
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"

@@ -99,13 +99,22 @@ def _study(path: Path, readings: tuple[str, ...] = ("base", "paper_like")) -> st
     return "\n".join(lines) + "\n"
 
 
+GRID_COLUMNS = 4
+"""Readings per table of the verdict grid: a claim column and four readings fit the docs' column."""
+
+
 def _verdict_grid(path: Path) -> str:
-    """Claims × readings, the verdicts against DDPG, TD3, RTD3 as one character each."""
+    """Claims × readings, the verdicts against DDPG, TD3, RTD3 as one character each: one table per
+    :data:`GRID_COLUMNS` readings, so that none is wider than the page."""
     grid = pd.read_csv(path, index_col=0, keep_default_na=False)
-    lines = ["| claim | " + " | ".join(grid.columns) + " |", "|---" * (len(grid.columns) + 1) + "|"]
-    lines += [f"| {claim} | " + " | ".join(f"`{c}`" for c in row) + " |" for claim, row in grid.iterrows()]
+    tables = []
+    for start in range(0, len(grid.columns), GRID_COLUMNS):
+        part = grid.iloc[:, start : start + GRID_COLUMNS]
+        lines = ["| claim | " + " | ".join(part.columns) + " |", "|---" * (len(part.columns) + 1) + "|"]
+        lines += [f"| {claim} | " + " | ".join(f"`{c}`" for c in row) + " |" for claim, row in part.iterrows()]
+        tables.append("\n".join(lines))
     legend = ", ".join(f"`{code}` {name}" for name, code in VERDICT_CODES.items())
-    return "\n".join(lines) + f"\n\nAgainst DDPG, TD3, RTD3 in that order: {legend}; `·` no such comparison.\n"
+    return "\n\n".join(tables) + f"\n\nAgainst DDPG, TD3, RTD3 in that order: {legend}; `·` no such comparison.\n"
 
 
 def _readings(_: Path) -> str:

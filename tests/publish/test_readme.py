@@ -14,10 +14,11 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def test_every_results_table_of_the_readme_and_the_docs_equals_the_data():
-    readme, results = (REPO / "README.md").read_text(), (REPO / "docs" / "results.md").read_text()
+    readme, results, pilot = ((REPO / p).read_text() for p in ("README.md", "docs/results.md", "docs/pilot.md"))
     for text, names in (
         (readme, ("answer",)),
-        (results, ("claims-quick", "claims-paper", "held-out-words")),
+        (results, ("claims-quick", "claims-paper")),
+        (pilot, ("held-out-words",)),
     ):
         for name in names:
             assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text

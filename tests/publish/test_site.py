@@ -109,8 +109,8 @@ def _pages(site: Path) -> list[Path]:
 
 
 def _overflowing_tables(page) -> list[str]:
-    """Tables that stick out of the page's main column, measured in the page: a wide table is fine
-    inside an element that scrolls it (furo's table wrapper, a cell's output) and fits the column."""
+    """Tables that do not fit the page's main column, measured in the page: sticking out of it, or
+    scrolling sideways inside an element that scrolls (furo's table wrapper, a cell's output)."""
     return page.evaluate(
         """(() => {
             const article = document.querySelector('article');
@@ -118,14 +118,19 @@ def _overflowing_tables(page) -> list[str]:
             const column = article.closest('.content') || article;  // furo's column: the article and its gutter
             const right = column.getBoundingClientRect().right + 1;
             return Array.from(column.querySelectorAll('table')).filter(t => {
+                if (t.getBoundingClientRect().right > right) return true;
                 for (let e = t.parentElement; e && e !== column; e = e.parentElement) {
-                    if (['auto', 'scroll', 'hidden'].includes(getComputedStyle(e).overflowX))
-                        return e.getBoundingClientRect().right > right;
+                    if (e.scrollWidth > e.clientWidth + 1 && getComputedStyle(e).overflowX !== 'visible') return true;
                 }
-                return t.getBoundingClientRect().right > right;
+                return false;
             }).map(t => t.innerText.slice(0, 60));
         })()"""
     )
+
+
+WIDTHS = {"screen": 1280, "print": 680}
+"""The widths every page's tables must fit: a 1280 px screen, and a printed page (A4 less its margins,
+about 170 mm, in CSS pixels), with the print styles."""
 
 
 def test_the_front_page_states_the_verdict_computed_from_the_data(browser, site):
@@ -141,14 +146,25 @@ def test_the_front_page_states_the_verdict_computed_from_the_data(browser, site)
 def test_every_page_opens_with_no_error_no_remote_request_its_images_loaded_and_no_table_overflowing(browser, site):
     pages = _pages(site)
     notebooks = sorted((ROOT / "notebooks").glob("[0-9]*.ipynb"))
-    assert {p.stem for p in pages} >= {n.stem for n in notebooks} | {"index", "results", "method", "howto", "api"}
+    assert {p.stem for p in pages} >= {n.stem for n in notebooks} | {
+        "index",
+        "results",
+        "readings",
+        "pilot",
+        "method",
+        "howto",
+        "api",
+    }
     for path in pages:
         page, errors, remote = _open(browser, path)
         where = str(path.relative_to(site))
         assert errors == [] and remote == [], where
         images = _images(page)
         assert all(width > 0 for _, width in images), (where, [src for src, width in images if width == 0])
-        assert _overflowing_tables(page) == [], where
+        for media, width in WIDTHS.items():
+            page.set_viewport_size({"width": width, "height": 800})
+            page.emulate_media(media=media)
+            assert _overflowing_tables(page) == [], (where, media)
         if path.parent.name == "notebooks":
             assert len(images) >= _figures_in(ROOT / "notebooks" / f"{path.stem}.ipynb"), where
             assert page.locator("text=# Parameters").count() == 0, "papermill's parameters cells are left out"
