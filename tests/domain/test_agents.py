@@ -18,6 +18,8 @@ from gymnasium.vector import AutoresetMode
 from replication.domain.agents import AgentConfig
 from replication.domain.agents import algorithms as algorithms_module
 from replication.domain.agents.algorithms import ALGORITHMS, make_agent
+from replication.domain.agents.networks import linear_parameters
+from replication.domain.agents.plasticity import amnesia, tetanic_stimulation
 from replication.domain.env import VectorReachEnv
 from replication.experiments.training import BatchTraining
 
@@ -270,6 +272,68 @@ def test_atrtd3_wiring_follows_alg_a1(monkeypatch):
     # Stimulation comes before the soft target update (l. 27 before l. 28–30).
     expected = torch.lerp(fc1_target, agent.actor.layer_weight("fc1").detach(), agent.config.tau)
     torch.testing.assert_close(agent.actor_target.layer_weight("fc1"), expected, rtol=0, atol=1e-7)
+
+
+def _copy(generator):
+    """A generator in the same state as ``generator``: the draws it will make next, made apart."""
+    copy = torch.Generator()
+    copy.set_state(generator.get_state())
+    return copy
+
+
+# κ, τ_a and k all different, and none 0 or 1: a mechanism given another's constant changes the numbers.
+PINNED = replace(TINY, tetanic_top_t=8, tetanic_kappa=0.6, amnesia_threshold=0.5, amnesia_k=0.25)
+
+
+def test_one_atrtd3_actor_update_is_td3s_then_tetanic_stimulation_on_the_same_stream():
+    """Alg. A1 l. 25–27 by numbers: ATRTD3's actor step is TD3's Adam step, then Alg. 1 on each
+    plastic layer's weights before and after it, with T and κ, on the seed's plasticity stream."""
+    atrtd3, td3 = _agent("atrtd3", PINNED), _agent("td3", PINNED)  # the same initial networks (§4.5)
+    _fill(atrtd3)
+    batch = atrtd3.buffer.sample(PINNED.batch_size, [torch.Generator().manual_seed(s) for s in (5, 6)])
+    before = {name: atrtd3.actor.layer_weight(name).detach().clone() for name in PINNED.plastic_layers}
+    streams = [_copy(g) for g in atrtd3.streams("plasticity")]
+    atrtd3.update_actor(batch)
+    td3.update_actor(batch)
+    for name, old in before.items():
+        after = td3.actor.layer_weight(name).detach()
+        expected = torch.stack(
+            [
+                tetanic_stimulation(old[k], after[k], PINNED.tetanic_top_t, PINNED.tetanic_kappa, streams[k])
+                for k in (0, 1)
+            ]
+        )
+        assert not torch.equal(expected, after)  # the stimulation changed something, so a wrong one shows
+        assert torch.equal(atrtd3.actor.layer_weight(name), expected)
+    plastic = {atrtd3.actor.layer_weight(name).data_ptr() for name in PINNED.plastic_layers}
+    for ours, theirs in zip(atrtd3.actor.tensors(), td3.actor.tensors(), strict=True):
+        if ours.data_ptr() not in plastic:
+            assert torch.equal(ours, theirs)  # every other tensor: TD3's step, exactly
+
+
+def test_amnesia_before_an_exploring_action_is_alg_2_with_tau_a_and_k_on_the_plasticity_stream():
+    agent = _agent("atrtd3", PINNED)
+    before = {name: agent.actor.layer_weight(name).detach().clone() for name in PINNED.plastic_layers}
+    streams = [_copy(g) for g in agent.streams("plasticity")]
+    agent.act(np.zeros((2, 9), np.float32))
+    for name, old in before.items():
+        expected = torch.stack(
+            [amnesia(old[k], PINNED.amnesia_threshold, PINNED.amnesia_k, streams[k]) for k in (0, 1)]
+        )
+        assert not torch.equal(expected, old)
+        assert torch.equal(agent.actor.layer_weight(name), expected)
+
+
+def test_a_reinitialising_rebirth_draws_the_critics_layers_from_the_seeds_rebirth_stream():
+    agent = _agent("rtd3", replace(TINY, rebirth_variant="reinitialize"))
+    stream = _copy(agent.streams("rebirth")[1])
+    agent.rebirth(1, 1)
+    member = 1 * agent.n_critics + 1
+    for j in range(agent.critics.depth):
+        fan_out, fan_in = agent.critics.weight(j).shape[1:]
+        weight, bias = linear_parameters(fan_in, fan_out, stream)
+        assert torch.equal(agent.critics.weight(j)[member], weight)
+        assert torch.equal(agent.critics.bias(j)[member], bias[None])
 
 
 def test_atrtd3_touches_only_the_plastic_layers():
