@@ -32,24 +32,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import shlex
 import signal
 import sys
-import tempfile
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Iterable, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-from tqdm import tqdm
-
-from replication.common.files import (
-    atomic_write_text,
-    check_new_file,
-    check_writable,
-)
+from replication.common.files import check_new_file, check_writable
 from replication.common.signals import raise_keyboard_interrupt
 from replication.experiments.design import (
     ALGORITHM_NAMES,
@@ -63,7 +53,6 @@ from replication.experiments.design import (
     PILOT_SEEDS,
     PROFILES,
     READINGS,
-    SEED_BLOCKS,
     SENSITIVITY_EPISODES,
     SENSITIVITY_GROUPS,
     check_grid,
@@ -76,13 +65,20 @@ from replication.experiments.design import (
     with_overrides,
 )
 from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
-from replication.experiments.runs import BUSY, RunInTheWay, RunSpec, lock_path
+from replication.experiments.launch import (
+    check_block_seeds,
+    check_committed,
+    executor,
+    guard_committed,
+    summary_line,
+    train_all,
+    train_here,
+    trial_trainer,
+)
+from replication.experiments.runs import RunInTheWay, RunSpec
 from replication.experiments.tuning import ROUNDS, TUNING_SETTING
 from replication.experiments.verify import GOLDEN_PATH
 from replication.publish.layout import ANIMATION_PATH, SITE_DIR
-
-if TYPE_CHECKING:
-    from replication.experiments.grid import Executor
 
 # The training, notebook and plotting modules (torch, papermill, matplotlib) are imported by the
 # commands that use them, so that --help and bad arguments answer at once (benchmarks/bench_cli.py).
@@ -91,6 +87,12 @@ FORCE_HELP = (
     "retrain runs that are already complete; their files wait aside (.<name>.replaced) until the new run "
     "completes, and come back if it fails or is interrupted"
 )
+REPLACE_COMMITTED_HELP = (
+    "with --force: also replace runs that are committed to git (the package's reference data); "
+    "without it, --force refuses them"
+)
+PREREGISTRATION = Path("data/confirmatory/preregistration.yaml")
+"""The confirmatory study's pre-registration (``replicate confirm``)."""
 
 
 def _specs(args: argparse.Namespace, groups: Iterable[int], algorithms: Iterable[str]) -> list[RunSpec]:
@@ -100,100 +102,24 @@ def _specs(args: argparse.Namespace, groups: Iterable[int], algorithms: Iterable
     return [RunSpec(args.profile, g, a, configs[a], Path(args.output)) for g in groups for a in algorithms]
 
 
-REPLACE_COMMITTED_HELP = (
-    "with --force: also replace runs that are committed to git (the package's reference data); "
-    "without it, --force refuses them"
-)
-
-
-def _guard_committed(
-    specs: Sequence[RunSpec], args: argparse.Namespace, state: Callable[[RunSpec], str] | None = None
-) -> None:
-    """Refuse, before any work, what would write over committed runs without --replace-committed
-    (:mod:`replication.experiments.guard`): --force on them, or a committed run not complete in the tree;
-    ``state`` tells a run's state (default: ours, :func:`~replication.experiments.store.run_state`)."""
-    from replication.experiments.guard import check_runs
-    from replication.experiments.store import run_state
-
-    check_runs(specs, args.force, args.replace_committed, state or run_state)
-
-
 def _train(args: argparse.Namespace) -> int:
-    from replication.experiments.batch import train_batch
-    from replication.experiments.grid import plan_batches
-    from replication.experiments.store import run_locks
-
     specs = _specs(args, [args.group] if args.group is not None else seed_list(args.seeds), [args.algorithm])
-    _guard_committed(specs, args)  # a corrupt, foreign or committed run is reported before anything starts
+    guard_committed(specs, args.force, args.replace_committed)  # reported before anything starts
     start = time.perf_counter()
-    total = sum(spec.config.episodes for spec in specs)
     name = specs[0].name if len(specs) == 1 else f"{args.algorithm}, a batch of {len(specs)} seeds"
-    done: dict[str, int] = {}
-    with tqdm(total=total, desc=name, unit="ep", disable=None) as bar:  # in this process: kill -9 stops it
-
-        def progress(run: str, episode: int, row: dict) -> None:
-            done[run] = episode
-            bar.update(sum(done.values()) - bar.n)
-            bar.set_postfix_str(
-                f"{run}: score {row['average_score']:.3f}, final distance {row['final_distance']:.3f} m", refresh=False
-            )
-
-        # partial runs checkpointed at different steps (a batch killed between its seeds' checkpoints)
-        # cannot share a batch: they resume in one batch per step, as the grid plans them
-        with run_locks(specs) as (mine, busy):  # one writer per run
-            results = {spec.name: BUSY for spec in busy}
-            units = [mine] if args.force or not mine else plan_batches(mine, jobs=1, batch_size=len(mine))
-            for unit in [u for u in units if u]:
-                results.update(train_batch(unit, force=args.force, progress=progress))
-    for spec in specs:
-        held = f" (another process holds {lock_path(spec)})" if results[spec.name] == BUSY else ""
-        print(f"{spec.name}: {results[spec.name]}{held}")
+    print("\n".join(train_here(specs, args.force, name)))
     print(f"({time.perf_counter() - start:.1f} s)")
     return 0
 
 
-@contextmanager
-def _executor(args: argparse.Namespace) -> Iterator[Executor | None]:
-    """The executor ``--executor`` names (None: run_grid's local processes), shut down afterwards."""
-    if args.executor == "local":
-        if args.address is not None:
-            raise ValueError(f"--address {args.address} joins a Ray cluster; it needs --executor ray")
-        yield None
-        return
-    from replication.experiments.ray_executor import RayExecutor  # Ray is optional; its absence is reported here
-
-    executor = RayExecutor(address=args.address, num_cpus=args.jobs)
-    try:
-        yield executor
-    finally:
-        executor.shutdown()
-
-
-def _run_all(specs: Sequence[RunSpec], args: argparse.Namespace) -> int:
+def _run_all(specs: Sequence[RunSpec], args: argparse.Namespace, output: str | Path | None = None) -> int:
     """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
-    from replication.experiments.grid import run_grid
-
+    if output is not None:
+        check_writable(Path(output))
     start = time.perf_counter()
-    with _executor(args) as executor:
-        results = run_grid(
-            specs,
-            jobs=args.jobs,
-            force=args.force,
-            batch_size=args.batch_size,
-            executor=executor,
-            replace_committed=args.replace_committed,
-        )
-    return _summary(list(results.values()), start)
-
-
-def _summary(results: list[str], start: float, what: str = "runs") -> int:
-    """Say what a training command did: trained, already complete, left to another process."""
-    trained, busy = results.count("trained"), results.count(BUSY)
-    others = f", {busy} left to another process training them (rerun once it is done)" if busy else ""
-    print(
-        f"{len(results)} {what}: {trained} trained, {len(results) - trained - busy} already complete{others} "
-        f"({time.perf_counter() - start:.1f} s)"
-    )
+    with executor(args.executor, args.address, args.jobs) as on:
+        results = train_all(specs, args.jobs, args.force, args.batch_size, on, args.replace_committed)
+    print(summary_line(results, time.perf_counter() - start))
     return 0
 
 
@@ -206,80 +132,47 @@ def _grid(args: argparse.Namespace) -> int:
 
 
 def _sensitivity(args: argparse.Namespace) -> int:
-    specs = with_overrides(sensitivity_specs(args.groups, args.episodes, args.output), args.set)
-    check_writable(args.output)
-    return _run_all(specs, args)
+    return _run_all(
+        with_overrides(sensitivity_specs(args.groups, args.episodes, args.output), args.set), args, args.output
+    )
 
 
 def _study(args: argparse.Namespace) -> int:
-    specs = with_overrides(
-        study_specs(args.readings, seed_list(args.seeds) if args.seeds else None, args.output), args.set
-    )
-    check_writable(args.output)
-    return _run_all(specs, args)
+    seeds = seed_list(args.seeds) if args.seeds else None
+    return _run_all(with_overrides(study_specs(args.readings, seeds, args.output), args.set), args, args.output)
 
 
 def _pilot_seeds(args: argparse.Namespace) -> list[int] | None:
-    """The seeds named, if every one lies in the pilot's block (else ValueError); None if none named."""
-    seeds = seed_list(args.seeds) if args.seeds else None
-    block = SEED_BLOCKS["pilot"]
-    if seeds and any(seed not in block for seed in seeds):  # "--seeds 101" means 1…101: not the pilot's
-        raise ValueError(
-            f"pilot seeds must lie in {block.start}–{block.stop - 1} (list them, e.g. --seeds 101 102); got {seeds}"
-        )
-    return seeds
+    return check_block_seeds(seed_list(args.seeds) if args.seeds else None, "pilot", "pilot")
 
 
 def _pilot(args: argparse.Namespace) -> int:
-    specs = with_overrides(
-        reading_specs(PILOT, args.settings, _pilot_seeds(args), args.output, "pilot setting"), args.set
-    )
-    check_writable(args.output)
-    return _run_all(specs, args)
+    specs = reading_specs(PILOT, args.settings, _pilot_seeds(args), args.output, "pilot setting")
+    return _run_all(with_overrides(specs, args.set), args, args.output)
 
 
 def _held_out(args: argparse.Namespace) -> int:
     _, algorithms = check_grid([], args.algorithms)
     table = {name: replace(r, algorithms=tuple(algorithms)) for name, r in HELD_OUT.items()}
     specs = reading_specs(table, args.settings, _pilot_seeds(args), args.output, "held-out setting", args.set)
-    check_writable(args.output)
-    return _run_all(specs, args)
-
-
-PREREGISTRATION = Path("data/confirmatory/preregistration.yaml")
-"""The confirmatory study's pre-registration (``replicate confirm``)."""
+    return _run_all(specs, args, args.output)
 
 
 def _confirm(args: argparse.Namespace) -> int:
     from replication.experiments.preregistration import confirmatory_specs, load_preregistration
-    from replication.experiments.store import REPO, uncommitted
 
-    path = Path(args.preregistration)
-    plan = load_preregistration(path)
+    plan = load_preregistration(Path(args.preregistration))
     specs = confirmatory_specs(plan, args.arms, ["log_format=compact", *args.set])
-    if not path.resolve().is_relative_to(REPO):
-        raise ValueError(f"the pre-registration {path} must be committed in the package's repository {REPO}")
-    dirty = uncommitted(REPO, [path])
-    if dirty and not args.allow_dirty:
-        shown = ", ".join(dirty[:5]) + (f" and {len(dirty) - 5} more" if len(dirty) > 5 else "")
-        raise ValueError(
-            f"the confirmatory study trains only from a committed tree and a committed pre-registration; "
-            f"not committed: {shown}. Commit them (or train elsewhere with --allow-dirty, which its manifests "
-            "record as git_dirty)"
-        )
-    check_writable(plan.runs_dir)
-    return _run_all(specs, args)
+    check_committed(Path(args.preregistration), args.allow_dirty)
+    return _run_all(specs, args, plan.runs_dir)
 
 
 def _diagnose(args: argparse.Namespace) -> int:
     from replication.experiments.diagnosis import diagnosis_specs
 
     seeds = args.seeds or [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]]
-    specs = with_overrides(
-        diagnosis_specs(Path(args.preregistration), args.arms or DIAGNOSIS_ARMS, seeds, Path(args.output)), args.set
-    )
-    check_writable(Path(args.output))
-    return _run_all(specs, args)
+    specs = diagnosis_specs(Path(args.preregistration), args.arms or DIAGNOSIS_ARMS, seeds, Path(args.output))
+    return _run_all(with_overrides(specs, args.set), args, args.output)
 
 
 def _tune(args: argparse.Namespace) -> int:
@@ -287,20 +180,11 @@ def _tune(args: argparse.Namespace) -> int:
 
     tuning_round = ROUNDS[args.round]
     seeds = check_tuning_seeds(args.seeds or list(tuning_round.seeds))
-    trials = args.trials or tuning_round.trials
     check_writable(args.output)
     start = time.perf_counter()
-    with _executor(args) as executor:
-        from replication.experiments.grid import run_grid
-
-        def train(specs: list[RunSpec]) -> None:
-            results = run_grid(
-                specs, jobs=args.jobs, force=args.force, executor=executor, replace_committed=args.replace_committed
-            )
-            busy = [name for name, result in results.items() if result == BUSY]
-            if busy:  # scoring another process's partial runs would tell Optuna a wrong value
-                raise ValueError(f"another process is training {busy}; rerun once it is done")
-
+    with executor(args.executor, args.address, args.jobs) as on:
+        train = trial_trainer(args.jobs, args.force, on, args.replace_committed)
+        trials = args.trials or tuning_round.trials
         study = tune(args.algorithm, args.setting, trials, seeds, Path(args.output), train, tuning_round=tuning_round)
     best = study.best_trial
     print(f"{study.study_name}: {len(study.trials)} trials; best: trial {best.number}, value {best.value:.3f}")
@@ -311,48 +195,36 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _peer(args: argparse.Namespace) -> int:
     from replication.experiments.design import peer_specs
-    from replication.experiments.peer import peer_state, train_peer
-    from replication.experiments.store import run_locks
+    from replication.experiments.peer import peer_state, train_peers
 
     output = args.output or ("data/pilot" if args.pilot else "data/studies")
     if args.pilot:  # the pilot's settings and seeds unless named
-        seeds = seed_list(args.seeds) if args.seeds else None
-        specs = peer_specs(args.readings or list(PILOT_PEER), seeds, output, PILOT)
+        specs = peer_specs(
+            args.readings or list(PILOT_PEER), seed_list(args.seeds) if args.seeds else None, output, PILOT
+        )
     else:
         specs = peer_specs(args.readings or list(PEER_READINGS), seed_list(args.seeds or [10]), output)
     check_writable(output)
-    _guard_committed(specs, args, peer_state)
+    guard_committed(specs, args.force, args.replace_committed, peer_state)
     start = time.perf_counter()
-    with run_locks(specs) as (mine, busy):  # one writer per run
-        results = [train_peer(spec, force=args.force) for spec in tqdm(mine, desc="SB3 TD3 (peer)", unit="run")]
-    return _summary([*results, *[BUSY] * len(busy)], start, "peer runs")
+    print(summary_line(train_peers(specs, args.force), time.perf_counter() - start, "peer runs"))
+    return 0
 
 
 def _readme(args: argparse.Namespace) -> int:
-    from replication.publish.readme import render_readme
+    from replication.publish.readme import rewrite_pages
 
-    path = Path(args.readme)
-    if not path.is_file():
-        raise ValueError(f"no README at {str(path)!r}; run from the repository root or pass --readme")
-    root = path.resolve().parent
-    pages = [path, *sorted((root / "docs").glob("*.md"))]  # the docs' pages carry results blocks too
-    stale = []
-    for page in pages:
-        text = page.read_text()
-        rendered = render_readme(text, root)
-        if rendered == text:
-            continue
-        stale.append(page)
-        if not args.check:
-            atomic_write_text(page, rendered)
+    pages, stale = rewrite_pages(Path(args.readme), args.check)
     names = ", ".join(str(p) for p in stale)
+    if args.check and stale:
+        print(f"{names}: results tables differ from the data; run: replicate readme", file=sys.stderr)
+        return 1
     if args.check:
-        if stale:
-            print(f"{names}: results tables differ from the data; run: replicate readme", file=sys.stderr)
-            return 1
-        print(f"{path} and {len(pages) - 1} docs pages: their results tables equal the data")
-        return 0
-    print(f"results tables rewritten in {names}" if stale else f"{path} and the docs pages: already up to date")
+        print(f"{args.readme} and {len(pages) - 1} docs pages: their results tables equal the data")
+    else:
+        print(
+            f"results tables rewritten in {names}" if stale else f"{args.readme} and the docs pages: already up to date"
+        )
     return 0
 
 
@@ -368,20 +240,11 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _animate(args: argparse.Namespace) -> int:
-    from replication.publish.animation import MissingPolicy, write_animation
+    from replication.publish.animation import write_animation
 
     check_new_file(args.output, args.force)
     check_writable(args.output.parent)
-    try:
-        path = write_animation(args.profile, args.group, args.algorithms, args.output, args.set, Path(args.runs))
-    except MissingPolicy as err:
-        spec = err.spec
-        train = ["grid", "--profile", spec.profile, "--groups", str(spec.group), "--algorithms", spec.algorithm]
-        train += [f"--set={o}" for o in args.set] + ["--output", str(spec.output)]
-        raise ValueError(
-            f"{err}; train it: {shlex.join(['replicate', *train])} (a committed run: with --force into another "
-            "--output, then --runs that folder)"
-        ) from None
+    path = write_animation(args.profile, args.group, args.algorithms, args.output, args.set, Path(args.runs))
     print(f"{path}: {', '.join(args.algorithms)} on group {args.group} of profile {args.profile}")
     return 0
 
@@ -392,68 +255,30 @@ def _regenerate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     seeds = _seeds(args)
     check_grid(seeds, ALGORITHM_NAMES)
-    with _executor(args) as executor:
-        status = regenerate(
-            args.profile,
-            args.notebooks,
-            Path(args.output),
-            args.out,
-            args.only,
-            args.jobs,
-            train=not args.no_train,
-            seeds=seeds,
-            batch_size=args.batch_size,
-            executor=executor,
-        )
+    with executor(args.executor, args.address, args.jobs) as on:
+        status = regenerate(args.profile, args.notebooks, Path(args.output), args.out, args.only, args.jobs,
+                            train=not args.no_train, seeds=seeds, batch_size=args.batch_size, executor=on)  # fmt: skip
     print(f"regenerate --profile {args.profile}: {time.perf_counter() - start:.1f} s")
     return status
 
 
 def _verify(args: argparse.Namespace) -> int:
-    from replication.analysis.verification import VERIFY_MARGIN, drift_lines
+    from replication.analysis.verification import choose_runs, verification_report, verify_golden
     from replication.experiments.grid import run_grid
-    from replication.experiments.verify import (
-        committed_runs,
-        compare_golden,
-        draw_runs,
-        estimate_seconds,
-        golden_digests,
-        outcome_line,
-        summary_line,
-        verify_runs,
-        write_golden,
-    )
 
     def train(specs: list[RunSpec]) -> None:
         run_grid(specs, jobs=args.jobs, show_progress=True)
 
     start = time.perf_counter()
     if args.golden:
-        with tempfile.TemporaryDirectory(prefix="replicate-golden-") as scratch:
-            digests = golden_digests(Path(scratch), train)
-        if args.write:
-            print(f"{write_golden(args.golden_file, digests)}: the golden digests of this CPU")
-            return 0
-        lines, same = compare_golden(args.golden_file, digests)
-        print("\n".join(lines))
-        return 0 if same else 1
-    runs = committed_runs(Path(args.runs))
-    chosen = [r for r in runs if r.spec.name in args.names] if args.names else draw_runs(runs, args.sample, args.seed)
-    missing = sorted(set(args.names or ()) - {r.spec.name for r in chosen})
-    if missing:
-        raise ValueError(f"no complete run {missing} under {args.runs}; its runs are named like {runs[0].spec.name}")
-    what = "named" if args.names else f"drawn with seed {args.seed}"
-    print(
-        f"retraining {len(chosen)} of the {len(runs)} committed runs under {args.runs} ({what}; smallest first) "
-        f"into a scratch folder: about {estimate_seconds(chosen, args.jobs) / 60:.0f} min on {args.jobs} process(es)"
-    )
-    results = verify_runs(chosen, train)
-    drifted = [r for r in results if r.outcome == "drift"]
-    shares = [r.retrained_late_success for r in drifted], [r.committed_late_success for r in drifted]
-    for line in [outcome_line(r) for r in results] + drift_lines(*shares, VERIFY_MARGIN):
-        print(line)
-    print(f"{summary_line(results)} ({time.perf_counter() - start:.0f} s)")
-    return 1 if any(r.outcome == "defect" for r in results) else 0
+        lines, status = verify_golden(args.golden_file, args.write, train)
+    else:
+        chosen, plan = choose_runs(Path(args.runs), args.names or (), args.sample, args.seed, args.jobs)
+        print(plan)
+        lines, status = verification_report(chosen, train)
+        lines[-1] += f" ({time.perf_counter() - start:.0f} s)"
+    print("\n".join(lines))
+    return status
 
 
 def _config_options(parser: argparse.ArgumentParser) -> None:

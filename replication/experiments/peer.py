@@ -30,7 +30,7 @@ from replication.experiments.design import PEER, group_seed
 from replication.experiments.evaluation import evaluate, evaluation_targets
 from replication.experiments.runs import EVAL_COLUMNS, LOG_COLUMNS, RunSpec, config_hash
 
-__all__ = ["PEER_INSTALL_HINT", "peer_state", "train_peer"]
+__all__ = ["PEER_INSTALL_HINT", "peer_state", "train_peer", "train_peers"]
 
 PEER_INSTALL_HINT = "the SB3 peer needs Stable-Baselines3: pip install -e '.[peer]' (or pip install stable-baselines3)"
 
@@ -150,3 +150,16 @@ def train_peer(spec: RunSpec, force: bool = False) -> str:
 def _write(spec: RunSpec, suffix: str, frame: pd.DataFrame, float_format: str) -> None:
     text = frame.to_csv(index=False, float_format=float_format, lineterminator="\n")
     atomic_write_maybe_gzipped(spec.path(suffix), text.encode())
+
+
+def train_peers(specs: list[RunSpec], force: bool = False) -> list[str]:
+    """Train every peer run of ``specs`` that no other process holds (:func:`train_peer`, one after
+    another, with a progress bar); each run's result, BUSY for those another process holds."""
+    from tqdm import tqdm
+
+    from replication.experiments.runs import BUSY
+    from replication.experiments.store import run_locks
+
+    with run_locks(specs) as (mine, busy):  # one writer per run
+        results = [train_peer(spec, force=force) for spec in tqdm(mine, desc="SB3 TD3 (peer)", unit="run")]
+    return [*results, *[BUSY] * len(busy)]

@@ -33,6 +33,7 @@ __all__ = [
     "animate_reaching",
     "final_policies",
     "rollout",
+    "train_command",
     "write_animation",
 ]
 
@@ -134,6 +135,19 @@ def animate_reaching(rollouts: dict[str, Rollout], config: EnvConfig, fps: int =
     return data
 
 
+def train_command(spec: RunSpec, overrides: Sequence[str] = ()) -> str:
+    """The command that trains ``spec``'s run with its policy (a committed run: with --force into
+    another --output, then --runs that folder)."""
+    import shlex
+
+    train = ["grid", "--profile", spec.profile, "--groups", str(spec.group), "--algorithms", spec.algorithm]
+    train += [f"--set={o}" for o in overrides] + ["--output", str(spec.output)]
+    return (
+        f"{shlex.join(['replicate', *train])} (a committed run: with --force into another --output, then --runs "
+        "that folder)"
+    )
+
+
 def write_animation(
     profile: str = "quick",
     group: int = 1,
@@ -148,6 +162,9 @@ def write_animation(
     config = resolve_config(profile, list(overrides))
     if output.exists() and not output.is_file():
         raise ValueError(f"--output {str(output)!r} is not a file")
-    policies = final_policies([RunSpec(profile, group, a, config, Path(runs)) for a in algorithms])
+    try:
+        policies = final_policies([RunSpec(profile, group, a, config, Path(runs)) for a in algorithms])
+    except MissingPolicy as err:
+        raise ValueError(f"{err}; train it: {train_command(err.spec, overrides)}") from None
     rollouts = {name: rollout(policy, config.env, group_seed(group)) for name, policy in policies.items()}
     return atomic_write_bytes(output, animate_reaching(rollouts, config.env))

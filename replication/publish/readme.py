@@ -33,7 +33,7 @@ from replication.publish.study_words import (
     summary_text,
 )
 
-__all__ = ["CLAIM_LABELS", "TABLES", "answer", "render_readme"]
+__all__ = ["CLAIM_LABELS", "TABLES", "answer", "render_readme", "rewrite_pages"]
 
 CLAIM_LABELS = {
     "score_improvement": "Fig. 9: average score, at least …",
@@ -498,3 +498,25 @@ def render_readme(text: str, root: Path) -> str:
         return match[1] + "\n" + table + "\n" + match[4]
 
     return _BLOCK.sub(replace, text)
+
+
+def rewrite_pages(readme: Path, check: bool = False) -> tuple[list[Path], list[Path]]:
+    """Every results block of the README at ``readme`` and of the docs pages beside it
+    (``docs/*.md``) rendered from the data (:func:`render_readme`): the pages and the stale ones,
+    rewritten unless ``check``. ValueError if there is no README there."""
+    from replication.common.files import atomic_write_text
+
+    readme = Path(readme)
+    if not readme.is_file():
+        raise ValueError(f"no README at {str(readme)!r}; run from the repository root or pass --readme")
+    root = readme.resolve().parent
+    pages = [readme, *sorted((root / "docs").glob("*.md"))]  # the docs' pages carry results blocks too
+    stale = []
+    for page in pages:
+        text = page.read_text()
+        rendered = render_readme(text, root)
+        if rendered != text:
+            stale.append(page)
+            if not check:
+                atomic_write_text(page, rendered)
+    return pages, stale
