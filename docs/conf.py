@@ -30,7 +30,7 @@ html_domain_indices = False
 exclude_patterns = ["_build", "**.ipynb_checkpoints"]
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
-suppress_warnings = ["myst.header", "misc.highlighting_failure", "ref.python"]
+suppress_warnings = ["myst.header", "misc.highlighting_failure"]
 
 
 def _escape_bars(app, what, name, obj, options, lines):

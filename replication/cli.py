@@ -234,7 +234,7 @@ def _report(args: argparse.Namespace) -> int:
     check_site_folder(args.out)
     check_writable(args.out.parent)
     start = time.perf_counter()
-    index = build_site(args.out, args.docs, args.notebooks, args.figures)
+    index = build_site(args.out, args.docs, args.notebooks, args.figures, strict=args.strict)
     print(f"{index} ({time.perf_counter() - start:.1f} s)")
     return 0
 
@@ -617,6 +617,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         default=SITE_DIR,
         help=f"site folder: new, empty, or an earlier site, which is replaced (default: {SITE_DIR})",
+    )
+    report.add_argument(
+        "--strict",
+        action="store_true",
+        help="fail on any Sphinx warning, a cross-reference that resolves to nothing or to two targets among them "
+        "(CI builds with it)",
     )
     report.set_defaults(run=_report)
 

@@ -89,9 +89,11 @@ def build_site(
     docs: Path = Path("docs"),
     notebooks: Path = Path("notebooks"),
     figures: Path = Path("figures"),
+    strict: bool = False,
 ) -> Path:
     """Build the site into ``out`` (replaced whole, once the new one is complete); returns its index.
-    SiteFailed if Sphinx reports an error (the old site stays)."""
+    SiteFailed if Sphinx reports an error, or with ``strict`` any warning, a reference that resolves
+    to nothing or to two targets among them (the old site stays)."""
     try:
         from sphinx.cmd.build import build_main
     except ImportError:
@@ -102,9 +104,8 @@ def build_site(
         staging = stage_site(Path(tmp) / "src", Path(docs), Path(notebooks), Path(figures))
         with replace_folder(out) as building, warnings.catch_warnings():
             warnings.simplefilter("ignore")  # Sphinx's deprecation notices about its own extensions
-            status = build_main(
-                ["-b", "html", "-q", "--keep-going", "-d", str(Path(tmp) / "doctrees"), str(staging), str(building)]
-            )
+            options = ["-b", "html", "-q", "--keep-going", *(["-W"] if strict else [])]
+            status = build_main([*options, "-d", str(Path(tmp) / "doctrees"), str(staging), str(building)])
             if status:
                 raise SiteFailed(f"Sphinx could not build the site (status {status}); its messages are above")
             (building / ".buildinfo").unlink(missing_ok=True)  # Sphinx's build hashes: the site needs none

@@ -192,3 +192,24 @@ def test_a_build_that_fails_leaves_the_previous_site(tmp_path):
     assert (out / "index.html").read_text() == "the previous site"
     with pytest.raises(ValueError, match="no Sphinx configuration"):
         build_site(out, tmp_path / "nowhere", ROOT / "notebooks", ROOT / "figures")
+
+
+def test_a_strict_build_fails_on_a_reference_that_resolves_to_nothing(tmp_path):
+    """``replicate report --strict`` (CI's build) turns Sphinx's warnings into a failed build."""
+    import shutil
+
+    docs, notebooks, figures = tmp_path / "docs", tmp_path / "notebooks", tmp_path / "figures"
+    shutil.copytree(ROOT / "docs" / "_static", docs / "_static")
+    for name in ("conf.py", "notebooks.md"):
+        (docs / name).write_bytes((ROOT / "docs" / name).read_bytes())
+    notebooks.mkdir()
+    figures.mkdir()
+    smallest = min(sorted((ROOT / "notebooks").glob("[0-9]*.ipynb")), key=lambda p: p.stat().st_size)
+    (notebooks / smallest.name).write_bytes(smallest.read_bytes())
+    page = "# A page\n\nSee {{doc}}`{}`.\n\n```{{toctree}}\nnotebooks\n```\n"
+    (docs / "index.md").write_text(page.format("nowhere"))
+    assert build_site(tmp_path / "lenient", docs, notebooks, figures).is_file()  # a warning only
+    with pytest.raises(SiteFailed):
+        build_site(tmp_path / "strict", docs, notebooks, figures, strict=True)
+    (docs / "index.md").write_text(page.format("notebooks"))
+    assert build_site(tmp_path / "strict", docs, notebooks, figures, strict=True).is_file()

@@ -30,7 +30,7 @@ from replication.domain.agents.plasticity import (
 )
 from replication.domain.agents.replay import Batch
 
-__all__ = ["ALGORITHMS", "ATRTD3", "DDPG", "RTD3", "TD3", "make_agent"]
+__all__ = ["ALGORITHMS", "ATRTD3", "DDPG", "RTD3", "make_agent"]  # TD3 is documented where it lives, in core
 
 
 class DDPG(TD3):
