@@ -24,7 +24,12 @@ _BEFORE = pytest.StashKey[str]()  # git status at the session's start, on the co
 
 
 def git_status(root: str = ROOT) -> str:
-    """``git status --porcelain`` of the repository at ``root`` (every tracked change and untracked file)."""
+    """``git status --porcelain`` of the repository at ``root`` (every tracked change and untracked file);
+    nothing to compare where ``root`` is not a repository's top level but a copy inside one (mutmut's
+    ``mutants/``, whose enclosing checkout other work may change meanwhile)."""
+    top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=root, capture_output=True, text=True)
+    if top.returncode == 0 and os.path.realpath(top.stdout.strip()) != os.path.realpath(root):
+        return f"{root} is a copy inside the repository at {top.stdout.strip()}"
     result = subprocess.run(
         ["git", "status", "--porcelain", "--untracked-files=all"], cwd=root, capture_output=True, text=True
     )

@@ -58,3 +58,20 @@ def test_a_run_that_writes_into_the_tree_fails_once_every_worker_is_done(
     result.assert_outcomes(passed=2)
     assert result.ret == pytest.ExitCode.TESTS_FAILED
     result.stdout.fnmatch_lines(["*working tree changed*", "?? stray.txt"])
+
+
+def test_a_copy_inside_the_repository_is_not_checked_as_the_repository(tmp_path):
+    """mutmut runs the suite from ``mutants/``, a copy inside the checkout: the checkout's own changes
+    are not the suite's doing, so the copy has nothing to compare."""
+    root = _root_conftest()
+    repo = tmp_path / "repo"
+    (repo / "mutants").mkdir(parents=True)
+    (repo / "a.txt").write_text("a")
+    _commit_all(repo)
+    (repo / "a.txt").write_text("changed by other work")
+    assert root.git_status(str(repo)) == " M a.txt\n"
+    inside = root.git_status(str(repo / "mutants"))
+    assert (
+        inside.endswith(f"is a copy inside the repository at {repo}")
+        and root.git_status(str(repo / "mutants")) == inside
+    )
