@@ -221,3 +221,36 @@ def test_the_confirmatory_curves_draw_every_arm_with_the_controls_in_black():
     centred = pd.Series(episodes % 3 == 0, dtype=float).rolling(10, min_periods=1, center=True).mean()
     np.testing.assert_allclose(drawn["ATRTD3, 2 seeds"].get_ydata(), centred)  # both seeds alike: the median
     plt.close("all")
+
+
+def test_a_figure_is_refused_at_export_where_its_text_is_small_or_overlaps(tmp_path):
+    """Every figure is drawn at its print size; below 8 pt, or two drawn texts over each other, is illegible."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from replication.publish.figures.style import MIN_POINTS, illegible, paper_style, save_figure
+
+    paper_style()
+    fine, ax = plt.subplots(figsize=(3.5, 2.5), layout="constrained")
+    ax.plot([0, 1], [0, 1], label="a line")
+    ax.set_xticks([0, 0.5, 1], ["a long label", "another one", "a third"], rotation=30, ha="right")
+    ax.set_ylabel("a long label along y")
+    fine.legend(loc="outside lower center", ncols=2)
+    assert illegible(fine) == [] and MIN_POINTS == 8
+    crowded, ax = plt.subplots(figsize=(3.5, 2.5))
+    ax.set_xticks(np.linspace(0, 1, 40))  # 40 tick labels on 3.5 in
+    assert any("overlaps" in problem for problem in illegible(crowded))
+    tiny, ax = plt.subplots(figsize=(3.5, 2.5))
+    ax.text(0.5, 0.5, "tiny", fontsize=6)
+    ax.set_xlim(0, 1)
+    ax.set_xticks([0, 2], ["in view", "out of view"])  # a tick label outside the view is not drawn
+    assert illegible(tiny) == ["'tiny' at 6.0 pt"]
+    crossed, ax = plt.subplots(figsize=(3.5, 2.5))
+    ax.text(0.5, 0.5, "along x")
+    ax.text(0.52, 0.45, "along y", rotation=90)  # rotated, it rises over the first
+    assert illegible(crossed) == ["'along x' overlaps 'along y'"]
+    with pytest.raises(ValueError, match=r"not legible at its print size .*'tiny' at 6\.0 pt"):
+        save_figure(tiny, "tiny", tmp_path)
+    assert list(tmp_path.iterdir()) == []  # nothing written
+    for fig in (fine, crowded, tiny, crossed):
+        plt.close(fig)

@@ -40,9 +40,9 @@ def plot_arm(poses: dict[str, Sequence[float]], target: Sequence[float], config:
         drawn.append(points)
         ax.plot(*points.T, "-o", color=color, label=label, markersize=3, linewidth=2)
     ax.scatter(*np.asarray(target), color="black", marker="*", s=120, label="target", depthshade=False)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_zlabel("z (m)")
+    ax.set_xlabel("x (m)", labelpad=8)  # clear of the tick labels at one column's width
+    ax.set_ylabel("y (m)", labelpad=8)
+    ax.set_zlabel("z (m)", labelpad=8)
     everything = np.concatenate(drawn)
     centre, half = everything.mean(axis=0), (everything.max(axis=0) - everything.min(axis=0)).max() / 2 + 0.05
     ax.set_xlim(centre[0] - half, centre[0] + half)
@@ -51,8 +51,8 @@ def plot_arm(poses: dict[str, Sequence[float]], target: Sequence[float], config:
     ax.set_box_aspect((1, 1, 1))  # equal scales: the links keep their true proportions
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # at one column's width, more ticks overlap
         axis.set_major_locator(ticker.MaxNLocator(4))
-    ax.tick_params(labelsize=7)
-    ax.legend(loc="upper left", fontsize=7)
+    ax.tick_params(labelsize=8)
+    ax.legend(loc="upper left", fontsize=8)
     return fig
 
 
@@ -73,7 +73,7 @@ def plot_outcome_cases(cases: dict[int, list[dict]], config: EnvConfig) -> plt.F
     for ax in (ax_d, ax_w):  # one legend below the panels: none covers a curve
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(label, handle)
-    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=3, fontsize=7)
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=3, fontsize=8)
     return fig
 
 
@@ -98,5 +98,5 @@ def plot_reward_decomposition(records: list[dict], config: EnvConfig) -> plt.Fig
     ax.plot(steps, distance + progress + velocity, "k-o", markersize=3, label="rewritten reward r′ (Eq. 8)")
     ax.axhline(0, color="black", linewidth=0.6)
     ax.set(xlabel="step", ylabel="reward", title="Reward of one episode, term by term")
-    fig.legend(loc="outside lower center", ncols=2, fontsize=7)  # below the bars, covering none
+    fig.legend(loc="outside lower center", ncols=2, fontsize=8)  # below the bars, covering none
     return fig

@@ -78,10 +78,10 @@ def plot_fig7(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
         ax.set_title(f"({'ab'[k]}) all {seeds} seeds: median, interquartile band", fontsize=8)
         ax.set_xlabel("episode")
         for row in range(rows):
-            axes[row, k].set_ylabel(_METRIC_LABELS[column], fontsize=7)
-            axes[row, k].tick_params(labelsize=7)
+            axes[row, k].set_ylabel(_METRIC_LABELS[column], fontsize=8)
+            axes[row, k].tick_params(labelsize=8)
     handles, labels = axes[-1, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=7)
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=8)
     fig.suptitle(
         f"Average score and final distance during training (rolling mean over {smoothing} episodes)", fontsize=9
     )
@@ -99,13 +99,13 @@ def plot_fig8(grid: pd.DataFrame, smoothing: int = 50) -> plt.Figure:
             ax = axes[row, k]
             twins = _curves(ax, grid, group, column, smoothing)
             if twins:  # a curve drawn exactly under another is otherwise invisible
-                ax.text(0.99, 0.97, twins, transform=ax.transAxes, ha="right", va="top", fontsize=6)
+                ax.text(0.99, 0.97, twins, transform=ax.transAxes, ha="right", va="top", fontsize=8)
             ax.set_ylabel(f"Group{group}", fontsize=8)
             if row == 0:
                 ax.set_title(f"({'ab'[k]}) {_METRIC_LABELS[column]}", fontsize=9)
     for ax in axes[-1]:
         ax.set_xlabel("episode")
-    axes[0, 1].legend(fontsize=7, ncol=2)
+    axes[0, 1].legend(fontsize=8, ncol=2)
     return fig
 
 
@@ -136,8 +136,10 @@ def plot_improvement_bars(
                        label="the paper's claimed bound")  # fmt: skip
             title += f"\n(paper: at least {claimed[column]:g}%)"
         ax.axhline(0, color="black", linewidth=0.6)
-        ax.set_ylabel("ATRTD3 improvement (%)")
-        _percent_scale(ax, table[column])
+        if ax is axes[0, 0]:  # one label for the row: a label beside (b) would sit in the gap beside (a)
+            ax.set_ylabel("ATRTD3 improvement (%)")
+        if _percent_scale(ax, table[column]):
+            title += f"\n{SYMLOG_NOTE}"
         mark_zero_and_missing(ax)
         ax.set_xticks(np.arange(len(others)), [ALGORITHM_LABELS[o] for o in others])
         ax.set_xlabel("ATRTD3 versus", fontsize=8)
@@ -146,18 +148,22 @@ def plot_improvement_bars(
     for ax in axes[0]:  # one legend for all panels, below them: none covers a bar
         for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
             handles.setdefault(label, handle)
-    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=len(handles), fontsize=7)
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=len(handles), fontsize=8)
     return fig
 
 
-def _percent_scale(ax: Axes, values: ArrayLike) -> None:
+SYMLOG_NOTE = "(linear within ±100%, log beyond)"
+"""What a panel's title adds where :func:`_percent_scale` made its axis symmetric-log."""
+
+
+def _percent_scale(ax: Axes, values: ArrayLike) -> bool:
     """Linear up to ±150%; beyond, symmetric-log (relative changes against near-zero references run to
     thousands of %), linear within ±100% with ticks every 50%, beyond at 1, 2 and 5 times each power of
-    ten, labelled as plain percentages; the axis label then says so."""
+    ten, labelled as plain percentages. True where it made the axis symmetric-log (the caller's title
+    then says so, :data:`SYMLOG_NOTE`)."""
     values = np.asarray(values, dtype=np.float64)
     if np.nanmax(np.abs(values)) > 150:
         ax.set_yscale("symlog", linthresh=100)
-        ax.set_ylabel(ax.get_ylabel() + "\nlinear within ±100%, logarithmic beyond")
         low, high = min(np.nanmin(values), 0.0), max(np.nanmax(values), 0.0)
         beyond = [m * 10.0**e for e in range(2, 9) for m in (1, 2, 5) if m * 10.0**e > 100]
         ticks = [-t for t in reversed(beyond)] + [-100.0, -50.0, 0.0, 50.0, 100.0] + beyond
@@ -167,6 +173,8 @@ def _percent_scale(ax: Axes, values: ArrayLike) -> None:
         ax.yaxis.set_major_locator(ticker.FixedLocator([t for t in ticks if bottom <= t <= top]))
         ax.yaxis.set_major_formatter(ticker.FuncFormatter(lambda value, _: f"{value:,.0f}".replace("-", "−")))
         ax.yaxis.set_minor_locator(ticker.NullLocator())
+        return True
+    return False
 
 
 def plot_fig10(
@@ -198,16 +206,16 @@ def plot_fig10(
                 late.plot(window["episode"], window[f"omega_{joint}"], color=color, linewidth=0.6)
             ax.axvspan(start, last, color="grey", alpha=0.15)
             late.set_facecolor((0.5, 0.5, 0.5, 0.06))
-            late.tick_params(labelsize=7)
+            late.tick_params(labelsize=8)
             twins = "; ".join(_coinciding(runs, f"omega_{joint}"))  # a curve exactly under another
             ax.set_title(f"({'ab'[row]}) Group{group}, {joint} joint" + (f"\n{twins}" if twins else ""), fontsize=9)
-            late.set_title(f"episodes {start}–{last} magnified", fontsize=7)
+            late.set_title(f"episodes {start}–{last} magnified", fontsize=8)
             late.set_xlabel("episode", fontsize=8)
             if k == 0:
                 ax.set_ylabel("final ω (rad/s)")
-                late.set_ylabel("final ω (rad/s)", fontsize=7)
+                late.set_ylabel("final ω (rad/s)", fontsize=8)
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=7)
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=8)
     return fig
 
 
@@ -232,10 +240,11 @@ def plot_fig11(ours: pd.DataFrame, paper: pd.DataFrame) -> plt.Figure:
         )
         ax.axhline(0, color="black", linewidth=0.6)
         ax.set_ylabel("ATRTD3 improvement (%)")
-        _percent_scale(ax, np.concatenate([merged[column], merged[f"{column}_paper"]]))
+        if _percent_scale(ax, np.concatenate([merged[column], merged[f"{column}_paper"]])):
+            title += f"\n{SYMLOG_NOTE}"
         mark_zero_and_missing(ax)
-        ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=7)
+        ax.set_xticks(x, labels, rotation=30, ha="right", fontsize=8)
         ax.set_title(title, fontsize=9)
     handles, names = axes[0].get_legend_handles_labels()
-    fig.legend(handles, names, loc="outside lower center", ncols=len(names), fontsize=7)  # below: covers no bar
+    fig.legend(handles, names, loc="outside upper center", ncols=len(names), fontsize=8)  # above: covers no bar
     return fig

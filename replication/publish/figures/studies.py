@@ -60,9 +60,9 @@ def plot_sensitivity(summary: pd.DataFrame) -> plt.Figure:
                 label=f"Group{group}",
             )
         mark_zero_and_missing(ax)  # a success rate of exactly 0 is drawn, not left looking missing
-        ax.set_xticks(np.arange(len(settings)), [words_label(t) for t in settings], rotation=30, ha="right", fontsize=7)
+        ax.set_xticks(np.arange(len(settings)), [words_label(t) for t in settings], rotation=45, ha="right", fontsize=8)
         ax.set_ylabel(label)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=8)
     return fig
 
 
@@ -106,15 +106,15 @@ def plot_forest(evidence: pd.DataFrame, claims: Sequence[str], column: str = "po
         ax.axvline(0.5, color="0.4", ls="--", lw=0.8)
         ax.set_xlim(-0.02, 1.02)
         ax.set_title(words_label(claim), fontsize=8)
-        ax.tick_params(labelsize=7)
+        ax.tick_params(labelsize=8)
         ax.set_yticks(range(len(readings)), [words_label(r) for r in readings])
     axes.flat[0].invert_yaxis()  # the first reading on top (the axes share y)
     for ax in list(axes.flat)[len(claims) :]:
         ax.set_visible(False)
     for ax in axes[-1]:
-        ax.set_xlabel("P(ATRTD3 better)", fontsize=7)
+        ax.set_xlabel("P(ATRTD3 better)", fontsize=8)
     handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=7, frameon=False)
+    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=8, frameon=False)
     return fig
 
 
@@ -137,7 +137,7 @@ def plot_study_curves(logs: pd.DataFrame, readings: Sequence[str], smoothing: in
         ax.set_xlabel("episode")
     axes[0, 0].set_ylabel(f"Case-1 share (rolling {smoothing})")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside right center", fontsize=7, frameon=False)
+    fig.legend(handles, labels, loc="outside right center", fontsize=8, frameon=False)
     return fig
 
 
@@ -160,7 +160,7 @@ def plot_pilot_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Figure:
     ax.set_xlabel("episode")
     ax.set_ylabel(f"Case-1 share (rolling {smoothing})")
     ax.set_ylim(0, 1)
-    fig.legend(*ax.get_legend_handles_labels(), loc="outside right center", fontsize=7, frameon=False)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside right center", fontsize=8, frameon=False)
     return fig
 
 
@@ -178,7 +178,7 @@ def plot_tuning_history(trials: pd.DataFrame) -> plt.Figure:
     ax.set_ylabel("late-window Case-1 share\n(tuning seeds)")
     ax.set_ylim(0, 1)
     ax.xaxis.set_major_locator(ticker.MaxNLocator(integer=True))
-    ax.legend(fontsize=7, frameon=False)
+    ax.legend(fontsize=8, frameon=False)
     return fig
 
 
@@ -212,6 +212,10 @@ def plot_search_views(study: Any, seed: int = 0) -> tuple[plt.Figure, plt.Figure
     for fig in figures:
         assert isinstance(fig, plt.Figure)
         fig.set_size_inches(COLUMN_WIDTH, 2.6)
+        for ax in fig.axes:  # a log axis labels its decades only: the minor labels crowd at one column
+            for axis in (ax.xaxis, ax.yaxis):
+                if axis.get_scale() == "log":
+                    axis.set_minor_formatter(ticker.NullFormatter())
     return figures  # type: ignore[return-value]
 
 
@@ -234,7 +238,7 @@ def plot_held_out_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Figure
         ax.set_title(f"{setting} constants", fontsize=9)
         ax.set_xlabel("episode")
         ax.set_ylim(0, 1)
-        ax.legend(fontsize=7, frameon=False, loc="upper left")
+        ax.legend(fontsize=8, frameon=False, loc="upper left")
     axes[0][0].set_ylabel(f"Case-1 share (rolling {smoothing})")
     return fig
 
@@ -258,14 +262,14 @@ def plot_confirmatory_differences(values: pd.DataFrame, tests: pd.DataFrame, end
         ax.plot(d, i + jitter.uniform(-0.18, 0.18, len(d)), "o", color="tab:blue", alpha=0.45, markersize=3)
         ax.plot([r["low"], r["high"]], [i, i], color="black", linewidth=2.0)
         ax.plot(r["mean_difference"], i, "D", color="black", markersize=4)
-        ax.annotate(str(r["verdict"]), (1.01, i), xycoords=("axes fraction", "data"), va="center", fontsize=7)
+        ax.annotate(str(r["verdict"]), (1.01, i), xycoords=("axes fraction", "data"), va="center", fontsize=8)
     ax.set_yticks(range(len(rows)), [f"{side_label(r.x)} − {side_label(r.y)}" for r in rows.itertuples()])
     ax.invert_yaxis()
-    ax.tick_params(labelsize=7)
+    ax.tick_params(labelsize=8)
     ax.set_xlabel(f"per-seed difference x − y: {endpoint_label(endpoint)}", fontsize=8)
     ax.plot([], [], "o", color="tab:blue", alpha=0.45, markersize=3, label="one seed")
     ax.plot([], [], "D-", color="black", markersize=4, label="mean, 95% BCa interval")
-    ax.legend(fontsize=7, frameon=False, loc="lower left", bbox_to_anchor=(0, 1), ncols=3)
+    ax.legend(fontsize=8, frameon=False, loc="lower left", bbox_to_anchor=(0, 1), ncols=3)
     return fig
 
 
@@ -287,5 +291,5 @@ def plot_confirmatory_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Fi
     ax.set_xlabel("episode")
     ax.set_ylabel(f"Case-1 share (rolling {smoothing})")
     ax.set_ylim(0, 1)
-    fig.legend(*ax.get_legend_handles_labels(), loc="outside right center", fontsize=7, frameon=False)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside right center", fontsize=8, frameon=False)
     return fig

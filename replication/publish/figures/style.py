@@ -30,6 +30,8 @@ __all__ = [
     "COLUMN_WIDTH",
     "FORMATS",
     "FULL_WIDTH",
+    "MIN_POINTS",
+    "illegible",
     "mark_zero_and_missing",
     "paper_style",
     "save_figure",
@@ -60,13 +62,84 @@ def paper_style() -> None:
     sns.set_theme(context="paper", style="whitegrid", rc=_RC)
 
 
+MIN_POINTS = 8.0
+"""The smallest text a figure may print, in points, at its print size (every figure is drawn at the
+width it prints at, :data:`FULL_WIDTH` or :data:`COLUMN_WIDTH`, so its points are the printed ones;
+the docs show it at least as wide). Ours: journals ask for 6–8 pt; 8 reads at one column."""
+
+
+def _drawn_texts(fig: plt.Figure) -> list[tuple[str, float, np.ndarray]]:
+    """Every text the renderer draws when ``fig`` is drawn (tick labels outside the view are not):
+    its string, its size in points and its box's four corners in pixels (rotated with it)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
+
+    drawn: list[tuple[str, float, np.ndarray]] = []
+    original = RendererAgg.draw_text
+
+    def recording(self, gc, x, y, s, prop, angle, ismath=False, mtext=None):  # type: ignore[no-untyped-def]
+        if s.strip():
+            width, height, descent = self.get_text_width_height_descent(s, prop, ismath)
+            corners = np.array([[0.0, -descent], [width, -descent], [width, height - descent], [0.0, height - descent]])
+            theta = np.deg2rad(angle)
+            rotation = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+            up = self.get_canvas_width_height()[1] - y if self.flipy() else y  # y from the bottom, as the angle
+            drawn.append((s, float(prop.get_size_in_points()), corners @ rotation.T + [x, up]))
+        return original(self, gc, x, y, s, prop, angle, ismath, mtext)
+
+    canvas = FigureCanvasAgg(fig) if not isinstance(fig.canvas, FigureCanvasAgg) else fig.canvas
+    RendererAgg.draw_text = recording  # type: ignore[method-assign]
+    try:
+        canvas.draw()
+    finally:
+        RendererAgg.draw_text = original  # type: ignore[method-assign]
+    return drawn
+
+
+def _overlap(a: np.ndarray, b: np.ndarray, slack: float = 1.0) -> bool:
+    """Whether two convex quadrilaterals (corners in order) overlap by more than ``slack`` pixels along
+    every separating direction (the separating-axis test: edges' normals of both)."""
+    for quad in (a, b):
+        for edge in np.diff(np.vstack([quad, quad[:1]]), axis=0):
+            normal = np.array([-edge[1], edge[0]])
+            length = np.hypot(*normal)
+            if length == 0:
+                continue
+            pa, pb = a @ normal / length, b @ normal / length
+            if min(pa.max(), pb.max()) - max(pa.min(), pb.min()) <= slack:
+                return False
+    return True
+
+
+def illegible(fig: plt.Figure, min_points: float = MIN_POINTS) -> list[str]:
+    """What in ``fig`` a reader cannot read at its print size, among the texts it draws: each below
+    ``min_points``, and each pair whose boxes overlap (tick labels crowding each other, a label over
+    its neighbour's) by more than a pixel."""
+    texts = _drawn_texts(fig)
+    problems = [f"{s!r} at {size:.1f} pt" for s, size, _ in texts if size < min_points - 1e-9]
+    for i, (s, _, box) in enumerate(texts):
+        problems += [f"{s!r} overlaps {t!r}" for t, _, other in texts[i + 1 :] if _overlap(box, other)]
+    return problems
+
+
+def _check_legible(fig: plt.Figure) -> None:
+    problems = illegible(fig)
+    if problems:
+        shown = "; ".join(problems[:8]) + (f"; and {len(problems) - 8} more" if len(problems) > 8 else "")
+        raise ValueError(
+            f"the figure is not legible at its print size (at least {MIN_POINTS:g} pt, no overlap): {shown}"
+        )
+
+
 def save_figure(
     fig: plt.Figure, stem: str, directory: str | Path, formats: Iterable[str] = FORMATS, dpi: int = 200
 ) -> list[Path]:
     """Write ``fig`` as ``<directory>/<stem>.<format>`` for each format, atomically; returns the paths.
 
-    No dates in the metadata and a fixed SVG hash salt: the same figure gives the same bytes.
+    No dates in the metadata and a fixed SVG hash salt: the same figure gives the same bytes. A
+    figure that is not legible at its print size (:func:`illegible`) is refused: ValueError.
     """
+    with plt.rc_context(_RC):
+        _check_legible(fig)
     paths = []
     for fmt in formats:
         if fmt not in FORMATS:
@@ -102,7 +175,7 @@ def mark_zero_and_missing(ax: Axes) -> None:
             continue
         height, x = bar.get_height(), bar.get_x() + bar.get_width() / 2
         if np.isnan(height):
-            ax.annotate("n/a", (x, 0), xytext=(0, 2), textcoords="offset points", ha="center", fontsize=5)
+            ax.annotate("n/a", (x, 0), xytext=(0, 2), textcoords="offset points", ha="center", rotation=90, fontsize=8)
         elif height == 0:
             ax.plot([bar.get_x(), bar.get_x() + bar.get_width()], [0, 0], color="black", linewidth=2.0)
-            ax.annotate("0", (x, 0), xytext=(0, 2), textcoords="offset points", ha="center", fontsize=5)
+            ax.annotate("0", (x, 0), xytext=(0, 2), textcoords="offset points", ha="center", fontsize=8)
