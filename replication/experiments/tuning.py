@@ -60,6 +60,7 @@ __all__ = [
     "load_study",
     "objective_value",
     "open_study",
+    "round_best",
     "study_name",
     "trial_specs",
     "trials_table",
@@ -334,23 +335,31 @@ def tune(
 
 
 def _base(storage: Path, algorithm: str, setting: str, tuning_round: Round) -> dict[str, object]:
-    """The settings ``algorithm``'s trials train on in ``tuning_round``: the best complete trial's of the
-    search it builds on, once that search has its budget; none for a search that builds on none."""
+    """The settings ``algorithm``'s trials train on in ``tuning_round``: the best of the search it builds
+    on (:func:`round_best`); none for a search that builds on none."""
     under = tuning_round.base_from.get(algorithm)
     if under is None:
         return {}
-    command = f"replicate tune --algorithm {under} --round {tuning_round.name}"
-    if not storage.is_file():
-        raise ValueError(f"{algorithm}'s {tuning_round.name} round trains on {under}'s best; run first: {command}")
-    study = open_study(storage, under, setting, tuning_round)
+    return round_best(storage, under, setting, tuning_round, f"{algorithm}'s {tuning_round.name} round trains on it")
+
+
+def round_best(storage: Path, algorithm: str, setting: str, tuning_round: Round, why: str = "") -> dict[str, object]:
+    """The settings of ``algorithm``'s best complete trial (the first of equals) in ``tuning_round``,
+    once its search has the round's budget; ValueError naming the command that completes it (and
+    ``why`` it is needed) before."""
+    command = f"replicate tune --algorithm {algorithm}" + (f" --round {tuning_round.name}" if tuning_round.name else "")
+    needed = f" ({why})" if why else ""
+    if not Path(storage).is_file():
+        raise ValueError(f"no search of {algorithm} in {storage}{needed}; run first: {command}")
+    study = open_study(storage, algorithm, setting, tuning_round)
     complete = [t for t in study.trials if t.state.name == "COMPLETE"]
     if len(complete) < tuning_round.trials:
         raise ValueError(
-            f"{algorithm}'s {tuning_round.name} round trains on {under}'s best, whose search has "
-            f"{len(complete)} of {tuning_round.trials} trials; run first: {command}"
+            f"{algorithm}'s search has {len(complete)} of {tuning_round.trials} trials{needed}; run first: {command}"
         )
-    best = max(complete, key=lambda t: (t.value, -t.number))  # the first of equals
-    return {name: _python(best.params[name], tuning_round.spaces[under][name]) for name in tuning_round.spaces[under]}
+    best = max(complete, key=lambda t: (t.value, -t.number))
+    space = tuning_round.spaces[algorithm]
+    return {name: _python(best.params[name], space[name]) for name in space}
 
 
 def _distribution(param: Param) -> optuna.distributions.BaseDistribution:

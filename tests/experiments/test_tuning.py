@@ -181,7 +181,7 @@ def test_replicate_held_out_trains_the_named_algorithms_on_the_held_out_seeds(mo
     from replication import cli
 
     seen = []
-    monkeypatch.setattr(cli, "_run_all", lambda specs, args: seen.append(specs) or 0)
+    monkeypatch.setattr(cli, "_run_all", lambda specs, args, output=None: seen.append(specs) or 0)
     argv = ["held-out", "--settings", "defaults", "--algorithms", "td3", "ddpg", "--output", str(tmp_path)]
     assert cli.main(argv) == 0
     (specs,) = seen
@@ -227,7 +227,8 @@ def test_the_second_round_starts_at_the_first_rounds_best_and_atrtd3_searches_on
         assert set(first) == set(space) and all(space[n].low <= v <= space[n].high for n, v in first.items())
     tiny = Round("again", "tiny", (201,), 2, SECOND.spaces, SECOND.first, SECOND.base_from)
     with pytest.raises(
-        ValueError, match="trains on td3's best; run first: replicate tune --algorithm td3 --round again"
+        ValueError,
+        match=r"atrtd3's again round trains on it\); run first: replicate tune --algorithm td3 --round again",
     ):
         tune("atrtd3", "tiny", 2, [201], tmp_path, _train, settings=TINY, tuning_round=tiny)
     with pytest.raises(ValueError, match="the again round searches"):
