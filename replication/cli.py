@@ -14,6 +14,7 @@
     replicate report [--out DIR]   (the docs site)
     replicate animate [--profile P] [--group G] [--runs DIR] [--output FILE]
     replicate diagnose [--arms ARM ...] [--seeds S ...] [--jobs N]
+    replicate calibrate [--tuning DIR] [--output DIR] [--jobs N]
     replicate verify [--sample K] [--runs DIR] [--seed S] [--run NAME ...] [--golden [--write]]
 
 ``study`` trains the readings study (``design.READINGS``), ``pilot`` the pilot of the paper-like
@@ -173,6 +174,15 @@ def _diagnose(args: argparse.Namespace) -> int:
     seeds = args.seeds or [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]]
     specs = diagnosis_specs(Path(args.preregistration), args.arms or DIAGNOSIS_ARMS, seeds, Path(args.output))
     return _run_all(with_overrides(specs, args.set), args, args.output)
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from replication.experiments.calibration import calibration_specs
+    from replication.experiments.tuning import SECOND, round_best
+
+    why = "the calibration trains on TD3's best"
+    base = round_best(Path(args.tuning) / "tuning.sqlite3", "td3", TUNING_SETTING, SECOND, why)
+    return _run_all(with_overrides(calibration_specs(base, args.output), args.set), args, args.output)
 
 
 def _tune(args: argparse.Namespace) -> int:
@@ -690,6 +700,20 @@ def build_parser() -> argparse.ArgumentParser:
     _set_option(diagnose)
     _study_options(diagnose)
     diagnose.set_defaults(run=_diagnose)
+
+    calibrate = commands.add_parser(
+        "calibrate",
+        help="the second study's positive control, calibrated: TD3 at its best and with handicapped learning rates",
+        description="Train TD3 at its second-round tuned constants and with its learning rates moved part of the "
+        "way towards the defaults (experiments.calibration.FRACTIONS), on seeds of their own "
+        "(experiments.calibration.CALIBRATION_SEEDS), under <output>/SETTING (exploratory: it sizes the "
+        "positive control of the second pre-registration). Needs TD3's second tuning round complete.",
+    )
+    calibrate.add_argument("--tuning", default="data/tuning", help="the tuning's root (default: data/tuning)")
+    calibrate.add_argument("--output", default="data/calibration", help="root of the runs (default: data/calibration)")
+    _set_option(calibrate)
+    _study_options(calibrate)
+    calibrate.set_defaults(run=_calibrate)
 
     verify = commands.add_parser(
         "verify",
