@@ -7,6 +7,7 @@ property for every seed of a small batch. That a seed trains the same alone as i
 """
 
 import io
+import re
 from dataclasses import replace
 
 import gymnasium
@@ -19,7 +20,7 @@ from replication.domain.agents import AgentConfig
 from replication.domain.agents import algorithms as algorithms_module
 from replication.domain.agents.algorithms import ALGORITHMS, make_agent
 from replication.domain.agents.networks import linear_parameters
-from replication.domain.agents.plasticity import amnesia, tetanic_stimulation
+from replication.domain.agents.plasticity import amnesia, sham_tetanic_stimulation, tetanic_stimulation
 from replication.domain.env import VectorReachEnv
 from replication.experiments.training import BatchTraining
 
@@ -311,6 +312,25 @@ def test_one_atrtd3_actor_update_is_td3s_then_tetanic_stimulation_on_the_same_st
             assert torch.equal(ours, theirs)  # every other tensor: TD3's step, exactly
 
 
+def test_the_sham_controls_update_is_td3s_then_the_sham_on_the_same_stream():
+    """The sham control (``tetanic_selection="random"``) by numbers: TD3's step, then the same
+    perturbation on T entries drawn uniformly, with κ, on the seed's plasticity stream."""
+    config = replace(PINNED, tetanic_selection="random")
+    sham, td3 = _agent("atrtd3", config), _agent("td3", config)
+    _fill(sham)
+    batch = sham.buffer.sample(config.batch_size, [torch.Generator().manual_seed(s) for s in (5, 6)])
+    streams = [_copy(g) for g in sham.streams("plasticity")]
+    sham.update_actor(batch)
+    td3.update_actor(batch)
+    for name in config.plastic_layers:
+        after = td3.actor.layer_weight(name).detach()
+        expected = torch.stack(
+            [sham_tetanic_stimulation(after[k], config.tetanic_top_t, config.tetanic_kappa, streams[k]) for k in (0, 1)]
+        )
+        assert not torch.equal(expected, after)
+        assert torch.equal(sham.actor.layer_weight(name), expected)
+
+
 def test_amnesia_before_an_exploring_action_is_alg_2_with_tau_a_and_k_on_the_plasticity_stream():
     agent = _agent("atrtd3", PINNED)
     before = {name: agent.actor.layer_weight(name).detach().clone() for name in PINNED.plastic_layers}
@@ -481,6 +501,49 @@ def test_make_agent_rejects_bad_input():
         _agent("td3").load_seed_states([_agent("ddpg").seed_state(k) for k in range(2)])  # another algorithm
     with pytest.raises(ValueError, match="cannot be loaded"):
         _agent("td3").load_seed_states([_agent("td3", seeds=(0, 2)).seed_state(k) for k in range(2)])  # other seeds
+
+
+def test_make_agent_names_each_bad_size_and_checks_the_layer_tetanic_stimulation_acts_on():
+    for args, message in (
+        ((0, 3, 0.5), "obs_dim must be a positive integer, got 0"),
+        ((2.5, 3, 0.5), "obs_dim must be a positive integer, got 2.5"),
+        ((9, 0, 0.5), "act_dim must be a positive integer, got 0"),
+        ((9, 3, 0.0), "max_action must be positive, got 0.0"),
+    ):
+        with pytest.raises(ValueError, match=re.escape(message)):
+            make_agent("td3", *args)
+    assert make_agent("td3", 9, 3, 0.5, None).config == AgentConfig()  # no config: the defaults
+    # fc1 of 9 inputs and 8 units holds 72 weights, whatever the next layer's width
+    uneven = replace(TINY, hidden_sizes=(8, 4), tetanic_top_t=50)
+    assert make_agent("atrtd3", 9, 3, 0.5, uneven).config.tetanic_top_t == 50
+
+
+@pytest.mark.parametrize("name", ["rtd3", "atrtd3"])
+def test_the_algorithms_take_their_arguments_by_keyword_too(name):
+    agent = ALGORITHMS[name](obs_dim=9, act_dim=3, max_action=0.5, config=TINY, seeds=[4, 5])
+    assert agent.config == TINY and agent.seeds == [4, 5]
+
+
+def test_atrtd3s_plasticity_counts_are_integers_that_a_checkpoint_keeps():
+    agent = _agent("atrtd3", PINNED)
+    agent.diagnosing = True
+    _fill(agent)
+    agent.act(np.zeros((2, 9), np.float32))
+    for _ in range(2):
+        agent.update()
+    counts = agent.plasticity_changes.copy()
+    assert counts.dtype == np.int64 and (counts > 0).all()  # both mechanisms changed weights of both seeds
+    states = [agent.seed_state(k) for k in range(2)]
+    assert [s["plasticity_changes"] for s in states] == counts.tolist()
+    resumed = _agent("atrtd3", PINNED)
+    resumed.load_seed_states(states)
+    assert resumed.plasticity_changes.tolist() == counts.tolist()
+    for state in states:  # a checkpoint from before the counts: they resume from zero
+        del state["plasticity_changes"]
+    older = _agent("atrtd3", PINNED)
+    older.plasticity_changes[:] = 7
+    older.load_seed_states(states)
+    assert older.plasticity_changes.tolist() == [[0, 0], [0, 0]]
 
 
 @pytest.mark.slow

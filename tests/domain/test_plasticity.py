@@ -140,3 +140,59 @@ def test_atrtd3_stimulates_by_the_selection_its_config_names(monkeypatch, select
     for _ in range(4):
         agent.update()
     assert calls == [expected] * 2 * 2  # two actor updates (d = 2) × two seeds
+
+
+def _copy(generator):
+    copy = torch.Generator()
+    copy.set_state(generator.get_state())
+    return copy
+
+
+def test_the_mechanisms_draw_in_the_weights_own_precision_on_the_stream_they_are_given():
+    """Alg. 1 and 2 by numbers on float64 weights: their draws are float64 draws from ``generator``
+    (a float32 draw is another number), so the same stream gives the same result, and another none."""
+    g = torch.Generator().manual_seed(7)
+    before = torch.randn(6, 5, generator=g, dtype=torch.float64)
+    after = before + 0.1 * torch.randn(6, 5, generator=g, dtype=torch.float64)
+    stream = torch.Generator().manual_seed(11)
+    reference = _copy(stream)
+    out = amnesia(after, 0.5, 0.3, stream)
+    forget = torch.rand(6, generator=reference, dtype=torch.float64) < 0.5
+    factor = 1 - 0.3 * torch.rand(6, generator=reference, dtype=torch.float64)
+    assert out.dtype == torch.float64 and forget.any()
+    assert torch.equal(out, after * torch.where(forget, factor, torch.ones(6, dtype=torch.float64))[:, None])
+    for stimulation, args in ((tetanic_stimulation, (before, after)), (sham_tetanic_stimulation, (after,))):
+        stream = torch.Generator().manual_seed(12)
+        reference = _copy(stream)
+        out = stimulation(*args, 8, 0.7, stream)
+        if stimulation is tetanic_stimulation:
+            chosen = torch.topk((after - before).flatten(), 8).indices
+        else:
+            chosen = torch.randperm(30, generator=reference)[:8]
+        stimulate = torch.rand(8, generator=reference, dtype=torch.float64) < 0.7
+        r = 0.01 * torch.rand(8, generator=reference, dtype=torch.float64)
+        expected = after.flatten().clone()
+        w = expected[chosen]
+        expected[chosen] = torch.where(stimulate, torch.where(w > 0, (1 + r) * w, (1 - r) * w), w)
+        assert out.dtype == torch.float64 and stimulate.any()
+        assert torch.equal(out, expected.view_as(after)), stimulation.__name__
+
+
+def test_the_sham_takes_every_t_from_none_to_all_and_nothing_beyond():
+    _, after = _weights((4, 3))
+    g = torch.Generator().manual_seed(0)
+    assert torch.equal(sham_tetanic_stimulation(after, 0, 1.0, g), after)  # T = 0: nothing chosen
+    assert (sham_tetanic_stimulation(after, 12, 1.0, g) != after).sum() >= 11  # T = all 12 entries
+    for bad in (-1, 13):
+        with pytest.raises(ValueError, match=r"top_t must be in \[0, 12\]"):
+            sham_tetanic_stimulation(after, bad, 1.0, g)
+
+
+def test_the_rebirth_statistic_keeps_the_values_precision_and_its_test_is_strict():
+    """A ratio in the values' own dtype; rebirth when the mean ratio is below the threshold, not at it
+    (Alg. A1 l. 17: "less than Mini_utilization"), and a mask of booleans either way."""
+    ratios = q_value_utilization(torch.randn(2, 16, 1, dtype=torch.float64))
+    assert ratios.dtype == torch.float64
+    at = torch.tensor([0.25, 0.2499])
+    assert rebirth_due(at, 10, 10, 0.25).tolist() == [False, True]
+    assert rebirth_due(at, 9, 10, 0.25).dtype == torch.bool and rebirth_due(at, 10, 10, 0.25).dtype == torch.bool
