@@ -128,6 +128,11 @@ def _overflowing_tables(page) -> list[str]:
     )
 
 
+MAX_SCREENS = 10
+"""The longest a page of the docs may be, in screens of 1280 × 800 px (the notebooks and the API
+reference aside): a study to a page."""
+REFERENCE_PAGES = {"api", "genindex", "search", "py-modindex"}
+
 WIDTHS = {"screen": 1280, "print": 680}
 """The widths every page's tables must fit: a 1280 px screen, and a printed page (A4 less its margins,
 about 170 mm, in CSS pixels), with the print styles."""
@@ -165,6 +170,10 @@ def test_every_page_opens_with_no_error_no_remote_request_its_images_loaded_and_
             page.set_viewport_size({"width": width, "height": 800})
             page.emulate_media(media=media)
             assert _overflowing_tables(page) == [], (where, media)
+        page.set_viewport_size({"width": WIDTHS["screen"], "height": 800})
+        page.emulate_media(media="screen")
+        if path.parent == site and path.stem not in REFERENCE_PAGES:  # a page of the docs reads in a few screens
+            assert page.evaluate("document.documentElement.scrollHeight") <= MAX_SCREENS * 800, where
         if path.parent.name == "notebooks":
             assert len(images) >= _figures_in(ROOT / "notebooks" / f"{path.stem}.ipynb"), where
             assert page.locator("text=# Parameters").count() == 0, "papermill's parameters cells are left out"
