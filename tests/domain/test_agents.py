@@ -516,6 +516,9 @@ def test_make_agent_names_each_bad_size_and_checks_the_layer_tetanic_stimulation
     # fc1 of 9 inputs and 8 units holds 72 weights, whatever the next layer's width
     uneven = replace(TINY, hidden_sizes=(8, 4), tetanic_top_t=50)
     assert make_agent("atrtd3", 9, 3, 0.5, uneven).config.tetanic_top_t == 50
+    assert make_agent("atrtd3", 9, 3, 0.5, replace(uneven, tetanic_top_t=72)).config.tetanic_top_t == 72  # all of them
+    with pytest.raises(ValueError, match=re.escape("tetanic_top_t=73 exceeds the 72 weights of actor layer fc1 (8×9)")):
+        make_agent("atrtd3", 9, 3, 0.5, replace(uneven, tetanic_top_t=73))
 
 
 @pytest.mark.parametrize("name", ["rtd3", "atrtd3"])
