@@ -1,4 +1,5 @@
-"""data/ stays within its budget (120 MB committed, the confirmatory study included), because the
+"""data/ stays within its budget (150 MB committed: the studies, the second tuning round and the second
+confirmatory study; the log format measured first, docs/method.md), because the
 studies' logs are compact and their timings and final actors stay local."""
 
 import json
@@ -6,7 +7,7 @@ import subprocess
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-BUDGET = 120_000_000
+BUDGET = 150_000_000
 
 
 def _tracked(pattern: str) -> list[str]:
