@@ -54,7 +54,7 @@ def test_see_references_resolve_to_a_heading_where_they_say(tmp_path):
 
 
 def test_the_readme_gives_the_suites_measured_time_as_the_howto_does():
-    """Issue 32: the README said nothing of how long the suite takes (measured: 400–470 s idle, 2 cores)."""
-    measured = "about 400–470 s on an idle 2-core machine"
+    """Issue 32: the README said nothing of how long the suite takes (measured: about 490 s idle, 2 cores)."""
+    measured = "about 490 s on an idle 2-core machine"
     assert measured in " ".join((REPO / "README.md").read_text().split())
-    assert "about 400–470 s" in (REPO / "docs" / "howto.md").read_text()
+    assert "about 490 s" in (REPO / "docs" / "howto.md").read_text()
