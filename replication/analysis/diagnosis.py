@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
+from replication.domain.metrics import late_window, rolling_successes
 from replication.experiments.runs import read_log
 
 __all__ = ["COLLAPSE_DROP", "COLLAPSE_WINDOW", "Collapse", "collapse", "diagnosis_outcomes", "final_diagnostics"]
@@ -52,10 +53,9 @@ class Collapse:
 
 def collapse(success: ArrayLike, window: int = COLLAPSE_WINDOW) -> Collapse:
     """The best and the last ``window``-episode Case-1 counts of a run's per-episode outcomes (in order)."""
-    outcomes = np.asarray(success, dtype=np.int64)
-    if len(outcomes) < window:
-        raise ValueError(f"a run of {len(outcomes)} episodes has no window of {window}")
-    sums = np.convolve(outcomes, np.ones(window, dtype=np.int64), mode="valid")  # sums[i]: episodes i+1 … i+window
+    sums = rolling_successes(success, window)  # sums[i]: episodes i+1 … i+window
+    if not len(sums):
+        raise ValueError(f"a run of {len(np.asarray(success))} episodes has no window of {window}")
     best = int(np.argmax(sums))
     return Collapse(int(sums[best]), int(sums[-1]), window, best + window)
 
@@ -69,7 +69,7 @@ def diagnosis_outcomes(root: Path, arms: Iterable[str], seeds: Iterable[int]) ->
         for seed in seeds:
             log = read_log(Path(root) / arm / "study" / f"group{seed}" / "atrtd3.csv.gz")
             c = collapse(log["success"])
-            late = float(log["success"].iloc[-len(log) // 10 :].mean())
+            late = float(late_window(log)["success"].mean())
             rows.append(
                 {
                     "arm": arm,

@@ -28,6 +28,7 @@ from replication.domain.metrics import (
     joint_stability,
     joint_velocity_statistics,
     late_window,
+    rolling_successes,
     skill_level,
 )
 from replication.experiments.design import (
@@ -75,10 +76,8 @@ def episodes_to_share(success: ArrayLike, share: float, window: int = ROLLING_WI
         raise ValueError(f"episodes_to_share needs one run's successes, got shape {success.shape}")
     if not 0 < share <= 1:
         raise ValueError(f"share must be in (0, 1], got {share!r}")
-    if len(success) < window:
-        return float("inf")
-    rolling = np.convolve(success, np.ones(window), mode="valid") / window  # episodes window … n
-    reached = np.flatnonzero(rolling >= share - 1e-12)
+    counts = rolling_successes(success, window)  # episodes window … n; none in a run shorter than it
+    reached = np.flatnonzero(counts >= share * window - 1e-9)
     return float(reached[0] + window) if reached.size else float("inf")
 
 

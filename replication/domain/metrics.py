@@ -27,6 +27,7 @@ __all__ = [
     "joint_velocity_statistics",
     "late_window",
     "late_window_width",
+    "rolling_successes",
     "skill_level",
 ]
 
@@ -96,6 +97,21 @@ def late_window_width(n_episodes: ArrayLike, fraction: float = LATE_FRACTION) ->
     if not 0 < fraction <= 1:
         raise ValueError(f"late-window fraction must be in (0, 1], got {fraction!r}")
     return np.maximum(1, np.round(fraction * np.asarray(n_episodes)).astype(int))
+
+
+def rolling_successes(success: ArrayLike, window: int) -> np.ndarray:
+    """The Case-1 count of every full ``window`` of a run's consecutive episodes (outcomes in order):
+    entry i counts episodes i + 1 … i + window, so a run of n episodes has n − window + 1 windows (none
+    if it is shorter). Integers, so that shares compare exactly. The one rolling share: convergence
+    speed reads it, and so does the collapse."""
+    outcomes = np.asarray(success).astype(np.int64)
+    if outcomes.ndim != 1:
+        raise ValueError(f"rolling_successes needs one run's outcomes, got shape {outcomes.shape}")
+    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 1:
+        raise ValueError(f"a rolling window needs at least one episode, got {window!r}")
+    if len(outcomes) < window:
+        return np.zeros(0, dtype=np.int64)
+    return np.convolve(outcomes, np.ones(window, dtype=np.int64), mode="valid")
 
 
 def late_window(log: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:

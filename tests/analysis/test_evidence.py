@@ -287,3 +287,29 @@ def test_the_control_table_compares_the_full_atrtd3_with_each_control_by_seed():
     assert set(table["control"]) == {"no_tetanic"}
     late = table.set_index("measure").loc["late-window Case-1 share"]
     assert late["poi"] == 1.0 and late["verdict"] == "full ATRTD3 better"
+
+
+def test_the_rolling_share_is_pandas_rolling_sum_over_full_windows_and_both_endpoints_read_it():
+    """One rolling Case-1 count (metrics.rolling_successes): convergence speed and the collapse read it."""
+    import pandas as pd
+
+    from replication.analysis.diagnosis import collapse
+    from replication.analysis.evidence import episodes_to_share
+    from replication.domain.metrics import rolling_successes
+
+    rng = np.random.default_rng(4)
+    success = rng.uniform(size=300) < np.linspace(0.1, 0.9, 300)
+    counts = rolling_successes(success, 20)
+    expected = pd.Series(success.astype(int)).rolling(20).sum().dropna().astype(int).to_numpy()
+    assert counts.dtype == np.int64 and np.array_equal(counts, expected) and len(counts) == 281
+    first = int(np.flatnonzero(expected >= 10)[0])
+    assert episodes_to_share(success, 0.5, 20) == first + 20  # the episode that closes the first such window
+    c = collapse(success, 20)
+    assert (c.best_successes, c.last_successes, c.best_end) == (
+        expected.max(),
+        expected[-1],
+        int(expected.argmax()) + 20,
+    )
+    assert rolling_successes(success[:5], 20).size == 0 and episodes_to_share(success[:5], 0.5, 20) == float("inf")
+    with pytest.raises(ValueError, match="at least one episode, got 0"):
+        rolling_successes(success, 0)
