@@ -139,7 +139,8 @@ def test_best_constants_are_each_algorithms_best_complete_trial_in_python_types(
 
 
 def test_named_constants_apply_per_algorithm_and_set_applies_on_top(monkeypatch, tmp_path):
-    from replication.cli import _specs, build_parser
+    from replication.cli import build_parser
+    from replication.cli.commands import _specs
     from replication.experiments import design as experiment
 
     tuned = {"td3": {"agent.actor_lr": 0.000123, "agent.tetanic_top_t": 7}}
@@ -179,9 +180,10 @@ def test_the_held_out_comparison_uses_seeds_no_trial_or_pilot_run_saw():
 
 def test_replicate_held_out_trains_the_named_algorithms_on_the_held_out_seeds(monkeypatch, tmp_path):
     from replication import cli
+    from replication.cli import commands
 
     seen = []
-    monkeypatch.setattr(cli, "_run_all", lambda specs, args, output=None: seen.append(specs) or 0)
+    monkeypatch.setattr(commands, "_run_all", lambda specs, args, output=None: seen.append(specs) or 0)
     argv = ["held-out", "--settings", "defaults", "--algorithms", "td3", "ddpg", "--output", str(tmp_path)]
     assert cli.main(argv) == 0
     (specs,) = seen

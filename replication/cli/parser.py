@@ -1,47 +1,13 @@
-"""The ``replicate`` command.
-
-    replicate train --algorithm A (--group G | --seeds N ...) [--profile P] [--output DIR] [--set field=value ...]
-    replicate grid [--profile P] [--seeds N ... | --groups G ...] [--algorithms A ...] [--jobs N] [--batch-size S]
-    replicate sensitivity [--groups G ...] [--episodes N] [--jobs N] [--batch-size S]
-    replicate study [--readings NAME ...] [--seeds N ...] [--jobs N] [--batch-size S]
-    replicate regenerate [--profile P] [--seeds N ...] [--out DIR] [--only NAME ...] [--no-train]
-    replicate pilot [--settings NAME ...] [--seeds N ...] [--jobs N] [--batch-size S]
-    replicate peer [--readings NAME ...] [--seeds N ...] [--pilot]
-    replicate tune --algorithm A --trials N [--setting NAME] [--seeds S ...] [--jobs N]
-    replicate held-out [--settings tuned defaults] [--seeds S ...] [--jobs N]
-    replicate confirm [--preregistration FILE] [--arms ARM ...] [--jobs N] [--allow-dirty]
-    replicate readme [--check]
-    replicate report [--out DIR]   (the docs site)
-    replicate animate [--profile P] [--group G] [--runs DIR] [--output FILE]
-    replicate diagnose [--arms ARM ...] [--seeds S ...] [--jobs N]
-    replicate calibrate [--tuning DIR] [--output DIR] [--jobs N]
-    replicate verify [--sample K] [--runs DIR] [--seed S] [--run NAME ...] [--golden [--write]]
-
-``study`` trains the readings study (``design.READINGS``), ``pilot`` the pilot of the paper-like
-task (``design.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
-on held-out seeds (``design.HELD_OUT``); ``--constants tuned`` gives any run the tuning's best.
-``grid``, ``sensitivity``, ``study`` and ``regenerate`` train on local processes, or on a Ray cluster with
-``--executor ray [--address HOST:PORT]`` (:mod:`replication.experiments.ray_executor`).
-
-``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
-runs are skipped unless ``--force``; partial ones resume from their checkpoint), and ``regenerate``
-trains what is missing and re-executes every report notebook with papermill (in place for the
-committed ``quick`` profile, under ``results/<profile>`` for the others), exporting figures and tables.
-"""
+"""The command line's grammar: every ``replicate`` command, its options and their help, each command
+bound to its handler (:data:`replication.cli.commands.HANDLERS`)."""
 
 from __future__ import annotations
 
 import argparse
 import os
-import signal
-import sys
-import time
-from collections.abc import Iterable, Sequence
-from dataclasses import replace
 from pathlib import Path
 
-from replication.common.files import check_new_file, check_writable
-from replication.common.signals import raise_keyboard_interrupt
+from replication.cli.commands import HANDLERS, PREREGISTRATION
 from replication.experiments.design import (
     ALGORITHM_NAMES,
     CONSTANTS,
@@ -56,33 +22,15 @@ from replication.experiments.design import (
     READINGS,
     SENSITIVITY_EPISODES,
     SENSITIVITY_GROUPS,
-    check_grid,
-    constant_overrides,
-    reading_specs,
-    resolve_config,
-    seed_list,
-    sensitivity_specs,
-    study_specs,
-    with_overrides,
 )
 from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
-from replication.experiments.launch import (
-    check_block_seeds,
-    check_committed,
-    executor,
-    guard_committed,
-    summary_line,
-    train_all,
-    train_here,
-    trial_trainer,
-)
-from replication.experiments.runs import RunInTheWay, RunSpec
 from replication.experiments.tuning import ROUNDS, TUNING_SETTING
 from replication.experiments.verify import GOLDEN_PATH
 from replication.publish.layout import ANIMATION_PATH, SITE_DIR
 
 # The training, notebook and plotting modules (torch, papermill, matplotlib) are imported by the
 # commands that use them, so that --help and bad arguments answer at once (benchmarks/bench_cli.py).
+
 
 FORCE_HELP = (
     "retrain runs that are already complete; their files wait aside (.<name>.replaced) until the new run "
@@ -92,203 +40,6 @@ REPLACE_COMMITTED_HELP = (
     "with --force: also replace runs that are committed to git (the package's reference data); "
     "without it, --force refuses them"
 )
-PREREGISTRATION = Path("data/confirmatory/preregistration.yaml")
-"""The confirmatory study's pre-registration (``replicate confirm``)."""
-
-
-def _specs(args: argparse.Namespace, groups: Iterable[int], algorithms: Iterable[str]) -> list[RunSpec]:
-    groups, algorithms = check_grid(groups, algorithms)
-    configs = {a: resolve_config(args.profile, [*constant_overrides(args.constants, a), *args.set]) for a in algorithms}
-    check_writable(Path(args.output) / args.profile)
-    return [RunSpec(args.profile, g, a, configs[a], Path(args.output)) for g in groups for a in algorithms]
-
-
-def _train(args: argparse.Namespace) -> int:
-    specs = _specs(args, [args.group] if args.group is not None else seed_list(args.seeds), [args.algorithm])
-    guard_committed(specs, args.force, args.replace_committed)  # reported before anything starts
-    start = time.perf_counter()
-    name = specs[0].name if len(specs) == 1 else f"{args.algorithm}, a batch of {len(specs)} seeds"
-    print("\n".join(train_here(specs, args.force, name)))
-    print(f"({time.perf_counter() - start:.1f} s)")
-    return 0
-
-
-def _run_all(specs: Sequence[RunSpec], args: argparse.Namespace, output: str | Path | None = None) -> int:
-    """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
-    if output is not None:
-        check_writable(Path(output))
-    start = time.perf_counter()
-    with executor(args.executor, args.address, args.jobs) as on:
-        results = train_all(specs, args.jobs, args.force, args.batch_size, on, args.replace_committed)
-    print(summary_line(results, time.perf_counter() - start))
-    return 0
-
-
-def _seeds(args: argparse.Namespace) -> list[int]:
-    return seed_list(args.seeds) if args.seeds is not None else list(args.groups or GROUPS)
-
-
-def _grid(args: argparse.Namespace) -> int:
-    return _run_all(_specs(args, _seeds(args), args.algorithms), args)
-
-
-def _sensitivity(args: argparse.Namespace) -> int:
-    return _run_all(
-        with_overrides(sensitivity_specs(args.groups, args.episodes, args.output), args.set), args, args.output
-    )
-
-
-def _study(args: argparse.Namespace) -> int:
-    seeds = seed_list(args.seeds) if args.seeds else None
-    return _run_all(with_overrides(study_specs(args.readings, seeds, args.output), args.set), args, args.output)
-
-
-def _pilot_seeds(args: argparse.Namespace) -> list[int] | None:
-    return check_block_seeds(seed_list(args.seeds) if args.seeds else None, "pilot", "pilot")
-
-
-def _pilot(args: argparse.Namespace) -> int:
-    specs = reading_specs(PILOT, args.settings, _pilot_seeds(args), args.output, "pilot setting")
-    return _run_all(with_overrides(specs, args.set), args, args.output)
-
-
-def _held_out(args: argparse.Namespace) -> int:
-    _, algorithms = check_grid([], args.algorithms)
-    table = {name: replace(r, algorithms=tuple(algorithms)) for name, r in HELD_OUT.items()}
-    specs = reading_specs(table, args.settings, _pilot_seeds(args), args.output, "held-out setting", args.set)
-    return _run_all(specs, args, args.output)
-
-
-def _confirm(args: argparse.Namespace) -> int:
-    from replication.experiments.preregistration import confirmatory_specs, load_preregistration
-
-    plan = load_preregistration(Path(args.preregistration))
-    specs = confirmatory_specs(plan, args.arms, ["log_format=compact", *args.set])
-    check_committed(Path(args.preregistration), args.allow_dirty)
-    return _run_all(specs, args, plan.runs_dir)
-
-
-def _diagnose(args: argparse.Namespace) -> int:
-    from replication.experiments.diagnosis import diagnosis_specs
-
-    seeds = args.seeds or [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]]
-    specs = diagnosis_specs(Path(args.preregistration), args.arms or DIAGNOSIS_ARMS, seeds, Path(args.output))
-    return _run_all(with_overrides(specs, args.set), args, args.output)
-
-
-def _calibrate(args: argparse.Namespace) -> int:
-    from replication.experiments.calibration import calibration_specs
-    from replication.experiments.tuning import SECOND, round_best
-
-    why = "the calibration trains on TD3's best"
-    base = round_best(Path(args.tuning) / "tuning.sqlite3", "td3", TUNING_SETTING, SECOND, why)
-    return _run_all(with_overrides(calibration_specs(base, args.output), args.set), args, args.output)
-
-
-def _tune(args: argparse.Namespace) -> int:
-    from replication.experiments.tuning import check_tuning_seeds, tune
-
-    tuning_round = ROUNDS[args.round]
-    seeds = check_tuning_seeds(args.seeds or list(tuning_round.seeds))
-    check_writable(args.output)
-    start = time.perf_counter()
-    with executor(args.executor, args.address, args.jobs) as on:
-        train = trial_trainer(args.jobs, args.force, on, args.replace_committed)
-        trials = args.trials or tuning_round.trials
-        study = tune(args.algorithm, args.setting, trials, seeds, Path(args.output), train, tuning_round=tuning_round)
-    best = study.best_trial
-    print(f"{study.study_name}: {len(study.trials)} trials; best: trial {best.number}, value {best.value:.3f}")
-    print(f"  its settings: {best.params}")
-    print(f"({time.perf_counter() - start:.1f} s)")
-    return 0
-
-
-def _peer(args: argparse.Namespace) -> int:
-    from replication.experiments.design import peer_specs
-    from replication.experiments.peer import peer_state, train_peers
-
-    output = args.output or ("data/pilot" if args.pilot else "data/studies")
-    if args.pilot:  # the pilot's settings and seeds unless named
-        specs = peer_specs(
-            args.readings or list(PILOT_PEER), seed_list(args.seeds) if args.seeds else None, output, PILOT
-        )
-    else:
-        specs = peer_specs(args.readings or list(PEER_READINGS), seed_list(args.seeds or [10]), output)
-    check_writable(output)
-    guard_committed(specs, args.force, args.replace_committed, peer_state)
-    start = time.perf_counter()
-    print(summary_line(train_peers(specs, args.force), time.perf_counter() - start, "peer runs"))
-    return 0
-
-
-def _readme(args: argparse.Namespace) -> int:
-    from replication.publish.readme import rewrite_pages
-
-    pages, stale = rewrite_pages(Path(args.readme), args.check)
-    names = ", ".join(str(p) for p in stale)
-    if args.check and stale:
-        print(f"{names}: results tables differ from the data; run: replicate readme", file=sys.stderr)
-        return 1
-    if args.check:
-        print(f"{args.readme} and {len(pages) - 1} docs pages: their results tables equal the data")
-    else:
-        print(
-            f"results tables rewritten in {names}" if stale else f"{args.readme} and the docs pages: already up to date"
-        )
-    return 0
-
-
-def _report(args: argparse.Namespace) -> int:
-    from replication.publish.site import build_site, check_site_folder
-
-    check_site_folder(args.out)
-    check_writable(args.out.parent)
-    start = time.perf_counter()
-    index = build_site(args.out, args.docs, args.notebooks, args.figures, strict=args.strict)
-    print(f"{index} ({time.perf_counter() - start:.1f} s)")
-    return 0
-
-
-def _animate(args: argparse.Namespace) -> int:
-    from replication.publish.animation import write_animation
-
-    check_new_file(args.output, args.force)
-    check_writable(args.output.parent)
-    path = write_animation(args.profile, args.group, args.algorithms, args.output, args.set, Path(args.runs))
-    print(f"{path}: {', '.join(args.algorithms)} on group {args.group} of profile {args.profile}")
-    return 0
-
-
-def _regenerate(args: argparse.Namespace) -> int:
-    from replication.publish.regenerate import regenerate
-
-    start = time.perf_counter()
-    seeds = _seeds(args)
-    check_grid(seeds, ALGORITHM_NAMES)
-    with executor(args.executor, args.address, args.jobs) as on:
-        status = regenerate(args.profile, args.notebooks, Path(args.output), args.out, args.only, args.jobs,
-                            train=not args.no_train, seeds=seeds, batch_size=args.batch_size, executor=on)  # fmt: skip
-    print(f"regenerate --profile {args.profile}: {time.perf_counter() - start:.1f} s")
-    return status
-
-
-def _verify(args: argparse.Namespace) -> int:
-    from replication.analysis.verification import choose_runs, verification_report, verify_golden
-    from replication.experiments.grid import run_grid
-
-    def train(specs: list[RunSpec]) -> None:
-        run_grid(specs, jobs=args.jobs, show_progress=True)
-
-    start = time.perf_counter()
-    if args.golden:
-        lines, status = verify_golden(args.golden_file, args.write, train)
-    else:
-        chosen, plan = choose_runs(Path(args.runs), args.names or (), args.sample, args.seed, args.jobs)
-        print(plan)
-        lines, status = verification_report(chosen, train)
-        lines[-1] += f" ({time.perf_counter() - start:.0f} s)"
-    print("\n".join(lines))
-    return status
 
 
 def _config_options(parser: argparse.ArgumentParser) -> None:
@@ -400,7 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
     which.add_argument("--group", type=int, help=f"one seed (group); the paper's are {list(GROUPS)}")
     which.add_argument("--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + ", trained as one batch")
     _run_options(train)
-    train.set_defaults(run=_train)
+    train.set_defaults(run=HANDLERS["train"])
 
     grid = commands.add_parser(
         "grid",
@@ -419,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     _jobs_option(grid)
     _run_options(grid)
     _executor_options(grid)
-    grid.set_defaults(run=_grid)
+    grid.set_defaults(run=HANDLERS["grid"])
 
     sensitivity = commands.add_parser(
         "sensitivity",
@@ -443,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _set_option(sensitivity)
     _study_options(sensitivity)
-    sensitivity.set_defaults(run=_sensitivity)
+    sensitivity.set_defaults(run=HANDLERS["sensitivity"])
 
     study = commands.add_parser(
         "study",
@@ -461,7 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--output", default="data/studies", help="root of the study's runs (default: data/studies)")
     _set_option(study)
     _study_options(study)
-    study.set_defaults(run=_study)
+    study.set_defaults(run=HANDLERS["study"])
 
     pilot = commands.add_parser(
         "pilot",
@@ -478,7 +229,7 @@ def build_parser() -> argparse.ArgumentParser:
     pilot.add_argument("--output", default="data/pilot", help="root of the pilot's runs (default: data/pilot)")
     _set_option(pilot)
     _study_options(pilot)
-    pilot.set_defaults(run=_pilot)
+    pilot.set_defaults(run=HANDLERS["pilot"])
 
     peer = commands.add_parser(
         "peer",
@@ -498,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     peer.add_argument("--pilot", action="store_true", help="train in the pilot's settings (design.PILOT) instead")
     peer.add_argument("--output", help="root of the runs (default: data/studies; with --pilot, data/pilot)")
     _force_options(peer, "retrain runs that are already complete")
-    peer.set_defaults(run=_peer)
+    peer.set_defaults(run=HANDLERS["peer"])
 
     held_out = commands.add_parser(
         "held-out",
@@ -528,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a field of every run, after the constants (e.g. log_format=compact)",
     )
     _study_options(held_out)
-    held_out.set_defaults(run=_held_out)
+    held_out.set_defaults(run=HANDLERS["held-out"])
 
     confirm = commands.add_parser(
         "confirm",
@@ -558,7 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="train from uncommitted code or pre-registration anyway (a deviation: the manifests say git_dirty)",
     )
     _study_options(confirm)
-    confirm.set_defaults(run=_confirm)
+    confirm.set_defaults(run=HANDLERS["confirm"])
 
     tune = commands.add_parser(
         "tune",
@@ -596,7 +347,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--output", default="data/tuning", help="root of the trials and the database (default: data/tuning)"
     )
     _study_options(tune)
-    tune.set_defaults(run=_tune)
+    tune.set_defaults(run=HANDLERS["tune"])
 
     readme = commands.add_parser(
         "readme",
@@ -608,7 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     readme.add_argument(
         "--check", action="store_true", help="change nothing; exit 1 if the tables differ from the data"
     )
-    readme.set_defaults(run=_readme)
+    readme.set_defaults(run=HANDLERS["readme"])
 
     report = commands.add_parser(
         "report",
@@ -634,7 +385,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="fail on any Sphinx warning, a cross-reference that resolves to nothing or to two targets among them "
         "(CI builds with it)",
     )
-    report.set_defaults(run=_report)
+    report.set_defaults(run=HANDLERS["report"])
 
     animate = commands.add_parser(
         "animate",
@@ -651,7 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     animate.add_argument("--output", type=Path, default=ANIMATION_PATH, help=f"the GIF (default: {ANIMATION_PATH})")
     animate.add_argument("--force", action="store_true", help="replace --output if it exists")
-    animate.set_defaults(run=_animate)
+    animate.set_defaults(run=HANDLERS["animate"])
 
     regenerate = commands.add_parser(
         "regenerate",
@@ -681,7 +432,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _seed_options(regenerate)
     _executor_options(regenerate)
-    regenerate.set_defaults(run=_regenerate)
+    regenerate.set_defaults(run=HANDLERS["regenerate"])
 
     diagnose = commands.add_parser(
         "diagnose",
@@ -699,7 +450,7 @@ def build_parser() -> argparse.ArgumentParser:
     diagnose.add_argument("--output", default="data/diagnosis", help="root of the runs (default: data/diagnosis)")
     _set_option(diagnose)
     _study_options(diagnose)
-    diagnose.set_defaults(run=_diagnose)
+    diagnose.set_defaults(run=HANDLERS["diagnose"])
 
     calibrate = commands.add_parser(
         "calibrate",
@@ -713,7 +464,7 @@ def build_parser() -> argparse.ArgumentParser:
     calibrate.add_argument("--output", default="data/calibration", help="root of the runs (default: data/calibration)")
     _set_option(calibrate)
     _study_options(calibrate)
-    calibrate.set_defaults(run=_calibrate)
+    calibrate.set_defaults(run=HANDLERS["calibrate"])
 
     verify = commands.add_parser(
         "verify",
@@ -734,42 +485,5 @@ def build_parser() -> argparse.ArgumentParser:
     verify.add_argument("--write", action="store_true", help="with --golden: write this CPU's digests there")
     verify.add_argument("--golden-file", type=Path, default=GOLDEN_PATH, help=f"default: {GOLDEN_PATH}")
     _jobs_option(verify)
-    verify.set_defaults(run=_verify)
+    verify.set_defaults(run=HANDLERS["verify"])
     return parser
-
-
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    args = build_parser().parse_args(argv)
-    if getattr(args, "batch_size", None) is not None and args.batch_size < 1:
-        print(f"replicate: error: --batch-size must be at least 1, got {args.batch_size}", file=sys.stderr)
-        return 2
-    if getattr(args, "jobs", 1) < 1:
-        print(f"replicate: error: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
-        return 2
-    signal.signal(signal.SIGTERM, raise_keyboard_interrupt)  # SIGTERM stops as Ctrl-C does
-    try:
-        return args.run(args)
-    except KeyboardInterrupt:
-        if getattr(args, "force", False):  # the runs it completed are new; the others are back as they were
-            what = "the runs it completed are replaced, the others are back as they were (rerun with --force "
-            what += "to replace them too)"
-        else:
-            what = "what was checkpointed is kept: rerun the same command to resume"
-        print(f"\nreplicate: interrupted; {what}", file=sys.stderr)
-        return 130
-    except RunInTheWay as err:  # a run's files block the work: say which command mends just that run
-        from replication.experiments.guard import mend_hint
-
-        print(f"replicate: error: {err}\n  {mend_hint(err.spec, ['replicate', *argv])}", file=sys.stderr)
-        return 2
-    except ValueError as err:  # bad input, found before any long work
-        print(f"replicate: error: {err}", file=sys.stderr)
-        return 2
-    except RuntimeError as err:  # a run of the grid failed; the others finished
-        print(f"replicate: {err}", file=sys.stderr)
-        return 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())
