@@ -305,7 +305,8 @@ def answer_text(
         f"{seeds} held-out seeds); per seed, ATRTD3 − TD3 = {versus} (95% CI)"
     )
     if plan is not None and tests is not None:
-        return plain_answer(plan, tests, (versus, word, seeds), erratum)
+        difference = float(primary.loc["tuned: atrtd3 vs td3", "difference"])
+        return plain_answer(plan, tests, (versus, word, seeds, difference), erratum)
     headline = {"better": "ATRTD3 beats TD3", "worse": "ATRTD3 trails TD3"}.get(word, "No difference from TD3 shown")
     others = "; ".join(f"against {b.upper()} {d}, {w}" for b, (d, w) in ((b, compared(b)) for b in ("rtd3", "ddpg")))
     return "\n".join(
@@ -463,13 +464,16 @@ def power_words(plan: Preregistration, erratum: pd.DataFrame | None) -> str:
 
 
 def plain_answer(
-    plan: Preregistration, tests: pd.DataFrame, exploratory: tuple[str, str, int], erratum: pd.DataFrame | None
+    plan: Preregistration,
+    tests: pd.DataFrame,
+    exploratory: tuple[str, str, int, float],
+    erratum: pd.DataFrame | None,
 ) -> str:
     """The answer from the confirmatory study, for any reader: one paragraph (what was compared, what
     was found, how sure, how sensitive the study was), a compact table of ATRTD3 against each
     algorithm, the controls, and why the exploratory and the confirmatory estimates against TD3
-    differ. ``exploratory``: the held-out comparison's ATRTD3 − TD3 (its shown interval, its word
-    and its seeds); ``erratum``: the study's power recomputed, or None."""
+    differ. ``exploratory``: the held-out comparison's ATRTD3 − TD3 (its shown interval, its word,
+    its seeds and the difference itself); ``erratum``: the study's power recomputed, or None."""
     from replication.analysis.confirmatory import control_outcomes
 
     primary = tests[tests["family"] == "primary"].iloc[0]
@@ -503,7 +507,7 @@ def plain_answer(
     for _, r in tests[(tests["endpoint"] == endpoint.name) & tests["family"].isin(["primary", "secondary"])].iterrows():
         role = "pre-registered, the primary test" if r["family"] == "primary" else "pre-registered"
         lines.append(f"| {side_label(r['y'])}, {role} | {_shown(r)} | {str(r['verdict']).split(' (')[0]} |")
-    versus, word, held_out_seeds = exploratory
+    versus, word, held_out_seeds, held_out_difference = exploratory
     lines.append(
         f"| TD3, exploratory ({held_out_seeds} held-out seeds, each at its own tuned constants) | {versus} | {word} |"
     )
@@ -512,12 +516,11 @@ def plain_answer(
         _control_words(plan.controls[name], tests[tests["family"] == name].iloc[0], passed)
         for name, passed in outcomes.items()
     )
-    exploratory_value = versus.split(" ")[0]
     lines += [
         "",
         f"Controls: {checks}.",
         "",
-        f"Why the two estimates against TD3 differ ({exploratory_value} exploratory, {signed(difference)} "
+        f"Why the two estimates against TD3 differ ({signed(held_out_difference)} exploratory, {signed(difference)} "
         "pre-registered): in the exploratory comparison ATRTD3 kept the default learning rates and noise that "
         "TD3's tuning had changed; in the pre-registered one both ran on TD3's tuned ones, so that they differ "
         "by ATRTD3's mechanisms alone.",
