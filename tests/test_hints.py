@@ -6,13 +6,14 @@ import shlex
 import shutil
 import subprocess
 from pathlib import Path
+from types import MappingProxyType
 
 import pytest
 
 from replication.cli import main
 from replication.experiments.batch import train_run
-from replication.experiments.design import resolve_config
 from replication.experiments.guard import mend_command
+from replication.experiments.profiles import resolve_config
 from replication.experiments.runs import RunSpec
 
 pytestmark = pytest.mark.slow  # trains smoke runs
@@ -23,8 +24,8 @@ TRAIN = ["train", "--algorithm", "td3", "--group", "1", *SMOKE]
 RUN = Path("data/runs/smoke/group1")
 
 
-def _spec(output, algorithm="td3", overrides=("episodes=6",)):
-    return RunSpec("smoke", 1, algorithm, resolve_config("smoke", list(overrides)), Path(output))
+def _spec(output, algorithm="td3", overrides=MappingProxyType({"episodes": 6})):
+    return RunSpec("smoke", 1, algorithm, resolve_config("smoke", overrides), Path(output))
 
 
 @pytest.fixture(scope="module")
@@ -152,7 +153,7 @@ def test_only_replace_committed_writes_over_a_committed_run(clone, capsys):
 
 
 def test_the_mend_command_of_each_kind_of_run_trains_exactly_that_run():
-    from replication.experiments.design import HELD_OUT, READINGS, reading_specs, sensitivity_specs
+    from replication.experiments.readings import HELD_OUT, READINGS, reading_specs, sensitivity_specs
 
     sensitivity = next(s for s in sensitivity_specs([2]) if s.study == "no_tetanic")
     assert mend_command(sensitivity) == [

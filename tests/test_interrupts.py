@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 
 from replication.cli import main
-from replication.experiments.design import resolve_config
 from replication.experiments.grid import run_grid
+from replication.experiments.profiles import resolve_config
 from replication.experiments.runs import BUSY, RunSpec, lock_path
 from replication.experiments.store import run_locks, run_state
 
@@ -68,7 +68,7 @@ def test_an_interrupted_command_stops_within_seconds_and_a_rerun_gives_the_unint
 
 
 def test_a_run_locked_by_a_live_process_is_busy_and_a_killed_ones_lock_blocks_nothing(tmp_path):
-    spec = RunSpec("smoke", 1, "td3", resolve_config("smoke", ["episodes=6"]), tmp_path)
+    spec = RunSpec("smoke", 1, "td3", resolve_config("smoke", {"episodes": 6}), tmp_path)
     holder = subprocess.Popen(
         [
             sys.executable,

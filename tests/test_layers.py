@@ -70,7 +70,10 @@ def test_the_import_graph_has_no_cycle():
         ],
         [
             "replication.experiments.runs",
-            "replication.experiments.design",
+            "replication.experiments.readings",
+            "replication.experiments.profiles",
+            "replication.experiments.constants",
+            "replication.experiments.seeds",
             "replication.publish.configs",
             "replication.domain.env",
         ],
@@ -110,8 +113,8 @@ def test_the_notebooks_of_the_analysis_import_no_torch():
 
 
 def test_algorithm_names_are_defined_once_and_agree_with_the_agents():
+    from replication.common.names import ALGORITHM_NAMES, BASELINES
     from replication.domain.agents.algorithms import ALGORITHMS
-    from replication.experiments.design import ALGORITHM_NAMES, BASELINES
     from replication.publish.figures import ALGORITHM_COLORS, ALGORITHM_LABELS
 
     assert tuple(ALGORITHMS) == ALGORITHM_NAMES

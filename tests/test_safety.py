@@ -8,14 +8,15 @@ import shlex
 import subprocess
 import sys
 from pathlib import Path
+from types import MappingProxyType
 
 import pytest
 import torch
 
 from replication.cli import main
 from replication.experiments.batch import train_run
-from replication.experiments.design import resolve_config
 from replication.experiments.grid import run_grid
+from replication.experiments.profiles import resolve_config
 from replication.experiments.runs import RunInTheWay, RunSpec
 from replication.experiments.store import config_differences, run_locks, run_state
 
@@ -23,14 +24,14 @@ REPO = Path(__file__).resolve().parents[1]
 COMMITTED = REPO / "data" / "runs" / "quick" / "group1"
 
 
-def _spec(output, algorithm="td3", group=1, overrides=("episodes=6",)):
-    return RunSpec("smoke", group, algorithm, resolve_config("smoke", list(overrides)), output)
+def _spec(output, algorithm="td3", group=1, overrides=MappingProxyType({"episodes": 6})):
+    return RunSpec("smoke", group, algorithm, resolve_config("smoke", overrides), output)
 
 
 def test_only_the_fields_the_user_changed_differ_from_a_committed_run():
     manifest = json.loads((COMMITTED / "td3.manifest.json").read_text())
     assert config_differences(manifest["config"], resolve_config("quick").to_dict()) == {}
-    changed = resolve_config("quick", ["episodes=10", "agent.hidden_sizes=[32,32]"]).to_dict()
+    changed = resolve_config("quick", {"episodes": 10, "agent.hidden_sizes": [32, 32]}).to_dict()
     assert config_differences(manifest["config"], changed) == {
         "agent.hidden_sizes": ([64, 64], (32, 32)),
         "episodes": (1200, 10),
@@ -40,9 +41,9 @@ def test_only_the_fields_the_user_changed_differ_from_a_committed_run():
 def test_a_field_added_after_a_run_was_committed_reads_as_its_former_value():
     older = json.loads((REPO / "data/sensitivity/defaults/quick/group1/atrtd3.manifest.json").read_text())
     assert "eval_every" not in older["config"] and "kernels" not in older["config"]  # committed before both
-    same = resolve_config("quick", ["episodes=600", "kernels=native"]).to_dict()
+    same = resolve_config("quick", {"episodes": 600, "kernels": "native"}).to_dict()
     assert config_differences(older["config"], same) == {}
-    assert config_differences(older["config"], resolve_config("quick", ["episodes=600"]).to_dict()) == {
+    assert config_differences(older["config"], resolve_config("quick", {"episodes": 600}).to_dict()) == {
         "kernels": ("native", "portable")
     }
 

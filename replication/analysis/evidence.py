@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike
 
 from replication.analysis.claims import claimed
 from replication.analysis.stats import bootstrap_interval, iqm, probability_of_improvement, verdict
+from replication.common.names import ALGORITHM_NAMES, BASELINES
 from replication.domain.metrics import (
     LATE_FRACTION,
     improvement,
@@ -31,16 +32,7 @@ from replication.domain.metrics import (
     rolling_successes,
     skill_level,
 )
-from replication.experiments.design import (
-    ALGORITHM_NAMES,
-    BASELINES,
-    PEER,
-    PEER_READINGS,
-    READINGS,
-    TRAINED_READINGS,
-    peer_specs,
-    study_specs,
-)
+from replication.experiments.readings import PEER, PEER_READINGS, READINGS, TRAINED_READINGS, peer_specs, study_specs
 from replication.experiments.runs import RunSpec, read_log
 
 __all__ = [
@@ -109,7 +101,7 @@ def load_study_runs(
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The study's episode logs and evaluation logs (two long frames with reading, algorithm and
     group columns), of every complete run of ``readings`` (default: the trained ones,
-    :data:`~replication.experiments.design.TRAINED_READINGS`) under ``root``.
+    :data:`~replication.experiments.readings.TRAINED_READINGS`) under ``root``.
 
     A run not trained yet is left out (:func:`seed_table` counts the seeds each comparison has)."""
     names = list(readings or TRAINED_READINGS)

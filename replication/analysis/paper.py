@@ -15,6 +15,7 @@ import pandas as pd
 
 from replication.analysis.claims import claims_table
 from replication.analysis.stats import bootstrap_interval, episode_bootstrap, verdict
+from replication.common.names import ALGORITHM_NAMES, BASELINES
 from replication.domain.metrics import (
     JOINTS,
     LATE_FRACTION,
@@ -26,18 +27,10 @@ from replication.domain.metrics import (
     late_window_width,
     skill_level,
 )
-from replication.experiments.design import (
-    ALGORITHM_NAMES,
-    BASELINES,
-    GROUPS,
-    PAPER_TABLE_GROUPS,
-    READINGS,
-    SENSITIVITY_GROUPS,
-    STUDY_PROFILE,
-    resolve_config,
-    study_specs,
-)
+from replication.experiments.profiles import resolve_config
+from replication.experiments.readings import READINGS, SENSITIVITY_GROUPS, STUDY_PROFILE, study_specs
 from replication.experiments.runs import RunConfig, read_log
+from replication.experiments.seeds import GROUPS, PAPER_TABLE_GROUPS
 
 __all__ = [
     "claims_report",
@@ -114,7 +107,7 @@ def load_runs(
 def runs_config(profile: str, reading: str = "") -> RunConfig:
     """The configuration of the runs :func:`load_runs` reads: the profile's, or the reading's."""
     if reading:
-        return resolve_config(STUDY_PROFILE, list(READINGS[reading].overrides))
+        return resolve_config(STUDY_PROFILE, READINGS[reading].overrides)
     return resolve_config(profile)
 
 

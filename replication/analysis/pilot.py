@@ -13,8 +13,9 @@ from typing import Any
 import pandas as pd
 
 from replication.analysis.evidence import MEASURES, compare, load_complete_runs
+from replication.common.names import ALGORITHM_NAMES
 from replication.domain.metrics import LATE_FRACTION, late_window
-from replication.experiments.design import ALGORITHM_NAMES, HELD_OUT, PEER, PILOT, PILOT_PEER, peer_specs, reading_specs
+from replication.experiments.readings import HELD_OUT, PEER, PILOT, PILOT_PEER, peer_specs, reading_specs
 from replication.experiments.runs import RunSpec
 
 __all__ = [
@@ -147,7 +148,7 @@ def pilot_contrasts(
 
 
 def load_held_out_runs(root: str | Path = "data/held_out") -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The held-out comparison's complete runs (:data:`~replication.experiments.design.HELD_OUT`), as
+    """The held-out comparison's complete runs (:data:`~replication.experiments.readings.HELD_OUT`), as
     :func:`load_pilot_runs` gives the pilot's."""
     missing = f"no complete held-out run under {root}; train them with: replicate held-out"
     return load_complete_runs(reading_specs(HELD_OUT, output=Path(root), kind="held-out setting"), "setting", missing)

@@ -17,7 +17,7 @@
     replicate calibrate [--tuning DIR] [--output DIR] [--jobs N]
     replicate verify [--sample K] [--runs DIR] [--seed S] [--run NAME ...] [--golden [--write]]
 
-``study`` trains the readings study (``design.READINGS``), ``pilot`` the pilot of the paper-like
+``study`` trains the readings study (``readings.READINGS``), ``pilot`` the pilot of the paper-like
 task (``design.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
 on held-out seeds (``design.HELD_OUT``); ``--constants tuned`` gives any run the tuning's best.
 ``grid``, ``sensitivity``, ``study`` and ``regenerate`` train on local processes, or on a Ray cluster with

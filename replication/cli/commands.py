@@ -12,22 +12,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from replication.common.files import check_new_file, check_writable
-from replication.experiments.design import (
-    ALGORITHM_NAMES,
-    GROUPS,
-    HELD_OUT,
-    PEER_READINGS,
-    PILOT,
-    PILOT_PEER,
-    check_grid,
-    constant_overrides,
-    reading_specs,
-    resolve_config,
-    seed_list,
-    sensitivity_specs,
-    study_specs,
-    with_overrides,
-)
+from replication.common.names import ALGORITHM_NAMES
+from replication.experiments.constants import constant_overrides
 from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
 from replication.experiments.launch import (
     check_block_seeds,
@@ -39,7 +25,18 @@ from replication.experiments.launch import (
     train_here,
     trial_trainer,
 )
+from replication.experiments.profiles import resolve_config, with_overrides
+from replication.experiments.readings import (
+    HELD_OUT,
+    PEER_READINGS,
+    PILOT,
+    PILOT_PEER,
+    reading_specs,
+    sensitivity_specs,
+    study_specs,
+)
 from replication.experiments.runs import RunSpec
+from replication.experiments.seeds import GROUPS, check_grid, seed_list
 from replication.experiments.tuning import ROUNDS, TUNING_SETTING
 
 # The training, notebook and plotting modules (torch, papermill, matplotlib) are imported by the
@@ -52,7 +49,9 @@ PREREGISTRATION = Path("data/confirmatory/preregistration.yaml")
 
 def _specs(args: argparse.Namespace, groups: Iterable[int], algorithms: Iterable[str]) -> list[RunSpec]:
     groups, algorithms = check_grid(groups, algorithms)
-    configs = {a: resolve_config(args.profile, [*constant_overrides(args.constants, a), *args.set]) for a in algorithms}
+    configs = {
+        a: resolve_config(args.profile, {**constant_overrides(args.constants, a), **args.set}) for a in algorithms
+    }
     check_writable(Path(args.output) / args.profile)
     return [RunSpec(args.profile, g, a, configs[a], Path(args.output)) for g in groups for a in algorithms]
 
@@ -117,7 +116,7 @@ def _confirm(args: argparse.Namespace) -> int:
     from replication.experiments.preregistration import confirmatory_specs, load_preregistration
 
     plan = load_preregistration(Path(args.preregistration))
-    specs = confirmatory_specs(plan, args.arms, ["log_format=compact", *args.set])
+    specs = confirmatory_specs(plan, args.arms, {"log_format": "compact", **args.set})
     check_committed(Path(args.preregistration), args.allow_dirty)
     return _run_all(specs, args, plan.runs_dir)
 
@@ -140,8 +139,14 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _tune(args: argparse.Namespace) -> int:
-    from replication.experiments.tuning import check_tuning_seeds, tune
+    from replication.experiments.tuning import check_tuning_seeds, tune, write_tuned_constants
 
+    if args.export:
+        path = write_tuned_constants(Path(args.output) / "tuning.sqlite3", Path(args.export), args.setting)
+        print(f"wrote {path}: each round's best constants from {Path(args.output) / 'tuning.sqlite3'}")
+        return 0
+    if args.algorithm is None:
+        raise ValueError(f"tune needs --algorithm, one of {list(ROUNDS[args.round].spaces)} (or --export)")
     tuning_round = ROUNDS[args.round]
     seeds = check_tuning_seeds(args.seeds or list(tuning_round.seeds))
     check_writable(args.output)
@@ -158,8 +163,8 @@ def _tune(args: argparse.Namespace) -> int:
 
 
 def _peer(args: argparse.Namespace) -> int:
-    from replication.experiments.design import peer_specs
     from replication.experiments.peer import peer_state, train_peers
+    from replication.experiments.readings import peer_specs
 
     output = args.output or ("data/pilot" if args.pilot else "data/studies")
     if args.pilot:  # the pilot's settings and seeds unless named

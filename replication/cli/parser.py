@@ -5,25 +5,27 @@ from __future__ import annotations
 
 import argparse
 import os
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from replication.cli.commands import HANDLERS, PREREGISTRATION
-from replication.experiments.design import (
-    ALGORITHM_NAMES,
-    CONSTANTS,
-    GROUPS,
+from replication.common.names import ALGORITHM_NAMES
+from replication.experiments.constants import CONSTANTS, TUNED_FILE
+from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
+from replication.experiments.profiles import PROFILES, parse_override
+from replication.experiments.readings import (
     HELD_OUT,
     HELD_OUT_SEEDS,
     PEER_READINGS,
     PILOT,
     PILOT_PEER,
     PILOT_SEEDS,
-    PROFILES,
     READINGS,
     SENSITIVITY_EPISODES,
     SENSITIVITY_GROUPS,
 )
-from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
+from replication.experiments.seeds import GROUPS
 from replication.experiments.tuning import ROUNDS, TUNING_SETTING
 from replication.experiments.verify import GOLDEN_PATH
 from replication.publish.layout import ANIMATION_PATH, SITE_DIR
@@ -42,12 +44,31 @@ REPLACE_COMMITTED_HELP = (
 )
 
 
+class SetOverride(argparse.Action):
+    """``--set FIELD=VALUE``, read where the command line is: each one into the namespace's dict of
+    typed overrides (:func:`~replication.experiments.profiles.parse_override`), the later of two for one
+    field winning; text that names no field is refused at once."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: str | Sequence[Any] | None,
+        option_string: str | None = None,
+    ) -> None:
+        try:
+            key, value = parse_override(str(values))
+        except ValueError as err:
+            parser.error(str(err))
+        setattr(namespace, self.dest, {**getattr(namespace, self.dest, {}), key: value})
+
+
 def _config_options(parser: argparse.ArgumentParser) -> None:
     """--profile and --set: which configuration a command's runs use."""
     parser.add_argument(
         "--profile", default="quick", help=f"named configuration, one of {list(PROFILES)} (default: quick)"
     )
-    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help=SET_HELP)
+    parser.add_argument("--set", action=SetOverride, default={}, metavar="FIELD=VALUE", help=SET_HELP)
 
 
 def _run_options(parser: argparse.ArgumentParser) -> None:
@@ -57,7 +78,7 @@ def _run_options(parser: argparse.ArgumentParser) -> None:
         choices=list(CONSTANTS),
         default="defaults",
         help="each algorithm's constants: the configuration's defaults, or the equal-budget tuning's best "
-        "(experiments.design.TUNED); --set applies on top (default: defaults)",
+        "(experiments.constants.TUNED); --set applies on top (default: defaults)",
     )
     parser.add_argument("--output", default="data/runs", help="root of the episode logs (default: data/runs)")
     _force_options(parser)
@@ -103,7 +124,7 @@ def _executor_options(parser: argparse.ArgumentParser) -> None:
 
 
 def _set_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help=SET_LAST_HELP)
+    parser.add_argument("--set", action=SetOverride, default={}, metavar="FIELD=VALUE", help=SET_LAST_HELP)
 
 
 SET_LAST_HELP = "override a field of every run, last (e.g. kernels=portable); the fields as for train --set"
@@ -175,8 +196,8 @@ def build_parser() -> argparse.ArgumentParser:
     sensitivity = commands.add_parser(
         "sensitivity",
         help="train ATRTD3's sensitivity study (T, κ, τ_a, k)",
-        description="Train ATRTD3 under each setting of experiments.design.SENSITIVITY (each mechanism off, both off, "
-        "each ten times stronger), profile quick; complete runs are skipped, partial ones resume.",
+        description="Train ATRTD3 under each setting of experiments.readings.SENSITIVITY (each mechanism off, "
+        "both off, each ten times stronger), profile quick; complete runs are skipped, partial ones resume.",
     )
     sensitivity.add_argument(
         "--groups",
@@ -273,8 +294,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     held_out.add_argument(
         "--set",
-        action="append",
-        default=[],
+        action=SetOverride,
+        default={},
         metavar="FIELD=VALUE",
         help="override a field of every run, after the constants (e.g. log_format=compact)",
     )
@@ -301,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="some of the arms (default: all of comparison, positive_control, negative_control)",
     )
     confirm.add_argument(
-        "--set", action="append", default=[], metavar="FIELD=VALUE", help="override a field of every run, last"
+        "--set", action=SetOverride, default={}, metavar="FIELD=VALUE", help="override a field of every run, last"
     )
     confirm.add_argument(
         "--allow-dirty",
@@ -319,7 +340,15 @@ def build_parser() -> argparse.ArgumentParser:
         "late-window Case-1 share) on tuning seeds; the search lives in <output>/tuning.sqlite3 and a killed one "
         "resumes.",
     )
-    tune.add_argument("--algorithm", required=True, help=f"one of {list(ALGORITHM_NAMES)}")
+    tune.add_argument("--algorithm", help=f"one of {list(ALGORITHM_NAMES)} (required, but with --export)")
+    tune.add_argument(
+        "--export",
+        nargs="?",
+        const=str(TUNED_FILE),
+        metavar="FILE",
+        help="train nothing: write each round's best constants from <output>/tuning.sqlite3 to FILE "
+        f"(default: {TUNED_FILE.relative_to(TUNED_FILE.parents[2])}, which --constants tuned reads)",
+    )
     tune.add_argument(
         "--round",
         choices=list(ROUNDS),

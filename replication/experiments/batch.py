@@ -23,11 +23,11 @@ from replication.domain.env import VectorReachEnv
 from replication.domain.env.reach import action_space, observation_space
 from replication.domain.metrics import episode_summary
 from replication.domain.policy import POLICY_SUFFIX, policy_bytes
-from replication.experiments.design import group_seed
 from replication.experiments.evaluation import evaluate, evaluation_targets
 from replication.experiments.kernels import use_kernels
 from replication.experiments.malloc import retain_freed_memory
 from replication.experiments.runs import EVAL_COLUMNS, LOG_FORMATS, RunConfig, RunSpec, config_hash, log_columns
+from replication.experiments.seeds import group_seed
 from replication.experiments.store import (
     drop_replaced,
     load_checkpoint,

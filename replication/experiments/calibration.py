@@ -20,8 +20,9 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from replication.domain.agents.config import AgentConfig
-from replication.experiments.design import PILOT, SEED_BLOCKS, TUNING_SETTING, Reading, reading_specs
+from replication.experiments.readings import PILOT, TUNING_SETTING, Reading, reading_specs
 from replication.experiments.runs import RunSpec
+from replication.experiments.seeds import SEED_BLOCKS
 
 __all__ = [
     "CALIBRATION_SEEDS",
@@ -84,7 +85,7 @@ def calibration_settings(base: Mapping[str, object]) -> dict[str, Reading]:
     table = {}
     for fraction in (0.0, *FRACTIONS):
         constants = {**base, **handicapped_rates(base, fraction)}
-        overrides = (*setting.overrides, *(f"{name}={constants[name]!r}" for name in sorted(constants)))
+        overrides = {**setting.overrides, **dict(sorted(constants.items()))}
         doc = f"TD3, its learning rates {fraction:.0%} of the way (log space) from tuned to the defaults"
         table[setting_name(fraction)] = Reading(overrides, doc, len(CALIBRATION_SEEDS), ("td3",), CALIBRATION_SEEDS[0])
     return table

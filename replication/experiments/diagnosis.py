@@ -63,7 +63,7 @@ def diagnosis_specs(
     if unknown:
         raise ValueError(f"unknown diagnosis arm(s) {unknown}; expected some of {list(DIAGNOSIS_ARMS)}")
     plan = load_preregistration(preregistration)
-    runs = confirmatory_specs(plan, ["comparison"], ["log_format=compact"])
+    runs = confirmatory_specs(plan, ["comparison"], {"log_format": "compact"})
     committed = {s.group: s for s in runs if s.algorithm == "atrtd3"}
     missing = [g for g in seeds if g not in committed]
     if missing:

@@ -11,14 +11,14 @@ command that retrains just that run with ``--force``; no hint suggests deleting 
 
 from __future__ import annotations
 
-import json
 import shlex
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import replace
 from pathlib import Path
 
 from replication.common.files import tracked_by_git
-from replication.experiments.design import HELD_OUT, PILOT, READINGS, reading_specs, resolve_config
+from replication.experiments.profiles import override_words, parse_overrides, resolve_config
+from replication.experiments.readings import HELD_OUT, PILOT, READINGS, reading_specs
 from replication.experiments.runs import RUN_FILES, RunInTheWay, RunSpec, config_hash
 from replication.experiments.store import config_differences, run_state
 
@@ -84,24 +84,14 @@ def check_runs(
         raise refusals[0]
 
 
-def _set_value(value: object) -> str:
-    """A ``--set`` value as :func:`~replication.experiments.design.parse_override` reads it back."""
-    if isinstance(value, str):
-        try:
-            json.loads(value)
-        except json.JSONDecodeError:
-            return value  # a plain word reads back as itself
-    return json.dumps(value, separators=(",", ":"))
-
-
 def _candidates(spec: RunSpec) -> Iterable[tuple[list[str], list[RunSpec]]]:
     """Commands that may train ``spec`` with few other runs, narrowest first, each with the runs it
     would train."""
     if not spec.compressed:  # a grid run or the sensitivity study's: `train` names it alone
         base = resolve_config(spec.profile).to_dict()
         changes = config_differences(base, spec.config.to_dict())
-        sets = [f"--set={name}={_set_value(new)}" for name, (_, new) in changes.items()]
-        config = resolve_config(spec.profile, [s.removeprefix("--set=") for s in sets])
+        sets = [f"--set={words}" for words in override_words({name: new for name, (_, new) in changes.items()})]
+        config = resolve_config(spec.profile, parse_overrides(s.removeprefix("--set=") for s in sets))
         words = ["train", "--algorithm", spec.algorithm, "--group", str(spec.group), "--profile", spec.profile]
         yield [*words, *sets, "--output", str(spec.output)], [replace(spec, config=config, study="")]
         return

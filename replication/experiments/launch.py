@@ -14,8 +14,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from replication.experiments.design import SEED_BLOCKS
 from replication.experiments.runs import BUSY, RunSpec, lock_path
+from replication.experiments.seeds import SEED_BLOCKS
 
 if TYPE_CHECKING:
     from replication.experiments.grid import Executor
@@ -33,7 +33,7 @@ __all__ = [
 
 
 def check_block_seeds(seeds: list[int] | None, block: str, command: str) -> list[int] | None:
-    """The seeds named, if every one lies in ``block`` of :data:`~replication.experiments.design.SEED_BLOCKS`
+    """The seeds named, if every one lies in ``block`` of :data:`~replication.experiments.seeds.SEED_BLOCKS`
     (else ValueError, saying how to list them for ``command``); None if none are named."""
     blocks = SEED_BLOCKS[block]
     if seeds and any(seed not in blocks for seed in seeds):  # "--seeds 101" means 1…101: not the pilot's

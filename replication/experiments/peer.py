@@ -26,9 +26,10 @@ from replication.common.files import atomic_write_maybe_gzipped, atomic_write_te
 from replication.domain.env import ReachEnv
 from replication.domain.env.task import rewrite_episode_rewards
 from replication.domain.metrics import episode_summary
-from replication.experiments.design import PEER, group_seed
 from replication.experiments.evaluation import evaluate, evaluation_targets
+from replication.experiments.readings import PEER
 from replication.experiments.runs import EVAL_COLUMNS, LOG_COLUMNS, RunSpec, config_hash
+from replication.experiments.seeds import group_seed
 
 __all__ = ["PEER_INSTALL_HINT", "peer_state", "train_peer", "train_peers"]
 

@@ -27,8 +27,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from replication.experiments.design import ALGORITHM_NAMES, CONSTANTS, PILOT, SEED_BLOCKS, Reading, reading_specs
+from replication.common.names import ALGORITHM_NAMES
+from replication.experiments.constants import CONSTANTS
+from replication.experiments.profiles import NO_OVERRIDES, Overrides, parse_overrides
+from replication.experiments.readings import PILOT, Reading, reading_specs
 from replication.experiments.runs import RunSpec
+from replication.experiments.seeds import SEED_BLOCKS
 
 __all__ = [
     "ARMS",
@@ -64,12 +68,12 @@ class Endpoint:
 
 @dataclass(frozen=True)
 class Control:
-    """A control arm: ``algorithm`` with ``overrides`` (``--set`` strings) on the comparison's seeds
+    """A control arm: ``algorithm`` with ``overrides`` (its handicap, by field) on the comparison's seeds
     shifted by ``seed_offset``, compared with the same algorithm of the comparison, and the sign
     its mean difference is expected to have (-1, +1, or 0 for none)."""
 
     algorithm: str
-    overrides: tuple[str, ...]
+    overrides: Overrides
     seed_offset: int
     expected_sign: int
     why: str
@@ -123,6 +127,15 @@ def _endpoints(raw: dict, path: Path, field: str) -> list[Endpoint]:
     return endpoints
 
 
+def _handicap(raw: object, where: str) -> dict[str, object]:
+    """A control's ``set``: a mapping of field to value, or a list of ``FIELD=VALUE`` texts (the first plan's)."""
+    if isinstance(raw, dict):
+        return {str(key): value for key, value in raw.items()}
+    if isinstance(raw, list) and all(isinstance(text, str) for text in raw):
+        return parse_overrides(raw)
+    raise ValueError(f"{where} must map fields to values (or list FIELD=VALUE texts), got {raw!r}")
+
+
 def _controls(raw: dict, algorithms: tuple[str, ...], n_seeds: int, path: Path) -> dict[str, Control]:
     controls = {}
     for arm in ("positive_control", "negative_control"):
@@ -135,7 +148,8 @@ def _controls(raw: dict, algorithms: tuple[str, ...], n_seeds: int, path: Path) 
             raise ValueError(f"{path}: {arm}.expected_sign must be -1, 0 or 1, got {sign}")
         if offset and offset < n_seeds:
             raise ValueError(f"{path}: {arm}.seed_offset {offset} would reuse the comparison's seeds (< {n_seeds})")
-        controls[arm] = Control(algorithm, tuple(spec.get("set", ())), offset, sign, str(_require(spec, "why", path)))
+        handicap = _handicap(spec.get("set", {}), f"{path}: {arm}.set")
+        controls[arm] = Control(algorithm, handicap, offset, sign, str(_require(spec, "why", path)))
     if controls["positive_control"].expected_sign == 0 or not controls["positive_control"].overrides:
         raise ValueError(f"{path}: the positive control needs a handicap (set) and the sign it expects (-1 or 1)")
     if controls["negative_control"].expected_sign != 0 or controls["negative_control"].overrides:
@@ -232,10 +246,10 @@ def confirmatory_readings(plan: Preregistration) -> dict[str, Reading]:
 
 
 def confirmatory_specs(
-    plan: Preregistration, arms: Iterable[str] | None = None, extra: Iterable[str] = ()
+    plan: Preregistration, arms: Iterable[str] | None = None, extra: Overrides = NO_OVERRIDES
 ) -> list[RunSpec]:
     """The runs of the named arms (default: all), under ``<runs_dir>/<arm>/``: the setting, then the
-    constants, then a control's handicap, then ``extra`` (``--set``, e.g. ``log_format=compact``)."""
+    constants, then a control's handicap, then ``extra`` (``--set``, e.g. ``{"log_format": "compact"}``)."""
     readings = confirmatory_readings(plan)
     names = list(ARMS) if arms is None else list(arms)
     unknown = [a for a in names if a not in readings]
@@ -243,6 +257,6 @@ def confirmatory_specs(
         raise ValueError(f"unknown arm(s) {unknown}; expected some of {list(ARMS)}")
     specs = []
     for arm in names:
-        handicap = plan.controls[arm].overrides if arm in plan.controls else ()
-        specs += reading_specs(readings, [arm], None, plan.runs_dir, "arm", (*handicap, *extra))
+        handicap = plan.controls[arm].overrides if arm in plan.controls else {}
+        specs += reading_specs(readings, [arm], None, plan.runs_dir, "arm", {**handicap, **extra})
     return specs

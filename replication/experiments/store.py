@@ -23,7 +23,6 @@ from filelock import FileLock, Timeout
 
 from replication.common.files import atomic_write_bytes, stored_bytes
 from replication.domain.agents.core import TD3
-from replication.experiments.design import group_seed
 from replication.experiments.kernels import kernel_state
 from replication.experiments.runs import (
     ADDED_FIELDS,
@@ -37,6 +36,7 @@ from replication.experiments.runs import (
     log_columns,
     read_log,
 )
+from replication.experiments.seeds import group_seed
 
 __all__ = [
     "FileListener",

@@ -2,7 +2,7 @@
 same number of trials and the same seeds per trial, on tuning seeds that no reported comparison uses.
 
 A *trial* trains one algorithm on :data:`TUNING_SEEDS` (one batch) with the overrides Optuna suggests,
-on top of a base setting (a pilot setting, :data:`~replication.experiments.design.PILOT`), and scores it by
+on top of a base setting (a pilot setting, :data:`~replication.experiments.readings.PILOT`), and scores it by
 :func:`objective_value`: the primary endpoint, the late-window Case-1 share (:data:`ENDPOINT`). The
 trials' runs are ordinary runs (checkpointed, resumable, locked) under
 ``<output>/<algorithm>/trial<NNN>/``; the search lives in a SQLite database (``<output>/tuning.sqlite3``).
@@ -15,26 +15,21 @@ checkpoints), so a killed search ends with the same trials as one never interrup
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from replication.common.files import atomic_write_text
+from replication.common.names import ALGORITHM_NAMES
 from replication.domain.metrics import LATE_FRACTION
-from replication.experiments.design import (
-    ALGORITHM_NAMES,
-    PILOT,
-    SEED_BLOCKS,
-    STUDY_PROFILE,
-    TUNED,
-    TUNING_SETTING,
-    Reading,
-    check_grid,
-    reading_specs,
-    resolve_config,
-)
+from replication.experiments.constants import TUNED, TUNED_FILE
+from replication.experiments.profiles import resolve_config
+from replication.experiments.readings import PILOT, STUDY_PROFILE, TUNING_SETTING, Reading, reading_specs
 from replication.experiments.runs import RunSpec, read_log
+from replication.experiments.seeds import SEED_BLOCKS, check_grid
 
 if TYPE_CHECKING:
     import optuna
@@ -65,6 +60,8 @@ __all__ = [
     "trial_specs",
     "trials_table",
     "tune",
+    "tuned_constants",
+    "write_tuned_constants",
 ]
 
 ENDPOINT = (
@@ -195,7 +192,7 @@ ROUNDS = {"first": FIRST, "second": SECOND}
 
 
 def check_tuning_seeds(seeds: list[int]) -> list[int]:
-    """The seeds, if every one lies in the tuning block (:data:`~replication.experiments.design.SEED_BLOCKS`),
+    """The seeds, if every one lies in the tuning block (:data:`~replication.experiments.seeds.SEED_BLOCKS`),
     disjoint from every seed a reported comparison uses; else ValueError before any work."""
     groups, _ = check_grid(seeds, ["td3"])
     outside = [s for s in groups if s not in SEED_BLOCKS["tuning"]]
@@ -236,7 +233,7 @@ def trial_specs(
     ``<output>/[<round>/]<algorithm>/trial<NNN>/<setting>/``."""
     reading = settings[setting]
     chosen = {**(base or {}), **params}
-    overrides = (*reading.overrides, *(f"{name}={value}" for name, value in sorted(chosen.items())))
+    overrides = {**reading.overrides, **dict(sorted(chosen.items()))}
     table = {setting: replace(reading, overrides=overrides, algorithms=(algorithm,))}
     return reading_specs(table, [setting], seeds, Path(output) / tuning_round.name / algorithm / f"trial{number:03d}")
 
@@ -430,7 +427,7 @@ def trials_table(storage: Path, setting: str = TUNING_SETTING) -> pd.DataFrame:
 
 def best_constants(trials: pd.DataFrame) -> dict[str, dict[str, object]]:
     """Per algorithm (of :func:`trials_table`): the settings of its best complete trial, the first of
-    equals; what :data:`~replication.experiments.design.TUNED` must hold."""
+    equals; what :data:`~replication.experiments.constants.TUNED` must hold."""
     best = {}
     for algorithm, group in trials.groupby(level="algorithm", sort=False):
         done = group[group["state"] == "COMPLETE"]
@@ -439,6 +436,33 @@ def best_constants(trials: pd.DataFrame) -> dict[str, dict[str, object]]:
             space = SEARCH_SPACES[str(algorithm)]
             best[str(algorithm)] = {name: _python(row[name], space[name]) for name in space}
     return best
+
+
+def tuned_constants(storage: Path, setting: str = TUNING_SETTING) -> dict[str, dict[str, dict[str, object]]]:
+    """Per round and algorithm: the settings of its best complete trial (the first of equals), for every
+    search that has its round's budget; what :data:`~replication.experiments.constants.TUNED_FILE` holds."""
+    rounds = {"first": best_constants(trials_table(storage, setting))}
+    for name, tuning_round in ROUNDS.items():
+        if tuning_round is not FIRST:
+            done = [a for a in tuning_round.spaces if _budget_spent(storage, a, setting, tuning_round)]
+            if done:
+                rounds[name] = {a: round_best(storage, a, setting, tuning_round) for a in done}
+    return rounds
+
+
+def write_tuned_constants(storage: Path, path: Path = TUNED_FILE, setting: str = TUNING_SETTING) -> Path:
+    """Write :func:`tuned_constants` of ``storage`` to ``path`` (``replicate tune --export``)."""
+    atomic_write_text(path, json.dumps(tuned_constants(storage, setting), indent=2) + "\n")
+    return Path(path)
+
+
+def _budget_spent(storage: Path, algorithm: str, setting: str, tuning_round: Round) -> bool:
+    """Whether ``algorithm``'s search of ``tuning_round`` has its budget of complete trials."""
+    try:
+        study = open_study(storage, algorithm, setting, tuning_round)
+    except ValueError:  # no such search yet
+        return False
+    return sum(t.state.name == "COMPLETE" for t in study.trials) >= tuning_round.trials
 
 
 def _python(value: Any, param: Param) -> object:
@@ -450,7 +474,7 @@ def constants_table(best: dict[str, dict[str, object]], setting: str = TUNING_SE
     tuned value, side by side."""
     import pandas as pd
 
-    defaults = resolve_config(STUDY_PROFILE, list(PILOT[setting].overrides))
+    defaults = resolve_config(STUDY_PROFILE, PILOT[setting].overrides)
     rows = []
     for algorithm, values in best.items():
         for setting_name, value in values.items():
@@ -483,7 +507,7 @@ def budget_table(
                 "complete trials": len(done),
                 "planned": planned,
                 "seeds per trial": len(TUNING_SEEDS),
-                "episodes per run": resolve_config(STUDY_PROFILE, list(settings[setting].overrides)).episodes,
+                "episodes per run": resolve_config(STUDY_PROFILE, settings[setting].overrides).episodes,
                 "best value": float(done["value"].max()) if len(done) else float("nan"),
                 "best trial": best,
             }

@@ -34,9 +34,10 @@ from typing import Any
 import numpy as np
 
 from replication.common.files import atomic_write_text
+from replication.common.names import ALGORITHM_NAMES
 from replication.domain.agents.config import AgentConfig
 from replication.domain.policy import POLICY_SUFFIX
-from replication.experiments.design import ALGORITHM_NAMES, PROFILES
+from replication.experiments.profiles import PROFILES
 from replication.experiments.runs import RunConfig, RunSpec, config_hash, read_log
 
 __all__ = [

@@ -17,12 +17,14 @@ import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
 
 from replication.common.files import atomic_write_bytes
+from replication.common.names import ALGORITHM_NAMES
 from replication.domain.env import VectorReachEnv
 from replication.domain.env.config import EnvConfig
 from replication.domain.policy import POLICY_SUFFIX, SavedPolicy, load_policy
-from replication.experiments.design import ALGORITHM_NAMES, check_grid, group_seed, resolve_config
 from replication.experiments.evaluation import Policy
+from replication.experiments.profiles import NO_OVERRIDES, Overrides, override_words, resolve_config
 from replication.experiments.runs import RunSpec
+from replication.experiments.seeds import check_grid, group_seed
 from replication.publish.figures import ALGORITHM_COLORS, ALGORITHM_LABELS, arm_points
 from replication.publish.layout import ANIMATION_PATH
 
@@ -135,13 +137,13 @@ def animate_reaching(rollouts: dict[str, Rollout], config: EnvConfig, fps: int =
     return data
 
 
-def train_command(spec: RunSpec, overrides: Sequence[str] = ()) -> str:
+def train_command(spec: RunSpec, overrides: Overrides = NO_OVERRIDES) -> str:
     """The command that trains ``spec``'s run with its policy (a committed run: with --force into
     another --output, then --runs that folder)."""
     import shlex
 
     train = ["grid", "--profile", spec.profile, "--groups", str(spec.group), "--algorithms", spec.algorithm]
-    train += [f"--set={o}" for o in overrides] + ["--output", str(spec.output)]
+    train += [f"--set={o}" for o in override_words(overrides)] + ["--output", str(spec.output)]
     return (
         f"{shlex.join(['replicate', *train])} (a committed run: with --force into another --output, then --runs "
         "that folder)"
@@ -153,13 +155,13 @@ def write_animation(
     group: int = 1,
     algorithms: Sequence[str] = ALGORITHM_NAMES,
     output: Path = ANIMATION_PATH,
-    overrides: Sequence[str] = (),
+    overrides: Overrides = NO_OVERRIDES,
     runs: Path = Path("data/runs"),
 ) -> Path:
     """Roll out and animate the saved final policy of each algorithm's run of ``profile`` (with
     ``overrides``) and ``group`` under ``runs``; write the GIF."""
     check_grid([group], algorithms)
-    config = resolve_config(profile, list(overrides))
+    config = resolve_config(profile, overrides)
     if output.exists() and not output.is_file():
         raise ValueError(f"--output {str(output)!r} is not a file")
     try:

@@ -28,13 +28,13 @@ def _positive_ints(value: Any) -> bool:
 
 
 def _profiles() -> list[str]:
-    from replication.experiments.design import PROFILES
+    from replication.experiments.profiles import PROFILES
 
     return list(PROFILES)
 
 
 def _readings() -> list[str]:
-    from replication.experiments.design import READINGS
+    from replication.experiments.readings import READINGS
 
     return list(READINGS)
 

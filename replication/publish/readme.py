@@ -18,7 +18,8 @@ import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_label
 from replication.analysis.evidence import VERDICT_CODES
-from replication.experiments.design import PILOT, READINGS
+from replication.experiments.profiles import override_words
+from replication.experiments.readings import PILOT, READINGS
 from replication.publish.study_words import (
     answer_text,
     claims_text,
@@ -118,13 +119,13 @@ def _verdict_grid(path: Path) -> str:
 
 
 def _readings(_: Path) -> str:
-    """The readings of the study, from :data:`replication.experiments.design.READINGS` (the code, not a copy)."""
+    """The readings of the study, from :data:`replication.experiments.readings.READINGS` (the code, not a copy)."""
     lines = [
         "| reading | overrides of the `study` profile | algorithms | seeds | what it asks |",
         "|---|---|---|---|---|",
     ]
     for name, reading in READINGS.items():
-        overrides = ", ".join(f"`{o}`" for o in reading.overrides) or "(none)"
+        overrides = ", ".join(f"`{o}`" for o in override_words(reading.overrides)) or "(none)"
         algorithms = ", ".join(a.upper() for a in reading.algorithms)
         lines.append(f"| {name} | {overrides} | {algorithms} | {reading.seeds} | {reading.doc} |")
     return "\n".join(lines) + "\n"
@@ -463,7 +464,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "diagnosis": ("data/diagnosis", _diagnosis),
     "answer": ("data/tables/held_out_summary.csv", _answer),
     "confirmatory": ("data/tables/confirmatory_tests.csv", _confirmatory_result),
-    "readings": ("replication/experiments/design.py", _readings),
+    "readings": ("replication/experiments/readings.py", _readings),
     "claims-quick": ("data/tables/claims.csv", _claims),
     "claims-paper": ("results/paper/tables/claims.csv", _claims),
     "study": ("data/tables/robustness.csv", _study),

@@ -18,16 +18,12 @@ import papermill
 from tqdm import tqdm
 
 from replication.common.files import atomic_write_text, check_writable, tracked_by_git
-from replication.experiments.design import (
-    ALGORITHM_NAMES,
-    GROUPS,
-    TRAINED_READINGS,
-    resolve_config,
-    sensitivity_specs,
-    study_specs,
-)
+from replication.common.names import ALGORITHM_NAMES
 from replication.experiments.grid import Executor, run_grid
+from replication.experiments.profiles import resolve_config
+from replication.experiments.readings import TRAINED_READINGS, sensitivity_specs, study_specs
 from replication.experiments.runs import RunSpec
+from replication.experiments.seeds import GROUPS
 from replication.publish.layout import SITE_DIR
 from replication.publish.notebooks import NotebookFailed, execute_notebook, notebook_paths, notebook_reads
 from replication.publish.site import build_site, check_site_folder

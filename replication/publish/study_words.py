@@ -11,9 +11,10 @@ import pandas as pd
 from replication.analysis.confirmatory import endpoint_label
 from replication.analysis.evidence import COMPARISON_STATUS, MEASURES, STUDY_CLAIMS, comparison_status
 from replication.analysis.pilot import LEARNED, LEARNED_SEEDS
+from replication.common.names import ALGORITHM_LABELS, ALGORITHM_NAMES
 from replication.domain.metrics import LATE_FRACTION
-from replication.experiments.design import ALGORITHM_LABELS, ALGORITHM_NAMES, READINGS
 from replication.experiments.preregistration import Control, Preregistration
+from replication.experiments.readings import READINGS
 
 __all__ = [
     "answer_text",
@@ -349,7 +350,7 @@ CONSTANTS_SAID = {
     "tuned": "each at its own tuned constants",
     "tuned_td3_base": "both on TD3's tuned learning rates and noise",
 }
-"""How the answer names each set of constants (:data:`~replication.experiments.design.CONSTANTS`) that the
+"""How the answer names each set of constants (:data:`~replication.experiments.constants.CONSTANTS`) that the
 pre-registration may name."""
 
 

@@ -8,7 +8,8 @@ import pandas as pd
 
 from replication.analysis.claims import claimed
 from replication.analysis.paper import runs_config
-from replication.experiments.design import ALGORITHM_LABELS, BASELINES, READINGS, STUDY_PROFILE
+from replication.common.names import ALGORITHM_LABELS, BASELINES
+from replication.experiments.readings import READINGS, STUDY_PROFILE
 
 __all__ = [
     "claims_words",

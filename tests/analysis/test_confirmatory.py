@@ -304,7 +304,7 @@ def test_the_answer_says_a_power_below_the_target_in_words_and_the_page_gives_th
 
 
 def test_every_named_set_of_constants_has_words_for_the_answer():
-    from replication.experiments.design import CONSTANTS
+    from replication.experiments.constants import CONSTANTS
     from replication.publish.study_words import CONSTANTS_SAID
 
     assert set(CONSTANTS_SAID) == set(CONSTANTS)

@@ -182,7 +182,7 @@ def test_fig11_bootstrap_resamples_each_run_once_per_replicate():
 
 @pytest.mark.slow
 def test_sensitivity_study_specs_and_summary(tmp_path):
-    from replication.experiments.design import SENSITIVITY, sensitivity_specs
+    from replication.experiments.readings import SENSITIVITY, sensitivity_specs
 
     specs = sensitivity_specs([1, 2], episodes=7, output=tmp_path)
     assert len(specs) == 2 * len(SENSITIVITY) and len({s.name for s in specs}) == len(specs)

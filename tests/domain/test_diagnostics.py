@@ -12,7 +12,7 @@ import pytest
 from replication.domain.agents.diagnostics import DIAGNOSTIC_COLUMNS, recent_observations
 from replication.domain.agents.replay import ReplayBuffer
 from replication.experiments.batch import train_batch
-from replication.experiments.design import PROFILES
+from replication.experiments.profiles import PROFILES
 from replication.experiments.runs import RunSpec, config_hash
 from replication.experiments.verify import run_digest
 

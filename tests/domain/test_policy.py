@@ -11,12 +11,12 @@ import torch
 from replication import load_policy
 from replication.domain.policy import POLICY_SUFFIX, SavedPolicy, policy_bytes
 from replication.experiments.batch import train_batch
-from replication.experiments.design import resolve_config
+from replication.experiments.profiles import resolve_config
 from replication.experiments.runs import RunSpec
 
 
 def _run(root, algorithm="atrtd3", seeds=(3, 4)):
-    specs = [RunSpec("smoke", g, algorithm, resolve_config("smoke", ["episodes=6"]), root) for g in seeds]
+    specs = [RunSpec("smoke", g, algorithm, resolve_config("smoke", {"episodes": 6}), root) for g in seeds]
     agents = {}
     train_batch(specs, on_complete=lambda spec, agent, k: agents.setdefault(spec.group, (agent, k)))
     return specs, agents

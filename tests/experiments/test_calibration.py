@@ -13,7 +13,8 @@ from replication.experiments.calibration import (
     handicapped_rates,
     setting_name,
 )
-from replication.experiments.design import HELD_OUT_SEEDS, PILOT_SEEDS, SEED_BLOCKS
+from replication.experiments.readings import HELD_OUT_SEEDS, PILOT_SEEDS
+from replication.experiments.seeds import SEED_BLOCKS
 
 TUNED = {"agent.actor_lr": 2.6e-3, "agent.critic_lr": 7.7e-4, "agent.exploration_noise": 0.022}
 

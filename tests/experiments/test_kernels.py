@@ -17,9 +17,9 @@ from pathlib import Path
 
 import pytest
 
-from replication.experiments.design import PROFILES, resolve_config
 from replication.experiments.grid import run_grid
 from replication.experiments.kernels import KERNEL_KNOBS, PORTABLE
+from replication.experiments.profiles import PROFILES, resolve_config
 from replication.experiments.runs import RunConfig, RunSpec, config_hash, read_log
 from replication.experiments.verify import GOLDEN_CONFIG, GOLDEN_PATH, committed_runs, compare_golden, golden_digests
 
@@ -41,7 +41,7 @@ def _python(code: str, env: dict[str, str] | None = None) -> str:
 
 
 def test_kernels_is_a_run_field_that_keeps_the_committed_hashes():
-    native = resolve_config("quick", ["kernels=native"])
+    native = resolve_config("quick", {"kernels": "native"})
     assert PROFILES["quick"].kernels == "portable" and native.kernels == "native"
     assert config_hash(native) != config_hash(PROFILES["quick"])
     # every committed run's manifest config, rebuilt, gives the hash that manifest records
@@ -54,7 +54,7 @@ def test_an_unknown_kernel_mode_is_refused_naming_it():
     with pytest.raises(ValueError, match=r"kernels must be one of \['native', 'portable'\], got 'fast'"):
         RunConfig(episodes=1, kernels="fast")
     with pytest.raises(ValueError, match="'fast'"):
-        resolve_config("quick", ["kernels=fast"])
+        resolve_config("quick", {"kernels": "fast"})
 
 
 def test_use_kernels_pins_both_libraries_and_gives_the_environment_back():
@@ -158,13 +158,14 @@ def test_a_grid_of_both_modes_trains_each_batch_in_its_own_kernels(tmp_path, mon
 
 def test_every_study_command_takes_set_last_and_applies_it_to_every_run():
     from replication.cli import build_parser
-    from replication.experiments.design import sensitivity_specs, with_overrides
+    from replication.experiments.profiles import with_overrides
+    from replication.experiments.readings import sensitivity_specs
 
     specs = sensitivity_specs([1])
-    portable = with_overrides(specs, ["kernels=portable"])
+    portable = with_overrides(specs, {"kernels": "portable"})
     assert [s.config for s in portable] == [replace(s.config, kernels="portable") for s in specs]
-    assert with_overrides(specs, []) == specs
+    assert with_overrides(specs, {}) == specs
     with pytest.raises(ValueError, match="unknown field kernel"):
-        with_overrides(specs, ["kernel=portable"])
+        with_overrides(specs, {"kernel": "portable"})
     for command in (["sensitivity"], ["study"], ["pilot"], ["diagnose"]):
-        assert build_parser().parse_args([*command, "--set", "kernels=portable"]).set == ["kernels=portable"]
+        assert build_parser().parse_args([*command, "--set", "kernels=portable"]).set == {"kernels": "portable"}

@@ -7,8 +7,9 @@ import pandas as pd
 import pytest
 
 from replication.domain.env import ReachEnv
-from replication.experiments.design import PEER, peer_specs, resolve_config
 from replication.experiments.peer import _model, train_peer
+from replication.experiments.profiles import resolve_config
+from replication.experiments.readings import PEER, peer_specs
 from replication.experiments.runs import EVAL_COLUMNS, LOG_COLUMNS, read_log
 
 pytest.importorskip("stable_baselines3", reason="the SB3 peer is an optional extra: pip install -e '.[peer]'")
@@ -16,7 +17,7 @@ pytest.importorskip("stable_baselines3", reason="the SB3 peer is an optional ext
 
 def _spec(tmp_path, episodes=30):
     spec = peer_specs(["base"], [2], tmp_path)[0]
-    return replace(spec, config=resolve_config("smoke", [f"episodes={episodes}", "eval_every=5"]))
+    return replace(spec, config=resolve_config("smoke", {"episodes": episodes, "eval_every": 5}))
 
 
 def test_the_peer_uses_our_hyperparameters_with_its_noises_in_the_scaled_action_space(tmp_path):

@@ -7,8 +7,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from replication.experiments.design import SEED_BLOCKS, TUNED
+from replication.experiments.constants import TUNED
 from replication.experiments.preregistration import confirmatory_specs, load_preregistration
+from replication.experiments.seeds import SEED_BLOCKS
 from replication.experiments.store import uncommitted
 
 COMMITTED = Path(__file__).resolve().parents[2] / "data" / "confirmatory" / "preregistration.yaml"
@@ -35,7 +36,7 @@ def test_the_committed_plan_loads_with_its_decisions():
 
 def test_the_arms_train_the_setting_the_constants_and_the_controls_handicap_last():
     plan = load_preregistration(COMMITTED)
-    specs = confirmatory_specs(plan, extra=["log_format=compact"])
+    specs = confirmatory_specs(plan, extra={"log_format": "compact"})
     n = len(plan.seeds)
     assert len(specs) == 6 * n and {s.config.log_format for s in specs} == {"compact"}
     by = {(s.directory.parts[-3], s.algorithm, s.group): s.config for s in specs}

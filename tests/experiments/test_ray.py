@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 from replication.cli import main
-from replication.experiments.design import resolve_config
 from replication.experiments.grid import run_grid
+from replication.experiments.profiles import resolve_config
 from replication.experiments.runs import RunSpec
 
 pytestmark = pytest.mark.slow

@@ -9,48 +9,71 @@ import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from types import MappingProxyType
 
 import pandas as pd
 import pytest
 
 from replication.cli import main
 from replication.experiments.batch import train_batch, train_run
-from replication.experiments.design import PROFILES, parse_override, resolve_config
 from replication.experiments.grid import plan_batches, run_grid
+from replication.experiments.profiles import PROFILES, override_words, parse_override, parse_overrides, resolve_config
 from replication.experiments.runs import LOG_COLUMNS, RunSpec, config_hash, read_log
 from replication.experiments.store import run_state
 
 
-def _spec(tmp_path, algorithm="atrtd3", group=1, overrides=("episodes=8",)):
-    return RunSpec("smoke", group, algorithm, resolve_config("smoke", list(overrides)), tmp_path)
+def _spec(tmp_path, algorithm="atrtd3", group=1, overrides=MappingProxyType({"episodes": 8})):
+    return RunSpec("smoke", group, algorithm, resolve_config("smoke", overrides), tmp_path)
 
 
 def test_profiles_and_overrides():
-    config = resolve_config(
-        "smoke", ["episodes=7", "env.stop_threshold=0.1", "agent.hidden_sizes=[8, 8]", "env.target_mode=per_episode"]
-    )
+    changes = parse_overrides(["episodes=7", "env.stop_threshold=0.1", "agent.hidden_sizes=[8, 8]"])
+    assert changes == {"episodes": 7, "env.stop_threshold": 0.1, "agent.hidden_sizes": [8, 8]}
+    config = resolve_config("smoke", {**changes, "env.target_mode": "per_episode"})
     assert config.episodes == 7 and config.env.stop_threshold == 0.1 and config.agent.hidden_sizes == (8, 8)
     assert config.env.target_mode == "per_episode"
     assert PROFILES["paper"].episodes >= 3000 and PROFILES["paper"].agent.hidden_sizes == (256, 256)
-    assert parse_override("agent.warmup_steps=10") == ("agent", "warmup_steps", 10)
+    assert parse_override("agent.warmup_steps=10") == ("agent.warmup_steps", 10)
+    assert parse_override("env.target_mode=per_episode") == ("env.target_mode", "per_episode")  # a plain word
+    assert parse_overrides(["episodes=5", "episodes=6"]) == {"episodes": 6}  # the later text of a field wins
     assert config_hash(config) != config_hash(PROFILES["smoke"])
 
 
 @pytest.mark.parametrize(
     "profile, overrides, message",
     [
-        ("huge", [], r"unknown profile 'huge'; expected one of \['smoke', 'quick', 'paper', 'study'\]"),
-        ("smoke", ["agent.kappa=0.3"], r"unknown field agent.kappa; expected one of \[.*'tetanic_kappa'"),
-        ("smoke", ["critic.lr=0.1"], r"unknown section 'critic'"),
-        ("smoke", ["episodes"], r"--set expects field=value"),
-        ("smoke", ["agent.tetanic_kappa=2"], r"tetanic_kappa must be a probability .* got 2"),
-        ("smoke", ["episodes=0"], r"RunConfig.episodes must be a positive integer, got 0"),
-        ("smoke", ["env.target_mode=sometimes"], r"target_mode must be one of"),
+        ("huge", {}, r"unknown profile 'huge'; expected one of \['smoke', 'quick', 'paper', 'study'\]"),
+        ("smoke", {"agent.kappa": 0.3}, r"unknown field agent.kappa; expected one of \[.*'tetanic_kappa'"),
+        ("smoke", {"critic.lr": 0.1}, r"unknown section 'critic'"),
+        ("smoke", {"agent.tetanic_kappa": 2}, r"tetanic_kappa must be a probability .* got 2"),
+        ("smoke", {"episodes": 0}, r"RunConfig.episodes must be a positive integer, got 0"),
+        ("smoke", {"env.target_mode": "sometimes"}, r"target_mode must be one of"),
     ],
 )
 def test_bad_configuration_is_rejected(profile, overrides, message):
     with pytest.raises(ValueError, match=message):
         resolve_config(profile, overrides)
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [("episodes", r"--set expects field=value \(e.g. agent.tetanic_kappa=0.3"), ("agent.=1", r"empty field name")],
+)
+def test_a_set_text_that_names_no_field_is_rejected_where_it_is_read(text, message):
+    with pytest.raises(ValueError, match=message):
+        parse_overrides([text])
+
+
+def test_overrides_are_values_not_text():
+    """Text becomes an override only where a command line or a plan file is read: a list of texts
+    handed to the configuration is refused, and an override's words read back as the override."""
+    with pytest.raises(TypeError, match="text reads with parse_overrides"):
+        resolve_config("smoke", ["episodes=6"])
+    changes = {"episodes": 6, "agent.hidden_sizes": [8, 8], "env.target_mode": "per_episode", "agent.tau": 0.01}
+    assert override_words(changes) == ["episodes=6", "agent.hidden_sizes=[8,8]", "env.target_mode=per_episode",
+                                       "agent.tau=0.01"]  # fmt: skip
+    assert parse_overrides(override_words(changes)) == changes
+    assert parse_overrides(override_words({"env.dh": "1.5"})) == {"env.dh": "1.5"}  # a word that reads as a number
 
 
 def test_a_run_writes_log_manifest_and_timing_and_is_skipped_after(tmp_path):
@@ -120,7 +143,7 @@ def test_a_run_killed_at_any_moment_resumes_to_the_same_log(tmp_path):
     process.wait()
     log = killed / "smoke" / "group3" / "atrtd3.csv"
     assert checkpoint.exists() and not log.exists(), "the run should have been killed mid-way"
-    spec = RunSpec("smoke", 3, "atrtd3", resolve_config("smoke", ["episodes=60", "checkpoint_every=10"]), killed)
+    spec = RunSpec("smoke", 3, "atrtd3", resolve_config("smoke", {"episodes": 60, "checkpoint_every": 10}), killed)
     assert run_state(spec) == "partial"
     assert subprocess.run(command, capture_output=True).returncode == 0
     assert log.read_bytes() == (reference / "smoke" / "group3" / "atrtd3.csv").read_bytes()
@@ -129,7 +152,7 @@ def test_a_run_killed_at_any_moment_resumes_to_the_same_log(tmp_path):
 def test_existing_runs_from_another_config_or_corrupt_are_reported(tmp_path):
     spec = _spec(tmp_path, "td3")
     train_run(spec)
-    other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
+    other = replace(spec, config=resolve_config("smoke", {"episodes": 8, "agent.tau": 0.01}))
     with pytest.raises(
         ValueError,
         match=r"made by a different config \(agent.tau: 0.005 there, 0.01 asked for\)$",  # what mends it: the hint
@@ -172,7 +195,7 @@ def test_cli_rejects_bad_input_before_training(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_grid_runs_in_parallel_processes_and_skips_complete_runs(tmp_path):
-    specs = [_spec(tmp_path, a, g, ("episodes=6",)) for g in (1, 2) for a in ("ddpg", "atrtd3")]
+    specs = [_spec(tmp_path, a, g, {"episodes": 6}) for g in (1, 2) for a in ("ddpg", "atrtd3")]
     train_run(specs[0])
     results = run_grid(specs, jobs=2, show_progress=False)
     assert results[specs[0].name] == "complete"
@@ -227,7 +250,7 @@ def test_killing_the_grid_leaves_no_worker_training(tmp_path):
 @pytest.mark.parametrize("algorithm", ["atrtd3", "ddpg"])
 def test_a_seeds_log_is_byte_identical_alone_or_in_a_batch_at_any_position(tmp_path, algorithm):
     """Issue 10's independence: the same seed, alone, first of three, and last of three, per-episode targets."""
-    overrides = ("episodes=10", "env.target_mode=per_episode")
+    overrides = {"episodes": 10, "env.target_mode": "per_episode"}
     logs = {}
     for label, groups in (("alone", [2]), ("first", [2, 5, 7]), ("last", [6, 1, 2])):
         specs = [_spec(tmp_path / label, algorithm, g, overrides) for g in groups]
@@ -249,7 +272,7 @@ def test_train_resumes_seeds_checkpointed_at_different_steps(tmp_path):
     reference, partial = tmp_path / "reference", tmp_path / "partial"
     assert main(["train", *args, "--output", str(reference)]) == 0
     specs = [
-        RunSpec("smoke", g, "td3", resolve_config("smoke", ["episodes=60", "checkpoint_every=5"]), partial)
+        RunSpec("smoke", g, "td3", resolve_config("smoke", {"episodes": 60, "checkpoint_every": 5}), partial)
         for g in (1, 2)
     ]
     for spec, stop in zip(specs, (20, 45), strict=True):
@@ -278,7 +301,7 @@ def test_batches_are_planned_by_algorithm_config_and_checkpoint(tmp_path):
     assert [len(u) for u in units] == [8, 8] and all(len({s.algorithm for s in u}) == 1 for u in units)
     assert [len(u) for u in plan_batches(specs, jobs=4)] == [4, 4, 4, 4]
     assert [len(u) for u in plan_batches(specs, jobs=2, batch_size=3)] == [3, 3, 2, 3, 3, 2]
-    other = [_spec(tmp_path, "td3", g, ("episodes=8", "agent.tau=0.01")) for g in (1, 2)]
+    other = [_spec(tmp_path, "td3", g, {"episodes": 8, "agent.tau": 0.01}) for g in (1, 2)]
     assert len(plan_batches(specs[:2] + other, jobs=1)) == 2  # another config, another batch
     with pytest.raises(ValueError, match="batch size must be a positive integer, got 0"):
         plan_batches(specs, jobs=1, batch_size=0)
@@ -317,7 +340,7 @@ def test_force_with_a_task_that_cannot_be_set_up_leaves_the_runs_as_they_were(tm
     spec = _spec(tmp_path, "td3", 1)
     train_run(spec)
     before = {p.name: p.read_bytes() for p in spec.directory.iterdir()}
-    impossible = replace(spec, config=resolve_config("smoke", ["episodes=8", "env.min_target_distance=10"]))
+    impossible = replace(spec, config=resolve_config("smoke", {"episodes": 8, "env.min_target_distance": 10}))
     with pytest.raises(ValueError, match="min_target_distance=10"):
         train_batch([impossible], force=True)
     assert {p.name: p.read_bytes() for p in spec.directory.iterdir()} == before
@@ -332,7 +355,7 @@ def test_an_interrupted_force_brings_the_replaced_run_back(tmp_path, compressed)
     spec = replace(_spec(tmp_path, "td3"), compressed=compressed)
     train_run(spec)
     before = _files(spec.directory)
-    other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
+    other = replace(spec, config=resolve_config("smoke", {"episodes": 8, "agent.tau": 0.01}))
 
     def interrupt(name: str, episode: int, row: dict) -> None:
         assert any(p.name.endswith(".replaced") for p in spec.directory.iterdir()), "the old run should be aside"
@@ -355,10 +378,10 @@ def test_a_force_killed_with_sigkill_keeps_the_replaced_run_until_one_completes(
     script = f"""
 import os, signal
 from pathlib import Path
-from replication.experiments.design import resolve_config
+from replication.experiments.profiles import resolve_config
 from replication.experiments.batch import train_batch
 from replication.experiments.runs import RunSpec
-spec = RunSpec("smoke", 1, "td3", resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]), Path({str(tmp_path)!r}))
+spec = RunSpec("smoke", 1, "td3", resolve_config("smoke", {{"episodes": 8, "agent.tau": 0.01}}), Path({str(tmp_path)!r}))
 def die(name, episode, row):
     if episode == 3:
         os.kill(os.getpid(), signal.SIGKILL)
@@ -367,7 +390,7 @@ train_batch([spec], force=True, progress=die)
     assert subprocess.run([sys.executable, "-c", script]).returncode == -signal.SIGKILL
     aside = {n.removeprefix(".").removesuffix(".replaced"): d for n, d in _files(spec.directory).items() if n[0] == "."}
     assert aside == before, "the replaced run should wait aside"
-    other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
+    other = replace(spec, config=resolve_config("smoke", {"episodes": 8, "agent.tau": 0.01}))
     with pytest.raises(KeyboardInterrupt):  # a second force, interrupted: the complete run comes back, not the partial
 
         def interrupt(name: str, episode: int, row: dict) -> None:
@@ -401,7 +424,7 @@ def test_a_start_that_left_only_a_zero_episode_manifest_does_not_block(tmp_path)
     for suffix in (".csv", ".timing.csv"):
         spec.path(suffix).unlink()
     spec.path(".manifest.json").write_text(json.dumps({**manifest, "status": "partial", "episodes_done": 0}))
-    other = replace(spec, config=resolve_config("smoke", ["episodes=8", "agent.tau=0.01"]))
+    other = replace(spec, config=resolve_config("smoke", {"episodes": 8, "agent.tau": 0.01}))
     assert run_state(other) == "missing"  # not "made by a different config": there is nothing to keep
     assert train_run(other) == "trained"
 
@@ -413,8 +436,8 @@ def test_a_compact_log_holds_half_the_bytes_and_reads_as_the_full_one(tmp_path):
 
     from replication.experiments.runs import DERIVED_COLUMNS, LOG_COLUMNS, config_hash, read_log
 
-    full = resolve_config("smoke", ["episodes=40", "env.target_mode=per_episode"])
-    compact = resolve_config("smoke", ["episodes=40", "env.target_mode=per_episode", "log_format=compact"])
+    full = resolve_config("smoke", {"episodes": 40, "env.target_mode": "per_episode"})
+    compact = resolve_config("smoke", {"episodes": 40, "env.target_mode": "per_episode", "log_format": "compact"})
     assert config_hash(full) == config_hash(compact)
     specs = [RunSpec("smoke", 1, "atrtd3", c, tmp_path / name) for name, c in (("full", full), ("compact", compact))]
     for spec in specs:
@@ -429,4 +452,4 @@ def test_a_compact_log_holds_half_the_bytes_and_reads_as_the_full_one(tmp_path):
     manifest = json.loads(specs[1].path(".manifest.json").read_text())
     assert list(manifest["log_columns"]) == header
     with pytest.raises(ValueError, match="log_format must be one of"):
-        resolve_config("smoke", ["log_format=tiny"])
+        resolve_config("smoke", {"log_format": "tiny"})

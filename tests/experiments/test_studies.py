@@ -10,29 +10,29 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from replication.common.names import ALGORITHM_NAMES
 from replication.domain.env import EnvConfig, VectorReachEnv
 from replication.experiments.batch import train_batch
-from replication.experiments.design import (
-    ALGORITHM_NAMES,
+from replication.experiments.evaluation import evaluate, evaluation_targets
+from replication.experiments.profiles import resolve_config
+from replication.experiments.readings import (
     PILOT,
     PILOT_EPISODES,
     PILOT_PEER,
     PILOT_SEEDS,
     READINGS,
-    SEED_BLOCKS,
     peer_specs,
     reading_specs,
-    resolve_config,
     study_specs,
 )
-from replication.experiments.evaluation import evaluate, evaluation_targets
 from replication.experiments.runs import EVAL_COLUMNS, RunSpec, config_hash, read_log
+from replication.experiments.seeds import SEED_BLOCKS
 
 REPO = Path(__file__).resolve().parents[2]
 
 
-def _spec(output, group=1, algorithm="atrtd3", overrides=(), **fields):
-    config = resolve_config("smoke", ["episodes=10", *overrides])
+def _spec(output, group=1, algorithm="atrtd3", overrides=None, **fields):
+    config = resolve_config("smoke", {"episodes": 10, **(overrides or {})})
     return RunSpec("smoke", group, algorithm, config, output, **fields)
 
 
@@ -78,13 +78,13 @@ def _target(config, offset):
 
 @pytest.mark.slow
 def test_evaluations_leave_the_training_log_unchanged_and_do_not_depend_on_the_batch(tmp_path):
-    per_episode = ("env.target_mode=per_episode",)
+    per_episode = {"env.target_mode": "per_episode"}
     plain = _spec(tmp_path / "plain", 2, overrides=per_episode)
     train_batch([plain])
-    evaluated = [_spec(tmp_path / "eval", g, overrides=(*per_episode, "eval_every=3")) for g in (5, 2)]
+    evaluated = [_spec(tmp_path / "eval", g, overrides={**per_episode, "eval_every": 3}) for g in (5, 2)]
     train_batch(evaluated)
     assert evaluated[1].path(".csv").read_bytes() == plain.path(".csv").read_bytes()
-    alone = _spec(tmp_path / "alone", 2, overrides=(*per_episode, "eval_every=3"))
+    alone = _spec(tmp_path / "alone", 2, overrides={**per_episode, "eval_every": 3})
     train_batch([alone])
     assert alone.path(".eval.csv").read_bytes() == evaluated[1].path(".eval.csv").read_bytes()
     log = pd.read_csv(alone.path(".eval.csv"))
@@ -97,9 +97,9 @@ def test_evaluations_leave_the_training_log_unchanged_and_do_not_depend_on_the_b
 
 @pytest.mark.slow
 def test_a_compressed_run_holds_the_same_bytes_gzipped_reproducibly(tmp_path):
-    plain = _spec(tmp_path / "plain", overrides=("eval_every=4",))
+    plain = _spec(tmp_path / "plain", overrides={"eval_every": 4})
     train_batch([plain])
-    packed = _spec(tmp_path / "packed", overrides=("eval_every=4",), compressed=True)
+    packed = _spec(tmp_path / "packed", overrides={"eval_every": 4}, compressed=True)
     train_batch([packed])
     for suffix in (".csv", ".timing.csv", ".eval.csv"):
         assert packed.path(suffix).name.endswith(f"{suffix}.gz")
@@ -141,7 +141,7 @@ def test_added_fields_at_their_former_value_keep_the_committed_runs_hash():
 
 def test_every_run_of_the_trained_readings_is_committed_and_complete():
     """So that replicate regenerate (the Quick start's main job) trains nothing."""
-    from replication.experiments.design import TRAINED_READINGS
+    from replication.experiments.readings import TRAINED_READINGS
     from replication.experiments.store import run_state
 
     specs = study_specs(TRAINED_READINGS, output=REPO / "data" / "studies")
@@ -160,19 +160,19 @@ def test_atrtd3_with_both_mechanisms_off_is_rtd3_byte_for_byte():
 
 
 def test_the_pilot_varies_the_paper_like_task_on_its_own_seeds_and_the_peer_trains_with_its_reward(tmp_path):
-    paper_like = resolve_config("study", list(READINGS["paper_like"].overrides))
+    paper_like = resolve_config("study", READINGS["paper_like"].overrides)
     specs = reading_specs(PILOT, output=tmp_path)
     assert {s.algorithm for s in specs} == {"td3"} and len(specs) == len(PILOT) * len(PILOT_SEEDS)
     for spec in specs:
         assert spec.config.env == paper_like.env and spec.config.episodes == PILOT_EPISODES
         assert spec.group in SEED_BLOCKS["pilot"]
         assert spec.path(".csv") == tmp_path / spec.study / "study" / f"group{spec.group}" / "td3.csv.gz"
-    assert resolve_config("study", list(PILOT["td3_256"].overrides)).agent.hidden_sizes == (256, 256)
+    assert resolve_config("study", PILOT["td3_256"].overrides).agent.hidden_sizes == (256, 256)
     blocks = list(SEED_BLOCKS.values())  # no seed serves two kinds of experiment
     assert all(set(a).isdisjoint(b) for i, a in enumerate(blocks) for b in blocks[i + 1 :])
     assert all(seed in SEED_BLOCKS["readings"] for r in READINGS.values() for seed in r.seed_list)
     (peer,) = {s.study for s in peer_specs(list(PILOT_PEER), None, tmp_path, PILOT)}
-    assert not resolve_config("study", list(PILOT[peer].overrides)).agent.reward_rewrite  # SB3 has no rewrite
+    assert not resolve_config("study", PILOT[peer].overrides).agent.reward_rewrite  # SB3 has no rewrite
     with pytest.raises(ValueError, match=r"unknown pilot setting\(s\) \['nope'\]"):
         reading_specs(PILOT, ["nope"], kind="pilot setting")
     from replication.cli import main
@@ -238,12 +238,12 @@ def test_every_committed_manifest_names_commits_in_the_history_but_the_known_los
 
 
 def test_a_reading_borrows_base_runs_only_of_algorithms_that_use_none_of_its_fields():
-    from replication.experiments.design import Reading
+    from replication.experiments.readings import Reading
 
     assert [a for a in ALGORITHM_NAMES if READINGS["no_tetanic"].borrows(a)] == ["ddpg", "td3", "rtd3"]
     assert [a for a in ALGORITHM_NAMES if READINGS["frequent_rebirth"].borrows(a)] == ["ddpg", "td3"]  # rebirth
     assert not any(READINGS["no_rewrite"].borrows(a) for a in ALGORITHM_NAMES)  # every algorithm trains on it
-    wider = Reading(("agent.hidden_sizes=[32,32]",), "a narrower network for ATRTD3 only", algorithms=("atrtd3",))
+    wider = Reading({"agent.hidden_sizes": [32, 32]}, "a narrower network for ATRTD3 only", algorithms=("atrtd3",))
     assert not any(wider.borrows(a) for a in ALGORITHM_NAMES)  # a network size changes what each one is
     assert not READINGS["base"].borrows("td3") and not READINGS["paper_like"].borrows("td3")
 

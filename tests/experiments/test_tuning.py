@@ -4,7 +4,9 @@ that a killed run resumes to the same trials, the endpoint it maximises."""
 import pytest
 
 from replication.experiments.batch import train_batch
-from replication.experiments.design import PILOT, SEED_BLOCKS, Reading, resolve_config
+from replication.experiments.profiles import resolve_config
+from replication.experiments.readings import PILOT, Reading
+from replication.experiments.seeds import SEED_BLOCKS
 from replication.experiments.store import run_state
 from replication.experiments.tuning import (
     SEARCH_SPACES,
@@ -22,14 +24,14 @@ from replication.experiments.tuning import (
 
 TINY = {
     "tiny": Reading(
-        (
-            "episodes=8",
-            "eval_every=0",
-            "agent.hidden_sizes=[8,8]",
-            "agent.batch_size=16",
-            "agent.warmup_steps=60",
-            "env.terminate_on_success=false",
-        ),
+        {
+            "episodes": 8,
+            "eval_every": 0,
+            "agent.hidden_sizes": [8, 8],
+            "agent.batch_size": 16,
+            "agent.warmup_steps": 60,
+            "env.terminate_on_success": False,
+        },
         "a few episodes of small networks",
     )
 }
@@ -46,7 +48,7 @@ def _history(study):
 def test_every_algorithm_gets_a_search_space_of_real_fields_and_the_seeds_are_apart():
     assert set(SEARCH_SPACES) == {"ddpg", "td3", "rtd3", "atrtd3"}
     for algorithm, space in SEARCH_SPACES.items():
-        middle = [f"{name}={(p.low + p.high) / 2 if not p.integer else int(p.low)}" for name, p in space.items()]
+        middle = {name: (p.low + p.high) / 2 if not p.integer else int(p.low) for name, p in space.items()}
         resolve_config("study", middle)  # every field exists and accepts its range
         assert SEARCH_SPACES["td3"].keys() <= space.keys() or algorithm == "atrtd3"
     assert {"agent.tetanic_top_t", "agent.tetanic_kappa", "agent.amnesia_threshold", "agent.amnesia_k"} <= set(
@@ -141,27 +143,27 @@ def test_best_constants_are_each_algorithms_best_complete_trial_in_python_types(
 def test_named_constants_apply_per_algorithm_and_set_applies_on_top(monkeypatch, tmp_path):
     from replication.cli import build_parser
     from replication.cli.commands import _specs
-    from replication.experiments import design as experiment
+    from replication.experiments import constants, readings
 
     tuned = {"td3": {"agent.actor_lr": 0.000123, "agent.tetanic_top_t": 7}}
-    monkeypatch.setitem(experiment.CONSTANTS, "tuned", tuned)
-    assert experiment.constant_overrides("tuned", "td3") == ("agent.actor_lr=0.000123", "agent.tetanic_top_t=7")
-    assert experiment.constant_overrides("defaults", "td3") == ()
+    monkeypatch.setitem(constants.CONSTANTS, "tuned", tuned)
+    assert constants.constant_overrides("tuned", "td3") == {"agent.actor_lr": 0.000123, "agent.tetanic_top_t": 7}
+    assert constants.constant_overrides("defaults", "td3") == {}
     with pytest.raises(ValueError, match="unknown constants 'best'"):
-        experiment.constant_overrides("best", "td3")
+        constants.constant_overrides("best", "td3")
     with pytest.raises(ValueError, match="no tuned constants for 'ddpg'"):
-        experiment.constant_overrides("tuned", "ddpg")
-    table = {"r": Reading(("episodes=9",), "two algorithms, tuned", 2, ("ddpg", "td3"), 111, "tuned")}
+        constants.constant_overrides("tuned", "ddpg")
+    table = {"r": Reading({"episodes": 9}, "two algorithms, tuned", 2, ("ddpg", "td3"), 111, "tuned")}
     with pytest.raises(ValueError, match="no tuned constants for 'ddpg'"):
-        experiment.reading_specs(table)
+        readings.reading_specs(table)
     tuned["ddpg"] = {}
-    specs = experiment.reading_specs(table, output=tmp_path)
+    specs = readings.reading_specs(table, output=tmp_path)
     td3 = [s for s in specs if s.algorithm == "td3"]
     assert [s.group for s in td3] == [111, 112] and td3[0].config.episodes == 9
     assert td3[0].config.agent.actor_lr == 0.000123 and td3[0].config.agent.tetanic_top_t == 7
     default = resolve_config("study")
     ddpg = next(s for s in specs if s.algorithm == "ddpg")
-    assert ddpg.config.agent == resolve_config("study", ["episodes=9"]).agent == default.agent
+    assert ddpg.config.agent == resolve_config("study", {"episodes": 9}).agent == default.agent
     argv = ["grid", "--algorithms", "ddpg", "td3", "--constants", "tuned", "--set", "agent.actor_lr=0.5"]
     specs = _specs(build_parser().parse_args([*argv, "--output", str(tmp_path)]), [1], ["ddpg", "td3"])
     assert [s.config.agent.actor_lr for s in specs] == [0.5, 0.5]  # --set wins over the constants
@@ -169,7 +171,7 @@ def test_named_constants_apply_per_algorithm_and_set_applies_on_top(monkeypatch,
 
 
 def test_the_held_out_comparison_uses_seeds_no_trial_or_pilot_run_saw():
-    from replication.experiments.design import HELD_OUT, HELD_OUT_SEEDS, PILOT_SEEDS
+    from replication.experiments.readings import HELD_OUT, HELD_OUT_SEEDS, PILOT_SEEDS
 
     assert len(HELD_OUT_SEEDS) >= 20 and all(s in SEED_BLOCKS["pilot"] for s in HELD_OUT_SEEDS)
     assert not set(HELD_OUT_SEEDS) & set(PILOT_SEEDS)
@@ -197,11 +199,11 @@ def test_replicate_held_out_trains_the_named_algorithms_on_the_held_out_seeds(mo
 
 def test_the_committed_search_gave_every_algorithm_the_same_budget_and_tuned_is_its_best():
     """data/tuning: every algorithm has TUNING_TRIALS complete trials on the same seeds and no trial
-    left running; design.TUNED holds exactly each search's best trial; every trial's runs are
+    left running; constants.TUNED holds exactly each search's best trial; every trial's runs are
     committed, complete, and score the value the database holds."""
     from pathlib import Path
 
-    from replication.experiments.design import TUNED
+    from replication.experiments.constants import TUNED
     from replication.experiments.tuning import TUNING_TRIALS, best_constants, open_study
 
     root = Path(__file__).resolve().parents[2] / "data" / "tuning"
@@ -217,6 +219,23 @@ def test_the_committed_search_gave_every_algorithm_the_same_budget_and_tuned_is_
             specs = trial_specs(algorithm, TUNING_SETTING, trial.params, trial.number, list(TUNING_SEEDS), root)
             assert all(run_state(spec) == "complete" for spec in specs)
             assert objective_value(specs) == trial.value
+
+
+def test_the_tuned_constants_file_is_generated_from_the_committed_database_and_read_exactly(tmp_path):
+    """replication/experiments/tuned.json is what ``replicate tune --export`` writes from the committed
+    database, byte for byte; the first round's is constants.TUNED, float for float."""
+    from pathlib import Path
+
+    from replication.cli import main
+    from replication.experiments.constants import TUNED, TUNED_FILE, read_tuned
+    from replication.experiments.tuning import tuned_constants
+
+    root = Path(__file__).resolve().parents[2] / "data" / "tuning"
+    written = tmp_path / "tuned.json"
+    assert main(["tune", "--export", str(written), "--output", str(root)]) == 0
+    assert written.read_bytes() == TUNED_FILE.read_bytes()
+    assert read_tuned(written) == tuned_constants(root / "tuning.sqlite3") and read_tuned()["first"] == TUNED
+    assert all(type(v) in (int, float) for values in TUNED.values() for v in values.values())
 
 
 def test_the_second_round_starts_at_the_first_rounds_best_and_atrtd3_searches_on_td3s_best(tmp_path):

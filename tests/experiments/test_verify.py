@@ -13,7 +13,7 @@ import pytest
 
 from replication.analysis.verification import drift_lines
 from replication.experiments.batch import train_batch
-from replication.experiments.design import PROFILES
+from replication.experiments.profiles import PROFILES
 from replication.experiments.runs import RunSpec
 from replication.experiments.verify import (
     classify,

@@ -9,16 +9,17 @@ from PIL import Image
 
 from replication.cli import main
 from replication.experiments.batch import train_batch
-from replication.experiments.design import group_seed, resolve_config
 from replication.experiments.evaluation import evaluate, evaluation_targets
+from replication.experiments.profiles import resolve_config
 from replication.experiments.runs import RunSpec
+from replication.experiments.seeds import group_seed
 from replication.publish.animation import HOLD_FRAMES, animate_reaching, final_policies, rollout
 
-SMOKE = ("episodes=8",)
+SMOKE = {"episodes": 8}
 
 
 def _trained(root, algorithms=("td3", "atrtd3")):
-    specs = [RunSpec("smoke", 2, a, resolve_config("smoke", list(SMOKE)), root) for a in algorithms]
+    specs = [RunSpec("smoke", 2, a, resolve_config("smoke", SMOKE), root) for a in algorithms]
     for spec in specs:
         train_batch([spec])
     return specs
@@ -31,7 +32,7 @@ def policies(tmp_path_factory):
 
 @pytest.mark.slow
 def test_a_rollout_is_the_evaluation_episode_of_the_final_policy(policies):
-    config = resolve_config("smoke", list(SMOKE)).env
+    config = resolve_config("smoke", SMOKE).env
     seed = group_seed(2)
     for policy in policies.values():
         episode = rollout(policy, config, seed)
@@ -52,7 +53,7 @@ def test_the_same_run_gives_the_same_policy(policies, tmp_path):
 
 @pytest.mark.slow
 def test_the_gif_shows_every_step_of_the_longest_episode_then_holds(policies):
-    config = resolve_config("smoke", list(SMOKE)).env
+    config = resolve_config("smoke", SMOKE).env
     rollouts = {name: rollout(policy, config, group_seed(2)) for name, policy in policies.items()}
     data = animate_reaching(rollouts, config)
     gif = Image.open(io.BytesIO(data))

@@ -156,7 +156,7 @@ class ATRTD3(RTD3):
 
 
 ALGORITHMS: dict[str, type[TD3]] = {cls.name: cls for cls in (DDPG, TD3, RTD3, ATRTD3)}
-"""The four algorithms by name, in the order the paper introduces them (``experiments.design.ALGORITHM_NAMES``)."""
+"""The four algorithms by name, in the order the paper introduces them (``common.names.ALGORITHM_NAMES``)."""
 
 
 def make_agent(

@@ -14,8 +14,9 @@ import seaborn as sns
 from matplotlib import ticker
 
 from replication.analysis.paper import seed_spread, smoothed
+from replication.common.names import ALGORITHM_LABELS, BASELINES
 from replication.domain.metrics import JOINTS, LATE_FRACTION, late_window_width
-from replication.experiments.design import ALGORITHM_LABELS, BASELINES, GROUPS, PAPER_TABLE_GROUPS
+from replication.experiments.seeds import GROUPS, PAPER_TABLE_GROUPS
 
 if TYPE_CHECKING:
     import pandas as pd

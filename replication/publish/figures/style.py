@@ -16,7 +16,7 @@ import seaborn as sns
 from matplotlib.patches import Rectangle
 
 from replication.common.files import atomic_write_bytes
-from replication.experiments.design import ALGORITHM_LABELS
+from replication.common.names import ALGORITHM_LABELS
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

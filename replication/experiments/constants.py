@@ -1,0 +1,54 @@
+"""Named sets of per-algorithm constants (``--constants``): the configuration's defaults, or the
+tuning's best, read from ``tuned.json`` beside this module.
+
+``tuned.json`` is generated from the tuning database (``replicate tune --export``, which
+:func:`replication.experiments.tuning.tuned_constants` computes), never written by hand; a test
+regenerates it from the committed database and compares.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+__all__ = ["CONSTANTS", "TUNED", "TUNED_FILE", "TUNED_TD3_BASE", "constant_overrides", "read_tuned"]
+
+TUNED_FILE = Path(__file__).with_name("tuned.json")
+"""The tuning's best constants per round and algorithm, generated from the tuning database."""
+
+
+def read_tuned(path: Path = TUNED_FILE) -> dict[str, dict[str, dict[str, object]]]:
+    """Per round (``first``, ``second``) and algorithm: the settings of its best complete trial."""
+    rounds: dict[str, dict[str, dict[str, object]]] = json.loads(Path(path).read_text())
+    return rounds
+
+
+TUNED: dict[str, dict[str, object]] = read_tuned()["first"]
+"""Each algorithm's best constants from its equal-budget search (``replicate tune``, the SQLite
+database under ``data/tuning``): the settings of its best trial on the tuning seeds."""
+
+TUNED_TD3_BASE: dict[str, dict[str, object]] = {**TUNED, "atrtd3": {**TUNED["td3"], **TUNED["atrtd3"]}}
+"""The tuned constants, with ATRTD3 built on tuned TD3: TD3's learning rates and exploration noise
+(its search did not vary them, and ATRTD3 is TD3 plus its mechanisms) and its own tuned T, κ, τ_a, k
+and rebirth threshold. The confirmatory study's constants: the comparison with TD3 then differs by
+ATRTD3's mechanisms alone. It gives ATRTD3 TD3's eight trials on top of its own. Ours."""
+
+CONSTANTS: dict[str, dict[str, dict[str, object]]] = {
+    "defaults": {},
+    "tuned": TUNED,
+    "tuned_td3_base": TUNED_TD3_BASE,
+}
+"""Named sets of per-algorithm constants (``--constants``): the configuration's own defaults, the
+tuning's best, or the tuning's best with ATRTD3 on TD3's tuned learning rates and noise."""
+
+
+def constant_overrides(constants: str, algorithm: str) -> dict[str, object]:
+    """The overrides that give ``algorithm`` the named ``constants`` (:data:`CONSTANTS`), by field name."""
+    if constants not in CONSTANTS:
+        raise ValueError(f"unknown constants {constants!r}; expected one of {list(CONSTANTS)}")
+    chosen = CONSTANTS[constants]
+    if constants != "defaults" and algorithm not in chosen:
+        raise ValueError(
+            f"no {constants} constants for {algorithm!r} yet (tuned: {sorted(chosen)}); run: replicate tune"
+        )
+    return dict(sorted(chosen.get(algorithm, {}).items()))
