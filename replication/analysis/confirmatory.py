@@ -36,7 +36,7 @@ from scipy import stats
 
 from replication.analysis.evidence import MEASURES, episodes_to_share
 from replication.domain.metrics import LATE_FRACTION, late_window_width
-from replication.experiments.preregistration import ENDPOINTS, Endpoint, Preregistration
+from replication.experiments.preregistration import ENDPOINTS, TIE_DECIMALS, TIES, Endpoint, Preregistration
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -79,6 +79,10 @@ def endpoint_value(name: str, success: Any, fraction: float = LATE_FRACTION) -> 
     if name in ENDPOINTS and name.startswith("restricted_episodes_to_"):
         share = int(name.rsplit("_", 1)[1]) / 100
         return float(min(episodes_to_share(success, share), len(success)))
+    if name == "collapsed":
+        from replication.analysis.diagnosis import collapse
+
+        return float(collapse(success).collapsed)
     raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
 
 
@@ -89,6 +93,8 @@ def endpoint_label(name: str) -> str:
         return MEASURES["late_success"].label
     if name in ENDPOINTS and name.startswith("restricted_episodes_to_"):
         return f"{MEASURES[name.removeprefix('restricted_')].label} (the horizon where never)"
+    if name == "collapsed":
+        return "collapse rate (runs ending > 0.2 below their best 500-episode window)"
     raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
 
 
@@ -124,13 +130,20 @@ def _differences(x: ArrayLike, y: ArrayLike) -> np.ndarray:
     return a - b
 
 
-def paired_test(x: ArrayLike, y: ArrayLike) -> float:
-    """The two-sided p-value of the Wilcoxon signed-rank test of x − y (per seed); 1.0 when every
-    difference is 0 (nothing to rank)."""
+def paired_test(x: ArrayLike, y: ArrayLike, alternative: str = "two-sided", ties: str = "floating-point") -> float:
+    """The p-value of the Wilcoxon signed-rank test of x − y (per seed), two-sided or one-sided
+    (``alternative`` "greater" or "less", as scipy's); 1.0 when every difference is 0 (nothing to rank).
+    ``ties`` (:data:`~replication.experiments.preregistration.TIES`): "rounded" rounds the differences to
+    :data:`~replication.experiments.preregistration.TIE_DECIMALS` decimals first, so that differences
+    equal in exact arithmetic tie."""
     d = _differences(x, y)
+    if ties == "rounded":
+        d = np.round(d, TIE_DECIMALS)
+    elif ties != "floating-point":
+        raise ValueError(f"unknown tie method {ties!r}; expected one of {list(TIES)}")
     if not np.any(d):
         return 1.0
-    return float(stats.wilcoxon(d, zero_method="wilcox", alternative="two-sided").pvalue)
+    return float(stats.wilcoxon(d, zero_method="wilcox", alternative=alternative).pvalue)
 
 
 def paired_interval(
@@ -400,11 +413,20 @@ def paired_by_position(values: pd.Series, x: tuple, y: tuple) -> tuple[np.ndarra
     return a.to_numpy(dtype=np.float64), b.to_numpy(dtype=np.float64)
 
 
-def verdict_words(endpoint: Endpoint, mean: float, p: float, tost_p: float, alpha: float) -> str:
+def verdict_words(
+    endpoint: Endpoint, mean: float, p: float, tost_p: float, alpha: float, superiority_p: float | None = None
+) -> str:
     """The pre-registered decision in words: better or worse (the corrected test rejects, the mean
     difference's sign and the endpoint's direction say which), equivalent within the margin (TOST
-    rejects), or inconclusive at this size (neither: never "no difference")."""
-    if p < alpha:
+    rejects), or inconclusive at this size (neither: never "no difference"). With a one-sided
+    superiority test (its corrected ``superiority_p``), "better" is its rejection alone, and the
+    two-sided test can say only "worse"."""
+    if superiority_p is not None:
+        if superiority_p < alpha:
+            return "better"
+        if p < alpha and (mean > 0) != endpoint.higher_is_better:
+            return "worse"
+    elif p < alpha:
         return "better" if (mean > 0) == endpoint.higher_is_better else "worse"
     if tost_p < alpha:
         return f"equivalent within ±{endpoint.margin:g}"
@@ -447,7 +469,12 @@ def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int
                 "high": high,
                 "interval_end_shift": max(spread),
                 "streams_agreeing": float(np.mean(agreeing)) if agreeing else float("nan"),
-                "p": paired_test(x, y),
+                "p": paired_test(x, y, ties=plan.ties),
+                **(
+                    {"p_superiority": paired_test(x, y, _better(test.endpoint), plan.ties)}
+                    if plan.superiority and test.family == "primary"
+                    else {}
+                ),
                 "tost_p": equivalence(x, y, test.endpoint.margin).p,
                 "margin": test.endpoint.margin,
                 "p_x_better": probability_of_improvement(x, y)
@@ -464,12 +491,28 @@ def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int
         if where.any():
             adjust = holm if correct == "holm" else benjamini_hochberg
             table.loc[where, "p_adjusted"] = adjust(table.loc[where, "p"].tolist())
+    if plan.superiority:  # Holm over the primaries' one-sided tests; the other families have none
+        primary = table["family"] == "primary"
+        table["p_superiority_adjusted"] = float("nan")
+        table.loc[primary, "p_superiority_adjusted"] = holm(table.loc[primary, "p_superiority"].tolist())
     endpoints = {e.name: e for e in (*plan.endpoints, *plan.secondary_endpoints)}
     table["verdict"] = [
-        verdict_words(endpoints[r.endpoint], r.mean_difference, r.p_adjusted, r.tost_p, plan.alpha)
+        verdict_words(
+            endpoints[r.endpoint],
+            r.mean_difference,
+            r.p_adjusted,
+            r.tost_p,
+            plan.alpha,
+            r.p_superiority_adjusted if plan.superiority and r.family == "primary" else None,
+        )
         for r in table.itertuples()
     ]
     return table
+
+
+def _better(endpoint: Endpoint) -> str:
+    """The one-sided alternative toward ``endpoint``'s better direction (scipy's words)."""
+    return "greater" if endpoint.higher_is_better else "less"
 
 
 def control_outcomes(plan: Preregistration, tests: pd.DataFrame) -> dict[str, bool]:

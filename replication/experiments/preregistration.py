@@ -12,7 +12,14 @@ Endpoints (:data:`ENDPOINTS`) are per-seed measures of a run, computed by
   :data:`~replication.experiments.tuning.ENDPOINT`), higher is better;
 - ``restricted_episodes_to_50`` and ``restricted_episodes_to_90``: the episode at which the rolling
   Case-1 share first reaches 50% (90%), a run that never does counting as the horizon (its length):
-  a restricted time to the goal, lower is better.
+  a restricted time to the goal, lower is better;
+- ``collapsed``: 1 if the run ends more than 0.2 below its best 500-episode window (a late collapse,
+  :func:`replication.analysis.diagnosis.collapse`), else 0, lower is better; its mean difference is
+  a difference of collapse rates, and its signed-rank test a sign test of the discordant seeds.
+
+A plan may add a one-sided ``superiority`` test of its primaries (toward each endpoint's better
+direction, powered at the smallest effect of interest), beside the two-sided test and TOST, and say
+how ties are handled (:data:`TIES`).
 
 The study's arms (:func:`confirmatory_readings`): ``comparison``, the algorithms compared, paired by
 seed; ``positive_control``, one algorithm with a handicap of known direction on the same seeds;
@@ -38,6 +45,8 @@ __all__ = [
     "ARMS",
     "CORRECTIONS",
     "ENDPOINTS",
+    "TIES",
+    "TIE_DECIMALS",
     "Control",
     "Endpoint",
     "Preregistration",
@@ -46,8 +55,22 @@ __all__ = [
     "load_preregistration",
 ]
 
-ENDPOINTS = {"late_success": True, "restricted_episodes_to_50": False, "restricted_episodes_to_90": False}
+ENDPOINTS = {
+    "late_success": True,
+    "restricted_episodes_to_50": False,
+    "restricted_episodes_to_90": False,
+    "collapsed": False,
+}
 """The endpoints a pre-registration may name, each with whether higher is better."""
+
+TIES = ("floating-point", "rounded")
+"""How a plan's paired differences meet the signed-rank test: as computed in floating point (the first
+plan, which said nothing), or rounded to :data:`TIE_DECIMALS` decimals first, so that differences that
+are equal in exact arithmetic (of k/500 shares, say) tie exactly."""
+
+TIE_DECIMALS = 9
+"""Decimals the ``rounded`` tie method keeps (a share's difference is a multiple of 1/500 and a time's
+an integer, far coarser; floating-point noise is near 1e-16)."""
 
 CORRECTIONS = ("holm", "benjamini-hochberg")
 
@@ -101,6 +124,11 @@ class Preregistration:
     controls: dict[str, Control]
     decisions: dict[str, str]
     """How each test is decided (the file's words: the test, difference, equivalence, controls, …)."""
+    superiority: bool = False
+    """Whether the primaries are decided by a one-sided superiority test (Holm over the primaries):
+    "better" when it rejects, "worse" only when the two-sided test does."""
+    ties: str = "floating-point"
+    """How the differences meet the signed-rank test (:data:`TIES`)."""
 
     @property
     def all_seeds(self) -> tuple[int, ...]:
@@ -125,6 +153,21 @@ def _endpoints(raw: dict, path: Path, field: str) -> list[Endpoint]:
             raise ValueError(f"{path}: endpoint {name!r} needs a positive smallest effect and margin")
         endpoints.append(Endpoint(name, effect, margin, ENDPOINTS[name]))
     return endpoints
+
+
+def _powers(raw: object, endpoints: list[Endpoint], path: Path) -> float | dict[str, float]:
+    """One row of a power table: one power (one primary), or one per primary endpoint (several, tested
+    under Holm)."""
+    if not isinstance(raw, dict):
+        return float(raw)  # type: ignore[arg-type]
+    names = [e.name for e in endpoints]
+    if sorted(raw) != sorted(names):
+        raise ValueError(f"{path}: a power table's row names the primaries {names}, got {sorted(raw)}")
+    return {str(name): float(value) for name, value in raw.items()}
+
+
+def _reaches(powers: float | dict[str, float], target: float) -> bool:
+    return all(p >= target for p in powers.values()) if isinstance(powers, dict) else powers >= target
 
 
 def _handicap(raw: object, where: str) -> dict[str, object]:
@@ -196,15 +239,21 @@ def load_preregistration(path: str | Path) -> Preregistration:
     seeds_raw = _require(raw, "seeds", path)
     seeds = tuple(range(int(seeds_raw["first"]), int(seeds_raw["first"]) + int(seeds_raw["count"])))
     power = dict(_require(raw, "power", path))
-    table = {int(n): float(p) for n, p in dict(_require(power, "table", path)).items()}
+    table = {int(n): _powers(p, endpoints, path) for n, p in dict(_require(power, "table", path)).items()}
     target = float(_require(power, "target", path))
-    enough = [n for n, p in sorted(table.items()) if p >= target]
+    enough = [n for n, p in sorted(table.items()) if _reaches(p, target)]
     if not enough or enough[0] != len(seeds):
         raise ValueError(
             f"{path}: seeds.count {len(seeds)} is not the smallest seed count whose power reaches "
             f"{target} in the power table ({enough[:1] or 'none does'})"
         )
     power["table"], power["target"] = table, target
+    superiority = raw.get("superiority", "none")
+    if superiority not in ("one-sided", "none"):
+        raise ValueError(f"{path}: superiority {superiority!r}; expected 'one-sided' or 'none'")
+    ties = raw.get("ties", "floating-point")
+    if ties not in TIES:
+        raise ValueError(f"{path}: ties {ties!r}; expected one of {list(TIES)}")
     plan = Preregistration(
         question=str(_require(raw, "question", path)),
         setting=setting,
@@ -223,6 +272,8 @@ def load_preregistration(path: str | Path) -> Preregistration:
         power=power,
         controls=_controls(_require(raw, "controls", path), algorithms, len(seeds), path),
         decisions={str(k): str(v) for k, v in dict(_require(raw, "decisions", path)).items()},
+        superiority=superiority == "one-sided",
+        ties=ties,
     )
     block = SEED_BLOCKS["confirmatory"]
     outside = [s for s in plan.all_seeds if s not in block]

@@ -13,9 +13,11 @@ from replication.analysis.confirmatory import (
     benjamini_hochberg,
     confirmatory_tests,
     control_outcomes,
+    endpoint_label,
     endpoint_value,
     equivalence,
     holm,
+    paired_by_position,
     paired_differences,
     paired_interval,
     paired_test,
@@ -452,3 +454,65 @@ def test_primaries_power_is_a_loop_of_one_sided_wilcoxon_tests_under_holm_on_joi
         primaries_power(differences, {"late": 0.15}, 10)
     with pytest.raises(ValueError, match="nonzero effect"):
         primaries_power(differences, {"late": 0.15, "speed": 0.0}, 10)
+
+
+def test_rounded_ties_tie_differences_equal_in_exact_arithmetic_and_one_sided_tests_are_scipys():
+    """Shares are k/500: 0.3 − 0.1 and 0.5 − 0.3 differ in floating point (0.19999999999999998 and
+    0.2), so the signed-rank test sees no tie; rounded, it ranks them as the integer counts would."""
+    counts_x = np.array([150, 250, 310, 420, 200, 330, 180, 400, 300, 350])
+    counts_y = np.array([50, 150, 300, 300, 300, 200, 100, 310, 250, 240])  # ±100 three times
+    x, y = counts_x / 500, counts_y / 500
+    exact = stats.wilcoxon((counts_x - counts_y) / 500).pvalue  # one division each: equal values, equal floats
+    assert paired_test(x, y, ties="rounded") == pytest.approx(exact, abs=0, rel=1e-12)
+    assert paired_test(x, y) == pytest.approx(0.0195, abs=1e-4)  # floating point: no tie, the exact path
+    assert paired_test(x, y, ties="rounded") == pytest.approx(0.0273, abs=1e-4)  # three tied at rank 6-8
+    for alternative in ("greater", "less"):
+        expected = stats.wilcoxon(np.round(x - y, 9), alternative=alternative).pvalue
+        assert paired_test(x, y, alternative, "rounded") == pytest.approx(expected, rel=1e-12)
+    assert paired_test(x, y, "greater", "rounded") < 0.05 < paired_test(x, y, "less", "rounded")
+    with pytest.raises(ValueError, match="unknown tie method 'exact'"):
+        paired_test(x, y, ties="exact")
+
+
+def test_with_a_superiority_test_better_is_its_rejection_alone_and_worse_the_two_sided_tests():
+    plan = load_preregistration(PREREGISTRATION)
+    late, speed = plan.endpoints[0], plan.secondary_endpoints[0]
+    assert verdict_words(late, 0.1, 0.08, 0.5, 0.05, superiority_p=0.04) == "better"  # one-sided rejects alone
+    assert verdict_words(late, 0.1, 0.01, 0.5, 0.05, superiority_p=0.06) == "inconclusive"  # not "better"
+    assert verdict_words(late, -0.2, 0.01, 0.5, 0.05, superiority_p=0.99) == "worse"
+    assert verdict_words(speed, 800.0, 0.01, 0.5, 0.05, superiority_p=0.99) == "worse"  # more episodes is worse
+    assert verdict_words(late, 0.01, 0.6, 0.01, 0.05, superiority_p=0.3) == "equivalent within ±0.15"
+
+
+def test_a_plan_with_two_primaries_and_a_superiority_test_adds_its_one_sided_columns_under_holm():
+    from dataclasses import replace
+
+    base = load_preregistration(PREREGISTRATION)
+    plan = replace(
+        base,
+        endpoints=(*base.endpoints, *base.secondary_endpoints),
+        secondary_endpoints=(),
+        superiority=True,
+        ties="rounded",
+    )
+    values = _values(plan, {"atrtd3": 0.12, "rtd3": 0.0, "ddpg": -0.5}, np.random.default_rng(3))
+    table = confirmatory_tests(plan, values, streams=0)
+    primary = table[table["family"] == "primary"]
+    assert list(primary["endpoint"]) == ["late_success", "restricted_episodes_to_50"]
+    for row in primary.itertuples():
+        x, y = paired_by_position(values[row.endpoint], ("comparison", "atrtd3"), ("comparison", "td3"))
+        better = "greater" if row.endpoint == "late_success" else "less"
+        assert row.p_superiority == stats.wilcoxon(np.round(x - y, 9), alternative=better).pvalue
+    assert list(primary["p_superiority_adjusted"]) == holm(list(primary["p_superiority"]))
+    assert table.loc[table["family"] != "primary", "p_superiority"].isna().all()
+    assert set(primary["verdict"]) == {"better"}
+    first = confirmatory_tests(base, _values(base, {"atrtd3": 0.12}, np.random.default_rng(3)), streams=0)
+    assert "p_superiority" not in first.columns  # the first plan's table keeps its columns
+
+
+def test_the_collapse_endpoint_is_the_diagnosis_collapse_of_the_run():
+    held = np.r_[np.zeros(1000), np.ones(4000)]
+    fallen = np.r_[np.ones(3500), np.zeros(1500)]
+    edge = np.r_[np.ones(500), np.zeros(4000), np.r_[np.ones(400), np.zeros(100)]]  # best 500, last 400: drop 0.2
+    assert [endpoint_value("collapsed", s) for s in (held, fallen, edge)] == [0.0, 1.0, 0.0]
+    assert endpoint_label("collapsed").startswith("collapse rate")

@@ -83,6 +83,65 @@ def test_an_open_or_impossible_decision_is_named_before_any_run(tmp_path, change
         load_preregistration(_write(tmp_path, **changes))
 
 
+TWO_PRIMARIES = {
+    "endpoints": {
+        "late_success": {"smallest_effect": 0.15, "margin": 0.15},
+        "restricted_episodes_to_50": {"smallest_effect": 750, "margin": 750},
+    },
+    "secondary_endpoints": {"collapsed": {"smallest_effect": 0.2, "margin": 0.2}},
+    "seeds": {"first": 301, "count": 42},
+    "power": {
+        **PLAN["power"],
+        "table": {
+            40: {"late_success": 0.79, "restricted_episodes_to_50": 0.98},
+            42: {"late_success": 0.81, "restricted_episodes_to_50": 0.98},
+        },
+    },
+    "superiority": "one-sided",
+    "ties": "rounded",
+    "controls": {
+        **PLAN["controls"],
+        "positive_control": {**PLAN["controls"]["positive_control"], "set": {"agent.actor_lr": 0.001}},
+        "negative_control": {**PLAN["controls"]["negative_control"], "seed_offset": 42},
+    },
+}
+
+
+def test_a_plan_with_two_primaries_reads_a_power_row_per_endpoint_its_tests_and_a_mapping_handicap(tmp_path):
+    plan = load_preregistration(_write(tmp_path, **TWO_PRIMARIES))
+    assert [e.name for e in plan.endpoints] == ["late_success", "restricted_episodes_to_50"]
+    assert plan.superiority and plan.ties == "rounded" and len(plan.seeds) == 42
+    assert plan.power["table"][42] == {"late_success": 0.81, "restricted_episodes_to_50": 0.98}
+    assert plan.controls["positive_control"].overrides == {"agent.actor_lr": 0.001}
+    assert not plan.secondary_endpoints[0].higher_is_better  # fewer collapses are better
+    first = load_preregistration(COMMITTED)
+    assert not first.superiority and first.ties == "floating-point"  # what the first plan, silent, did
+    assert first.controls["positive_control"].overrides == {"agent.exploration_noise": 0.1}  # its text, read
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"seeds": {"first": 301, "count": 40}}, "not the smallest seed count whose power reaches 0.8"),
+        ({"power": {**TWO_PRIMARIES["power"], "table": {42: {"late_success": 0.9}}}}, "names the primaries"),
+        ({"superiority": "two-sided"}, "superiority 'two-sided'; expected 'one-sided' or 'none'"),
+        ({"ties": "exact"}, r"ties 'exact'; expected one of \['floating-point', 'rounded'\]"),
+        (
+            {
+                "controls": {
+                    **TWO_PRIMARIES["controls"],
+                    "positive_control": {**PLAN["controls"]["positive_control"], "set": "agent.actor_lr=0.001"},
+                }
+            },
+            "must map fields to values",
+        ),
+    ],
+)
+def test_a_two_primary_plan_that_leaves_a_decision_open_is_refused(tmp_path, changes, message):
+    with pytest.raises(ValueError, match=message):
+        load_preregistration(_write(tmp_path, **{**TWO_PRIMARIES, **changes}))
+
+
 def _git(repo, *args):
     subprocess.run(
         ["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=repo, check=True, capture_output=True

@@ -381,7 +381,8 @@ from pathlib import Path
 from replication.experiments.profiles import resolve_config
 from replication.experiments.batch import train_batch
 from replication.experiments.runs import RunSpec
-spec = RunSpec("smoke", 1, "td3", resolve_config("smoke", {{"episodes": 8, "agent.tau": 0.01}}), Path({str(tmp_path)!r}))
+config = resolve_config("smoke", {{"episodes": 8, "agent.tau": 0.01}})
+spec = RunSpec("smoke", 1, "td3", config, Path({str(tmp_path)!r}))
 def die(name, episode, row):
     if episode == 3:
         os.kill(os.getpid(), signal.SIGKILL)
