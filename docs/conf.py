@@ -12,7 +12,6 @@ copyright = f"2026, {author} (MIT licence)"
 extensions = [
     "myst_nb",
     "sphinx.ext.autodoc",
-    "sphinx.ext.napoleon",
     "sphinx-mathjax-offline",
 ]
 nb_execution_mode = "off"  # the notebooks are stored executed (replicate regenerate); the site renders them
@@ -31,6 +30,20 @@ exclude_patterns = ["_build", "**.ipynb_checkpoints"]
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
 suppress_warnings = ["myst.header", "misc.highlighting_failure"]
+# Every cross-reference must resolve (with -W, an unresolved one fails the build), but for those into
+# libraries whose inventories an offline build cannot fetch (no intersphinx): the standard library's,
+# numpy's, pandas', torch's and the rest, named here by their roots.
+nitpicky = True
+_EXTERNAL = (
+    "builtins", "collections", "typing", "pathlib", "Path", "types", "concurrent", "multiprocessing", "threading",
+    "numpy", "np", "pandas", "pd", "torch", "scipy", "matplotlib", "plt", "sympy", "optuna", "gymnasium", "yaml",
+    "ArrayLike", "NDArray", "Generator", "sp", "Axes", "VectorEnv", "AutoresetMode", "ObsType", "DataclassInstance",
+    "action_space", "np_random_seed",  # gymnasium's, in the docstrings our environments inherit
+)  # fmt: skip
+nitpick_ignore_regex = [
+    (r"py:.*", rf"({'|'.join(_EXTERNAL)})(\..*)?"),
+    (r"py:.*", r"(.*\.)?_[A-Za-z]\w*"),  # a private name in a signature: not part of the API, not documented
+]
 
 
 def _escape_bars(app, what, name, obj, options, lines):

@@ -40,6 +40,7 @@ __all__ = [
     "MEASURES",
     "ROLLING_WINDOW",
     "STUDY_CLAIMS",
+    "VERDICT_CODES",
     "Measure",
     "compare",
     "comparison_status",
@@ -175,7 +176,7 @@ def compare(
     """ATRTD3 against one baseline on one measure, paired by seed (``ours[i]`` and ``other[i]`` are the
     same seed). Intervals: percentile bootstrap over seeds, resampled jointly.
 
-    - ``percent``: the paper's relative change, of the seed means (:func:`metrics.improvement`);
+    - ``percent``: the paper's relative change, of the seed means (:func:`~replication.domain.metrics.improvement`);
       ``near_zero``: the baseline's own interval for its mean contains 0, so the percentage is
       ill-defined (reported, never a verdict);
     - ``median_percent``: the median of per-seed relative changes;
@@ -373,7 +374,8 @@ VERDICT_CODES = {
 
 def verdict_grid(evidence: pd.DataFrame) -> pd.DataFrame:
     """Claims × readings, each cell the verdicts against DDPG, TD3 and RTD3 in that order, one
-    character each (:data:`VERDICT_CODES`; "·" where the reading has no such comparison)."""
+    character each (:data:`~replication.analysis.evidence.VERDICT_CODES`; "·" where the reading has no such
+    comparison)."""
 
     def cell(rows: pd.DataFrame) -> str:
         by = dict(zip(rows["versus"], rows["verdict"], strict=True))

@@ -75,7 +75,8 @@ def load_grid(
 def load_reading(studies_dir: str | Path, reading: str, seeds: Iterable[int]) -> pd.DataFrame:
     """One reading of the readings study as :func:`load_grid` gives a grid (group and algorithm
     columns): its runs under ``<studies_dir>/<reading>/``; a reading that changes only the agent
-    takes the base reading's runs of the algorithms it borrows (:meth:`Reading.borrows`: the same runs,
+    takes the base reading's runs of the algorithms it borrows
+    (:meth:`~replication.experiments.readings.Reading.borrows`: the same runs,
     as notebook 10)."""
     specs = study_specs([reading], list(seeds), studies_dir)
     borrowed = [a for a in ALGORITHM_NAMES if READINGS[reading].borrows(a)]
@@ -129,7 +130,7 @@ def seed_spread(grid: pd.DataFrame, column: str, window: int) -> pd.DataFrame:
 
 
 def late_episodes(grid: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
-    """:func:`late_window` of every run at once."""
+    """:func:`~replication.domain.metrics.late_window` of every run at once."""
     runs = grid.groupby(["group", "algorithm"], sort=False)["episode"]
     return grid[grid["episode"] > runs.transform("max") - late_window_width(runs.transform("nunique"), fraction)]
 

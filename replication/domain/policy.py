@@ -49,7 +49,7 @@ class SavedPolicy:
     """The run's seed (2021 + group): its first reset draws the run's target."""
 
     def make_env(self) -> ReachEnv:
-        """The environment this policy was trained on: a :class:`~replication.domain.env.ReachEnv` of
+        """The environment this policy was trained on: a :class:`~replication.domain.env.reach.ReachEnv` of
         the run's config, reset once with the run's seed, so that its target is the run's (with one
         fixed target per run, the default, later ``reset()`` calls keep it; pass no seed to them).
         ValueError if the policy was loaded without its run's manifest."""
@@ -92,7 +92,8 @@ def policy_bytes(layers: list[tuple[np.ndarray, np.ndarray]], max_action: float)
 
 def run_task(manifest: dict[str, Any]) -> tuple[EnvConfig, int]:
     """The task of a run from its manifest: its environment config and its seed. A field the manifest
-    lacks (added to :class:`EnvConfig` after the run) takes its default, which is what the code did
+    lacks (added to :class:`~replication.domain.env.config.EnvConfig` after the run) takes its default, which is what
+    the code did
     before (``replication.experiments.runs.ADDED_FIELDS``; tested)."""
     saved = manifest["config"]["env"]
     unknown = sorted(set(saved) - {f.name for f in dataclasses.fields(EnvConfig)})

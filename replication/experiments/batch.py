@@ -148,7 +148,7 @@ def train_batch(
     """Train runs that differ only in their seed as one batch, each to completion, resuming from their
     checkpoints. Returns each run's result: "complete" if it already was (and not ``force``), else "trained".
 
-    The seeds train in lockstep on stacked networks (:mod:`replication.domain.agents`); each writes its own
+    The seeds train in lockstep on stacked networks (:mod:`replication.domain.agents.networks`); each writes its own
     episode log, timing and manifest, exactly as if it had trained alone (tested). A seed that
     finishes first keeps stepping, without logging, until the batch's last seed is done. Checkpoints
     (one file per seed) are written every ``checkpoint_every × max_steps`` environment steps; a batch

@@ -48,7 +48,8 @@ class Executor(Protocol):
     returning (run, episode, score, distance) tuples, is optional: without it no progress is shown).
 
     ``submit(fn, specs, *args)`` runs ``fn(specs, *args)`` somewhere and returns its future: ``specs``
-    is one unit (a batch of :class:`RunSpec`), whose files an executor without a shared disk moves."""
+    is one unit (a batch of :class:`~replication.experiments.runs.RunSpec`), whose files an executor without a shared
+    disk moves."""
 
     def submit(self, fn: Callable, specs: list[RunSpec], *args: Any) -> Future: ...
 
@@ -60,7 +61,8 @@ class Executor(Protocol):
 class LocalProcessExecutor:
     """Tasks in local worker processes (``spawn``: each starts clean, no state shared with the parent).
 
-    Workers report progress through a queue (:meth:`drain_progress`) and exit by themselves if the
+    Workers report progress through a queue (:meth:`~replication.experiments.grid.LocalProcessExecutor.drain_progress`)
+    and exit by themselves if the
     parent dies, so that a killed grid leaves no orphan training the same run twice. With
     ``fresh_workers``, each task has a process of its own (a process computes in one kernel mode:
     :mod:`replication.experiments.kernels`).
@@ -88,6 +90,7 @@ class LocalProcessExecutor:
             signal.signal(signal.SIGINT, previous)
 
     def drain_progress(self) -> list[tuple]:
+        """The (run, episode, score, distance) messages the workers have sent since the last call."""
         messages = []
         while not self.queue.empty():
             messages.append(self.queue.get())
@@ -122,7 +125,7 @@ _progress_queue: _ProgressQueue | None = None
 
 
 def set_progress_queue(queue: _ProgressQueue) -> None:
-    """Where :func:`_run_in_worker` sends (run, episode, score, distance) in this worker process."""
+    """Where ``_run_in_worker`` sends (run, episode, score, distance) in this worker process."""
     global _progress_queue
     _progress_queue = queue
 

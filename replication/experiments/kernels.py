@@ -83,7 +83,7 @@ class KernelModeError(RuntimeError):
 
 
 def check_kernel_mode(mode: object) -> str:
-    """``mode`` if it is one of :data:`KERNEL_MODES`, else a ValueError naming it."""
+    """``mode`` if it is one of :data:`~replication.experiments.runs.KERNEL_MODES`, else a ValueError naming it."""
     if mode not in KERNEL_MODES:
         raise ValueError(f"kernels must be one of {list(KERNEL_MODES)}, got {mode!r}")
     return str(mode)
@@ -121,7 +121,8 @@ def _expected(mode: str) -> dict[str, str] | None:
 
 
 def use_kernels(mode: str) -> dict[str, str]:
-    """Fix this process's float kernels to ``mode`` (:data:`KERNEL_MODES`) before it trains, and return
+    """Fix this process's float kernels to ``mode`` (:data:`~replication.experiments.runs.KERNEL_MODES`) before it
+    trains, and return
     :func:`kernel_state`. Call it before any torch operation of the process: the knobs are set, the
     libraries made to read them, and the environment given back as it was.
 

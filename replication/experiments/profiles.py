@@ -32,7 +32,8 @@ __all__ = [
 ]
 
 Overrides = Mapping[str, object]
-"""Changes of a :class:`RunConfig` by field name (``section.field``, or ``field`` for a run field)."""
+"""Changes of a :class:`~replication.experiments.runs.RunConfig` by field name (``section.field``, or ``field`` for a
+run field)."""
 
 NO_OVERRIDES: Overrides = MappingProxyType({})
 """No change (a default that cannot be mutated)."""

@@ -8,7 +8,7 @@ has no shared disk by default, so the results travel to the driver:
 - a task trains in a scratch folder of its node, after fetching its runs' files (logs, manifests,
   checkpoints) from the driver, so that it resumes wherever the runs stand;
 - every file the runner writes or removes there (:func:`~replication.experiments.store.file_listener`) is sent,
-  before training goes on, to a small actor pinned to the driver's node (:class:`_ResultSink`),
+  before training goes on, to a small actor pinned to the driver's node (``_ResultSink``),
   which writes it atomically under the path the driver asked for;
 - a task whose worker dies is retried by Ray (``max_retries``) and resumes from the last checkpoint
   the driver received: the logs are byte-identical to an uninterrupted local run (tested).
@@ -131,7 +131,8 @@ class RayExecutor:
     neither is given.
 
     ``submit(fn, specs, *args)`` runs ``fn(specs, *args)`` in a task: ``specs`` (a batch of
-    :class:`RunSpec`) names the runs whose files travel between the driver and the task."""
+    :class:`~replication.experiments.runs.RunSpec`) names the runs whose files travel between the driver and the
+    task."""
 
     def __init__(self, address: str | None = None, num_cpus: int | None = None) -> None:
         ray = import_ray()
@@ -155,7 +156,8 @@ class RayExecutor:
         # one task a worker: a process computes in one kernel mode (replication.experiments.kernels)
         self._task = ray.remote(max_retries=TASK_RETRIES, max_calls=1)(_run_task)
         self.workers: dict[int, list[str]] = {}
-        """The tasks running at the last :meth:`drain_progress`: worker pid → its runs."""
+        """The tasks running at the last :meth:`~replication.experiments.ray_executor.RayExecutor.drain_progress`:
+        worker pid → its runs."""
         self._tasks: list[Any] = []
 
     def submit(self, fn: Callable, specs: list[RunSpec], *args: Any) -> Future:
@@ -181,6 +183,7 @@ class RayExecutor:
             self._ray.cancel(ref, force=True)
 
     def drain_progress(self) -> list[tuple]:
+        """The (run, episode, score, distance) messages the tasks have sent since the last call."""
         messages, self.workers = self._ray.get(self.sink.drain.remote())
         return messages
 

@@ -278,7 +278,7 @@ class RunInTheWay(ValueError):
     """A run's files stand in the way of the work asked for: damaged, made by another config, or
     committed and not complete. The message says what is wrong and with which file; what mends it
     (the command that replaces just that run, or trains it elsewhere) is the hint of
-    :func:`replication.experiments.guard.mend_hint`, which depends on whether git tracks the run."""
+    :func:`~replication.experiments.guard.mend_hint`, which depends on whether git tracks the run."""
 
     def __init__(self, spec: RunSpec, problem: str) -> None:
         super().__init__(problem)

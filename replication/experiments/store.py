@@ -140,7 +140,8 @@ def run_state(spec: RunSpec) -> str:
 def config_differences(old: dict, new: dict) -> dict[str, tuple[Any, Any]]:
     """The fields (``section.name``) whose values differ between a manifest's config ``old`` and
     ``new``, with both values. A field that ``old`` lacks because it was added later
-    (:data:`~replication.experiments.runs.ADDED_FIELDS`) has its former value there, as :func:`config_hash` has."""
+    (:data:`~replication.experiments.runs.ADDED_FIELDS`) has its former value there, as
+    :func:`~replication.experiments.runs.config_hash` has."""
     flat_old, flat_new = _flat(old), _flat(new)
     for name, former in ADDED_FIELDS.items():
         flat_old.setdefault(name, former)
@@ -301,7 +302,8 @@ def _has_replaced(spec: RunSpec) -> bool:
 
 
 def set_aside(spec: RunSpec) -> None:
-    """``--force``: the run's files move aside (:meth:`RunSpec.path` with ``replaced``) until the new run
+    """``--force``: the run's files move aside (:meth:`~replication.experiments.runs.RunSpec.path` with ``replaced``)
+    until the new run
     completes, so that nothing is lost if it does not. Copies left by a forced start that was killed
     stay: they hold the last complete run, and the files beside them are that start's partial ones."""
     remove_file(spec.path(".ckpt"))  # a retrain starts afresh

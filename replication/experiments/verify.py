@@ -41,9 +41,11 @@ from replication.experiments.profiles import PROFILES
 from replication.experiments.runs import RunConfig, RunSpec, config_hash, read_log
 
 __all__ = [
+    "BATCHING_SPEEDUP",
     "DIGEST_SUFFIXES",
     "GOLDEN_CONFIG",
     "GOLDEN_PATH",
+    "CommittedRun",
     "Verified",
     "classify",
     "committed_runs",
@@ -233,7 +235,8 @@ in a batch and is retrained alone."""
 
 def estimate_seconds(runs: Sequence[CommittedRun], jobs: int) -> float:
     """The wall-clock time to retrain ``runs`` alone on ``jobs`` processes: each run's recorded time
-    (its share of its batch), times :data:`BATCHING_SPEEDUP` or its batch's size if smaller."""
+    (its share of its batch), times :data:`~replication.experiments.verify.BATCHING_SPEEDUP` or its batch's size if
+    smaller."""
     total = sum(run.seconds * min(BATCHING_SPEEDUP, run.batch_size) for run in runs)
     return total / max(1, min(jobs, len(runs)))
 

@@ -2,7 +2,7 @@
 paper shows no rollout).
 
 Each arm follows the greedy policy (no exploration noise, no amnesia) that its run saved when it
-completed (``<algorithm>.policy.npz``, :func:`replication.load_policy`): nothing is retrained.
+completed (``<algorithm>.policy.npz``, :func:`~replication.domain.policy.load_policy`): nothing is retrained.
 """
 
 from __future__ import annotations

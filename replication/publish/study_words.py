@@ -40,7 +40,8 @@ def _tally(rows: pd.DataFrame, verdicts: tuple[str, ...]) -> str:
 
 
 def summary_text(evidence: pd.DataFrame, medians: pd.DataFrame | None = None) -> str:
-    """What the study shows, in words computed from ``evidence`` (:func:`evidence_table`) and the
+    """What the study shows, in words computed from ``evidence``
+    (:func:`~replication.analysis.evidence.evidence_table`) and the
     study's per-reading medians: tallies over the comparisons that can go either way, the readings of
     the paper apart from ATRTD3's controls (ablations), the rows left out named with why
     (:func:`~replication.analysis.evidence.comparison_status`), "not shown different" never read as
@@ -117,7 +118,8 @@ def claims_text(evidence: pd.DataFrame, shown: tuple[str, ...] = ("base", "paper
 
 
 def peer_text(peer: pd.DataFrame) -> str:
-    """What the peer comparison (:func:`peer_table`) shows, per reading and version of our TD3, in
+    """What the peer comparison (:func:`~replication.analysis.evidence.peer_table`) shows, per reading and version of
+    our TD3, in
     words computed from it: on which measures ours is better or worse than SB3's TD3."""
     if peer.empty:
         return "No peer runs yet: train them with replicate peer."
@@ -145,7 +147,7 @@ def _chance(comparisons: int) -> str:
 
 
 def controls_text(controls: pd.DataFrame) -> str:
-    """What ATRTD3's controls show, in words computed from :func:`control_table`."""
+    """What ATRTD3's controls show, in words computed from :func:`~replication.analysis.evidence.control_table`."""
     counts = controls["verdict"].value_counts()
     better = controls[controls["verdict"] == "full ATRTD3 better"]
     where = "; ".join(f"{r.control}: {r.measure}" for r in better.itertuples()) or "none"
@@ -159,7 +161,8 @@ def controls_text(controls: pd.DataFrame) -> str:
 
 
 def pilot_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
-    """The pilot's answer in words, computed from :func:`pilot_summary` and :func:`pilot_contrasts`."""
+    """The pilot's answer in words, computed from :func:`~replication.analysis.pilot.pilot_summary` and
+    :func:`~replication.analysis.pilot.pilot_contrasts`."""
     ours = summary[summary["algorithm"] == "td3"]
     learning = ours[ours["learns"]]
     lines = []
@@ -210,7 +213,8 @@ def _poi_word(row: pd.Series) -> str:
 
 
 def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
-    """The held-out comparison's answer in words, from :func:`pilot_summary` and :func:`held_out_contrasts`
+    """The held-out comparison's answer in words, from :func:`~replication.analysis.pilot.pilot_summary` and
+    :func:`~replication.analysis.pilot.held_out_contrasts`
     of its runs: what tuning bought each algorithm, and how ATRTD3 compares, tuned and at the defaults,
     on the training episodes (the endpoint) and on the greedy evaluations (no exploration noise)."""
     by_measure = {
@@ -532,8 +536,9 @@ def plain_answer(
 def confirmatory_text(
     planned: int, complete: int, tests: pd.DataFrame | None, controls: dict[str, bool], deviations: tuple[str, ...]
 ) -> str:
-    """The confirmatory study's answer in the pre-registered words (:func:`~replication.analysis.
-    confirmatory.confirmatory_tests`): the primary verdict with its interval and p-values, the
+    """The confirmatory study's answer in the pre-registered words
+    (:func:`~replication.analysis.confirmatory.confirmatory_tests`): the primary verdict with its interval and
+    p-values, the
     secondary ones, whether the controls did what they are for, and every deviation; or, until every
     run is in, how many are, and that nothing is read before (no interim look)."""
     if tests is None or complete < planned:

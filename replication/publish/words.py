@@ -34,7 +34,7 @@ def _percent(value: float) -> str:
 
 
 def fig7_words(summary: pd.DataFrame) -> str:
-    """Fig. 7's late-window summary (:func:`analysis.late_summary`, index group × algorithm)."""
+    """Fig. 7's late-window summary (:func:`~replication.analysis.paper.late_summary`, index group × algorithm)."""
     means = summary.groupby(level="algorithm")[["success_rate", "final_distance"]].mean()
     scores = summary["average_score"].unstack("algorithm")
     top = int((scores.idxmax(axis=1) == "atrtd3").sum())
@@ -51,7 +51,8 @@ def fig7_words(summary: pd.DataFrame) -> str:
 
 
 def fig8_words(spread: pd.DataFrame) -> str:
-    """Fig. 8's late spread (:func:`analysis.late_spread`, index group × algorithm, ``*_std`` columns)."""
+    """Fig. 8's late spread (:func:`~replication.analysis.paper.late_spread`, index group × algorithm, ``*_std``
+    columns)."""
     score = spread["average_score_std"].unstack("algorithm")
     distance = spread["final_distance_std"].unstack("algorithm")
     groups = len(score)
@@ -85,7 +86,8 @@ def fig10_words(magnitude: pd.DataFrame, stop_threshold: float) -> str:
 
 
 def joint_table_words(ours: pd.DataFrame, paper: pd.DataFrame, group: int, stop_threshold: float) -> str:
-    """Table 2 or 3 (:func:`analysis.joint_velocity_table` and the paper's, index algorithm): on how many
+    """Table 2 or 3 (:func:`~replication.analysis.paper.joint_velocity_table` and the paper's, index algorithm): on how
+    many
     joints ATRTD3 has the smallest |mean| and the smallest variance, ours against the paper's."""
 
     def magnitudes(table: pd.DataFrame, kind: str) -> pd.DataFrame:
@@ -140,7 +142,8 @@ def environment_words(outcomes: pd.Series, rate: float, n_targets: int) -> str:
 
 
 def fig9_words(table: pd.DataFrame, claimed_score: float | None = None, claimed_stability: float | None = None) -> str:
-    """Fig. 9's improvements (:func:`analysis.fig9_improvements`: group, versus, score, stability, …),
+    """Fig. 9's improvements (:func:`~replication.analysis.paper.fig9_improvements`: group, versus, score, stability,
+    …),
     against the paper's claims (default: the registry's, :mod:`replication.analysis.claims`)."""
     claimed_score = claimed("score_improvement") if claimed_score is None else claimed_score
     claimed_stability = claimed("stability_improvement") if claimed_stability is None else claimed_stability
@@ -159,7 +162,8 @@ def fig9_words(table: pd.DataFrame, claimed_score: float | None = None, claimed_
 
 
 def fig11_words(ours: pd.DataFrame, paper: pd.DataFrame) -> str:
-    """Fig. 11 (:func:`analysis.fig11_improvements` beside the paper's): how many comparisons agree in sign."""
+    """Fig. 11 (:func:`~replication.analysis.paper.fig11_improvements` beside the paper's): how many comparisons agree
+    in sign."""
     merged = ours.merge(paper, on=["group", "versus"], suffixes=("", "_paper"))
     parts = []
     for column, label in (("skill_level", "skill level"), ("stability", "stability")):
@@ -170,7 +174,7 @@ def fig11_words(ours: pd.DataFrame, paper: pd.DataFrame) -> str:
 
 
 def claims_words(report: pd.DataFrame) -> str:
-    """The claims report (:func:`analysis.claims_report`) in one sentence."""
+    """The claims report (:func:`~replication.analysis.paper.claims_report`) in one sentence."""
     counts = report["verdict"].str.replace(" (one seed per group)", "", regex=False).value_counts()
     return (
         f"Of the paper's {len(report)} numeric claims (two readings of one of them), "
@@ -181,7 +185,7 @@ def claims_words(report: pd.DataFrame) -> str:
 
 
 def sensitivity_words(summary: pd.DataFrame) -> str:
-    """The sensitivity study (:func:`analysis.sensitivity_summary`, index setting × group)."""
+    """The sensitivity study (:func:`~replication.analysis.paper.sensitivity_summary`, index setting × group)."""
     success = summary["success_rate"].unstack("group")
     best = success.mean(axis=1).idxmax()
     return (
@@ -194,7 +198,7 @@ def sensitivity_words(summary: pd.DataFrame) -> str:
 
 
 def runs_source(profile: str, reading: str = "") -> str:
-    """Which runs a grid notebook reads, in words (:func:`analysis.load_runs`)."""
+    """Which runs a grid notebook reads, in words (:func:`~replication.analysis.paper.load_runs`)."""
     return f"reading {reading!r} of the readings study" if reading else f"profile {profile!r}"
 
 

@@ -109,7 +109,7 @@ class ATRTD3(RTD3):
         super().__init__(*args, **kwargs)
         self.plasticity_changes = np.zeros((len(self.seeds), 2), dtype=np.int64)
         """Per seed, the actor weights that amnesia (column 0) and tetanic stimulation (1) have changed so
-        far, counted while :attr:`diagnosing`."""
+        far, counted while :attr:`~replication.domain.agents.core.TD3.diagnosing`."""
 
     def plastic_weights(self) -> list[torch.Tensor]:
         """The weights (S, fan_out, fan_in) that amnesia and tetanic stimulation act on (views)."""

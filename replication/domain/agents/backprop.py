@@ -44,7 +44,7 @@ def actor_gradients(actor: Actor, critics: Critics, obs: torch.Tensor) -> None:
 
 def q1_action_gradient(critics: Critics, obs: torch.Tensor, action: torch.Tensor, grad: torch.Tensor) -> torch.Tensor:
     """∂L/∂a (S, rows, act_dim) of a loss whose gradient at Q_θ1(s, a) (S, rows, 1) is ``grad``, the
-    critics held constant (the backward of :meth:`Critics.q1`)."""
+    critics held constant (the backward of :meth:`~replication.domain.agents.networks.Critics.q1`)."""
     _, inputs = critics.run_saving(critics.critic_input(obs, action), every=critics.n)
     grad_input = mlp_backward(critics, inputs, grad, parameters=False, every=critics.n)
     assert grad_input is not None
@@ -56,7 +56,8 @@ def q1_action_gradient(critics: Critics, obs: torch.Tensor, action: torch.Tensor
 def mlp_backward(
     module: StackedMLP, inputs: Sequence[torch.Tensor], grad: torch.Tensor, parameters: bool = True, every: int = 1
 ) -> torch.Tensor | None:
-    """Backpropagation through the MLPs of :meth:`StackedMLP.run_saving` (its ``inputs``, same
+    """Backpropagation through the MLPs of :meth:`~replication.domain.agents.networks.StackedMLP.run_saving` (its
+    ``inputs``, same
     ``every``) from ``grad``, the loss's gradient at their output (M, rows, out).
 
     With ``parameters``, writes the weights' and biases' gradients into ``module.flat.grad`` (the

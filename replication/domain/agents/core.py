@@ -33,6 +33,8 @@ __all__ = ["STREAMS", "TD3", "random_streams"]
 _Module = TypeVar("_Module", bound=torch.nn.Module)
 
 STREAMS = ("init", "exploration", "sampling", "smoothing", "plasticity", "rebirth")
+"""The random streams of a seed, one generator each (:func:`random_streams`), so that one mechanism's
+draws never shift another's."""
 
 
 def random_streams(seed: int) -> dict[str, torch.Generator]:
@@ -71,7 +73,7 @@ class TD3:
         self.obs_dim, self.act_dim, self.max_action = obs_dim, act_dim, float(max_action)
         self.seeds = [int(s) for s in seeds]
         self.generators = [random_streams(seed) for seed in self.seeds]
-        """One dictionary of :data:`STREAMS` per seed."""
+        """One dictionary of :data:`~replication.domain.agents.core.STREAMS` per seed."""
         init = [g["init"] for g in self.generators]
         self.actor = Actor(obs_dim, act_dim, config.hidden_sizes, max_action, init)
         scale = 1 / self.max_action if config.normalize_critic_actions else 1.0

@@ -44,6 +44,7 @@ __all__ = [
     "ALIGN",
     "Actor",
     "Critics",
+    "StackedMLP",
     "linear_parameters",
     "padded_tanh",
     "reset_adam_moments",
@@ -161,7 +162,8 @@ class StackedMLP(nn.Module):
         return self.run_saving(x, every)[0]
 
     def run_saving(self, x: torch.Tensor, every: int = 1) -> tuple[torch.Tensor, list[torch.Tensor]]:
-        """:meth:`run`, and the input of each layer (what :meth:`backward` needs)."""
+        """:meth:`run`, and the input of each layer (what
+        :func:`~replication.domain.agents.backprop.mlp_backward` needs)."""
         inputs = []
         for j, (w, b) in enumerate(self.layers(every)):
             inputs.append(x)

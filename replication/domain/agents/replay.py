@@ -117,7 +117,8 @@ class ReplayBuffer:
         }
 
     def load_seed_states(self, states: Sequence[dict[str, Any]]) -> None:
-        """Restore every seed of the batch from :meth:`seed_state` dictionaries, in seed order."""
+        """Restore every seed of the batch from :meth:`~replication.domain.agents.core.TD3.seed_state` dictionaries, in
+        seed order."""
         if len(states) != self.seeds:
             raise ValueError(f"{len(states)} buffer states for a batch of {self.seeds} seeds")
         rows = max([s["size"] for s in states] + [0])

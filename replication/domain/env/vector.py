@@ -1,7 +1,8 @@
-"""N reaching environments stepped at once, with the semantics of N :class:`ReachEnv` in gymnasium's
-``SyncVectorEnv`` (sub-environment i seeded with seed + i, or with its own seed from a list), with
-next-step autoreset (gymnasium's default) or same-step autoreset (the batched trainer: every
-sub-environment takes one step per call, so that a batch of seeds stays in lockstep).
+"""N reaching environments stepped at once, with the semantics of N
+:class:`~replication.domain.env.reach.ReachEnv` in gymnasium's ``SyncVectorEnv`` (sub-environment i
+seeded with seed + i, or with its own seed from a list), with next-step autoreset (gymnasium's
+default) or same-step autoreset (the batched trainer: every sub-environment takes one step per call,
+so that a batch of seeds stays in lockstep).
 
 A sub-environment's numbers do not depend on how many share the vector (tested): the batched
 kinematics give a pose the same result in a batch of any size, and everything else is per row."""
