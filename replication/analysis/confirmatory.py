@@ -50,6 +50,7 @@ __all__ = [
     "control_outcomes",
     "endpoint_value",
     "equivalence",
+    "greedy_value",
     "holm",
     "holm_rejections",
     "load_confirmatory_runs",
@@ -83,6 +84,10 @@ def endpoint_value(name: str, success: Any, fraction: float = LATE_FRACTION) -> 
         from replication.analysis.diagnosis import collapse
 
         return float(collapse(success).collapsed)
+    if name == "greedy_success":
+        raise ValueError(
+            "greedy_success reads a run's evaluation log: greedy_value, or per_seed_endpoints(evaluations=)"
+        )
     raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
 
 
@@ -93,20 +98,45 @@ def endpoint_label(name: str) -> str:
         return MEASURES["late_success"].label
     if name in ENDPOINTS and name.startswith("restricted_episodes_to_"):
         return f"{MEASURES[name.removeprefix('restricted_')].label} (the horizon where never)"
+    if name == "greedy_success":
+        return "late greedy-evaluation Case-1 share (held-out targets, no noise)"
     if name == "collapsed":
         return "collapse rate (runs ending > 0.2 below their best 500-episode window)"
     raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
 
 
-def per_seed_endpoints(logs: pd.DataFrame, endpoints: Sequence[str], by: Sequence[str]) -> pd.DataFrame:
+def greedy_value(evaluation: pd.DataFrame, episodes: int, fraction: float = LATE_FRACTION) -> float:
+    """``greedy_success`` of one run of ``episodes`` training episodes from its evaluation log
+    (:data:`~replication.experiments.runs.EVAL_COLUMNS`): the Case-1 share of the evaluation episodes
+    of the evaluations run once the late window had begun (at least ``episodes`` − its width
+    training episodes done: from 4,500 of 5,000, ten evaluations of ten targets each)."""
+    start = episodes - int(late_window_width(episodes, fraction))
+    late = evaluation[evaluation["episodes"] >= start]
+    if late.empty:
+        raise ValueError(f"no evaluation in the late window (from episode {start}); was eval_every 0?")
+    return float(late["success"].mean())
+
+
+def per_seed_endpoints(
+    logs: pd.DataFrame, endpoints: Sequence[str], by: Sequence[str], evaluations: pd.DataFrame | None = None
+) -> pd.DataFrame:
     """One row per run (index ``by``, e.g. arm, algorithm, group) and one column per endpoint, from the
-    runs' episode logs stacked in ``logs`` (each with its ``success`` column, in episode order)."""
+    runs' episode logs stacked in ``logs`` (each with its ``success`` column, in episode order), and
+    for ``greedy_success`` their evaluation logs stacked in ``evaluations`` (:func:`greedy_value`)."""
     import pandas as pd
 
-    rows = {
-        key: {e: endpoint_value(e, log["success"].to_numpy()) for e in endpoints}
-        for key, log in logs.groupby(list(by), sort=True)
-    }
+    training = [e for e in endpoints if e != "greedy_success"]
+    if "greedy_success" in endpoints and evaluations is None:
+        raise ValueError("greedy_success needs the runs' evaluation logs (evaluations=)")
+    greedy = {key: frame for key, frame in evaluations.groupby(list(by), sort=True)} if evaluations is not None else {}
+    rows = {}
+    for key, log in logs.groupby(list(by), sort=True):
+        rows[key] = {e: endpoint_value(e, log["success"].to_numpy()) for e in training}
+        if "greedy_success" in endpoints:
+            if key not in greedy:
+                raise ValueError(f"run {key} has no evaluation log")
+            rows[key]["greedy_success"] = greedy_value(greedy[key], len(log))
+    rows = {key: {e: row[e] for e in endpoints} for key, row in rows.items()}
     table = pd.DataFrame.from_dict(rows, orient="index")
     table.index = pd.MultiIndex.from_tuples(table.index, names=list(by))
     return table
@@ -270,6 +300,7 @@ def primaries_power(
     alpha: float = 0.05,
     n_simulations: int = 20_000,
     seed: int = 0,
+    ties: str | None = None,
 ) -> dict[str, float]:
     """The power of a study with several primary endpoints: the share of ``n_simulations`` simulated
     studies of ``n_seeds`` seeds in which each endpoint's one-sided Wilcoxon signed-rank test rejects
@@ -277,7 +308,10 @@ def primaries_power(
     draws ``n_seeds`` seeds with replacement from the earlier per-seed ``differences`` (one array per
     endpoint, seeds in the same order, drawn jointly so that the endpoints keep their correlation),
     each centred and shifted by its smallest effect ``effects[name]``, signed in its better direction
-    (positive: higher is better; negative: lower is), which the one-sided test takes as its alternative."""
+    (positive: higher is better; negative: lower is), which the one-sided test takes as its alternative.
+    With ``ties`` (:data:`~replication.experiments.preregistration.TIES`) each simulated study is
+    tested as :func:`paired_test` tests a plan's (differences rounded for "rounded", scipy's default
+    method); without, by the exact distribution up to 50 seeds (ties broken as they fall)."""
     names = list(differences)
     if set(effects) != set(names):
         raise ValueError(f"effects {sorted(effects)} must name the endpoints of differences {sorted(names)}")
@@ -289,10 +323,14 @@ def primaries_power(
     if n_seeds < 2:
         raise ValueError(f"a study needs at least 2 seeds, got {n_seeds}")
     draws = np.random.default_rng(seed).integers(0, len(d[0]), size=(n_simulations, n_seeds))
-    method = "exact" if n_seeds <= 50 else "asymptotic"
+    method = "auto" if ties is not None else "exact" if n_seeds <= 50 else "asymptotic"
+    if ties is not None and ties not in TIES:
+        raise ValueError(f"unknown tie method {ties!r}; expected one of {list(TIES)}")
     p = np.empty((n_simulations, len(names)))
     for j, (name, a) in enumerate(zip(names, d, strict=True)):
         shifted = (a - a.mean() + effects[name])[draws]
+        if ties == "rounded":
+            shifted = np.round(shifted, TIE_DECIMALS)
         alternative = "greater" if effects[name] > 0 else "less"
         with np.errstate(invalid="ignore", divide="ignore"):  # a draw of zeros has no p-value: not rejected
             p[:, j] = np.nan_to_num(
@@ -313,12 +351,13 @@ def seeds_for_primaries_power(
     candidates: Sequence[int] = range(20, 101, 2),
     n_simulations: int = 20_000,
     seed: int = 0,
+    ties: str | None = None,
 ) -> tuple[int | None, dict[int, dict[str, float]]]:
     """The smallest of ``candidates`` at which every primary endpoint's :func:`primaries_power`
     reaches ``target`` (None if none does), and the powers of every candidate tried, in order, up to it."""
     tried: dict[int, dict[str, float]] = {}
     for n in candidates:
-        tried[n] = primaries_power(differences, effects, n, alpha, n_simulations, seed)
+        tried[n] = primaries_power(differences, effects, n, alpha, n_simulations, seed, ties)
         if all(tried[n][name] >= target for name in differences):
             return n, tried
     return None, tried
@@ -516,14 +555,18 @@ def _better(endpoint: Endpoint) -> str:
 
 
 def control_outcomes(plan: Preregistration, tests: pd.DataFrame) -> dict[str, bool]:
-    """Whether each control did what it is for: the positive one detected with its expected sign
-    (its test rejects at α and the mean difference has that sign), the negative one not detected."""
+    """Whether each control did what it is for: the positive one detected with its expected sign on
+    every primary endpoint (its test rejects at α and the mean difference points the expected way: +1
+    better, −1 worse, by the endpoint's direction; for a share, the difference's own sign), the
+    negative one not detected."""
     outcomes = {}
+    better = {e.name: 1.0 if e.higher_is_better else -1.0 for e in plan.endpoints}
     for name, control in plan.controls.items():
         rows = tests[tests["family"] == name]
         rejected = rows["p_adjusted"] < plan.alpha
         if control.expected_sign:
-            outcomes[name] = bool((rejected & (np.sign(rows["mean_difference"]) == control.expected_sign)).all())
+            way = np.sign(rows["mean_difference"]) * rows["endpoint"].map(better)
+            outcomes[name] = bool((rejected & (way == control.expected_sign)).all())
         else:
             outcomes[name] = bool((~rejected).all())
     return outcomes
@@ -539,6 +582,8 @@ class StudyRuns:
     planned: int
     complete: int
     deviations: tuple[str, ...]
+    evaluations: pd.DataFrame | None = None
+    """The complete runs' evaluation logs (columns arm, algorithm, group and the log's), where they have them."""
 
     @property
     def done(self) -> bool:
@@ -578,7 +623,7 @@ def load_confirmatory_runs(plan: Preregistration, preregistration: Path, root: P
 
     specs = confirmatory_specs(replace(plan, runs_dir=root) if root is not None else plan)
     registered = _first_committed(Path(preregistration).resolve())
-    logs, deviations = [], []
+    logs, evaluations, deviations = [], [], []
     for spec in specs:
         manifest_path = spec.path(".manifest.json")
         if not manifest_path.exists():
@@ -587,7 +632,10 @@ def load_confirmatory_runs(plan: Preregistration, preregistration: Path, root: P
         if manifest.get("status") != "complete":
             continue
         arm = spec.directory.parts[-3]
-        logs.append(read_log(spec.path(".csv")).assign(arm=arm, algorithm=spec.algorithm, group=spec.group))
+        keys = {"arm": arm, "algorithm": spec.algorithm, "group": spec.group}
+        logs.append(read_log(spec.path(".csv")).assign(**keys))
+        if spec.path(".eval.csv").exists():
+            evaluations.append(pd.read_csv(spec.path(".eval.csv")).assign(**keys))
         if manifest.get("git_dirty") or any(s.get("git_dirty") for s in manifest.get("sessions", [])):
             deviations.append(f"{spec.name} was trained from an uncommitted tree (--allow-dirty)")
         started = manifest.get("started")
@@ -598,4 +646,5 @@ def load_confirmatory_runs(plan: Preregistration, preregistration: Path, root: P
     frame = (
         pd.concat(logs, ignore_index=True) if logs else pd.DataFrame(columns=["arm", "algorithm", "group", "success"])
     )
-    return StudyRuns(frame, len(specs), len(logs), tuple(deviations))
+    evaluated = pd.concat(evaluations, ignore_index=True) if evaluations else None
+    return StudyRuns(frame, len(specs), len(logs), tuple(deviations), evaluated)

@@ -11,7 +11,16 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-__all__ = ["CONSTANTS", "TUNED", "TUNED_FILE", "TUNED_TD3_BASE", "constant_overrides", "read_tuned"]
+__all__ = [
+    "CONSTANTS",
+    "SECOND_ROUND",
+    "TUNED",
+    "TUNED_FILE",
+    "TUNED_TD3_BASE",
+    "constant_overrides",
+    "on_td3_base",
+    "read_tuned",
+]
 
 TUNED_FILE = Path(__file__).with_name("tuned.json")
 """The tuning's best constants per round and algorithm, generated from the tuning database."""
@@ -33,13 +42,28 @@ TUNED_TD3_BASE: dict[str, dict[str, object]] = {**TUNED, "atrtd3": {**TUNED["td3
 and rebirth threshold. The confirmatory study's constants: the comparison with TD3 then differs by
 ATRTD3's mechanisms alone. It gives ATRTD3 TD3's eight trials on top of its own. Ours."""
 
+def on_td3_base(best: dict[str, dict[str, object]]) -> dict[str, dict[str, object]]:
+    """A round's best constants with ATRTD3's on top of TD3's (its searched settings over TD3's learning
+    rates and noise, on which it was searched), for the algorithms whose search is complete."""
+    built = {"td3": best["td3"]} if "td3" in best else {}
+    if "atrtd3" in best:
+        built["atrtd3"] = {**best["td3"], **best["atrtd3"]}
+    return built
+
+
+SECOND_ROUND: dict[str, dict[str, object]] = on_td3_base(read_tuned().get("second", {}))
+"""The second round's best (issue 30): TD3's learning rates and noise, and ATRTD3's constants searched
+on them, once each search is complete (until then a run of it refuses, naming ``replicate tune``)."""
+
 CONSTANTS: dict[str, dict[str, dict[str, object]]] = {
     "defaults": {},
     "tuned": TUNED,
     "tuned_td3_base": TUNED_TD3_BASE,
+    "second_round": SECOND_ROUND,
 }
 """Named sets of per-algorithm constants (``--constants``): the configuration's own defaults, the
-tuning's best, or the tuning's best with ATRTD3 on TD3's tuned learning rates and noise."""
+tuning's best, the tuning's best with ATRTD3 on TD3's tuned learning rates and noise, or the second
+round's best (ATRTD3 on its round's TD3)."""
 
 
 def constant_overrides(constants: str, algorithm: str) -> dict[str, object]:

@@ -15,7 +15,9 @@ Endpoints (:data:`ENDPOINTS`) are per-seed measures of a run, computed by
   a restricted time to the goal, lower is better;
 - ``collapsed``: 1 if the run ends more than 0.2 below its best 500-episode window (a late collapse,
   :func:`replication.analysis.diagnosis.collapse`), else 0, lower is better; its mean difference is
-  a difference of collapse rates, and its signed-rank test a sign test of the discordant seeds.
+  a difference of collapse rates, and its signed-rank test a sign test of the discordant seeds;
+- ``greedy_success``: the greedy policy's Case-1 share over the evaluation episodes (held-out targets,
+  no exploration noise, no amnesia) of the evaluations run in the late window, higher is better.
 
 A plan may add a one-sided ``superiority`` test of its primaries (toward each endpoint's better
 direction, powered at the smallest effect of interest), beside the two-sided test and TOST, and say
@@ -60,6 +62,7 @@ ENDPOINTS = {
     "restricted_episodes_to_50": False,
     "restricted_episodes_to_90": False,
     "collapsed": False,
+    "greedy_success": True,
 }
 """The endpoints a pre-registration may name, each with whether higher is better."""
 

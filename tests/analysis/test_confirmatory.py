@@ -16,7 +16,9 @@ from replication.analysis.confirmatory import (
     endpoint_label,
     endpoint_value,
     equivalence,
+    greedy_value,
     holm,
+    holm_rejections,
     paired_by_position,
     paired_differences,
     paired_interval,
@@ -24,6 +26,7 @@ from replication.analysis.confirmatory import (
     per_seed_endpoints,
     planned_tests,
     power,
+    primaries_power,
     seeds_for_power,
     verdict_words,
 )
@@ -516,3 +519,58 @@ def test_the_collapse_endpoint_is_the_diagnosis_collapse_of_the_run():
     edge = np.r_[np.ones(500), np.zeros(4000), np.r_[np.ones(400), np.zeros(100)]]  # best 500, last 400: drop 0.2
     assert [endpoint_value("collapsed", s) for s in (held, fallen, edge)] == [0.0, 1.0, 0.0]
     assert endpoint_label("collapsed").startswith("collapse rate")
+
+
+def test_the_greedy_endpoint_is_the_late_evaluations_case1_share_of_each_run():
+    evaluation = pd.DataFrame(
+        {"episodes": np.repeat([4400, 4450, 4500, 4950], 10), "success": np.r_[np.ones(20), np.zeros(15), np.ones(5)]}
+    )
+    assert greedy_value(evaluation, 5000) == 0.25  # the evaluations from episode 4,500: 5 of 20
+    with pytest.raises(ValueError, match="no evaluation in the late window"):
+        greedy_value(evaluation[evaluation["episodes"] < 4500], 5000)
+    logs = pd.DataFrame({"group": np.repeat([1, 2], 5000), "success": np.r_[np.zeros(5000), np.ones(5000)]})
+    evaluations = pd.concat([evaluation.assign(group=1), evaluation.assign(group=2, success=1.0)])
+    values = per_seed_endpoints(logs, ["greedy_success", "late_success"], ["group"], evaluations)
+    assert values.to_dict("index") == {
+        (1,): {"greedy_success": 0.25, "late_success": 0.0},
+        (2,): {"greedy_success": 1.0, "late_success": 1.0},
+    }
+    with pytest.raises(ValueError, match="needs the runs' evaluation logs"):
+        per_seed_endpoints(logs, ["greedy_success"], ["group"])
+    with pytest.raises(ValueError, match="reads a run's evaluation log"):
+        endpoint_value("greedy_success", logs["success"])
+
+
+def test_a_positive_control_is_detected_when_each_primary_says_worse_in_its_own_direction():
+    from dataclasses import replace
+
+    base = load_preregistration(PREREGISTRATION)
+    plan = replace(base, endpoints=(*base.endpoints, *base.secondary_endpoints), secondary_endpoints=())
+    worse = pd.DataFrame(
+        {
+            "family": ["positive_control", "positive_control", "negative_control", "negative_control"],
+            "endpoint": ["late_success", "restricted_episodes_to_50"] * 2,
+            "mean_difference": [-0.2, 900.0, 0.01, -40.0],  # fewer late successes, more episodes: both worse
+            "p_adjusted": [0.001, 0.002, 0.7, 0.8],
+        }
+    )
+    assert control_outcomes(plan, worse) == {"positive_control": True, "negative_control": True}
+    faster = worse.assign(mean_difference=[-0.2, -900.0, 0.01, -40.0])  # fewer episodes: better, not worse
+    assert control_outcomes(plan, faster)["positive_control"] is False
+
+
+def test_the_power_of_a_plan_with_rounded_ties_tests_each_simulated_study_as_the_plan_does():
+    rng = np.random.default_rng(0)
+    d = {"late_success": rng.integers(-150, 150, 26) / 500, "restricted_episodes_to_50": rng.normal(0, 1400, 26)}
+    effects = {"late_success": 0.15, "restricted_episodes_to_50": -750.0}
+    power = primaries_power(d, effects, 30, n_simulations=400, seed=1, ties="rounded")
+    draws = np.random.default_rng(1).integers(0, 26, size=(400, 30))
+    p = np.empty((400, 2))
+    for j, (name, alternative) in enumerate((("late_success", "greater"), ("restricted_episodes_to_50", "less"))):
+        shifted = d[name] - d[name].mean() + effects[name]
+        p[:, j] = [paired_test(shifted[row], np.zeros(30), alternative, "rounded") for row in draws]
+    rejected = holm_rejections(p)
+    assert power == {"late_success": rejected[:, 0].mean(), "restricted_episodes_to_50": rejected[:, 1].mean(),
+                     "all": rejected.all(axis=1).mean()}  # fmt: skip
+    with pytest.raises(ValueError, match="unknown tie method 'exact'"):
+        primaries_power(d, effects, 30, n_simulations=10, ties="exact")
