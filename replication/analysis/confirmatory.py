@@ -45,6 +45,7 @@ __all__ = [
     "Equivalence",
     "StudyRuns",
     "Test",
+    "basis_differences",
     "benjamini_hochberg",
     "confirmatory_tests",
     "control_outcomes",
@@ -58,12 +59,14 @@ __all__ = [
     "paired_interval",
     "paired_test",
     "per_seed_endpoints",
+    "plan_power",
     "planned_tests",
     "power",
     "power_differences",
     "power_erratum",
     "power_error",
     "primaries_power",
+    "primary_effects",
     "seeds_for_power",
     "seeds_for_primaries_power",
     "verdict_words",
@@ -375,6 +378,41 @@ def power_differences(plan: Preregistration, values: pd.DataFrame, level: str) -
     basis = plan.power["basis"]
     a, b = basis["pair"]
     return paired_differences(values[basis["endpoint"]], (level, a), (level, b))
+
+
+def basis_differences(plan: Preregistration, values: pd.DataFrame) -> dict[str, np.ndarray]:
+    """The per-seed differences that a plan with several primaries powers itself on
+    (``plan.power["basis"]``: its ``pair`` on each of its ``endpoints``, in the basis study's arm
+    ``setting``), from that study's :func:`per_seed_endpoints` ``values`` (index arm, algorithm, group)."""
+    basis = plan.power["basis"]
+    (a, b), arm = basis["pair"], basis["setting"]
+    return {name: paired_differences(values[name], (arm, a), (arm, b)) for name in basis["endpoints"]}
+
+
+def primary_effects(plan: Preregistration) -> dict[str, float]:
+    """Each primary's smallest effect of interest, signed in its better direction (what
+    :func:`primaries_power` shifts the differences by)."""
+    return {e.name: e.smallest_effect if e.higher_is_better else -e.smallest_effect for e in plan.endpoints}
+
+
+def plan_power(
+    plan: Preregistration, differences: dict[str, ArrayLike]
+) -> tuple[int | None, dict[int, dict[str, float]]]:
+    """A plan's power table recomputed from its basis ``differences`` (:func:`basis_differences`): the
+    smallest of its table's seed counts at which every primary reaches its target, and the powers of
+    each count tried, as :func:`seeds_for_primaries_power` gives them with the plan's α, simulations,
+    seed and tie method."""
+    stated = plan.power
+    return seeds_for_primaries_power(
+        differences,
+        primary_effects(plan),
+        float(stated["target"]),
+        plan.alpha,
+        sorted(stated["table"]),
+        int(stated["simulations"]),
+        int(stated["seed"]),
+        plan.ties,
+    )
 
 
 ERRATUM_SIMULATIONS = 200_000

@@ -42,6 +42,7 @@ TUNED_TD3_BASE: dict[str, dict[str, object]] = {**TUNED, "atrtd3": {**TUNED["td3
 and rebirth threshold. The confirmatory study's constants: the comparison with TD3 then differs by
 ATRTD3's mechanisms alone. It gives ATRTD3 TD3's eight trials on top of its own. Ours."""
 
+
 def on_td3_base(best: dict[str, dict[str, object]]) -> dict[str, dict[str, object]]:
     """A round's best constants with ATRTD3's on top of TD3's (its searched settings over TD3's learning
     rates and noise, on which it was searched), for the algorithms whose search is complete."""
