@@ -160,17 +160,20 @@ def _endpoints(raw: dict, path: Path, field: str) -> list[Endpoint]:
 
 def _powers(raw: object, endpoints: list[Endpoint], path: Path) -> float | dict[str, float]:
     """One row of a power table: one power (one primary), or one per primary endpoint (several, tested
-    under Holm)."""
+    under Holm), and optionally ``all``, the power of every one rejecting together."""
     if not isinstance(raw, dict):
         return float(raw)  # type: ignore[arg-type]
     names = [e.name for e in endpoints]
-    if sorted(raw) != sorted(names):
-        raise ValueError(f"{path}: a power table's row names the primaries {names}, got {sorted(raw)}")
+    if sorted(set(raw) - {"all"}) != sorted(names):
+        raise ValueError(f"{path}: a power table's row names the primaries {names} (and all), got {sorted(raw)}")
     return {str(name): float(value) for name, value in raw.items()}
 
 
 def _reaches(powers: float | dict[str, float], target: float) -> bool:
-    return all(p >= target for p in powers.values()) if isinstance(powers, dict) else powers >= target
+    """Whether a row's power reaches ``target``: every primary's (``all`` is not the criterion)."""
+    if isinstance(powers, dict):
+        return all(p >= target for name, p in powers.items() if name != "all")
+    return powers >= target
 
 
 def _handicap(raw: object, where: str) -> dict[str, object]:

@@ -18,6 +18,7 @@ import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_label
 from replication.analysis.evidence import VERDICT_CODES
+from replication.experiments.preregistration import Preregistration
 from replication.experiments.profiles import override_words
 from replication.experiments.readings import PILOT, READINGS
 from replication.publish.study_words import (
@@ -310,7 +311,36 @@ def _erratum_rows(erratum: pd.DataFrame | None) -> list[tuple[str, str]]:
 
 
 def _preregistration(path: Path) -> str:
-    """The confirmatory study's pre-registration, rendered: every decision, from the committed file."""
+    """The first confirmatory study's pre-registration, rendered: every decision, from the committed
+    file, with the erratum to its power."""
+    return _plan_table(path, _erratum_rows(_erratum(path.parents[1] / "tables" / "confirmatory_tests.csv")))
+
+
+def _second_preregistration(path: Path) -> str:
+    """The second confirmatory study's pre-registration, rendered as the first's."""
+    return _plan_table(path, [])
+
+
+def _alpha_words(plan: Preregistration) -> str:
+    """The plan's α, its tests' sides and its corrections."""
+    sides = (
+        "; one-sided superiority tests of the primaries, beside two-sided ones" if plan.superiority else " two-sided"
+    )
+    corrections = (
+        f"{plan.primary_correction} over the primary tests, {plan.secondary_correction} over the secondary ones"
+    )
+    return f"{plan.alpha:g}{sides}; {corrections}"
+
+
+def _power_words(plan: Preregistration) -> str:
+    """The plan's stated power at its seed count: one number, or one per primary."""
+    stated, n = plan.power["table"][len(plan.seeds)], len(plan.seeds)
+    values = ", ".join(f"{k} {v:.2f}" for k, v in stated.items()) if isinstance(stated, dict) else f"{stated:.2f}"
+    return f"{values} at {n} seeds (target {plan.power['target']:g}; {plan.power['simulations']} simulated studies)"
+
+
+def _plan_table(path: Path, erratum: list[tuple[str, str]]) -> str:
+    """A pre-registration as a two-column table: every decision, from the committed file."""
     from replication.experiments.preregistration import load_preregistration
 
     plan = load_preregistration(path)
@@ -327,19 +357,13 @@ def _preregistration(path: Path) -> str:
         ("primary comparison", f"{plan.primary[0]} vs {plan.primary[1]}, on {endpoints(plan.endpoints)}"),
         (
             "secondary",
-            ", ".join(f"{a} vs {b}" for a, b in plan.secondary) + f"; endpoints {endpoints(plan.secondary_endpoints)}",
+            (", ".join(f"{a} vs {b}" for a, b in plan.secondary) or f"{plan.primary[0]} vs {plan.primary[1]}")
+            + f"; endpoints {endpoints(plan.secondary_endpoints)}",
         ),
-        (
-            "α and corrections",
-            f"{plan.alpha:g} two-sided; {plan.primary_correction} over the primary tests, "
-            f"{plan.secondary_correction} over the secondary ones",
-        ),
-        (
-            "power",
-            f"{plan.power['table'][len(plan.seeds)]:.2f} at {len(plan.seeds)} seeds "
-            f"(target {plan.power['target']:g}; {plan.power['simulations']} simulated studies)",
-        ),
-        *_erratum_rows(_erratum(path.parents[1] / "tables" / "confirmatory_tests.csv")),
+        ("α and corrections", _alpha_words(plan)),
+        *((("ties", f"{plan.ties} (decision: ties)"),) if plan.ties != "floating-point" else ()),
+        ("power", _power_words(plan)),
+        *erratum,
         *(
             (name.replace("_", " "), f"{c.why}; seeds from {plan.seeds[0] + c.seed_offset}")
             for name, c in plan.controls.items()
@@ -459,6 +483,7 @@ def _diagnosis(root: Path) -> str:
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "interpretations": ("replication/domain/agents/config.py", _interpretations),
     "preregistration": ("data/confirmatory/preregistration.yaml", _preregistration),
+    "preregistration-second": ("data/confirmatory_second/preregistration.yaml", _second_preregistration),
     "provenance": ("data", _provenance),
     "reproducibility": ("data", _reproducibility),
     "diagnosis": ("data/diagnosis", _diagnosis),

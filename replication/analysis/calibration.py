@@ -1,0 +1,78 @@
+"""The positive control's calibration, read (issue 30; exploratory): how much each handicap of TD3's
+learning rates costs it, on the calibration's own seeds, and which one the second pre-registration
+plants (:mod:`replication.experiments.calibration`).
+
+Each handicap is compared with TD3 at its base (its second-round tuned constants), seed by seed, on
+the second study's primary endpoints. The plan takes the handicap whose mean effect on the late
+share lies nearest the smallest effect of interest (declared in the calibration's module before its
+runs), and states the power with which the study's seeds would detect it, resampling the
+calibration's per-seed differences as they are (eight seeds: a rough figure, not a test).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from replication.analysis.confirmatory import paired_differences, per_seed_endpoints, power, power_error
+from replication.analysis.evidence import load_complete_runs
+from replication.experiments.calibration import FRACTIONS, calibration_specs, setting_name
+from replication.experiments.constants import CONSTANTS
+
+__all__ = ["CALIBRATION_ENDPOINTS", "calibration_table", "chosen_handicap", "load_calibration"]
+
+CALIBRATION_ENDPOINTS = ("late_success", "restricted_episodes_to_50")
+"""The endpoints a handicap is measured on: the second study's primaries."""
+
+
+def load_calibration(root: str | Path = "data/calibration") -> pd.DataFrame:
+    """The calibration's per-seed endpoints (index setting, algorithm, group; one column per
+    :data:`CALIBRATION_ENDPOINTS`), from its complete runs under ``root``, TD3's base being its
+    second-round best (:data:`~replication.experiments.constants.SECOND_ROUND`)."""
+    base = CONSTANTS["second_round"].get("td3")
+    if base is None:
+        raise ValueError(
+            "TD3's second tuning round is not complete; run: replicate tune --algorithm td3 --round second"
+        )
+    missing = f"no complete calibration run under {root}; train them with: replicate calibrate"
+    logs, _ = load_complete_runs(calibration_specs(base, root), "setting", missing)
+    return per_seed_endpoints(logs, CALIBRATION_ENDPOINTS, ["setting", "algorithm", "group"])
+
+
+def calibration_table(
+    values: pd.DataFrame, seeds: int, alpha: float = 0.05, n_simulations: int = 20_000, seed: int = 0
+) -> pd.DataFrame:
+    """Per handicap (``fraction`` of the way to the default rates) and endpoint: the mean paired
+    difference handicap − base, its SD, how many seeds did worse, and the power of the two-sided
+    signed-rank test at ``seeds`` seeds, resampling those differences as they are (with its
+    Monte-Carlo error)."""
+    rows = []
+    for fraction in FRACTIONS:
+        for endpoint in CALIBRATION_ENDPOINTS:
+            d = paired_differences(values[endpoint], (setting_name(fraction), "td3"), (setting_name(0.0), "td3"))
+            worse = d < 0 if endpoint == "late_success" else d > 0
+            detected = power(d, float(d.mean()), seeds, alpha, n_simulations, seed)
+            rows.append(
+                {
+                    "fraction": fraction,
+                    "endpoint": endpoint,
+                    "seeds": len(d),
+                    "mean_difference": float(d.mean()),
+                    "sd": float(np.std(d, ddof=1)),
+                    "seeds_worse": int(worse.sum()),
+                    "power_at": seeds,
+                    "power": detected,
+                    "mc_error": power_error(detected, n_simulations),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def chosen_handicap(table: pd.DataFrame, smallest_effect: float) -> float:
+    """The fraction whose mean effect on the late share lies nearest −``smallest_effect`` (a handicap
+    the size of the effect the study must detect); the smaller fraction of two equally near."""
+    late = table[table["endpoint"] == "late_success"]
+    distance = (late["mean_difference"] + smallest_effect).abs()
+    return float(late.loc[distance.sort_values(kind="stable").index[0], "fraction"])
