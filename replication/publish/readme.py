@@ -218,6 +218,40 @@ def _tuning(path: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _tuning_second(root: Path) -> str:
+    """The second tuning round, from its database: each search's complete trials (of the round's
+    budget), its best value and trial on the round's seeds, and its trial 0 (the first round's best)
+    beside its best."""
+    from replication.experiments.tuning import SECOND, TUNING_SETTING, open_study
+
+    lines = [
+        "| algorithm | complete trials × seeds | trial 0 (first-round best) | best (trial) | trial 0 → best |",
+        "|---" * 5 + "|",
+    ]
+    for algorithm in SECOND.spaces:
+        try:
+            study = open_study(root / "tuning.sqlite3", algorithm, TUNING_SETTING, SECOND)
+        except ValueError:
+            lines.append(f"| {algorithm.upper()} | 0 of {SECOND.trials} × {len(SECOND.seeds)} | | | not begun |")
+            continue
+        done = [t for t in study.trials if t.state.name == "COMPLETE"]
+        first = next((t for t in done if t.number == 0), None)
+        best = max(done, key=lambda t: (t.value, -t.number)) if done else None
+        settings = (
+            ", ".join(
+                f"{name.split('.')[-1]} {first.params[name]:.3g} → {best.params[name]:.3g}" for name in best.params
+            )
+            if first and best
+            else ""
+        )
+        lines.append(
+            f"| {algorithm.upper()} | {len(done)} of {SECOND.trials} × {len(SECOND.seeds)} | "
+            f"{f'{first.value:.3f}' if first else ''} | "
+            f"{f'{best.value:.3f} ({best.number})' if best else ''} | {settings} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def _held_out_words(path: Path) -> str:
     """The held-out comparison in words (notebook 12's), from its exported tables."""
     constants = pd.read_csv(path.with_name("tuning_constants.csv")).set_index(["algorithm", "setting"])
@@ -319,6 +353,36 @@ def _preregistration(path: Path) -> str:
 def _second_preregistration(path: Path) -> str:
     """The second confirmatory study's pre-registration, rendered as the first's."""
     return _plan_table(path, [])
+
+
+def _calibration(root: Path) -> str:
+    """The positive control's calibration (exploratory), from its runs: each handicap against TD3's
+    base on both primaries, and the power at the second plan's seeds."""
+    from replication.analysis.calibration import calibration_table
+    from replication.analysis.confirmatory import endpoint_label
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(root.parent / "confirmatory_second" / "preregistration.yaml")
+    table = calibration_table(_calibration_values(root), len(plan.seeds))
+    lines = [
+        f"| learning rates moved (log space, tuned → defaults) | endpoint | seeds worse | mean difference | SD | "
+        f"power at {len(plan.seeds)} seeds |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in table.itertuples():
+        digits = 3 if r.endpoint == "late_success" else 0
+        lines.append(
+            f"| {r.fraction:.0%} | {endpoint_label(r.endpoint)} | {r.seeds_worse} of {r.seeds} | "
+            f"{r.mean_difference:+.{digits}f} | {r.sd:.{digits}f} | {r.power:.2f} ± {r.mc_error:.3f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+@functools.cache
+def _calibration_values(root: Path) -> pd.DataFrame:
+    from replication.analysis.calibration import load_calibration
+
+    return load_calibration(root)
 
 
 def _alpha_words(plan: Preregistration) -> str:
@@ -484,6 +548,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "interpretations": ("replication/domain/agents/config.py", _interpretations),
     "preregistration": ("data/confirmatory/preregistration.yaml", _preregistration),
     "preregistration-second": ("data/confirmatory_second/preregistration.yaml", _second_preregistration),
+    "calibration": ("data/calibration", _calibration),
     "provenance": ("data", _provenance),
     "reproducibility": ("data", _reproducibility),
     "diagnosis": ("data/diagnosis", _diagnosis),
@@ -501,6 +566,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "pilot": ("data/tables/pilot_summary.csv", _pilot),
     "pilot-words": ("data/tables/pilot_summary.csv", _pilot_words),
     "tuning": ("data/tables/tuning_budget.csv", _tuning),
+    "tuning-second": ("data/tuning", _tuning_second),
     "held-out-words": ("data/tables/held_out_summary.csv", _held_out_words),
 }
 """Each README table: its source (relative to the repository) and how it is written."""

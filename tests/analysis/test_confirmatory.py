@@ -574,3 +574,40 @@ def test_the_power_of_a_plan_with_rounded_ties_tests_each_simulated_study_as_the
                      "all": rejected.all(axis=1).mean()}  # fmt: skip
     with pytest.raises(ValueError, match="unknown tie method 'exact'"):
         primaries_power(d, effects, 30, n_simulations=10, ties="exact")
+
+
+SECOND = PREREGISTRATION.parents[1] / "confirmatory_second" / "preregistration.yaml"
+
+
+def test_the_second_plans_power_table_is_what_the_first_studys_own_runs_give():
+    """Its seed count comes from committed data: the first study's per-seed differences, both primaries
+    drawn jointly, each simulated study tested as the plan tests; recomputed, the table is the same."""
+    from replication.analysis.confirmatory import basis_differences, load_confirmatory_runs, plan_power
+
+    second, first = load_preregistration(SECOND), load_preregistration(PREREGISTRATION)
+    assert second.power["basis"]["study"] == "confirmatory" and second.superiority and second.ties == "rounded"
+    runs = load_confirmatory_runs(first, PREREGISTRATION)
+    values = per_seed_endpoints(runs.logs, second.power["basis"]["endpoints"], ["arm", "algorithm", "group"])
+    differences = basis_differences(second, values)
+    assert np.std(differences["late_success"], ddof=1) == pytest.approx(0.337, abs=5e-4)  # the first study's own
+    n, tried = plan_power(second, differences)
+    assert n == len(second.seeds) == 42 and tried == second.power["table"]
+    assert not set(second.all_seeds) & set(first.all_seeds)  # new seeds, the TD3 arm too
+    td3 = runs.logs[(runs.logs["arm"] == "comparison") & (runs.logs["algorithm"] == "td3")]
+    windows = np.stack([g.to_numpy().reshape(10, 500).mean(axis=1) for _, g in td3.groupby("group")["success"]])
+    assert np.median(windows, axis=0)[-3:] == pytest.approx([0.582, 0.605, 0.632], abs=5e-4)  # the plan's horizon
+
+
+def test_the_second_plans_positive_control_is_the_calibrated_handicap_nearest_the_smallest_effect():
+    from replication.analysis.calibration import calibration_table, chosen_handicap, load_calibration
+    from replication.experiments.calibration import handicapped_rates
+    from replication.experiments.constants import SECOND_ROUND
+
+    plan = load_preregistration(SECOND)
+    late = next(e for e in plan.endpoints if e.name == "late_success")
+    table = calibration_table(load_calibration(PREREGISTRATION.parents[1] / "calibration"), len(plan.seeds), seed=0)
+    fraction = chosen_handicap(table, late.smallest_effect)
+    assert fraction == 0.75
+    assert plan.controls["positive_control"].overrides == handicapped_rates(SECOND_ROUND["td3"], fraction)
+    row = table[(table["fraction"] == fraction) & (table["endpoint"] == "late_success")].iloc[0]
+    assert row["mean_difference"] == pytest.approx(-0.096, abs=5e-4) and row["power"] == pytest.approx(0.64, abs=0.01)

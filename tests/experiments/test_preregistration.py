@@ -167,3 +167,25 @@ def test_uncommitted_names_changed_and_untracked_code_and_an_uncommitted_plan_bu
     assert uncommitted(repo, [repo / "data" / "run.csv"]) == ["code.py", "new.py", "data/run.csv (not committed)"]
     with pytest.raises(ValueError, match="git cannot say"):
         uncommitted(tmp_path, [])
+
+
+SECOND = COMMITTED.parents[1] / "confirmatory_second" / "preregistration.yaml"
+
+
+def test_the_second_plan_trains_the_second_rounds_constants_or_waits_for_them():
+    from replication.experiments.constants import SECOND_ROUND
+
+    plan = load_preregistration(SECOND)
+    assert plan.constants == "second_round" and plan.algorithms == ("atrtd3", "td3") and len(plan.seeds) == 42
+    if "atrtd3" not in SECOND_ROUND:  # ATRTD3's second round is not complete: the study refuses to start
+        with pytest.raises(ValueError, match="no second_round constants for 'atrtd3' yet"):
+            confirmatory_specs(plan)
+        return
+    specs = confirmatory_specs(plan, extra={"log_format": "compact"})
+    assert len(specs) == 4 * 42
+    by = {(s.directory.parts[-3], s.algorithm, s.group): s.config for s in specs}
+    atrtd3, td3 = by["comparison", "atrtd3", 353], by["comparison", "td3", 353]
+    assert atrtd3.agent.actor_lr == td3.agent.actor_lr == SECOND_ROUND["td3"]["agent.actor_lr"]
+    assert atrtd3.agent.tetanic_top_t == SECOND_ROUND["atrtd3"]["agent.tetanic_top_t"]
+    assert by["positive_control", "td3", 353].agent.actor_lr < td3.agent.actor_lr
+    assert by["negative_control", "td3", 395] == td3
