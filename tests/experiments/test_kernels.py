@@ -114,6 +114,7 @@ def _knob_sets() -> list[dict[str, str]]:
     return sets
 
 
+@pytest.mark.slow
 def test_a_portable_run_gives_the_same_bytes_under_every_knob_this_machine_allows():
     """(a) of issue 33. The native mode under the same knobs shows that each library's knob changes the
     bytes there: the portable mode's agreement is its pinning, not a run too short to differ."""
@@ -128,6 +129,7 @@ def test_a_portable_run_gives_the_same_bytes_under_every_knob_this_machine_allow
     assert portable[0] not in native[:2]  # the portable mode is a pinning, not this machine's native kernels
 
 
+@pytest.mark.slow
 def test_the_golden_digests_are_the_committed_ones_on_this_cpu(tmp_path):
     """(b) of issue 33: short portable runs of the four algorithms, whose digests were committed with
     the CPU that made them. On another kind of CPU this is the cross-CPU proof; a failure names both."""
@@ -140,6 +142,7 @@ def test_the_golden_digests_are_the_committed_ones_on_this_cpu(tmp_path):
     assert min(rebirths.values()) > 0, rebirths
 
 
+@pytest.mark.slow
 def test_a_grid_of_both_modes_trains_each_batch_in_its_own_kernels(tmp_path, monkeypatch):
     for knob in KERNEL_KNOBS:  # the workers inherit this process's environment: the machine's own kernels
         monkeypatch.delenv(knob, raising=False)

@@ -91,6 +91,7 @@ def test_a_run_committed_without_its_policy_is_compared_on_what_was_committed(co
     assert result.outcome == "identical"
 
 
+@pytest.mark.slow
 def test_a_changed_result_on_the_same_cpu_is_a_defect_with_exit_status_1(committed, tmp_path):
     copy = tmp_path / "runs"
     shutil.copytree(committed, copy)

@@ -54,7 +54,9 @@ def test_see_references_resolve_to_a_heading_where_they_say(tmp_path):
 
 
 def test_the_readme_gives_the_suites_measured_time_as_the_howto_does():
-    """Issue 32: the README said nothing of how long the suite takes (measured: about 490 s idle, 2 cores)."""
-    measured = "about 490 s on an idle 2-core machine"
-    assert measured in " ".join((REPO / "README.md").read_text().split())
-    assert "about 490 s" in (REPO / "docs" / "howto.md").read_text()
+    """Issue 32: the README said nothing of how long the suite takes (measured idle, 2 cores: about
+    215 s, and 400 s for the end-to-end checks that run apart, issue 31)."""
+    readme = " ".join((REPO / "README.md").read_text().split())
+    howto = " ".join((REPO / "docs" / "howto.md").read_text().split())
+    assert "about 215 s on an idle 2-core machine" in readme and "about 215 s" in howto
+    assert "python -m pytest -m slow -n auto --dist loadfile`, about 400 s" in readme and "about 400 s idle" in howto
