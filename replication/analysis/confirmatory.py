@@ -622,6 +622,8 @@ class StudyRuns:
     deviations: tuple[str, ...]
     evaluations: pd.DataFrame | None = None
     """The complete runs' evaluation logs (columns arm, algorithm, group and the log's), where they have them."""
+    waiting: str = ""
+    """Why the study cannot begin yet (its constants are not all tuned), or "" when it can."""
 
     @property
     def done(self) -> bool:
@@ -650,7 +652,8 @@ def _first_committed(path: Path) -> str | None:
 def load_confirmatory_runs(plan: Preregistration, preregistration: Path, root: Path | None = None) -> StudyRuns:
     """The study's complete runs under ``root`` (default: the plan's ``runs_dir``), with the deviations
     their manifests show: a run trained from an uncommitted tree (``--allow-dirty``), or started before
-    the pre-registration ``preregistration`` was first committed."""
+    the pre-registration ``preregistration`` was first committed. None, and why it is ``waiting``,
+    while a constant the plan names is not tuned yet."""
     import json
     from datetime import datetime
 
@@ -659,7 +662,11 @@ def load_confirmatory_runs(plan: Preregistration, preregistration: Path, root: P
     from replication.experiments.preregistration import confirmatory_specs
     from replication.experiments.runs import read_log
 
-    specs = confirmatory_specs(replace(plan, runs_dir=root) if root is not None else plan)
+    try:
+        specs = confirmatory_specs(replace(plan, runs_dir=root) if root is not None else plan)
+    except ValueError as err:  # a constant it names is not tuned yet: no run can exist
+        planned = len(plan.seeds) * (len(plan.algorithms) + len(plan.controls))
+        return StudyRuns(pd.DataFrame(columns=["arm", "algorithm", "group", "success"]), planned, 0, (), None, str(err))
     registered = _first_committed(Path(preregistration).resolve())
     logs, evaluations, deviations = [], [], []
     for spec in specs:

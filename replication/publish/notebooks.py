@@ -14,10 +14,10 @@ from jupyter_client import AsyncKernelManager
 
 __all__ = ["READS", "NotebookFailed", "execute_notebook", "merged_streams", "notebook_paths", "notebook_reads"]
 
-READS = ("runs", "sensitivity", "studies", "pilot", "tuning", "held_out", "confirmatory")
+READS = ("runs", "sensitivity", "studies", "pilot", "tuning", "held_out", "confirmatory", "confirmatory_second")
 """What a notebook may declare that it reads (its metadata ``replication.reads``): the grid's runs of
 the profile, the sensitivity study, the readings study, the pilot, the tuning, the held-out comparison,
-the confirmatory study."""
+the confirmatory study, the second one."""
 
 KERNEL = "python3"
 KERNEL_ARGUMENTS = ["--IPKernelApp.log_level=ERROR"]

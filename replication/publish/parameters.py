@@ -91,6 +91,7 @@ _RULES: dict[str, tuple[Callable[[Any], bool], Callable[[], str] | str]] = {
     "tuning_dir": _FOLDER,
     "held_out_dir": _FOLDER,
     "confirmatory_dir": _FOLDER,
+    "confirmatory_second_dir": _FOLDER,
     "planned_trials": _COUNT,
 }
 

@@ -194,6 +194,7 @@ def regenerate(
     tuning: Path = Path("data/tuning"),
     held_out: Path = Path("data/held_out"),
     confirmatory: Path = Path("data/confirmatory"),
+    confirmatory_second: Path = Path("data/confirmatory_second"),
 ) -> int:
     """Train missing runs of ``profile`` (``seeds``; the notebooks read the paper's four groups), execute
     the notebooks, write ``<out>/artefacts.json`` (canonical order, :func:`write_manifest`; a partial or
@@ -247,6 +248,7 @@ def regenerate(
         "tuning_dir": relative(tuning),
         "held_out_dir": relative(held_out),
         "confirmatory_dir": relative(confirmatory),
+        "confirmatory_second_dir": relative(confirmatory_second),
     }
     digested = {
         "studies": studies,
@@ -254,6 +256,7 @@ def regenerate(
         "tuning": tuning,
         "held_out": held_out,
         "confirmatory": confirmatory,
+        "confirmatory_second": confirmatory_second,
     }
     data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
     run_logs = sorted(data)

@@ -535,17 +535,25 @@ def plain_answer(
 
 
 def confirmatory_text(
-    planned: int, complete: int, tests: pd.DataFrame | None, controls: dict[str, bool], deviations: tuple[str, ...]
+    planned: int,
+    complete: int,
+    tests: pd.DataFrame | None,
+    controls: dict[str, bool],
+    deviations: tuple[str, ...],
+    study: str = "The confirmatory study",
+    command: str = "replicate confirm",
+    waiting: str = "",
 ) -> str:
     """The confirmatory study's answer in the pre-registered words
-    (:func:`~replication.analysis.confirmatory.confirmatory_tests`): the primary verdict with its interval and
-    p-values, the
-    secondary ones, whether the controls did what they are for, and every deviation; or, until every
-    run is in, how many are, and that nothing is read before (no interim look)."""
+    (:func:`~replication.analysis.confirmatory.confirmatory_tests`): the primary verdict with its
+    interval and p-values, the secondary ones, whether the controls did what they are for, and every
+    deviation; or, until every run is in, how many are (and what the study waits for, if it cannot
+    begin), and that nothing is read before (no interim look)."""
     if tests is None or complete < planned:
+        wait = f" It cannot begin yet: {waiting}." if waiting else ""
         return (
-            f"The confirmatory study has {complete} of its {planned} runs complete. By its pre-registration no "
-            "result is read before all are in (no interim look): train the rest with `replicate confirm`."
+            f"{study} has {complete} of its {planned} runs complete.{wait} By its pre-registration no result is "
+            f"read before all are in (no interim look): train the rest with `{command}`."
         )
 
     def line(r: pd.Series) -> str:
