@@ -128,18 +128,18 @@ def per_seed_endpoints(
     for ``greedy_success`` their evaluation logs stacked in ``evaluations`` (:func:`greedy_value`)."""
     import pandas as pd
 
-    training = [e for e in endpoints if e != "greedy_success"]
     if "greedy_success" in endpoints and evaluations is None:
         raise ValueError("greedy_success needs the runs' evaluation logs (evaluations=)")
-    greedy = {key: frame for key, frame in evaluations.groupby(list(by), sort=True)} if evaluations is not None else {}
-    rows = {}
-    for key, log in logs.groupby(list(by), sort=True):
-        rows[key] = {e: endpoint_value(e, log["success"].to_numpy()) for e in training}
-        if "greedy_success" in endpoints:
-            if key not in greedy:
-                raise ValueError(f"run {key} has no evaluation log")
-            rows[key]["greedy_success"] = greedy_value(greedy[key], len(log))
-    rows = {key: {e: row[e] for e in endpoints} for key, row in rows.items()}
+    greedy = dict(iter(evaluations.groupby(list(by), sort=True))) if evaluations is not None else {}
+
+    def value(endpoint: str, key: tuple, log: pd.DataFrame) -> float:
+        if endpoint != "greedy_success":
+            return endpoint_value(endpoint, log["success"].to_numpy())
+        if key not in greedy:
+            raise ValueError(f"run {key} has no evaluation log")
+        return greedy_value(greedy[key], len(log))
+
+    rows = {key: {e: value(e, key, log) for e in endpoints} for key, log in logs.groupby(list(by), sort=True)}
     table = pd.DataFrame.from_dict(rows, orient="index")
     table.index = pd.MultiIndex.from_tuples(table.index, names=list(by))
     return table

@@ -7,7 +7,7 @@
     replicate regenerate [--profile P] [--seeds N ...] [--out DIR] [--only NAME ...] [--no-train]
     replicate pilot [--settings NAME ...] [--seeds N ...] [--jobs N] [--batch-size S]
     replicate peer [--readings NAME ...] [--seeds N ...] [--pilot]
-    replicate tune --algorithm A --trials N [--setting NAME] [--seeds S ...] [--jobs N]
+    replicate tune --algorithm A [--round R] [--trials N] [--setting NAME] [--seeds S ...] [--jobs N] | --export [FILE]
     replicate held-out [--settings tuned defaults] [--seeds S ...] [--jobs N]
     replicate confirm [--preregistration FILE] [--arms ARM ...] [--jobs N] [--allow-dirty]
     replicate readme [--check]
@@ -18,8 +18,8 @@
     replicate verify [--sample K] [--runs DIR] [--seed S] [--run NAME ...] [--golden [--write]]
 
 ``study`` trains the readings study (``readings.READINGS``), ``pilot`` the pilot of the paper-like
-task (``design.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
-on held-out seeds (``design.HELD_OUT``); ``--constants tuned`` gives any run the tuning's best.
+task (``readings.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
+on held-out seeds (``readings.HELD_OUT``); ``--constants tuned`` gives any run the tuning's best.
 ``grid``, ``sensitivity``, ``study`` and ``regenerate`` train on local processes, or on a Ray cluster with
 ``--executor ray [--address HOST:PORT]`` (:mod:`replication.experiments.ray_executor`).
 

@@ -68,7 +68,7 @@ def _config_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--profile", default="quick", help=f"named configuration, one of {list(PROFILES)} (default: quick)"
     )
-    parser.add_argument("--set", action=SetOverride, default={}, metavar="FIELD=VALUE", help=SET_HELP)
+    _set_option(parser, SET_HELP)
 
 
 def _run_options(parser: argparse.ArgumentParser) -> None:
@@ -123,11 +123,12 @@ def _executor_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _set_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--set", action=SetOverride, default={}, metavar="FIELD=VALUE", help=SET_LAST_HELP)
-
-
 SET_LAST_HELP = "override a field of every run, last (e.g. kernels=portable); the fields as for train --set"
+
+
+def _set_option(parser: argparse.ArgumentParser, words: str = SET_LAST_HELP) -> None:
+    """``--set FIELD=VALUE``, any number of times, with its help ``words``."""
+    parser.add_argument("--set", action=SetOverride, default={}, metavar="FIELD=VALUE", help=words)
 
 
 def _study_options(parser: argparse.ArgumentParser) -> None:
@@ -267,7 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     peer.add_argument(
         "--seeds", nargs="+", type=int, metavar="N", help=SEEDS_HELP + " (default: 10; with --pilot, the pilot's)"
     )
-    peer.add_argument("--pilot", action="store_true", help="train in the pilot's settings (design.PILOT) instead")
+    peer.add_argument("--pilot", action="store_true", help="train in the pilot's settings (readings.PILOT) instead")
     peer.add_argument("--output", help="root of the runs (default: data/studies; with --pilot, data/pilot)")
     _force_options(peer, "retrain runs that are already complete")
     peer.set_defaults(run=HANDLERS["peer"])
@@ -275,7 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     held_out = commands.add_parser(
         "held-out",
         help="train the four algorithms at their tuned and default constants on held-out seeds",
-        description="Train the held-out comparison (design.HELD_OUT; profile study, the tuning's setting "
+        description="Train the held-out comparison (readings.HELD_OUT; profile study, the tuning's setting "
         f"{TUNING_SETTING}, seeds {HELD_OUT_SEEDS[0]}–{HELD_OUT_SEEDS[-1]}, which no trial saw): "
         + "; ".join(f"{name}: {setting.doc}" for name, setting in HELD_OUT.items())
         + ". Complete runs are skipped, partial ones resume.",
@@ -292,13 +293,7 @@ def build_parser() -> argparse.ArgumentParser:
     held_out.add_argument(
         "--output", default="data/held_out", help="root of the comparison's runs (default: data/held_out)"
     )
-    held_out.add_argument(
-        "--set",
-        action=SetOverride,
-        default={},
-        metavar="FIELD=VALUE",
-        help="override a field of every run, after the constants (e.g. log_format=compact)",
-    )
+    _set_option(held_out, "override a field of every run, after the constants (e.g. log_format=compact)")
     _study_options(held_out)
     held_out.set_defaults(run=HANDLERS["held-out"])
 
@@ -321,9 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ARM",
         help="some of the arms (default: all of comparison, positive_control, negative_control)",
     )
-    confirm.add_argument(
-        "--set", action=SetOverride, default={}, metavar="FIELD=VALUE", help="override a field of every run, last"
-    )
+    _set_option(confirm, "override a field of every run, last")
     confirm.add_argument(
         "--allow-dirty",
         action="store_true",

@@ -32,27 +32,28 @@ def read_tuned(path: Path = TUNED_FILE) -> dict[str, dict[str, dict[str, object]
     return rounds
 
 
-TUNED: dict[str, dict[str, object]] = read_tuned()["first"]
+_ROUNDS = read_tuned()
+
+TUNED: dict[str, dict[str, object]] = _ROUNDS["first"]
 """Each algorithm's best constants from its equal-budget search (``replicate tune``, the SQLite
 database under ``data/tuning``): the settings of its best trial on the tuning seeds."""
 
-TUNED_TD3_BASE: dict[str, dict[str, object]] = {**TUNED, "atrtd3": {**TUNED["td3"], **TUNED["atrtd3"]}}
+
+def on_td3_base(best: dict[str, dict[str, object]]) -> dict[str, dict[str, object]]:
+    """``best`` with ATRTD3's searched settings laid over TD3's (its learning rates and noise), once
+    ATRTD3's search is complete; the other algorithms' as they are."""
+    if "atrtd3" not in best:
+        return dict(best)
+    return {**best, "atrtd3": {**best["td3"], **best["atrtd3"]}}
+
+
+TUNED_TD3_BASE: dict[str, dict[str, object]] = on_td3_base(TUNED)
 """The tuned constants, with ATRTD3 built on tuned TD3: TD3's learning rates and exploration noise
 (its search did not vary them, and ATRTD3 is TD3 plus its mechanisms) and its own tuned T, κ, τ_a, k
 and rebirth threshold. The confirmatory study's constants: the comparison with TD3 then differs by
 ATRTD3's mechanisms alone. It gives ATRTD3 TD3's eight trials on top of its own. Ours."""
 
-
-def on_td3_base(best: dict[str, dict[str, object]]) -> dict[str, dict[str, object]]:
-    """A round's best constants with ATRTD3's on top of TD3's (its searched settings over TD3's learning
-    rates and noise, on which it was searched), for the algorithms whose search is complete."""
-    built = {"td3": best["td3"]} if "td3" in best else {}
-    if "atrtd3" in best:
-        built["atrtd3"] = {**best["td3"], **best["atrtd3"]}
-    return built
-
-
-SECOND_ROUND: dict[str, dict[str, object]] = on_td3_base(read_tuned().get("second", {}))
+SECOND_ROUND: dict[str, dict[str, object]] = on_td3_base(_ROUNDS.get("second", {}))
 """The second round's best (issue 30): TD3's learning rates and noise, and ATRTD3's constants searched
 on them, once each search is complete (until then a run of it refuses, naming ``replicate tune``)."""
 

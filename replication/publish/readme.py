@@ -358,12 +358,12 @@ def _second_preregistration(path: Path) -> str:
 def _calibration(root: Path) -> str:
     """The positive control's calibration (exploratory), from its runs: each handicap against TD3's
     base on both primaries, and the power at the second plan's seeds."""
-    from replication.analysis.calibration import calibration_table
+    from replication.analysis.calibration import calibration_table, load_calibration
     from replication.analysis.confirmatory import endpoint_label
     from replication.experiments.preregistration import load_preregistration
 
     plan = load_preregistration(root.parent / "confirmatory_second" / "preregistration.yaml")
-    table = calibration_table(_calibration_values(root), len(plan.seeds))
+    table = calibration_table(load_calibration(root), len(plan.seeds))
     lines = [
         f"| learning rates moved (log space, tuned → defaults) | endpoint | seeds worse | mean difference | SD | "
         f"power at {len(plan.seeds)} seeds |",
@@ -376,13 +376,6 @@ def _calibration(root: Path) -> str:
             f"{r.mean_difference:+.{digits}f} | {r.sd:.{digits}f} | {r.power:.2f} ± {r.mc_error:.3f} |"
         )
     return "\n".join(lines) + "\n"
-
-
-@functools.cache
-def _calibration_values(root: Path) -> pd.DataFrame:
-    from replication.analysis.calibration import load_calibration
-
-    return load_calibration(root)
 
 
 def _alpha_words(plan: Preregistration) -> str:
