@@ -1,6 +1,9 @@
 """Re-encode committed study runs' logs in the compact format (``RunConfig.log_format``), to keep
 ``data/`` within its budget: the columns :func:`~replication.experiments.runs.read_log` derives
-are left out, and floats keep 6 significant digits instead of 9.
+are left out, and floats keep 6 significant digits instead of 9. Logs still gzip-compressed
+(``.csv.gz``, as the runs before xz were written) are first recompressed to xz (``.csv.xz``,
+:data:`~replication.experiments.runs.COMPRESSION`): the same bytes uncompressed, checked, and the
+``.gz`` removed.
 
     python scripts/compact_logs.py data/studies data/pilot data/tuning data/held_out
 
@@ -23,8 +26,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from replication.common.files import atomic_write_bytes, stored_bytes
-from replication.experiments.runs import EVAL_COLUMNS, LOG_COLUMNS, LOG_FORMATS, log_columns, read_log
+from replication.common.files import atomic_write_bytes, stored_bytes, stored_content
+from replication.experiments.runs import (
+    EVAL_COLUMNS,
+    LOG_COLUMNS,
+    LOG_FORMATS,
+    RUN_FILES,
+    log_columns,
+    read_log,
+    run_file_name,
+)
 
 FORMAT = LOG_FORMATS["compact"]
 
@@ -46,12 +57,30 @@ def _write(path: Path, frame: pd.DataFrame) -> None:
     atomic_write_bytes(path, stored_bytes(path, text.encode()))
 
 
+def recompress_run(manifest_path: Path) -> int:
+    """Recompress one run's gzip-compressed CSV files to xz (the same content, checked); how many."""
+    algorithm = json.loads(manifest_path.read_text())["algorithm"]
+    moved = 0
+    for suffix in (s for s in RUN_FILES if s.endswith(".csv")):
+        old = manifest_path.with_name(f"{algorithm}{suffix}.gz")
+        if not old.exists():
+            continue
+        new = manifest_path.with_name(run_file_name(algorithm, suffix))
+        content = stored_content(old)
+        atomic_write_bytes(new, stored_bytes(new, content))
+        if stored_content(new) != content:
+            raise AssertionError(f"{new}: its content differs from {old}'s")
+        old.unlink()
+        moved += 1
+    return moved
+
+
 def compact_run(manifest_path: Path) -> bool:
     """Re-encode one run (its manifest's folder and algorithm); False if it was already compact."""
     manifest = json.loads(manifest_path.read_text())
     algorithm = manifest["algorithm"]
     folder = manifest_path.parent
-    log_path, eval_path = folder / f"{algorithm}.csv.gz", folder / f"{algorithm}.eval.csv.gz"
+    log_path, eval_path = folder / run_file_name(algorithm, ".csv"), folder / run_file_name(algorithm, ".eval.csv")
     if manifest["config"].get("log_format", "full") != "full" or not log_path.exists():
         return False
     old = read_log(log_path)
@@ -76,7 +105,9 @@ def compact_run(manifest_path: Path) -> bool:
 
 def main(folders: list[str]) -> int:
     manifests = sorted(m for folder in folders for m in Path(folder).rglob("*.manifest.json"))
+    moved = sum(recompress_run(m) for m in manifests)
     changed = sum(compact_run(m) for m in manifests)
+    print(f"{len(manifests)} runs: {moved} files recompressed from gzip to xz")
     print(f"{len(manifests)} runs: {changed} re-encoded, {len(manifests) - changed} already compact or uncompressed")
     return 0
 

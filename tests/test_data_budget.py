@@ -24,11 +24,36 @@ def test_the_studies_commit_compact_logs_and_no_timings_or_actors():
     compressed = [
         p
         for p in _tracked("data/*.manifest.json")
-        if (REPO / p).with_name((REPO / p).name.replace(".manifest.json", ".csv.gz")).exists()
+        if (REPO / p).with_name((REPO / p).name.replace(".manifest.json", ".csv.xz")).exists()
     ]
     assert len(compressed) > 600
     formats = {json.loads((REPO / p).read_text())["config"].get("log_format", "full") for p in compressed}
     assert formats == {"compact"}
-    assert _tracked("data/*.timing.csv.gz") == []
+    assert _tracked("data/*.timing.csv.xz") == []
+    assert _tracked("data/*.csv.gz") == [], "every compressed log is xz (scripts/compact_logs.py recompresses)"
     assert [p for p in _tracked("data/*.policy.npz") if not p.startswith("data/runs/")] == []
     assert len(_tracked("data/runs/quick/*.policy.npz")) == 16  # the animation's
+
+
+def test_the_compact_script_recompresses_gzip_logs_to_xz_with_the_same_content(tmp_path):
+    """A run written before xz (its logs ``.csv.gz``) is recompressed: its ``.csv.xz`` holds the same
+    bytes uncompressed, the ``.gz`` is gone, and a second pass changes nothing."""
+    import gzip
+    import importlib.util
+    import lzma
+
+    spec = importlib.util.spec_from_file_location("compact_logs", REPO / "scripts" / "compact_logs.py")
+    assert spec is not None and spec.loader is not None
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    manifest = tmp_path / "group1" / "td3.manifest.json"
+    manifest.parent.mkdir()
+    manifest.write_text(json.dumps({"algorithm": "td3", "config": {"log_format": "compact"}}))
+    log, evaluations = b"episode,steps,outcome\n1,20,3\n2,7,1\n", b"episode,success\n1,0\n"
+    (manifest.parent / "td3.csv.gz").write_bytes(gzip.compress(log))
+    (manifest.parent / "td3.eval.csv.gz").write_bytes(gzip.compress(evaluations))
+    assert script.recompress_run(manifest) == 2
+    assert sorted(p.name for p in manifest.parent.iterdir()) == ["td3.csv.xz", "td3.eval.csv.xz", "td3.manifest.json"]
+    assert lzma.decompress((manifest.parent / "td3.csv.xz").read_bytes()) == log
+    assert lzma.decompress((manifest.parent / "td3.eval.csv.xz").read_bytes()) == evaluations
+    assert script.recompress_run(manifest) == 0 and not script.compact_run(manifest)

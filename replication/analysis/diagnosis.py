@@ -12,7 +12,7 @@ import pandas as pd
 from numpy.typing import ArrayLike
 
 from replication.domain.metrics import late_window, rolling_successes
-from replication.experiments.runs import read_log
+from replication.experiments.runs import read_log, run_file_name
 
 __all__ = ["COLLAPSE_DROP", "COLLAPSE_WINDOW", "Collapse", "collapse", "diagnosis_outcomes", "final_diagnostics"]
 
@@ -61,13 +61,13 @@ def collapse(success: ArrayLike, window: int = COLLAPSE_WINDOW) -> Collapse:
 
 
 def diagnosis_outcomes(root: Path, arms: Iterable[str], seeds: Iterable[int]) -> pd.DataFrame:
-    """Per arm and seed, from ``<root>/<arm>/study/group<seed>/atrtd3.csv.gz``: the best and the last
+    """Per arm and seed, from ``<root>/<arm>/study/group<seed>/atrtd3.csv.xz``: the best and the last
     window's share, the drop, whether it collapsed, the late-window share (last 10%), and each arm's
     late-window share minus the full arm's on the same seed (``vs_full``)."""
     rows = []
     for arm in arms:
         for seed in seeds:
-            log = read_log(Path(root) / arm / "study" / f"group{seed}" / "atrtd3.csv.gz")
+            log = read_log(Path(root) / arm / "study" / f"group{seed}" / run_file_name("atrtd3", ".csv"))
             c = collapse(log["success"])
             late = float(late_window(log)["success"].mean())
             rows.append(
@@ -96,7 +96,7 @@ def final_diagnostics(root: Path, arms: Iterable[str], seeds: Iterable[int]) -> 
     rows = []
     for arm in arms:
         for seed in seeds:
-            log = pd.read_csv(Path(root) / arm / "study" / f"group{seed}" / "atrtd3.diagnostics.csv.gz")
+            log = pd.read_csv(Path(root) / arm / "study" / f"group{seed}" / run_file_name("atrtd3", ".diagnostics.csv"))
             first, last = log.iloc[0], log.iloc[-1]
             rows.append(
                 {

@@ -5,6 +5,7 @@ folders that a command replaces whole: only its own earlier output, never a user
 from __future__ import annotations
 
 import gzip
+import lzma
 import os
 import shutil
 import subprocess
@@ -16,7 +17,7 @@ from pathlib import Path
 __all__ = [
     "OUTPUT_MARKER",
     "atomic_write_bytes",
-    "atomic_write_maybe_gzipped",
+    "atomic_write_stored",
     "atomic_write_text",
     "check_new_file",
     "check_replaceable_folder",
@@ -24,6 +25,7 @@ __all__ = [
     "protected_reason",
     "replace_folder",
     "stored_bytes",
+    "stored_content",
     "tracked_by_git",
 ]
 
@@ -51,13 +53,26 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
 
 
 def stored_bytes(path: str | Path, data: bytes) -> bytes:
-    """The bytes that hold ``data`` at ``path``: gzip-compressed when it ends in ``.gz``, with no name
-    or time in the gzip header, so that the same data give the same bytes on every rerun."""
-    return gzip.compress(data, compresslevel=9, mtime=0) if Path(path).suffix == ".gz" else data
+    """The bytes that hold ``data`` at ``path``: xz-compressed when it ends in ``.xz`` (the studies'
+    logs), gzip-compressed when it ends in ``.gz`` (with no name or time in its header), as they are
+    otherwise. The same data give the same bytes on every rerun with the same compression library."""
+    suffix = Path(path).suffix
+    if suffix == ".xz":
+        return lzma.compress(data, format=lzma.FORMAT_XZ, preset=6)
+    return gzip.compress(data, compresslevel=9, mtime=0) if suffix == ".gz" else data
 
 
-def atomic_write_maybe_gzipped(path: str | Path, data: bytes) -> Path:
-    """:func:`atomic_write_bytes` of :func:`stored_bytes` (gzip-compressed when ``path`` ends in ``.gz``)."""
+def stored_content(path: str | Path) -> bytes:
+    """The content that ``path`` holds: the inverse of :func:`stored_bytes` (decompressed by its suffix)."""
+    data = Path(path).read_bytes()
+    suffix = Path(path).suffix
+    if suffix == ".xz":
+        return lzma.decompress(data, format=lzma.FORMAT_XZ)
+    return gzip.decompress(data) if suffix == ".gz" else data
+
+
+def atomic_write_stored(path: str | Path, data: bytes) -> Path:
+    """:func:`atomic_write_bytes` of :func:`stored_bytes` (compressed as ``path``'s suffix says)."""
     return atomic_write_bytes(path, stored_bytes(path, data))
 
 

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from replication.common.files import atomic_write_maybe_gzipped, atomic_write_text
+from replication.common.files import atomic_write_stored, atomic_write_text
 from replication.domain.env import ReachEnv
 from replication.domain.env.task import rewrite_episode_rewards
 from replication.domain.metrics import episode_summary
@@ -150,7 +150,7 @@ def train_peer(spec: RunSpec, force: bool = False) -> str:
 
 def _write(spec: RunSpec, suffix: str, frame: pd.DataFrame, float_format: str) -> None:
     text = frame.to_csv(index=False, float_format=float_format, lineterminator="\n")
-    atomic_write_maybe_gzipped(spec.path(suffix), text.encode())
+    atomic_write_stored(spec.path(suffix), text.encode())
 
 
 def train_peers(specs: list[RunSpec], force: bool = False) -> list[str]:

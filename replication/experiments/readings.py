@@ -308,7 +308,7 @@ def peer_specs(
 ) -> list[RunSpec]:
     """The peer's runs: SB3's TD3 in each reading of ``table`` (the readings study's, or the pilot's),
     on its seeds (default: the reading's), beside that reading's runs
-    (``<output>/<reading>/study/group<G>/sb3_td3.csv.gz``)."""
+    (``<output>/<reading>/study/group<G>/sb3_td3.csv.xz``)."""
     kind = "pilot setting" if table is PILOT else "reading"
     specs = reading_specs(table, readings, seeds, output, kind)
     return [replace(spec, algorithm=PEER) for spec in specs if spec.algorithm == table[spec.study].algorithms[0]]

@@ -13,7 +13,8 @@ Files of one run, under ``<output>/<profile>/group<G>/``:
 - ``<algorithm>.manifest.json`` — resolved config, seeds, code and environment versions, status;
 - ``<algorithm>.ckpt`` — the last checkpoint while the run is partial (removed when it completes).
 
-A compressed run's CSV files are gzipped (``.csv.gz``, byte-reproducible: no name or time in the header).
+A compressed run's CSV files are xz-compressed (``.csv.xz``, :data:`COMPRESSION`): they hold the same
+CSV, in about 0.83 of gzip's bytes (``benchmarks/bench_log_format.py``).
 """
 
 from __future__ import annotations
@@ -34,9 +35,15 @@ from replication.domain.env.config import EnvConfig
 RUN_FILES = (".csv", ".timing.csv", ".eval.csv", ".diagnostics.csv", ".policy.npz", ".manifest.json", ".ckpt")
 """The suffixes of one run's files (above), after ``<algorithm>``."""
 
+COMPRESSION = ".xz"
+"""The suffix that a compressed run's CSV files add (``atrtd3.csv.xz``): xz, which
+:func:`~replication.common.files.stored_bytes` writes and pandas reads by that suffix. The logs
+committed before it were gzip-compressed (``.csv.gz``); ``scripts/compact_logs.py`` re-encoded them."""
+
 __all__ = [
     "ADDED_FIELDS",
     "BUSY",
+    "COMPRESSION",
     "DERIVED_COLUMNS",
     "EVAL_COLUMNS",
     "KERNEL_MODES",
@@ -51,6 +58,7 @@ __all__ = [
     "lock_path",
     "log_columns",
     "read_log",
+    "run_file_name",
 ]
 
 
@@ -161,6 +169,13 @@ def _section(fields: dict, sections: list[str]) -> dict:
     return fields
 
 
+def run_file_name(algorithm: str, suffix: str, compressed: bool = True) -> str:
+    """The name of a run's file with ``suffix`` (:data:`RUN_FILES`): ``atrtd3.csv.xz`` for a
+    compressed run's episode log, whose CSV files end in :data:`COMPRESSION`."""
+    packed = COMPRESSION if compressed and suffix.endswith(".csv") else ""
+    return f"{algorithm}{suffix}{packed}"
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """Which run: profile, group, algorithm, its resolved config, and the output root."""
@@ -173,18 +188,18 @@ class RunSpec:
     study: str = ""
     """A label for runs outside the grid (a sensitivity setting), part of the run's name."""
     compressed: bool = False
-    """Write the run's CSV files gzip-compressed (``.csv.gz``; the studies' many runs)."""
+    """Write the run's CSV files compressed (``.csv.xz``, :data:`COMPRESSION`; the studies' many runs)."""
 
     @property
     def directory(self) -> Path:
         return Path(self.output) / self.profile / f"group{self.group}"
 
     def path(self, suffix: str, replaced: bool = False) -> Path:
-        """The run's file with ``suffix`` (:data:`RUN_FILES`); a compressed run's CSV files end in ``.gz``.
+        """The run's file with ``suffix`` (:data:`RUN_FILES`); a compressed run's CSV files end in
+        :data:`COMPRESSION`.
         With ``replaced``, where ``--force`` keeps that file of the run it replaces until the new run
         completes (``.<name>.replaced``, hidden)."""
-        gz = ".gz" if self.compressed and suffix.endswith(".csv") else ""
-        name = f"{self.algorithm}{suffix}{gz}"
+        name = run_file_name(self.algorithm, suffix, self.compressed)
         return self.directory / (f".{name}.replaced" if replaced else name)
 
     @property

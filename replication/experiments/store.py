@@ -80,7 +80,7 @@ def file_listener(listener: FileListener) -> Iterator[None]:
 
 
 def write_file(path: Path, data: bytes) -> None:
-    _write_stored(path, stored_bytes(path, data))  # gzipped for a compressed run's .csv.gz
+    _write_stored(path, stored_bytes(path, data))  # compressed for a compressed run's .csv.xz
 
 
 def _write_stored(path: Path, stored: bytes) -> None:

@@ -20,7 +20,6 @@ the suite recomputes them on whatever CPU runs it.
 from __future__ import annotations
 
 import dataclasses
-import gzip
 import hashlib
 import json
 import shutil
@@ -33,12 +32,12 @@ from typing import Any
 
 import numpy as np
 
-from replication.common.files import atomic_write_text
+from replication.common.files import atomic_write_text, stored_content
 from replication.common.names import ALGORITHM_NAMES
 from replication.domain.agents.config import AgentConfig
 from replication.domain.policy import POLICY_SUFFIX
 from replication.experiments.profiles import PROFILES
-from replication.experiments.runs import RunConfig, RunSpec, config_hash, read_log
+from replication.experiments.runs import RunConfig, RunSpec, config_hash, read_log, run_file_name
 
 __all__ = [
     "BATCHING_SPEEDUP",
@@ -80,19 +79,13 @@ reach the final weights), a rebirth window and threshold at which RTD3's and ATR
 within them, portable kernels."""
 
 
-def _content(path: Path) -> bytes:
-    """A run file's content, uncompressed (a ``.csv.gz`` is digested as its CSV)."""
-    data = path.read_bytes()
-    return gzip.decompress(data) if path.suffix == ".gz" else data
-
-
 def run_digest(spec: RunSpec, suffixes: Sequence[str] = DIGEST_SUFFIXES) -> str:
     """The sha256 of a run's results: each of ``suffixes`` that it has, by name and content."""
     digest = hashlib.sha256()
     for suffix in suffixes:
         path = spec.path(suffix)
         if path.exists():
-            digest.update(suffix.encode() + b"\0" + _content(path) + b"\0")
+            digest.update(suffix.encode() + b"\0" + stored_content(path) + b"\0")
     return digest.hexdigest()
 
 
@@ -175,7 +168,7 @@ class CommittedRun:
         where that is not committed, from its manifest (start to finish, over the batch's seeds)."""
         path = self.spec.path(".timing.csv")
         if path.exists():
-            lines = _content(path).decode().splitlines()[1:]
+            lines = stored_content(path).decode().splitlines()[1:]
             return float(sum(float(line.split(",")[1]) for line in lines if line))
         started, finished = self.manifest.get("started"), self.manifest.get("finished")
         if not (started and finished):
@@ -207,7 +200,7 @@ def committed_runs(root: Path) -> list[CommittedRun]:
             config,
             output,
             study=study.rstrip("/"),
-            compressed=path.with_name(f"{manifest['algorithm']}.csv.gz").exists(),
+            compressed=path.with_name(run_file_name(manifest["algorithm"], ".csv")).exists(),
         )
         if config_hash(config) != manifest["config_hash"]:
             raise ValueError(f"{path}: its config gives hash {config_hash(config)}, it says {manifest['config_hash']}")

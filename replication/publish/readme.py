@@ -504,10 +504,13 @@ def _diagnosis(root: Path) -> str:
     end; the arms whose runs are not all in are left out, and said so."""
     from replication.analysis.diagnosis import diagnosis_outcomes, final_diagnostics
     from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
+    from replication.experiments.runs import run_file_name
 
     seeds = [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]]
     done = [
-        a for a in DIAGNOSIS_ARMS if all((root / a / "study" / f"group{g}" / "atrtd3.csv.gz").exists() for g in seeds)
+        a
+        for a in DIAGNOSIS_ARMS
+        if all((root / a / "study" / f"group{g}" / run_file_name("atrtd3", ".csv")).exists() for g in seeds)
     ]
     if not done:
         raise FileNotFoundError(0, "no diagnosis arm is complete", str(root))

@@ -17,12 +17,12 @@ from typing import Any
 import papermill
 from tqdm import tqdm
 
-from replication.common.files import atomic_write_text, check_writable, tracked_by_git
+from replication.common.files import atomic_write_text, check_writable, stored_content, tracked_by_git
 from replication.common.names import ALGORITHM_NAMES
 from replication.experiments.grid import Executor, run_grid
 from replication.experiments.profiles import resolve_config
 from replication.experiments.readings import TRAINED_READINGS, sensitivity_specs, study_specs
-from replication.experiments.runs import RunSpec
+from replication.experiments.runs import COMPRESSION, RunSpec
 from replication.experiments.seeds import GROUPS
 from replication.publish.layout import SITE_DIR
 from replication.publish.notebooks import NotebookFailed, execute_notebook, notebook_paths, notebook_reads
@@ -117,11 +117,15 @@ def _sha256(path: Path) -> str:
 
 
 def _study_digest(root: Path) -> str:
-    """One SHA-256 over the study's episode and evaluation logs (their paths and contents, in order)."""
+    """One SHA-256 over the study's logs, search and plan: each file's path (less its compression
+    suffix) and the SHA-256 of its content, uncompressed (:func:`~replication.common.files.stored_content`),
+    in order, so that the digest names what the logs say, not how they are compressed."""
     digest = hashlib.sha256()
-    for path in sorted([*root.rglob("*.csv.gz"), *root.rglob("*.sqlite3"), *root.rglob("*.yaml")]):  # a search, a plan
-        if not path.name.endswith(".timing.csv.gz"):
-            digest.update(f"{path.relative_to(root)} {_sha256(path)}\n".encode())
+    logs = [p for p in root.rglob(f"*.csv{COMPRESSION}") if not p.name.endswith(f".timing.csv{COMPRESSION}")]
+    for path in sorted([*logs, *root.rglob("*.sqlite3"), *root.rglob("*.yaml")]):  # a search, a plan
+        content = hashlib.sha256(stored_content(path)).hexdigest()
+        name = str(path.relative_to(root)).removesuffix(COMPRESSION)
+        digest.update(f"{name} {content}\n".encode())
     return digest.hexdigest()
 
 

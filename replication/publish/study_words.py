@@ -557,11 +557,14 @@ def confirmatory_text(
         )
 
     def line(r: pd.Series) -> str:
+        one_sided = ""
+        if pd.notna(r.get("p_superiority")):  # a plan's one-sided superiority test, which decides "better"
+            one_sided = f"one-sided p {r['p_superiority']:.3g}, corrected {r['p_superiority_adjusted']:.3g}; two-sided "
         return (
             f"{side_label(r['x'])} − {side_label(r['y'])}, {endpoint_label(r['endpoint'])}: "
             f"{r['mean_difference']:+.3g} [{r['low']:+.3g}, {r['high']:+.3g}] "
-            f"({r['seeds']} seeds; Wilcoxon p {r['p']:.3g}, corrected {r['p_adjusted']:.3g}; TOST p {r['tost_p']:.3g} "
-            f"at ±{r['margin']:g}; P(first better) {r['p_x_better']:.2f}): **{r['verdict']}**"
+            f"({r['seeds']} seeds; {one_sided}Wilcoxon p {r['p']:.3g}, corrected {r['p_adjusted']:.3g}; "
+            f"TOST p {r['tost_p']:.3g} at ±{r['margin']:g}; P(first better) {r['p_x_better']:.2f}): **{r['verdict']}**"
         )
 
     primary = tests[tests["family"] == "primary"]

@@ -376,7 +376,7 @@ def test_the_committed_confirmatory_atrtd3_runs_collapse_as_the_issue_counts():
     root = Path(__file__).resolve().parents[2] / "data/confirmatory/comparison/study"
     counts = {
         algorithm: sum(
-            collapse(read_log(root / f"group{g}" / f"{algorithm}.csv.gz")["success"]).collapsed for g in range(301, 327)
+            collapse(read_log(root / f"group{g}" / f"{algorithm}.csv.xz")["success"]).collapsed for g in range(301, 327)
         )
         for algorithm in ("atrtd3", "td3")
     }

@@ -233,7 +233,7 @@ def test_a_reading_is_read_like_a_grid_with_the_base_runs_it_does_not_train():
 
 
 def test_a_reading_names_what_is_missing_and_its_config_is_the_readings():
-    with pytest.raises(ValueError, match=r"missing episode log .*base/study/group21/ddpg.csv.gz; train it with: "):
+    with pytest.raises(ValueError, match=r"missing episode log .*base/study/group21/ddpg.csv.xz; train it with: "):
         analysis.load_reading(STUDIES, "base", [21])
     assert analysis.runs_config("quick", "strict_stop").env.stop_threshold == 0.005
     assert analysis.runs_config("quick", "strict_stop").episodes == 1500

@@ -81,3 +81,28 @@ def test_a_symbolic_link_is_never_replaced(tmp_path):
     (tmp_path / "link").symlink_to(target)
     with pytest.raises(ValueError, match="symbolic link"):
         check_replaceable_folder(tmp_path / "link")
+
+
+@pytest.mark.parametrize("name", ["log.csv.xz", "log.csv.gz", "log.csv"])
+def test_stored_bytes_compress_by_the_suffix_reproducibly_and_read_back(tmp_path, name):
+    """What is written compressed reads back as written, by this package and by pandas (which picks
+    the codec by the same suffix), and the same data give the same bytes twice."""
+    import pandas as pd
+
+    from replication.common.files import atomic_write_stored, stored_bytes, stored_content
+
+    frame = pd.DataFrame({"episode": range(1, 2001), "final_distance": [round(0.5 / k, 6) for k in range(1, 2001)]})
+    text = frame.to_csv(index=False, lineterminator="\n").encode()
+    path = atomic_write_stored(tmp_path / name, text)
+    assert stored_content(path) == text
+    assert stored_bytes(path, text) == path.read_bytes()
+    assert pd.read_csv(path).equals(frame)
+    magic = {".xz": b"\xfd7zXZ\x00", ".gz": b"\x1f\x8b", ".csv": b"episode"}[path.suffix]
+    assert path.read_bytes().startswith(magic)
+
+
+def test_xz_stores_a_log_in_fewer_bytes_than_gzip():
+    from replication.common.files import stored_bytes
+
+    text = "".join(f"{k},{(k * 7919) % 20},{0.5 / k:.6g}\n" for k in range(1, 5001)).encode()
+    assert len(stored_bytes("a.csv.xz", text)) < len(stored_bytes("a.csv.gz", text)) < len(text)

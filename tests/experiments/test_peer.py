@@ -30,7 +30,7 @@ def test_the_peer_uses_our_hyperparameters_with_its_noises_in_the_scaled_action_
     layers = [m.out_features for m in model.policy.actor.mu if hasattr(m, "out_features")]
     assert layers == [*agent.hidden_sizes, 3]
     assert model.action_space.high.tolist() == [0.5] * 3  # predict() returns actions in the env's units
-    assert spec.path(".csv").name == f"{PEER}.csv.gz" and spec.study == "base"
+    assert spec.path(".csv").name == f"{PEER}.csv.xz" and spec.study == "base"
 
 
 @pytest.mark.slow

@@ -364,7 +364,7 @@ def test_an_interrupted_force_brings_the_replaced_run_back(tmp_path, compressed)
 
     with pytest.raises(KeyboardInterrupt):
         train_batch([other], force=True, progress=interrupt)
-    assert _files(spec.directory) == before  # byte for byte, the gzipped logs too
+    assert _files(spec.directory) == before  # byte for byte, the xz-compressed logs too
     assert train_run(other, force=True) == "trained" and run_state(other) == "complete"
     assert sorted(_files(spec.directory)) == sorted(before), "no copy of the replaced run is left once it completes"
     assert spec.path(".csv").read_bytes() != before[spec.path(".csv").name]

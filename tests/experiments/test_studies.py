@@ -1,8 +1,8 @@
 """Issue 11's instruments: evaluation episodes, the readings study, compressed logs, and the config
 hash that keeps committed runs valid when fields are added."""
 
-import gzip
 import json
+import lzma
 from dataclasses import replace
 from pathlib import Path
 
@@ -96,15 +96,15 @@ def test_evaluations_leave_the_training_log_unchanged_and_do_not_depend_on_the_b
 
 
 @pytest.mark.slow
-def test_a_compressed_run_holds_the_same_bytes_gzipped_reproducibly(tmp_path):
+def test_a_compressed_run_holds_the_same_bytes_xz_compressed_reproducibly(tmp_path):
     plain = _spec(tmp_path / "plain", overrides={"eval_every": 4})
     train_batch([plain])
     packed = _spec(tmp_path / "packed", overrides={"eval_every": 4}, compressed=True)
     train_batch([packed])
     for suffix in (".csv", ".timing.csv", ".eval.csv"):
-        assert packed.path(suffix).name.endswith(f"{suffix}.gz")
+        assert packed.path(suffix).name.endswith(f"{suffix}.xz")
         if suffix != ".timing.csv":  # wall-clock seconds differ from run to run
-            assert gzip.decompress(packed.path(suffix).read_bytes()) == plain.path(suffix).read_bytes()
+            assert lzma.decompress(packed.path(suffix).read_bytes()) == plain.path(suffix).read_bytes()
     again = replace(packed, output=tmp_path / "again")
     train_batch([again])
     assert again.path(".csv").read_bytes() == packed.path(".csv").read_bytes()  # no time or name in the header
@@ -154,9 +154,9 @@ def test_atrtd3_with_both_mechanisms_off_is_rtd3_byte_for_byte():
     """The committed controls: ATRTD3's only difference from RTD3 is its two mechanisms (and their own
     random stream, which nothing else draws from)."""
     for group in range(1, 11):
-        control = REPO / f"data/studies/no_plasticity/study/group{group}/atrtd3.csv.gz"
-        rtd3 = REPO / f"data/studies/base/study/group{group}/rtd3.csv.gz"
-        assert gzip.decompress(control.read_bytes()) == gzip.decompress(rtd3.read_bytes()), group
+        control = REPO / f"data/studies/no_plasticity/study/group{group}/atrtd3.csv.xz"
+        rtd3 = REPO / f"data/studies/base/study/group{group}/rtd3.csv.xz"
+        assert lzma.decompress(control.read_bytes()) == lzma.decompress(rtd3.read_bytes()), group
 
 
 def test_the_pilot_varies_the_paper_like_task_on_its_own_seeds_and_the_peer_trains_with_its_reward(tmp_path):
@@ -166,7 +166,7 @@ def test_the_pilot_varies_the_paper_like_task_on_its_own_seeds_and_the_peer_trai
     for spec in specs:
         assert spec.config.env == paper_like.env and spec.config.episodes == PILOT_EPISODES
         assert spec.group in SEED_BLOCKS["pilot"]
-        assert spec.path(".csv") == tmp_path / spec.study / "study" / f"group{spec.group}" / "td3.csv.gz"
+        assert spec.path(".csv") == tmp_path / spec.study / "study" / f"group{spec.group}" / "td3.csv.xz"
     assert resolve_config("study", PILOT["td3_256"].overrides).agent.hidden_sizes == (256, 256)
     blocks = list(SEED_BLOCKS.values())  # no seed serves two kinds of experiment
     assert all(set(a).isdisjoint(b) for i, a in enumerate(blocks) for b in blocks[i + 1 :])
@@ -264,6 +264,6 @@ def test_the_diagnosis_arms_are_the_committed_atrtd3_runs_up_to_one_mechanism():
     assert by_arm["no_tetanic", 301].config.agent == replace(full, tetanic_kappa=0.0)
     assert by_arm["no_amnesia", 301].config.agent == replace(full, amnesia_threshold=0.0)
     assert by_arm["no_rebirth", 301].config.agent == replace(full, rebirth_threshold=0.0)
-    assert by_arm["no_rebirth", 301].path(".csv") == Path("d/no_rebirth/study/group301/atrtd3.csv.gz")
+    assert by_arm["no_rebirth", 301].path(".csv") == Path("d/no_rebirth/study/group301/atrtd3.csv.xz")
     with pytest.raises(ValueError, match=r"seeds \[999\] are not the confirmatory study's"):
         diagnosis_specs(REPO / "data/confirmatory/preregistration.yaml", seeds=[999])

@@ -89,7 +89,7 @@ def test_the_provenance_table_counts_dirty_runs_and_sessions_at_lost_commits(tmp
 def test_the_diagnosis_table_marks_collapses_and_reads_each_arm_that_is_complete(tmp_path):
     """A fake diagnosis: the full arm collapses on seed 301 (700 episodes, best window 1.0, last 0.0),
     the no_tetanic arm does not; the other two arms are not trained and are named as such."""
-    import gzip
+    import lzma
 
     from replication.experiments.diagnosis import DIAGNOSIS_SEEDS
     from replication.experiments.runs import log_columns
@@ -103,10 +103,10 @@ def test_the_diagnosis_table_marks_collapses_and_reads_each_arm_that_is_complete
         for e, s in enumerate(success, start=1):
             values = {"episode": e, "steps": 20, "outcome": 1 if s else 3}
             rows.append(",".join(str(values.get(c, 0)) for c in columns))
-        (folder / "atrtd3.csv.gz").write_bytes(gzip.compress(("\n".join(rows) + "\n").encode()))
+        (folder / "atrtd3.csv.xz").write_bytes(lzma.compress(("\n".join(rows) + "\n").encode()))
         header = "update,plastic_norm,q_abs_max,saturation,tetanic_changed,amnesia_changed,rebirths"
         diagnostics = f"{header}\n500,8.0,1,0,1,1,0\n1000,{norm},2,0.5,9,9,1\n"
-        (folder / "atrtd3.diagnostics.csv.gz").write_bytes(gzip.compress(diagnostics.encode()))
+        (folder / "atrtd3.diagnostics.csv.xz").write_bytes(lzma.compress(diagnostics.encode()))
 
     for seed in (*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]):
         collapsed = seed == 301

@@ -4,6 +4,7 @@ regenerate; a regenerate that stops midway leaves it as it was. The notebooks' e
 here (papermill's is tested in test_cli.py), so that these tests take milliseconds."""
 
 import json
+import lzma
 import random
 from pathlib import Path
 
@@ -137,7 +138,7 @@ def fake(tmp_path, monkeypatch):
     (runs / "smoke" / "group1" / "td3.csv").write_text("episode,reward\n0,1\n")
     studies = tmp_path / "studies"
     studies.mkdir()
-    (studies / "reading.csv.gz").write_bytes(b"study")
+    (studies / "reading.csv.xz").write_bytes(lzma.compress(b"study"))
     out = tmp_path / "out"
     execution = _FakeExecution(out / "figures")
     monkeypatch.setattr(regenerate_module, "execute_notebook", execution)
