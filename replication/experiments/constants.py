@@ -74,7 +74,9 @@ def constant_overrides(constants: str, algorithm: str) -> dict[str, object]:
         raise ValueError(f"unknown constants {constants!r}; expected one of {list(CONSTANTS)}")
     chosen = CONSTANTS[constants]
     if constants != "defaults" and algorithm not in chosen:
+        rounds = " --round second" if constants == "second_round" else ""
         raise ValueError(
-            f"no {constants} constants for {algorithm!r} yet (tuned: {sorted(chosen)}); run: replicate tune"
+            f"no {constants} constants for {algorithm!r} yet (tuned: {sorted(chosen)}); run: replicate tune "
+            f"--algorithm {algorithm}{rounds}, then replicate tune --export"
         )
     return dict(sorted(chosen.get(algorithm, {}).items()))

@@ -12,6 +12,7 @@ import json
 import re
 import subprocess
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import pandas as pd
@@ -21,6 +22,7 @@ from replication.analysis.evidence import VERDICT_CODES
 from replication.experiments.preregistration import Preregistration
 from replication.experiments.profiles import override_words
 from replication.experiments.readings import PILOT, READINGS
+from replication.publish.second_study import endpoint_value, two_studies_answer
 from replication.publish.study_words import (
     answer_text,
     claims_text,
@@ -31,7 +33,6 @@ from replication.publish.study_words import (
     peer_text,
     pilot_text,
     side_label,
-    signed,
     summary_text,
 )
 
@@ -264,6 +265,11 @@ def _plan_path(table: Path) -> Path:
     return table.parents[1] / "confirmatory" / "preregistration.yaml"
 
 
+def _second_plan_path(table: Path) -> Path:
+    """The second pre-registration beside an exported table: data/tables → data/confirmatory_second."""
+    return table.parents[1] / "confirmatory_second" / "preregistration.yaml"
+
+
 def _erratum(table: Path) -> pd.DataFrame | None:
     """The confirmatory study's power recomputed (notebook 13's export beside ``table``), if exported."""
     path = table.with_name("confirmatory_power_erratum.csv")
@@ -271,17 +277,25 @@ def _erratum(table: Path) -> pd.DataFrame | None:
 
 
 def _answer(path: Path) -> str:
-    """The answer (:func:`~replication.publish.study_words.answer_text`): the confirmatory study's in
-    plain words once notebook 13 has exported its tests (it does only when every planned run is in),
-    the held-out comparison's before."""
+    """The answer, from the strongest evidence committed: both confirmatory studies', the second
+    deciding (:func:`~replication.publish.second_study.two_studies_answer`), once notebook 13 has
+    exported the second's tests (it does only when every planned run is in); the first's alone
+    (:func:`~replication.publish.study_words.answer_text`) before; the held-out comparison's before
+    either."""
     from replication.experiments.preregistration import load_preregistration
 
     plan_path = _plan_path(path)
     plan = load_preregistration(plan_path) if plan_path.exists() else None
     tests_path = path.with_name("confirmatory_tests.csv")
     tests = pd.read_csv(tests_path) if tests_path.exists() else None
+    erratum = _erratum(path)
+    second_tests = path.with_name("confirmatory_second_tests.csv")
+    if plan is not None and tests is not None and second_tests.exists():
+        second = load_preregistration(_second_plan_path(path))
+        own = float(erratum.iloc[2]["power"]) if erratum is not None else None
+        return two_studies_answer(second, pd.read_csv(second_tests), plan, tests, own) + "\n"
     contrasts = pd.read_csv(path.with_name("held_out_contrasts.csv"))
-    return answer_text(pd.read_csv(path), contrasts, plan, tests, _erratum(path)) + "\n"
+    return answer_text(pd.read_csv(path), contrasts, plan, tests, erratum) + "\n"
 
 
 def answer(root: Path) -> str:
@@ -290,29 +304,27 @@ def answer(root: Path) -> str:
     return _answer(Path(root) / TABLES["answer"][0])
 
 
-def _cell(value: float, endpoint: str, sign: str = "") -> str:
-    """A value of ``endpoint`` as the tables show it: a share at two decimals (:func:`signed`), a count
-    of episodes at none."""
-    if endpoint.startswith("restricted_episodes_to_"):
-        return f"{value:{sign}.0f}"
-    return signed(value) if sign else f"{value:.2f}"
-
-
 def _tests_table(rows: pd.DataFrame) -> list[str]:
     """Confirmatory tests (notebook 13's export), one row each: the per-seed difference x − y with its
-    interval, both IQMs, the corrected Wilcoxon p, TOST's p and the verdict."""
+    interval, both IQMs, the corrected one-sided p where the plan has a superiority test, the
+    corrected Wilcoxon p, TOST's p and the verdict."""
+    one_sided = "p_superiority_adjusted" in rows.columns and bool(rows["p_superiority_adjusted"].notna().any())
+    extra = ("one-sided p (corrected) | ", "---|") if one_sided else ("", "")
     lines = [
-        "| test | x − y | seeds | mean difference [95% BCa CI] | IQM x / y | Wilcoxon p (corrected) "
+        f"| test | x − y | seeds | mean difference [95% BCa CI] | IQM x / y | {extra[0]}Wilcoxon p (corrected) "
         "| TOST p (margin) | verdict |",
-        "|---|---|---|---|---|---|---|---|",
+        f"|---|---|---|---|---|{extra[1]}---|---|---|",
     ]
     for r in rows.itertuples():
         e = r.endpoint
-        difference = f"{_cell(r.mean_difference, e, '+')} [{_cell(r.low, e, '+')}, {_cell(r.high, e, '+')}]"
+        low, mean, high = (endpoint_value(v, e, "+") for v in (r.low, r.mean_difference, r.high))
+        superiority = ""
+        if one_sided:
+            superiority = "– | " if pd.isna(r.p_superiority_adjusted) else f"{r.p_superiority_adjusted:.2g} | "
         lines.append(
-            f"| {r.family.replace('_', ' ')} | {side_label(r.x)} − {side_label(r.y)} | {r.seeds} | {difference} "
-            f"| {_cell(r.iqm_x, e)} / {_cell(r.iqm_y, e)} | {r.p_adjusted:.2g} | {r.tost_p:.2g} (±{r.margin:g}) "
-            f"| {r.verdict} |"
+            f"| {r.family.replace('_', ' ')} | {side_label(r.x)} − {side_label(r.y)} | {r.seeds} | {mean} [{low}, "
+            f"{high}] | {endpoint_value(r.iqm_x, e)} / {endpoint_value(r.iqm_y, e)} | {superiority}{r.p_adjusted:.2g} "
+            f"| {r.tost_p:.2g} (±{r.margin:g}) | {r.verdict} |"
         )
     return lines
 
@@ -325,6 +337,37 @@ def _confirmatory_result(path: Path) -> str:
     plan = load_preregistration(_plan_path(path))
     tests = pd.read_csv(path)
     lines = [confirmatory_answer(plan, tests, _erratum(path))]  # the verdict lines
+    for endpoint, rows in tests.groupby("endpoint", sort=False):
+        lines += ["", f"On the {endpoint_label(str(endpoint))}:", "", *_tests_table(rows)]
+    return "\n".join(lines) + "\n"
+
+
+def _second_result(path: Path) -> str:
+    """The second study's result for its docs page, from notebook 13's export ``path``: until it
+    exists (every planned run in), how many runs are complete and that nothing is read before (no
+    interim look); then the verdicts in the plan's words (with the deviations its runs' manifests
+    show) and every pre-registered test, endpoint by endpoint."""
+    import json
+
+    from replication.analysis.confirmatory import control_outcomes, load_confirmatory_runs
+    from replication.experiments.preregistration import confirmatory_specs, load_preregistration
+    from replication.publish.study_words import confirmatory_text
+
+    plan_path = _second_plan_path(path)
+    plan = load_preregistration(plan_path)
+    command = f"replicate confirm --preregistration {plan_path.relative_to(path.parents[2])}"
+    if not path.exists():
+        try:
+            specs = confirmatory_specs(replace(plan, runs_dir=plan_path.parent))
+        except ValueError as err:  # a constant it names is not tuned yet
+            planned = len(plan.seeds) * (len(plan.algorithms) + len(plan.controls))
+            return confirmatory_text(planned, 0, None, {}, (), "The study", command, str(err)) + "\n"
+        manifests = [s.path(".manifest.json") for s in specs]
+        complete = sum(m.exists() and json.loads(m.read_text()).get("status") == "complete" for m in manifests)
+        return confirmatory_text(len(specs), complete, None, {}, (), "The study", command) + "\n"
+    tests = pd.read_csv(path)
+    runs = load_confirmatory_runs(plan, plan_path, plan_path.parent)
+    lines = [confirmatory_text(runs.planned, runs.complete, tests, control_outcomes(plan, tests), runs.deviations)]
     for endpoint, rows in tests.groupby("endpoint", sort=False):
         lines += ["", f"On the {endpoint_label(str(endpoint))}:", "", *_tests_table(rows)]
     return "\n".join(lines) + "\n"
@@ -550,6 +593,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "diagnosis": ("data/diagnosis", _diagnosis),
     "answer": ("data/tables/held_out_summary.csv", _answer),
     "confirmatory": ("data/tables/confirmatory_tests.csv", _confirmatory_result),
+    "confirmatory-second": ("data/tables/confirmatory_second_tests.csv", _second_result),
     "readings": ("replication/experiments/readings.py", _readings),
     "claims-quick": ("data/tables/claims.csv", _claims),
     "claims-paper": ("results/paper/tables/claims.csv", _claims),
