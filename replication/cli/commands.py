@@ -1,5 +1,5 @@
 """The commands' handlers: each turns parsed arguments into calls of the layer that owns the work
-(:mod:`replication.experiments.launch` for training, the studies' modules, :mod:`replication.publish`)
+(:mod:`replication.experiments.launch` for training, the studies' modules, the modules of ``replication.publish``)
 and prints what was done. :data:`HANDLERS` names them for the parser."""
 
 from __future__ import annotations

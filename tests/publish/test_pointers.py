@@ -60,3 +60,15 @@ def test_the_readme_gives_the_suites_measured_time_as_the_howto_does():
     howto = " ".join((REPO / "docs" / "howto.md").read_text().split())
     assert "about 215 s on an idle 2-core machine" in readme and "about 215 s" in howto
     assert "python -m pytest -m slow -n auto --dist loadfile`, about 400 s" in readme and "about 400 s idle" in howto
+
+
+def test_the_api_page_documents_every_module_of_the_package():
+    import re
+
+    documented = set(re.findall(r"^\.\. automodule:: (\S+)$", (REPO / "docs" / "api.md").read_text(), re.M))
+    modules = {
+        ".".join(p.relative_to(REPO).with_suffix("").parts)
+        for p in (REPO / "replication").rglob("*.py")
+        if p.name not in ("__init__.py", "__main__.py")
+    }
+    assert sorted(modules - documented) == []
