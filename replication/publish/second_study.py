@@ -29,13 +29,20 @@ __all__ = [
 @dataclass(frozen=True)
 class PlainEndpoint:
     """How the answer says one endpoint to a reader who is not a statistician: its short name, the
-    sentence of ATRTD3's mean difference from TD3 (``{size}``, ``{way}``, ``{low}``, ``{high}``), the
-    two ways it can go (better, worse) and the sentence that rules out its smallest effect."""
+    sentence of ATRTD3's mean difference from TD3 (``{size}``, ``{way}``, ``{low}``, ``{high}``, in
+    ``unit`` after multiplying by ``scale``), the two ways it can go (better, worse) and the sentence
+    that rules out its smallest effect (``{amount}``)."""
 
     noun: str
     sentence: str
     ways: tuple[str, str]
     ruled_out: str
+    scale: float
+    unit: str
+
+    def amount(self, value: float, sign: bool = False) -> str:
+        """``value`` (in the endpoint's own unit) in the answer's: "750 episodes", "+15 points"."""
+        return f"{_number(self.scale * value, sign)} {self.unit}"
 
 
 PLAIN_ENDPOINTS = {
@@ -44,17 +51,28 @@ PLAIN_ENDPOINTS = {
         "ATRTD3 reached a rolling 50% Case-1 share {size} episodes {way} than TD3 on average over seeds (95% interval "
         "{low} to {high} episodes; a run that never did counting at the horizon)",
         ("sooner", "later"),
-        "A speed-up of {effect:,.0f} episodes or more is ruled out.",
+        "A speed-up of {amount} or more is ruled out.",
+        1.0,
+        "episodes",
     ),
     "late_success": PlainEndpoint(
         "the late share",
         f"over the last {100 * LATE_FRACTION:.0f}% of training ATRTD3 reached the target and stopped in {{size}} "
         "percentage points {way} of its episodes (95% interval {low} to {high} points)",
         ("more", "fewer"),
-        "A gain of {effect:.0f} points or more is ruled out.",
+        "A gain of {amount} or more is ruled out.",
+        100.0,
+        "points",
     ),
 }
 """The primaries that the answer can say in plain words (the second plan's two)."""
+
+
+def _number(value: float, sign: bool = False) -> str:
+    """A number as the plain answer says it: whole, with thousands separated, or to one decimal where
+    it is below one (a difference of half a point is not nothing)."""
+    spec = "+" if sign else ""
+    return f"{value:{spec},.0f}" if abs(value) >= 1 or value == 0 else f"{value:{spec}.1f}"
 
 
 def endpoint_value(value: float, endpoint: str, sign: str = "") -> str:
@@ -117,11 +135,12 @@ def _primary_sentence(plan: Preregistration, row: pd.Series) -> str:
     words = _plain(endpoint.name)
     difference, low, high = (float(row[k]) for k in ("mean_difference", "low", "high"))
     better_way = (difference > 0) == endpoint.higher_is_better
-    if endpoint.name == "late_success":
-        size, low_text, high_text = f"{abs(100 * difference):.0f}", f"{100 * low:+.0f}", f"{100 * high:+.0f}"
-    else:
-        size, low_text, high_text = f"{abs(difference):,.0f}", f"{low:+,.0f}", f"{high:+,.0f}"
-    said = words.sentence.format(size=size, way=words.ways[0 if better_way else 1], low=low_text, high=high_text)
+    said = words.sentence.format(
+        size=_number(abs(words.scale * difference)),
+        way=words.ways[0 if better_way else 1],
+        low=_number(words.scale * low, sign=True),
+        high=_number(words.scale * high, sign=True),
+    )
     holm = CORRECTIONS[plan.primary_correction]
     verdict = _verdict(row)
     if verdict == "better":
@@ -129,7 +148,7 @@ def _primary_sentence(plan: Preregistration, row: pd.Series) -> str:
     elif verdict == "worse":
         judged = f"the wrong way, beyond chance (two-sided p {row['p_adjusted']:.2g}, {holm}-corrected)"
     elif verdict == "equivalent":
-        judged = f"within ±{endpoint.margin:g} either way (TOST p {row['tost_p']:.2g})"
+        judged = f"within {words.amount(endpoint.margin)} either way (TOST p {row['tost_p']:.2g})"
     else:
         judged = f"not beyond chance (one-sided p {row['p_superiority_adjusted']:.2g}, {holm}-corrected)"
     return f"{said}: {judged}"
@@ -138,13 +157,13 @@ def _primary_sentence(plan: Preregistration, row: pd.Series) -> str:
 def _ruled_out(plan: Preregistration, row: pd.Series) -> str:
     """The sentence that rules out the smallest effect of interest, where the interval does ("" if not)."""
     endpoint = next(e for e in plan.endpoints if e.name == row["endpoint"])
-    if _verdict(row) == "better":
+    excluded = (
+        row["high"] < endpoint.smallest_effect if endpoint.higher_is_better else row["low"] > -endpoint.smallest_effect
+    )
+    if _verdict(row) == "better" or not excluded:
         return ""
-    if endpoint.higher_is_better and row["high"] < endpoint.smallest_effect:
-        return _plain(endpoint.name).ruled_out.format(effect=100 * endpoint.smallest_effect)
-    if not endpoint.higher_is_better and row["low"] > -endpoint.smallest_effect:
-        return _plain(endpoint.name).ruled_out.format(effect=endpoint.smallest_effect)
-    return ""
+    words = _plain(endpoint.name)
+    return words.ruled_out.format(amount=words.amount(endpoint.smallest_effect))
 
 
 def controls_words(plan: Preregistration, tests: pd.DataFrame) -> str:
@@ -193,10 +212,7 @@ def two_studies_answer(
     verdicts = {str(r["endpoint"]): _verdict(r) for _, r in primaries.iterrows()}
     clauses = [_primary_sentence(second, r) for _, r in primaries.iterrows()]
     ruled_out = [s for s in (_ruled_out(second, r) for _, r in primaries.iterrows()) if s]
-    effects = " and ".join(
-        f"{e.smallest_effect:,.0f} episodes" if not e.higher_is_better else f"{100 * e.smallest_effect:.0f} points"
-        for e in second.endpoints
-    )
+    effects = " and ".join(_plain(e.name).amount(e.smallest_effect) for e in second.endpoints)
     paragraph = [
         f"**{claim_headline(verdicts)}** In a second pre-registered study ({len(second.seeds)} seeds per algorithm, "
         f"{CONSTANTS_SAID[second.constants]}), decided on its {_count(len(clauses))} primaries: "

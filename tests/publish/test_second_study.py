@@ -95,7 +95,7 @@ def test_a_speedup_alone_is_said_as_such_and_the_late_gain_ruled_out():
     first = text.splitlines()[0]
     assert first.startswith("**ATRTD3 beat TD3 on speed only.**")
     assert "A gain of 15 points or more is ruled out." in first
-    assert "not beyond chance (one-sided p" in first or "within ±0.15 either way (TOST p" in first
+    assert "not beyond chance (one-sided p" in first or "within 15 points either way (TOST p" in first
 
 
 def test_no_effect_is_not_shown_better_and_a_speedup_of_the_smallest_effect_is_ruled_out():
