@@ -38,7 +38,7 @@ RUN_FILES = (".csv", ".timing.csv", ".eval.csv", ".diagnostics.csv", ".policy.np
 COMPRESSION = ".xz"
 """The suffix that a compressed run's CSV files add (``atrtd3.csv.xz``): xz, which
 :func:`~replication.common.files.stored_bytes` writes and pandas reads by that suffix. The logs
-committed before it were gzip-compressed (``.csv.gz``); ``scripts/compact_logs.py`` re-encoded them."""
+committed before it were gzip-compressed (``.csv.gz``); ``scripts/compact_logs.py`` recompressed them."""
 
 __all__ = [
     "ADDED_FIELDS",
