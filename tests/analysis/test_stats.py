@@ -106,7 +106,8 @@ def test_probability_of_improvement_reads_numbers_and_needs_both_sides():
 
 
 def test_the_episode_bootstrap_is_numpys_percentile_of_its_own_draws():
-    runs = {"a": np.array([100.0, 0.0, 0.0, 0.0]), "b": np.random.default_rng(3).uniform(0, 1, 50)}  # continuous: no tied percentiles
+    continuous = np.random.default_rng(3).uniform(0, 1, 50)  # no tied percentiles
+    runs = {"a": np.array([100.0, 0.0, 0.0, 0.0]), "b": continuous}
 
     def statistic(resampled):
         return float(resampled["a"].max() + resampled["b"].mean())
