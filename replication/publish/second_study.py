@@ -84,10 +84,9 @@ def endpoint_value(value: float, endpoint: str, sign: str = "") -> str:
 
 
 def _shown(row: pd.Series) -> str:
-    e = str(row["endpoint"])
-    return f"{endpoint_value(row['mean_difference'], e, '+')} [{endpoint_value(row['low'], e, '+')}, " + (
-        f"{endpoint_value(row['high'], e, '+')}]"
-    )
+    """A test's mean difference and its interval, in its endpoint's unit: "-447 [-1095, -9]"."""
+    mean, low, high = (endpoint_value(row[k], str(row["endpoint"]), "+") for k in ("mean_difference", "low", "high"))
+    return f"{mean} [{low}, {high}]"
 
 
 def _verdict(row: pd.Series) -> str:
