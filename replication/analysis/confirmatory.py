@@ -665,8 +665,8 @@ def load_confirmatory_runs(plan: Preregistration, preregistration: Path, root: P
     try:
         specs = confirmatory_specs(replace(plan, runs_dir=root) if root is not None else plan)
     except ValueError as err:  # a constant it names is not tuned yet: no run can exist
-        planned = len(plan.seeds) * (len(plan.algorithms) + len(plan.controls))
-        return StudyRuns(pd.DataFrame(columns=["arm", "algorithm", "group", "success"]), planned, 0, (), None, str(err))
+        empty = pd.DataFrame(columns=["arm", "algorithm", "group", "success"])
+        return StudyRuns(empty, plan.planned_runs, 0, (), None, str(err))
     registered = _first_committed(Path(preregistration).resolve())
     logs, evaluations, deviations = [], [], []
     for spec in specs:

@@ -134,6 +134,12 @@ class Preregistration:
     """How the differences meet the signed-rank test (:data:`TIES`)."""
 
     @property
+    def planned_runs(self) -> int:
+        """How many runs the study trains: each algorithm of the comparison and each control, on as
+        many seeds as the comparison."""
+        return len(self.seeds) * (len(self.algorithms) + len(self.controls))
+
+    @property
     def all_seeds(self) -> tuple[int, ...]:
         """Every seed the study trains: the comparison's and its controls'."""
         offsets = sorted({0, *(c.seed_offset for c in self.controls.values())})

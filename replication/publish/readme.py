@@ -292,8 +292,7 @@ def _answer(path: Path) -> str:
     second_tests = path.with_name("confirmatory_second_tests.csv")
     if plan is not None and tests is not None and second_tests.exists():
         second = load_preregistration(_second_plan_path(path))
-        own = float(erratum.iloc[2]["power"]) if erratum is not None else None
-        return two_studies_answer(second, pd.read_csv(second_tests), plan, tests, own) + "\n"
+        return two_studies_answer(second, pd.read_csv(second_tests), plan, tests, erratum) + "\n"
     contrasts = pd.read_csv(path.with_name("held_out_contrasts.csv"))
     return answer_text(pd.read_csv(path), contrasts, plan, tests, erratum) + "\n"
 
@@ -360,8 +359,7 @@ def _second_result(path: Path) -> str:
         try:
             specs = confirmatory_specs(replace(plan, runs_dir=plan_path.parent))
         except ValueError as err:  # a constant it names is not tuned yet
-            planned = len(plan.seeds) * (len(plan.algorithms) + len(plan.controls))
-            return confirmatory_text(planned, 0, None, {}, (), "The study", command, str(err)) + "\n"
+            return confirmatory_text(plan.planned_runs, 0, None, {}, (), "The study", command, str(err)) + "\n"
         manifests = [s.path(".manifest.json") for s in specs]
         complete = sum(m.exists() and json.loads(m.read_text()).get("status") == "complete" for m in manifests)
         return confirmatory_text(len(specs), complete, None, {}, (), "The study", command) + "\n"

@@ -283,7 +283,8 @@ def regenerate(
         inputs = list(run_logs) if "runs" in reads[path] else []
         for name, folder in digested.items():
             if name in reads[path]:
-                data[str(folder)] = _study_digest(folder)
+                if str(folder) not in data:  # once per folder: the notebooks read it, nothing writes it
+                    data[str(folder)] = _study_digest(folder)
                 inputs.append(str(folder))
         for p in [target, *written]:
             artefacts.append({"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": inputs})

@@ -13,7 +13,7 @@ import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_label
 from replication.domain.metrics import LATE_FRACTION
-from replication.experiments.preregistration import Preregistration
+from replication.experiments.preregistration import Endpoint, Preregistration
 from replication.publish.study_words import CONSTANTS_SAID, CORRECTIONS, signed
 
 __all__ = [
@@ -127,10 +127,15 @@ def claim_headline(verdicts: dict[str, str]) -> str:
     return "ATRTD3 was not shown to beat TD3."
 
 
+def _endpoint(plan: Preregistration, row: pd.Series) -> Endpoint:
+    """The plan's primary endpoint that a tests row is of."""
+    return next(e for e in plan.endpoints if e.name == row["endpoint"])
+
+
 def _primary_sentence(plan: Preregistration, row: pd.Series) -> str:
     """One primary in plain words: ATRTD3's mean difference from TD3, its interval, and whether the
     pre-registered test found it beyond chance."""
-    endpoint = next(e for e in plan.endpoints if e.name == row["endpoint"])
+    endpoint = _endpoint(plan, row)
     words = _plain(endpoint.name)
     difference, low, high = (float(row[k]) for k in ("mean_difference", "low", "high"))
     better_way = (difference > 0) == endpoint.higher_is_better
@@ -155,7 +160,7 @@ def _primary_sentence(plan: Preregistration, row: pd.Series) -> str:
 
 def _ruled_out(plan: Preregistration, row: pd.Series) -> str:
     """The sentence that rules out the smallest effect of interest, where the interval does ("" if not)."""
-    endpoint = next(e for e in plan.endpoints if e.name == row["endpoint"])
+    endpoint = _endpoint(plan, row)
     excluded = (
         row["high"] < endpoint.smallest_effect if endpoint.higher_is_better else row["low"] > -endpoint.smallest_effect
     )
@@ -199,13 +204,13 @@ def two_studies_answer(
     second_tests: pd.DataFrame,
     first: Preregistration,
     first_tests: pd.DataFrame,
-    first_power: float | None,
+    first_erratum: pd.DataFrame | None,
 ) -> str:
     """The answer from both confirmatory studies, for any reader, the second deciding: its verdict on
     each primary in plain words (:func:`claim_headline`), what its intervals rule out, its power as
     planned and its controls (:func:`controls_words`); a table of ATRTD3 − TD3 in both studies; and
-    the first study beside it (its primary's verdict, with its power recomputed on its own spread,
-    ``first_power``, where the erratum has it)."""
+    the first study beside it (its primary's verdict, with its power recomputed on its own spread
+    where ``first_erratum``, :func:`~replication.analysis.confirmatory.power_erratum`, has it)."""
     comparison = second_tests[(second_tests["x"] == "comparison/atrtd3") & (second_tests["y"] == "comparison/td3")]
     primaries = comparison[comparison["family"] == "primary"]
     verdicts = {str(r["endpoint"]): _verdict(r) for _, r in primaries.iterrows()}
@@ -235,7 +240,8 @@ def two_studies_answer(
                 f"| {str(r['verdict']).split(' (')[0]} |"
             )
     first_primary = first_tests[first_tests["family"] == "primary"].iloc[0]
-    power = f", about {first_power:.2f} by its erratum" if first_power is not None else ""
+    own = first_erratum.iloc[2]["power"] if first_erratum is not None else None  # its rows: as planned, more, own
+    power = f", about {own:.2f} by its erratum" if own is not None else ""
     planned = first.power["table"][len(first.seeds)]
     lines += [
         "",

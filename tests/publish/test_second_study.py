@@ -50,8 +50,9 @@ def _values(speedup: float, gain: float, control_gain: float = -0.3, seed: int =
 
 
 def _answer(values: pd.DataFrame, first_power: float | None = 0.49) -> tuple[pd.DataFrame, str]:
+    erratum = None if first_power is None else pd.DataFrame({"power": [0.82, 0.80, first_power]})
     tests = confirmatory_tests(SECOND, values, streams=0)
-    return tests, two_studies_answer(SECOND, tests, FIRST, FIRST_TESTS, first_power)
+    return tests, two_studies_answer(SECOND, tests, FIRST, FIRST_TESTS, erratum)
 
 
 def test_the_headline_says_the_claim_from_each_primarys_verdict():
