@@ -177,6 +177,18 @@ class CommittedRun:
         return wall.total_seconds() / max(1, self.batch_size)
 
     @property
+    def core_minutes(self) -> float | None:
+        """What it cost: its batch's wall clock (start to finish) × the batch's torch threads, over the
+        batch's seeds, in minutes. None for a run trained over several sessions, whose start-to-finish
+        clock includes the pauses between them."""
+        sessions = self.manifest.get("sessions", [])
+        started, finished = self.manifest.get("started"), self.manifest.get("finished")
+        if len(sessions) != 1 or not (started and finished):
+            return None
+        wall = datetime.fromisoformat(finished) - datetime.fromisoformat(started)
+        return wall.total_seconds() / 60 * self.spec.config.torch_threads / self.batch_size
+
+    @property
     def batch_size(self) -> int:
         """The most seeds it trained beside in one session (1 where its manifest does not say)."""
         return max((len(s.get("batch", [])) for s in self.manifest.get("sessions", [])), default=1) or 1

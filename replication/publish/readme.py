@@ -419,6 +419,44 @@ def _calibration(root: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _paper_width(pilot: Path) -> str:
+    """What the second study would cost at the TD3 reference's 256-256 width, from the manifests: the
+    core-minutes of a seed-run in the pilot at both widths (equal batches, one machine) and in the first
+    study's batches, and the study's and its tuning round's runs at that price."""
+    from statistics import median
+
+    from replication.experiments.preregistration import load_preregistration
+    from replication.experiments.tuning import SECOND
+    from replication.experiments.verify import committed_runs
+
+    def cost(folder: Path) -> tuple[float, int, int]:
+        runs = committed_runs(folder)
+        minutes = [m for r in runs if (m := r.core_minutes) is not None]
+        return median(minutes), len(minutes), max(r.batch_size for r in runs)
+
+    plan = load_preregistration(pilot.parent / "confirmatory_second" / "preregistration.yaml")
+    narrow, wide = cost(pilot / "td3_64_scaled"), cost(pilot / "td3_256")
+    study = cost(pilot.parent / "confirmatory" / "comparison")
+    rows = [
+        ("the pilot, `td3_64_scaled` (64-64)", narrow),
+        ("the pilot, `td3_256` (256-256)", wide),
+        ("the first confirmatory study's comparison (64-64)", study),
+    ]
+    lines = ["| runs | core-minutes a seed-run (median) | runs timed | seeds a batch |", "|---|---|---|---|"]
+    lines += [f"| {name} | {m:.1f} | {n} | {b} |" for name, (m, n, b) in rows]
+    ratio = wide[0] / narrow[0]
+    tuning = len(SECOND.spaces) * SECOND.trials * len(SECOND.seeds)
+    runs = plan.planned_runs + tuning
+    low, high = runs * study[0] * ratio / 60, runs * wide[0] / 60
+    return (
+        "\n".join(lines)
+        + f"\n\nIn equal batches a 256-256 seed-run costs {ratio:.1f} times a 64-64 one. The second study at that "
+        f"width is its {plan.planned_runs} runs and a tuning round at that width ({tuning} runs: both algorithms' "
+        f"{SECOND.trials} trials × {len(SECOND.seeds)} seeds): {runs} seed-runs, about {high:,.0f} core-hours at the "
+        f"pilot's price, or {low:,.0f} if large batches save as much at 256-256 as at 64-64 (an extrapolation).\n"
+    )
+
+
 def _alpha_words(plan: Preregistration) -> str:
     """The plan's α, its tests' sides and its corrections."""
     sides = (
@@ -586,6 +624,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "preregistration": ("data/confirmatory/preregistration.yaml", _preregistration),
     "preregistration-second": ("data/confirmatory_second/preregistration.yaml", _second_preregistration),
     "calibration": ("data/calibration", _calibration),
+    "paper-width": ("data/pilot", _paper_width),
     "provenance": ("data", _provenance),
     "reproducibility": ("data", _reproducibility),
     "diagnosis": ("data/diagnosis", _diagnosis),

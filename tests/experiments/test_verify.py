@@ -7,6 +7,7 @@ import json
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -152,3 +153,14 @@ def test_a_run_without_its_timing_file_takes_its_time_from_its_manifest(committe
     (run,) = [r for r in committed_runs(copy) if r.spec.algorithm == "td3"]
     wall = datetime.fromisoformat(run.manifest["finished"]) - datetime.fromisoformat(run.manifest["started"])
     assert run.batch_size == 1 and run.seconds == wall.total_seconds()
+
+
+def test_a_runs_cost_is_its_batchs_wall_clock_times_its_threads_over_its_seeds(committed):
+    (run,) = [r for r in committed_runs(committed) if r.spec.algorithm == "td3"]
+    batch = {"batch": [1, 2, 3, 4, 5]}
+    timed = {"started": "2026-12-15T12:00:00+00:00", "finished": "2026-12-15T13:40:00+00:00", "sessions": [batch]}
+    threaded = replace(run, spec=replace(run.spec, config=replace(run.spec.config, torch_threads=3)))
+    assert replace(threaded, manifest={**run.manifest, **timed}).core_minutes == pytest.approx(100 * 3 / 5)
+    resumed = {**timed, "sessions": [batch, batch]}  # its clock holds the pause between sessions
+    assert replace(threaded, manifest={**run.manifest, **resumed}).core_minutes is None
+    assert replace(threaded, manifest={**run.manifest, **timed, "finished": None}).core_minutes is None
