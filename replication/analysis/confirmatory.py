@@ -494,17 +494,18 @@ def verdict_words(
     endpoint: Endpoint, mean: float, p: float, tost_p: float, alpha: float, superiority_p: float | None = None
 ) -> str:
     """The pre-registered decision in words: better or worse (the corrected test rejects, the mean
-    difference's sign and the endpoint's direction say which), equivalent within the margin (TOST
-    rejects), or inconclusive at this size (neither: never "no difference"). With a one-sided
-    superiority test (its corrected ``superiority_p``), "better" is its rejection alone, and the
-    two-sided test can say only "worse"."""
+    difference's sign and the endpoint's direction say which; a mean of exactly 0 points neither way),
+    equivalent within the margin (TOST rejects), or inconclusive at this size (neither: never "no
+    difference"). With a one-sided superiority test (its corrected ``superiority_p``), "better" is its
+    rejection alone, and the two-sided test can say only "worse"."""
+    way = np.sign(mean) if endpoint.higher_is_better else -np.sign(mean)  # +1 better, −1 worse, 0 neither
     if superiority_p is not None:
         if superiority_p < alpha:
             return "better"
-        if p < alpha and (mean > 0) != endpoint.higher_is_better:
+        if p < alpha and way < 0:
             return "worse"
-    elif p < alpha:
-        return "better" if (mean > 0) == endpoint.higher_is_better else "worse"
+    elif p < alpha and way != 0:
+        return "better" if way > 0 else "worse"
     if tost_p < alpha:
         return f"equivalent within ±{endpoint.margin:g}"
     return "inconclusive"

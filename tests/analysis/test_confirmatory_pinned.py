@@ -1,0 +1,283 @@
+"""The confirmatory statistics pinned where mutation testing found them loose (docs/mutation.md):
+every column of the tests table recomputed from scipy on the same pairs, the defaults the plans
+state (10,000 resamples, seed 0, 2,000 simulations, 20 other streams), and each decision's boundary
+on the side its rule says."""
+
+import inspect
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from replication.analysis.confirmatory import (
+    Equivalence,
+    confirmatory_tests,
+    control_outcomes,
+    endpoint_label,
+    equivalence,
+    greedy_value,
+    paired_by_position,
+    paired_interval,
+    paired_test,
+    power,
+    power_erratum,
+    seeds_for_power,
+    verdict_words,
+)
+from replication.experiments.preregistration import ENDPOINTS, load_preregistration
+
+DATA = Path(__file__).resolve().parents[2] / "data"
+FIRST = DATA / "confirmatory" / "preregistration.yaml"
+SECOND = DATA / "confirmatory_second" / "preregistration.yaml"
+
+LATE = np.array([13, 7, 26, 13, -3, 19, 43, 34, -8, -22, -6, 11])
+"""ATRTD3 − TD3 in late-window Case-1 episodes (of 500) on 12 seeds: a one-sided signed-rank p of
+0.037 with the tie of the two 13s, two-sided 0.074; so "better" can come from the one-sided test alone."""
+
+
+def _second_values(plan) -> pd.DataFrame:
+    """Per-seed values of every arm of ``plan`` on every endpoint, as counts would give them: shares of
+    500 training or 100 evaluation episodes, integer times, collapses 0 or 1."""
+    rng = np.random.default_rng(14)
+    n = len(plan.seeds)
+    td3 = {
+        "late_success": rng.integers(150, 350, n),
+        "restricted_episodes_to_50": rng.integers(1500, 3500, n),
+        "greedy_success": rng.integers(30, 80, n),
+        "collapsed": np.r_[np.ones(8), np.zeros(n - 8)],
+    }
+    arms = {
+        ("comparison", "td3"): td3,
+        ("comparison", "atrtd3"): {
+            "late_success": td3["late_success"] + LATE,
+            "restricted_episodes_to_50": td3["restricted_episodes_to_50"] - rng.integers(500, 1200, n),
+            "greedy_success": td3["greedy_success"] + np.array([5, 12, 8, -1, 10, 7, 15, 4, 9, -6, 6, 11]),  # p 0.0054
+            "collapsed": np.zeros(n),  # 8 fewer collapses: p 0.0078, between the greedy share's p and twice it
+        },
+        ("positive_control", "td3"): {
+            "late_success": td3["late_success"] - rng.integers(20, 120, n),
+            "restricted_episodes_to_50": td3["restricted_episodes_to_50"] + rng.integers(200, 900, n),
+        },
+        ("negative_control", "td3"): {  # the late share as TD3's, seed by seed: every difference 0
+            "late_success": td3["late_success"],
+            "restricted_episodes_to_50": td3["restricted_episodes_to_50"] + rng.integers(-300, 300, n),
+        },
+    }
+    scale = {"late_success": 500, "greedy_success": 100}
+    rows = []
+    for (arm, algorithm), columns in arms.items():
+        first = plan.seeds[0] + (plan.controls[arm].seed_offset if arm in plan.controls else 0)
+        for i in range(n):
+            row = {"arm": arm, "algorithm": algorithm, "group": first + i}
+            rows.append(row | {k: v[i] / scale.get(k, 1) for k, v in columns.items()})
+    return pd.DataFrame(rows).set_index(["arm", "algorithm", "group"]).sort_index()
+
+
+def _plan():
+    """The second plan on 12 seeds, its intervals on 300 resamples (a check, not a study)."""
+    return replace(load_preregistration(SECOND), seeds=tuple(range(353, 365)), resamples=300)
+
+
+def _interval(d: np.ndarray, n_resamples: int, seed: int) -> tuple[float, float]:
+    if np.all(d == d[0]):
+        return float(d[0]), float(d[0])
+    ci = stats.bootstrap((d,), np.mean, n_resamples=n_resamples, method="BCa", random_state=seed).confidence_interval
+    return float(ci.low), float(ci.high)
+
+
+def _tost(d: np.ndarray, margin: float) -> float:
+    if np.all(d == d[0]):
+        return 0.0 if -margin < d[0] < margin else 1.0
+    lower = stats.ttest_1samp(d, -margin, alternative="greater").pvalue
+    return float(max(lower, stats.ttest_1samp(d, margin, alternative="less").pvalue))
+
+
+def _signed_rank(d: np.ndarray, alternative: str = "two-sided") -> float:
+    d = np.round(d, 9)
+    return 1.0 if not d.any() else float(stats.wilcoxon(d, alternative=alternative).pvalue)
+
+
+def test_every_column_of_the_tests_table_is_scipys_on_the_same_pairs():
+    plan, streams = _plan(), 2
+    values = _second_values(plan)
+    table = confirmatory_tests(plan, values, streams=streams)
+    assert list(table.columns) == [
+        "family", "endpoint", "x", "y", "seeds", "mean_difference", "low", "high", "interval_end_shift",
+        "streams_agreeing", "p", "p_superiority", "tost_p", "margin", "p_x_better", "iqm_x", "iqm_y",
+        "p_adjusted", "p_superiority_adjusted", "verdict",
+    ]  # fmt: skip
+    endpoints = {e.name: e for e in (*plan.endpoints, *plan.secondary_endpoints)}
+    for row in table.itertuples():
+        sides = [values[row.endpoint].loc[tuple(side.split("/"))].sort_index().to_numpy() for side in (row.x, row.y)]
+        x, y = sides
+        d = x - y
+        low, high = _interval(d, plan.resamples, 0)
+        others = [_interval(d, plan.resamples, s) for s in range(1, streams + 1)]
+        endpoint = endpoints[row.endpoint]
+        better = (x[:, None] > y[None, :]) if endpoint.higher_is_better else (x[:, None] < y[None, :])
+        assert row.seeds == 12 and row.mean_difference == pytest.approx(d.mean(), abs=1e-15)
+        assert (row.low, row.high) == (low, high)
+        shift = max(max(abs(lo - low), abs(hi - high)) for lo, hi in others)
+        assert row.interval_end_shift == shift
+        assert row.streams_agreeing == np.mean([(lo <= 0 <= hi) == (low <= 0 <= high) for lo, hi in others])
+        assert row.p == _signed_rank(d) and row.tost_p == _tost(d, endpoint.margin) and row.margin == endpoint.margin
+        assert row.p_x_better == (better + 0.5 * (x[:, None] == y[None, :])).mean()
+        assert (row.iqm_x, row.iqm_y) == (stats.trim_mean(x, 0.25), stats.trim_mean(y, 0.25))
+        if row.family == "primary":
+            assert row.p_superiority == _signed_rank(d, "greater" if endpoint.higher_is_better else "less")
+        else:
+            assert np.isnan(row.p_superiority) and np.isnan(row.p_superiority_adjusted)
+    by = table.set_index(["family", "endpoint"])
+    primary, secondary = by.loc["primary"], by.loc["secondary"]
+    for column in ("p", "p_superiority"):  # Holm over the two primaries, by hand
+        small, large = sorted(primary[column])
+        adjusted = "p_adjusted" if column == "p" else "p_superiority_adjusted"
+        assert sorted(primary[adjusted]) == [min(1.0, 2 * small), min(1.0, max(2 * small, large))]
+    small, large = sorted(secondary["p"])  # Benjamini–Hochberg over the two secondaries, by hand
+    assert small < large < 2 * small  # where BH ([large, large]) and Holm ([2 small, 2 small]) part
+    assert sorted(secondary["p_adjusted"]) == pytest.approx([min(2 * small, large), large], abs=1e-15)
+    controls = table[~table["family"].isin(["primary", "secondary"])]
+    assert (controls["p_adjusted"] == controls["p"]).all() and len(controls) == 4  # a control is not corrected
+    assert table["p_superiority_adjusted"].dtype == np.float64
+    late = by.loc[("primary", "late_success")]
+    assert late["p_superiority_adjusted"] < 0.05 <= late["p_adjusted"]  # "better" from the one-sided test alone
+    assert late["tost_p"] < 0.05  # without it, TOST would say "equivalent"
+    assert by["verdict"].to_dict() == {
+        ("primary", "restricted_episodes_to_50"): "better",
+        ("primary", "late_success"): "better",
+        ("secondary", "greedy_success"): "better",
+        ("secondary", "collapsed"): "better",
+        ("positive_control", "restricted_episodes_to_50"): "worse",
+        ("positive_control", "late_success"): "worse",
+        ("negative_control", "restricted_episodes_to_50"): "equivalent within ±750",
+        ("negative_control", "late_success"): "equivalent within ±0.15",
+    }  # fmt: skip
+    same = by.loc[("negative_control", "late_success")]  # every difference 0: its interval is the point 0
+    assert (same["low"], same["high"], same["p"], same["streams_agreeing"]) == (0.0, 0.0, 1.0, 1.0)
+    x, y = paired_by_position(values["late_success"], ("comparison", "atrtd3"), ("comparison", "td3"))
+    assert paired_test(x, y) != paired_test(x, y, ties="rounded")  # the plan's tie method is what the table used
+
+
+def test_without_other_streams_the_interval_moves_by_nothing_and_no_stream_agrees_or_not():
+    plan = _plan()
+    table = confirmatory_tests(plan, _second_values(plan), streams=0)
+    assert (table["interval_end_shift"] == 0.0).all() and table["streams_agreeing"].isna().all()
+    # the plans' decision: each interval and verdict recomputed over 20 other bootstrap streams
+    assert inspect.signature(confirmatory_tests).parameters["streams"].default == 20
+
+
+def test_the_paired_interval_is_scipys_bca_bootstrap_at_its_stated_defaults():
+    rng = np.random.default_rng(2)
+    x, y = rng.normal(0.5, 0.2, 15), rng.normal(0.4, 0.2, 15)
+    default = stats.bootstrap((x - y,), np.mean, n_resamples=10_000, method="BCa", random_state=0).confidence_interval
+    assert paired_interval(x, y) == ((x - y).mean(), default.low, default.high)
+    narrow = stats.bootstrap(
+        (x - y,), np.mean, confidence_level=0.9, n_resamples=500, method="BCa", random_state=3
+    ).confidence_interval
+    assert paired_interval(x, y, confidence=0.9, n_resamples=500, seed=3)[1:] == (narrow.low, narrow.high)
+
+
+def test_tost_without_spread_is_decided_by_the_value_itself_strictly_inside_the_margin():
+    three = np.zeros(3)
+    assert equivalence(three + 0.05, three, 0.1) == Equivalence(0.1, 0.0, 0.0)
+    assert equivalence(three - 0.05, three, 0.1) == Equivalence(0.1, 0.0, 0.0)
+    for outside in (0.1, -0.1, 0.2):  # at the margin is not inside it
+        assert equivalence(three + outside, three, 0.1) == Equivalence(0.1, 1.0, 1.0)
+    d = np.array([0.02, -0.01, 0.05, 0.0, 0.03])
+    got = equivalence(d, np.zeros(5), 0.1)
+    assert got.margin == 0.1
+    assert got.p_lower == stats.ttest_1samp(d, -0.1, alternative="greater").pvalue
+    assert got.p_upper == stats.ttest_1samp(d, 0.1, alternative="less").pvalue
+    assert not Equivalence(0.1, 0.05, 0.01).equivalent(0.05) and Equivalence(0.1, 0.0499, 0.01).equivalent(0.05)
+
+
+def _hand_power(d, effect, n_seeds, n_simulations, seed, method, alpha=0.05):
+    draws = (d - d.mean() + effect)[np.random.default_rng(seed).integers(0, len(d), size=(n_simulations, n_seeds))]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = stats.wilcoxon(draws, axis=1, method=method).pvalue
+    return float(np.mean(np.nan_to_num(p, nan=1.0) < alpha))
+
+
+def test_power_is_the_share_of_rejecting_studies_at_its_stated_defaults_and_methods():
+    d = np.random.default_rng(7).normal(0.0, 0.3, 26)
+    assert power(d, 0.15, 20) == _hand_power(d, 0.15, 20, 2000, 0, "exact")  # 2,000 studies, seed 0
+    assert power(d.astype(np.float32), 0.15, 20) == power(d, 0.15, 20)  # float64 whatever the input
+    for n, method in ((50, "exact"), (51, "asymptotic")):  # at α 0.001, where the two methods part
+        assert power(d, 0.1, n, 0.001, 300) == _hand_power(d, 0.1, n, 300, 0, method, 0.001)
+        assert _hand_power(d, 0.1, n, 300, 0, "exact", 0.001) != _hand_power(d, 0.1, n, 300, 0, "asymptotic", 0.001)
+    assert power(d[:2], 0.15, 2, n_simulations=50) == 0.0  # two seeds and two differences are a study
+    for bad in (np.ones((2, 13)), np.array([0.1, np.nan, 0.2]), np.array([0.3])):
+        with pytest.raises(ValueError, match="at least 2 finite"):
+            power(bad, 0.15, 10)
+    with pytest.raises(ValueError, match="at least 2 seeds"):
+        power(d, 0.15, 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a draw of zeros has no p-value; no warning escapes
+        assert power(np.array([0.0, 0.0, 0.0, 4.0]), 1.0, 3, n_simulations=200) == 0.0
+
+
+def test_the_seed_count_search_passes_its_defaults_and_reaches_a_target_met_exactly():
+    d = np.random.default_rng(8).normal(0.0, 0.3, 26)
+    assert seeds_for_power(d, 0.15, candidates=(10,), target=1.0) == (None, {10: power(d, 0.15, 10)})
+    assert seeds_for_power(d, 0.15, candidates=(10,), target=1.0, seed=3)[1] == {10: power(d, 0.15, 10, seed=3)}
+    exactly = power(d, 0.15, 20, n_simulations=400)
+    assert seeds_for_power(d, 0.15, exactly, candidates=(20, 30), n_simulations=400) == (20, {20: exactly})
+
+
+def test_the_power_erratum_labels_its_rows_and_uses_the_plans_seed_and_float64():
+    plan = load_preregistration(FIRST)
+    seeded = replace(plan, power={**plan.power, "seed": 5})
+    rng = np.random.default_rng(3)
+    basis, own = rng.normal(0.0, 0.25, 20).astype(np.float32), rng.normal(0.0, 0.5, 26)
+    erratum = power_erratum(seeded, basis, own, n_simulations=300)
+    assert list(erratum.columns) == ["basis", "sd", "simulations", "seeds", "effect", "power", "mc_error"]
+    assert erratum["basis"].tolist() == [
+        "stated in the plan (its basis)",
+        "its basis",
+        "the study's own per-seed differences",
+    ]
+    assert erratum["power"].iloc[1] == power(basis, 0.15, 26, 0.05, 300, 5)  # the plan's seed, not 0
+    assert erratum["sd"].iloc[0] == np.std(basis.astype(np.float64), ddof=1)
+    assert erratum["effect"].tolist() == [0.15] * 3
+
+
+def test_pairs_by_position_are_float64_whatever_the_values():
+    values = pd.Series(
+        [1, 2, 3, 4], index=pd.MultiIndex.from_tuples([("a", 1), ("a", 2), ("b", 7), ("b", 8)], names=["arm", "group"])
+    )
+    x, y = paired_by_position(values, ("a",), ("b",))
+    assert x.dtype == y.dtype == np.float64 and (x.tolist(), y.tolist()) == ([1.0, 2.0], [3.0, 4.0])
+
+
+def test_each_decision_boundary_lies_on_the_side_its_rule_says():
+    late, speed = load_preregistration(SECOND).endpoints[1], load_preregistration(SECOND).endpoints[0]
+    alpha = 0.05
+    assert verdict_words(late, 0.1, alpha, 0.5, alpha) == "inconclusive"  # p = α does not reject
+    assert verdict_words(late, 0.1, 0.5, alpha, alpha) == "inconclusive"  # nor does TOST's p = α
+    assert verdict_words(late, 0.1, 0.5, 0.5, alpha, superiority_p=alpha) == "inconclusive"
+    assert verdict_words(late, -0.1, alpha, 0.5, alpha, superiority_p=0.9) == "inconclusive"
+    for endpoint in (late, speed):  # a mean of exactly 0 points neither way, whatever the test says
+        assert verdict_words(endpoint, 0.0, 0.01, 0.5, alpha) == "inconclusive"
+        assert verdict_words(endpoint, 0.0, 0.01, 0.5, alpha, superiority_p=0.9) == "inconclusive"
+        assert verdict_words(endpoint, 0.0, 0.01, 0.01, alpha) == f"equivalent within ±{endpoint.margin:g}"
+    plan = load_preregistration(SECOND)
+    rows = [
+        {"family": arm, "endpoint": e.name, "p_adjusted": alpha, "mean_difference": 1.0 if e.higher_is_better else -1.0}
+        for arm in ("positive_control", "negative_control")
+        for e in plan.endpoints
+    ]
+    rows = [r | {"mean_difference": -r["mean_difference"]} if r["family"] == "positive_control" else r for r in rows]
+    # p = α: the positive control, pointing the worse way on both, is not detected; the negative passes
+    assert control_outcomes(plan, pd.DataFrame(rows)) == {"positive_control": False, "negative_control": True}
+
+
+def test_every_endpoint_has_a_label_of_its_own_and_the_greedy_ones_window_follows_its_fraction():
+    labels = {name: endpoint_label(name) for name in ENDPOINTS}
+    assert len(set(labels.values())) == len(labels) and "greedy" in labels["greedy_success"]
+    evaluation = pd.DataFrame({"episodes": [3900, 4000, 4500, 5000], "success": [0.0, 0.2, 0.4, 0.6]})
+    assert greedy_value(evaluation, 5000) == pytest.approx(0.5)  # from 4,500: the last tenth
+    assert greedy_value(evaluation, 5000, fraction=0.2) == pytest.approx(0.4)  # from 4,000
