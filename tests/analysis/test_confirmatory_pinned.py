@@ -4,6 +4,9 @@ state (10,000 resamples, seed 0, 2,000 simulations, 20 other streams), and each 
 on the side its rule says."""
 
 import inspect
+import json
+import os
+import subprocess
 import warnings
 from dataclasses import replace
 from pathlib import Path
@@ -15,48 +18,56 @@ from scipy import stats
 
 from replication.analysis.confirmatory import (
     Equivalence,
+    _first_committed,
+    benjamini_hochberg,
     confirmatory_tests,
     control_outcomes,
     endpoint_label,
     equivalence,
     greedy_value,
+    holm,
+    load_confirmatory_runs,
     paired_by_position,
     paired_interval,
     paired_test,
     power,
     power_erratum,
+    primaries_power,
     seeds_for_power,
+    seeds_for_primaries_power,
     verdict_words,
 )
-from replication.experiments.preregistration import ENDPOINTS, load_preregistration
+from replication.experiments.preregistration import ENDPOINTS, confirmatory_specs, load_preregistration
+from replication.experiments.runs import LOG_COLUMNS
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 FIRST = DATA / "confirmatory" / "preregistration.yaml"
 SECOND = DATA / "confirmatory_second" / "preregistration.yaml"
 
-LATE = np.array([13, 7, 26, 13, -3, 19, 43, 34, -8, -22, -6, 11])
-"""ATRTD3 − TD3 in late-window Case-1 episodes (of 500) on 12 seeds: a one-sided signed-rank p of
-0.037 with the tie of the two 13s, two-sided 0.074; so "better" can come from the one-sided test alone."""
+LATE = np.array([-27, 45, 37, 3, 63, 1, -18, 6, 37, -13, 59, -12, 34, 24])
+"""ATRTD3 − TD3 in late-window Case-1 episodes (of 500) on 14 seeds: a one-sided signed-rank p of
+0.032 with the tie of the two 37s, two-sided 0.064; so "better" can come from the one-sided test alone.
+(With ties, scipy's default method is the normal approximation above 13 seeds: fast and exact to repeat.)"""
 
 
 def _second_values(plan) -> pd.DataFrame:
     """Per-seed values of every arm of ``plan`` on every endpoint, as counts would give them: shares of
     500 training or 100 evaluation episodes, integer times, collapses 0 or 1."""
-    rng = np.random.default_rng(14)
+    rng = np.random.default_rng(0)
     n = len(plan.seeds)
     td3 = {
         "late_success": rng.integers(150, 350, n),
         "restricted_episodes_to_50": rng.integers(1500, 3500, n),
         "greedy_success": rng.integers(30, 80, n),
-        "collapsed": np.r_[np.ones(8), np.zeros(n - 8)],
+        "collapsed": np.r_[np.ones(7), np.zeros(n - 7)],
     }
     arms = {
         ("comparison", "td3"): td3,
         ("comparison", "atrtd3"): {
             "late_success": td3["late_success"] + LATE,
             "restricted_episodes_to_50": td3["restricted_episodes_to_50"] - rng.integers(500, 1200, n),
-            "greedy_success": td3["greedy_success"] + np.array([5, 12, 8, -1, 10, 7, 15, 4, 9, -6, 6, 11]),  # p 0.0054
-            "collapsed": np.zeros(n),  # 8 fewer collapses: p 0.0078, between the greedy share's p and twice it
+            "greedy_success": td3["greedy_success"] + np.array([5, 12, 8, -1, 10, 7, 15, 4, 9, -6, 6, 11, 3, -2]),
+            "collapsed": np.zeros(n),  # 7 fewer: p 0.0082, between the greedy share's (0.0069) and twice it
         },
         ("positive_control", "td3"): {
             "late_success": td3["late_success"] - rng.integers(20, 120, n),
@@ -78,8 +89,8 @@ def _second_values(plan) -> pd.DataFrame:
 
 
 def _plan():
-    """The second plan on 12 seeds, its intervals on 300 resamples (a check, not a study)."""
-    return replace(load_preregistration(SECOND), seeds=tuple(range(353, 365)), resamples=300)
+    """The second plan on 14 seeds, its intervals on 300 resamples (a check, not a study)."""
+    return replace(load_preregistration(SECOND), seeds=tuple(range(353, 367)), resamples=300)
 
 
 def _interval(d: np.ndarray, n_resamples: int, seed: int) -> tuple[float, float]:
@@ -119,7 +130,7 @@ def test_every_column_of_the_tests_table_is_scipys_on_the_same_pairs():
         others = [_interval(d, plan.resamples, s) for s in range(1, streams + 1)]
         endpoint = endpoints[row.endpoint]
         better = (x[:, None] > y[None, :]) if endpoint.higher_is_better else (x[:, None] < y[None, :])
-        assert row.seeds == 12 and row.mean_difference == pytest.approx(d.mean(), abs=1e-15)
+        assert row.seeds == 14 and row.mean_difference == pytest.approx(d.mean(), abs=1e-15)
         assert (row.low, row.high) == (low, high)
         shift = max(max(abs(lo - low), abs(hi - high)) for lo, hi in others)
         assert row.interval_end_shift == shift
@@ -281,3 +292,124 @@ def test_every_endpoint_has_a_label_of_its_own_and_the_greedy_ones_window_follow
     evaluation = pd.DataFrame({"episodes": [3900, 4000, 4500, 5000], "success": [0.0, 0.2, 0.4, 0.6]})
     assert greedy_value(evaluation, 5000) == pytest.approx(0.5)  # from 4,500: the last tenth
     assert greedy_value(evaluation, 5000, fraction=0.2) == pytest.approx(0.4)  # from 4,000
+
+
+def test_paired_values_need_two_seeds_and_finite_values_and_holm_and_bh_compute_in_float64():
+    with pytest.raises(ValueError, match="at least 2 seeds"):
+        paired_test([1.0], [0.0])
+    with pytest.raises(ValueError, match=r"^paired values must be finite \(a censored time"):
+        paired_test([1.0, np.inf], [0.0, 0.0])
+    p = np.array([0.013, 0.021, 0.033, 0.0071], dtype=np.float32)
+    wide = p.astype(np.float64).tolist()  # the same values, as float64
+    assert holm(p) == holm(wide) and benjamini_hochberg(p) == benjamini_hochberg(wide)
+
+
+def test_power_counts_a_p_value_equal_to_alpha_as_no_rejection():
+    d = np.array([0.2, 0.3, 0.25, 0.35, 0.4, 0.3])
+    # five seeds all positive: the exact two-sided p is 2/32 = 0.0625, the smallest there is
+    assert power(d, 0.3, 5, alpha=0.0625, n_simulations=200) == 0.0
+    assert power(d, 0.3, 5, alpha=0.0626, n_simulations=200) == 1.0
+
+
+def test_the_primaries_power_runs_its_stated_defaults_in_float64_and_checks_its_inputs():
+    rng = np.random.default_rng(9)
+    late = rng.normal(0.0, 0.3, 26)
+    differences = {"late": late, "speed": -2000 * late + rng.normal(0, 500, 26)}
+    effects = {"late": 0.4, "speed": -1200.0}
+    stated = primaries_power(differences, effects, 10, 0.05, 20_000, 0)
+    assert primaries_power(differences, effects, 10) == stated  # 20,000 studies, seed 0, as the plan says
+    wide = {k: v.astype(np.float32) for k, v in differences.items()}
+    assert primaries_power(wide, effects, 10, n_simulations=500) == primaries_power(
+        {k: v.astype(np.float64) for k, v in wide.items()}, effects, 10, n_simulations=500
+    )
+    assert set(primaries_power({"late": late[:2], "speed": late[:2]}, effects, 2, n_simulations=20).values()) == {0.0}
+    bad = [
+        {"late": late, "speed": late[:20]},
+        {"late": np.r_[late[:2], np.nan], "speed": late[:3]},
+        {"late": late[:1], "speed": late[:1]},
+        {"late": np.ones((2, 13)), "speed": late},
+    ]
+    for each in bad:
+        with pytest.raises(ValueError, match="same ≥ 2 finite"):
+            primaries_power(each, effects, 10)
+    with pytest.raises(ValueError, match="at least 2 seeds"):
+        primaries_power(differences, effects, 1)
+    assert stated["late"] >= 0.8 and stated["speed"] >= 0.8  # so that the default target of 0.8 stops at 10
+    assert seeds_for_primaries_power(differences, effects, candidates=(10,)) == (10, {10: stated})
+    assert seeds_for_primaries_power(differences, effects, candidates=(10,), seed=2) == seeds_for_primaries_power(
+        differences, effects, 0.8, 0.05, (10,), 20_000, 2
+    )
+    exactly = min(stated["late"], stated["speed"])  # a target met exactly is reached
+    assert seeds_for_primaries_power(differences, effects, exactly, candidates=(10,))[0] == 10
+    assert seeds_for_primaries_power(differences, effects, 0.8, 1.0, (10,), 200)[1][10]["all"] == 1.0  # α 1 rejects all
+
+
+def _git(repo: Path, *args: str, date: str = "2026-01-01T10:00:00+00:00") -> None:
+    who = {"GIT_AUTHOR_NAME": "a", "GIT_AUTHOR_EMAIL": "a@a", "GIT_COMMITTER_NAME": "a", "GIT_COMMITTER_EMAIL": "a@a"}
+    env = {**os.environ, **who, "GIT_AUTHOR_DATE": date, "GIT_COMMITTER_DATE": date}
+    subprocess.run(["git", "-c", "commit.gpgsign=false", *args], cwd=repo, env=env, check=True, capture_output=True)
+
+
+@pytest.fixture
+def registered(tmp_path) -> Path:
+    """The first plan in a repository of its own: added on 1 January, removed on 1 February, added
+    again on 1 March and changed on 1 April; first committed, then, on 1 January."""
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    _git(repo, "init", "-q")
+    plan = repo / "preregistration.yaml"
+    for date, step in (("01", "add"), ("02", "rm"), ("03", "add"), ("04", "change")):
+        if step == "rm":
+            _git(repo, "rm", "-q", plan.name)
+        else:
+            plan.write_text(FIRST.read_text() + ("# changed\n" if step == "change" else ""))
+            _git(repo, "add", plan.name)
+        _git(repo, "commit", "-qm", step, date=f"2026-{date}-01T10:00:00+00:00")
+    return plan
+
+
+def test_a_plan_was_registered_when_git_first_added_it(registered, tmp_path):
+    assert _first_committed(registered) == "2026-01-01T10:00:00+00:00"
+    (tmp_path / "plain").mkdir()
+    assert _first_committed(tmp_path / "plain" / "preregistration.yaml") is None  # no repository
+    assert _first_committed(tmp_path / "missing" / "preregistration.yaml") is None  # no folder
+
+
+def test_the_runs_loader_reads_the_complete_runs_under_its_root_and_names_every_deviation(registered, tmp_path):
+    plan, root = load_preregistration(registered), tmp_path / "runs"
+    specs = confirmatory_specs(replace(plan, runs_dir=root))
+    clean = {"status": "complete", "git_dirty": False, "sessions": [{"git_dirty": False}]}
+    manifests = [
+        clean | {"git_dirty": True, "started": "2026-02-01T00:00:00+00:00"},
+        clean | {"sessions": [{"git_dirty": False}, {"git_dirty": True}], "started": "2026-02-01T00:00:00+00:00"},
+        clean | {"started": "2026-01-01T10:00:00+00:00"},  # the moment it was registered: not before it
+        clean | {"started": "2025-12-31T23:59:59+00:00"},
+        clean | {"status": "partial", "started": "2025-01-01T00:00:00+00:00", "git_dirty": True},
+    ]
+    for i, (spec, manifest) in enumerate(zip(specs, manifests, strict=False)):
+        spec.directory.mkdir(parents=True, exist_ok=True)
+        pd.DataFrame({c: [1, 2] for c in LOG_COLUMNS}).assign(success=[False, i % 2 == 0]).to_csv(
+            spec.path(".csv"), index=False
+        )
+        if i in (1, 2):
+            pd.DataFrame({"episodes": [4500, 5000], "success": [0.5, 0.25 * i]}).to_csv(
+                spec.path(".eval.csv"), index=False
+            )
+        spec.path(".manifest.json").write_text(json.dumps(manifest))
+    runs = load_confirmatory_runs(plan, registered, root)
+    assert (runs.planned, runs.complete, runs.done, runs.waiting) == (156, 4, False, "")
+    assert runs.deviations == (
+        f"{specs[0].name} was trained from an uncommitted tree (--allow-dirty)",
+        f"{specs[1].name} was trained from an uncommitted tree (--allow-dirty)",
+        f"{specs[3].name} started (2025-12-31T23:59:59+00:00) before the pre-registration was committed "
+        "(2026-01-01T10:00:00+00:00)",
+    )
+    assert runs.logs.index.equals(pd.RangeIndex(8)) and runs.logs["success"].tolist() == [False, True, False, False] * 2
+    keys = [(s.directory.parts[-3], s.algorithm, s.group) for s in specs[:4]]
+    assert list(runs.logs[["arm", "algorithm", "group"]].itertuples(index=False, name=None))[::2] == keys
+    assert runs.evaluations is not None and runs.evaluations.index.equals(pd.RangeIndex(4))
+    assert runs.evaluations["success"].tolist() == [0.5, 0.25, 0.5, 0.5]
+    assert list(runs.evaluations[["arm", "algorithm", "group"]].itertuples(index=False, name=None))[::2] == keys[1:3]
+    empty = load_confirmatory_runs(plan, registered, tmp_path / "none")
+    assert (empty.complete, empty.deviations, empty.evaluations) == (0, (), None)
+    assert list(empty.logs.columns) == ["arm", "algorithm", "group", "success"] and empty.logs.empty
