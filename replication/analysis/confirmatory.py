@@ -258,7 +258,7 @@ def power(
     # resampled seeds repeat, so a draw has ties, where scipy's "auto" falls back to a permutation test
     # (slow over thousands of draws): the exact null distribution (n ≤ 50) or the normal one stands in
     method = "exact" if n_seeds <= 50 else "asymptotic"
-    with np.errstate(invalid="ignore", divide="ignore"):  # a draw of zeros has no p-value: not rejected
+    with np.errstate(invalid="ignore"):  # a draw of zeros has no p-value (0/0): not rejected
         p = stats.wilcoxon(draws, alternative="two-sided", axis=1, method=method).pvalue
     return float(np.mean(np.nan_to_num(p, nan=1.0) < alpha))
 
@@ -335,7 +335,7 @@ def primaries_power(
         if ties == "rounded":
             shifted = np.round(shifted, TIE_DECIMALS)
         alternative = "greater" if effects[name] > 0 else "less"
-        with np.errstate(invalid="ignore", divide="ignore"):  # a draw of zeros has no p-value: not rejected
+        with np.errstate(invalid="ignore"):  # a draw of zeros has no p-value (0/0): not rejected
             p[:, j] = np.nan_to_num(
                 stats.wilcoxon(shifted, alternative=alternative, axis=1, method=method).pvalue, nan=1.0
             )

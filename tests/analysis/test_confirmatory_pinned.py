@@ -23,13 +23,17 @@ from replication.analysis.confirmatory import (
     confirmatory_tests,
     control_outcomes,
     endpoint_label,
+    endpoint_value,
     equivalence,
     greedy_value,
     holm,
+    holm_rejections,
     load_confirmatory_runs,
     paired_by_position,
+    paired_differences,
     paired_interval,
     paired_test,
+    per_seed_endpoints,
     power,
     power_erratum,
     primaries_power,
@@ -175,7 +179,9 @@ def test_every_column_of_the_tests_table_is_scipys_on_the_same_pairs():
 
 def test_without_other_streams_the_interval_moves_by_nothing_and_no_stream_agrees_or_not():
     plan = _plan()
-    table = confirmatory_tests(plan, _second_values(plan), streams=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no mean of an empty list of streams
+        table = confirmatory_tests(plan, _second_values(plan), streams=0)
     assert (table["interval_end_shift"] == 0.0).all() and table["streams_agreeing"].isna().all()
     # the plans' decision: each interval and verdict recomputed over 20 other bootstrap streams
     assert inspect.signature(confirmatory_tests).parameters["streams"].default == 20
@@ -227,8 +233,9 @@ def test_power_is_the_share_of_rejecting_studies_at_its_stated_defaults_and_meth
     with pytest.raises(ValueError, match="at least 2 seeds"):
         power(d, 0.15, 1)
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # a draw of zeros has no p-value; no warning escapes
-        assert power(np.array([0.0, 0.0, 0.0, 4.0]), 1.0, 3, n_simulations=200) == 0.0
+        warnings.simplefilter("error")  # a study of zeros has no p-value (0/0): not a rejection, and no warning
+        assert power(np.ones(5), 0.0, 51, n_simulations=20) == 0.0  # the normal approximation's 0/0
+        assert power(np.array([0.0, 0.0, 0.0, 4.0]), 1.0, 3, n_simulations=200) == 0.0  # the exact one's p = 1
 
 
 def test_the_seed_count_search_passes_its_defaults_and_reaches_a_target_met_exactly():
@@ -339,6 +346,22 @@ def test_the_primaries_power_runs_its_stated_defaults_in_float64_and_checks_its_
     assert seeds_for_primaries_power(differences, effects, candidates=(10,), seed=2) == seeds_for_primaries_power(
         differences, effects, 0.8, 0.05, (10,), 20_000, 2
     )
+    for n, method, other in ((50, "exact", "asymptotic"), (51, "asymptotic", "exact")):  # at α 0.001 they part
+        draws = (late - late.mean() + 0.1)[np.random.default_rng(0).integers(0, 26, size=(300, n))]
+        share = {
+            m: np.mean(stats.wilcoxon(draws, alternative="greater", axis=1, method=m).pvalue < 0.001)
+            for m in (method, other)
+        }
+        assert primaries_power({"late": late}, {"late": 0.1}, n, 0.001, 300)["late"] == share[method] != share[other]
+    zeros = {"late": np.array([0.0, 0.0, 0.0, 0.0, 4.0]), "speed": np.array([0.0, 0.0, 0.0, 0.0, -4.0])}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # rounded ties: scipy's default method, whose study of zeros is 0/0
+        tied = primaries_power(zeros, {"late": 0.8, "speed": -0.8}, 14, 0.05, 400, 0, "rounded")
+    rows = zeros["late"][np.random.default_rng(0).integers(0, 5, size=(400, 14))]
+    assert not rows.any(axis=1).all()  # some simulated studies are all zeros: none of them rejects
+    # the two endpoints mirror each other: equal p-values, so Holm rejects both where p < α / 2
+    hand = np.mean([row.any() and stats.wilcoxon(row, alternative="greater").pvalue < 0.025 for row in rows])
+    assert tied == {"late": hand, "speed": hand, "all": hand}
     exactly = min(stated["late"], stated["speed"])  # a target met exactly is reached
     assert seeds_for_primaries_power(differences, effects, exactly, candidates=(10,))[0] == 10
     assert seeds_for_primaries_power(differences, effects, 0.8, 1.0, (10,), 200)[1][10]["all"] == 1.0  # α 1 rejects all
@@ -413,3 +436,24 @@ def test_the_runs_loader_reads_the_complete_runs_under_its_root_and_names_every_
     empty = load_confirmatory_runs(plan, registered, tmp_path / "none")
     assert (empty.complete, empty.deviations, empty.evaluations) == (0, (), None)
     assert list(empty.logs.columns) == ["arm", "algorithm", "group", "success"] and empty.logs.empty
+
+
+def test_the_endpoints_read_any_dtype_as_float64_and_the_late_window_follows_its_fraction():
+    third = np.r_[np.zeros(4000), np.tile([1.0, 0.0, 0.0], 334)[:1000]].astype(np.float32)
+    assert endpoint_value("late_success", third) == 167 / 500  # float64 arithmetic, not float32's
+    assert endpoint_value("late_success", third, fraction=0.2) == 334 / 1000  # the last fifth
+    with pytest.raises(ValueError, match=r"^greedy_success reads a run's evaluation log"):
+        endpoint_value("greedy_success", third)
+    logs = pd.DataFrame({"algorithm": ["b", "b", "a", "a"], "group": [2, 1, 2, 1], "success": [1, 0, 1, 1]})
+    table = per_seed_endpoints(logs, ["late_success"], ["algorithm", "group"])
+    assert table.index.names == ["algorithm", "group"]
+    assert table.index.tolist() == [("a", 1), ("a", 2), ("b", 1), ("b", 2)]  # sorted, whatever the logs' order
+    with pytest.raises(ValueError, match=r"^greedy_success needs the runs' evaluation logs"):
+        per_seed_endpoints(logs, ["greedy_success"], ["algorithm", "group"])
+    ints = pd.Series([3, 1, 2, 2], index=pd.MultiIndex.from_tuples([("a", 1), ("a", 2), ("b", 1), ("b", 2)]))
+    assert paired_differences(ints, ("a",), ("b",)).dtype == np.float64
+
+
+def test_holm_rejects_strictly_below_each_step():
+    assert holm_rejections([[0.025, 0.05]]).tolist() == [[False, False]]  # 0.025 is not below 0.05 / 2
+    assert holm_rejections([[0.0249, 0.05]]).tolist() == [[True, False]]  # nor 0.05 below 0.05 / 1
