@@ -42,6 +42,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = [
+    "STABILITY_STREAMS",
     "Equivalence",
     "StudyRuns",
     "Test",
@@ -511,7 +512,12 @@ def verdict_words(
     return "inconclusive"
 
 
-def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int = 20) -> pd.DataFrame:
+STABILITY_STREAMS = 20
+"""Other bootstrap streams each interval is recomputed over (both plans' stability decision: "each
+interval and verdict recomputed over 20 other bootstrap streams")."""
+
+
+def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int = STABILITY_STREAMS) -> pd.DataFrame:
     """The pre-registered tests (:func:`planned_tests`) on per-seed endpoint ``values`` (index arm,
     algorithm, group; one column per endpoint), one row each: the seeds, the mean paired difference
     x − y with its BCa interval, the Wilcoxon p and its correction within the family (Holm for the

@@ -17,6 +17,7 @@ import pytest
 from scipy import stats
 
 from replication.analysis.confirmatory import (
+    STABILITY_STREAMS,
     Equivalence,
     _first_committed,
     benjamini_hochberg,
@@ -54,6 +55,11 @@ LATE = np.array([-27, 45, 37, 3, 63, 1, -18, 6, 37, -13, 59, -12, 34, 24])
 (With ties, scipy's default method is the normal approximation above 13 seeds: fast and exact to repeat.)"""
 
 
+SPEED = np.array([382, -179, -365, -705, -498, -350, 298, -494, 468, -621, -393, 87, -346, -582])
+"""ATRTD3 − TD3 in episodes to a rolling 50% share: two-sided p 0.042, between the late share's 0.064 and
+half of it, where Holm (0.084, 0.084) and Benjamini–Hochberg (0.064, 0.064) part; one-sided 0.021."""
+
+
 def _second_values(plan) -> pd.DataFrame:
     """Per-seed values of every arm of ``plan`` on every endpoint, as counts would give them: shares of
     500 training or 100 evaluation episodes, integer times, collapses 0 or 1."""
@@ -69,7 +75,7 @@ def _second_values(plan) -> pd.DataFrame:
         ("comparison", "td3"): td3,
         ("comparison", "atrtd3"): {
             "late_success": td3["late_success"] + LATE,
-            "restricted_episodes_to_50": td3["restricted_episodes_to_50"] - rng.integers(500, 1200, n),
+            "restricted_episodes_to_50": td3["restricted_episodes_to_50"] + SPEED,
             "greedy_success": td3["greedy_success"] + np.array([5, 12, 8, -1, 10, 7, 15, 4, 9, -6, 6, 11, 3, -2]),
             "collapsed": np.zeros(n),  # 7 fewer: p 0.0082, between the greedy share's (0.0069) and twice it
         },
@@ -127,8 +133,7 @@ def test_every_column_of_the_tests_table_is_scipys_on_the_same_pairs():
     ]  # fmt: skip
     endpoints = {e.name: e for e in (*plan.endpoints, *plan.secondary_endpoints)}
     for row in table.itertuples():
-        sides = [values[row.endpoint].loc[tuple(side.split("/"))].sort_index().to_numpy() for side in (row.x, row.y)]
-        x, y = sides
+        x, y = (values[row.endpoint].loc[tuple(side.split("/"))].sort_index().to_numpy() for side in (row.x, row.y))
         d = x - y
         low, high = _interval(d, plan.resamples, 0)
         others = [_interval(d, plan.resamples, s) for s in range(1, streams + 1)]
@@ -148,13 +153,15 @@ def test_every_column_of_the_tests_table_is_scipys_on_the_same_pairs():
             assert np.isnan(row.p_superiority) and np.isnan(row.p_superiority_adjusted)
     by = table.set_index(["family", "endpoint"])
     primary, secondary = by.loc["primary"], by.loc["secondary"]
-    for column in ("p", "p_superiority"):  # Holm over the two primaries, by hand
+    small, large = sorted(primary["p"])
+    assert small < large < 2 * small  # where Holm (2 small, 2 small) and BH (large, large) part
+    for column, adjusted in (("p", "p_adjusted"), ("p_superiority", "p_superiority_adjusted")):  # Holm, by hand
         small, large = sorted(primary[column])
-        adjusted = "p_adjusted" if column == "p" else "p_superiority_adjusted"
-        assert sorted(primary[adjusted]) == [min(1.0, 2 * small), min(1.0, max(2 * small, large))]
+        holm_by_hand = {small: min(1.0, 2 * small), large: min(1.0, max(2 * small, large))}
+        assert primary[adjusted].tolist() == [holm_by_hand[v] for v in primary[column]]
     small, large = sorted(secondary["p"])  # Benjamini–Hochberg over the two secondaries, by hand
-    assert small < large < 2 * small  # where BH ([large, large]) and Holm ([2 small, 2 small]) part
-    assert sorted(secondary["p_adjusted"]) == pytest.approx([min(2 * small, large), large], abs=1e-15)
+    assert small < large < 2 * small  # where BH (large, large) and Holm (2 small, 2 small) part
+    assert secondary["p_adjusted"].tolist() == pytest.approx([large, large], abs=1e-15)
     controls = table[~table["family"].isin(["primary", "secondary"])]
     assert (controls["p_adjusted"] == controls["p"]).all() and len(controls) == 4  # a control is not corrected
     assert table["p_superiority_adjusted"].dtype == np.float64
@@ -183,8 +190,10 @@ def test_without_other_streams_the_interval_moves_by_nothing_and_no_stream_agree
         warnings.simplefilter("error")  # no mean of an empty list of streams
         table = confirmatory_tests(plan, _second_values(plan), streams=0)
     assert (table["interval_end_shift"] == 0.0).all() and table["streams_agreeing"].isna().all()
-    # the plans' decision: each interval and verdict recomputed over 20 other bootstrap streams
-    assert inspect.signature(confirmatory_tests).parameters["streams"].default == 20
+    for path in (FIRST, SECOND):  # the default is the plans' decision
+        stability = load_preregistration(path).decisions["stability"]
+        assert f"recomputed over {STABILITY_STREAMS} other bootstrap streams" in stability
+    assert inspect.signature(confirmatory_tests).parameters["streams"].default == STABILITY_STREAMS
 
 
 def test_the_paired_interval_is_scipys_bca_bootstrap_at_its_stated_defaults():
@@ -223,6 +232,8 @@ def test_power_is_the_share_of_rejecting_studies_at_its_stated_defaults_and_meth
     d = np.random.default_rng(7).normal(0.0, 0.3, 26)
     assert power(d, 0.15, 20) == _hand_power(d, 0.15, 20, 2000, 0, "exact")  # 2,000 studies, seed 0
     assert power(d.astype(np.float32), 0.15, 20) == power(d, 0.15, 20)  # float64 whatever the input
+    edge = np.array([1.0, 1.0, 1.0, 1.0 + 2**-23], dtype=np.float32)  # its mean, 1 + 2⁻²⁵, is no float32
+    assert power(edge, 0.0, 3, 0.3, 100) == _hand_power(edge.astype(np.float64), 0.0, 3, 100, 0, "exact", 0.3) > 0.3
     for n, method in ((50, "exact"), (51, "asymptotic")):  # at α 0.001, where the two methods part
         assert power(d, 0.1, n, 0.001, 300) == _hand_power(d, 0.1, n, 300, 0, method, 0.001)
         assert _hand_power(d, 0.1, n, 300, 0, "exact", 0.001) != _hand_power(d, 0.1, n, 300, 0, "asymptotic", 0.001)
@@ -295,7 +306,8 @@ def test_each_decision_boundary_lies_on_the_side_its_rule_says():
 
 def test_every_endpoint_has_a_label_of_its_own_and_the_greedy_ones_window_follows_its_fraction():
     labels = {name: endpoint_label(name) for name in ENDPOINTS}
-    assert len(set(labels.values())) == len(labels) and "greedy" in labels["greedy_success"]
+    assert len(set(labels.values())) == len(labels)
+    assert labels["greedy_success"] == "late greedy-evaluation Case-1 share (held-out targets, no noise)"
     evaluation = pd.DataFrame({"episodes": [3900, 4000, 4500, 5000], "success": [0.0, 0.2, 0.4, 0.6]})
     assert greedy_value(evaluation, 5000) == pytest.approx(0.5)  # from 4,500: the last tenth
     assert greedy_value(evaluation, 5000, fraction=0.2) == pytest.approx(0.4)  # from 4,000
@@ -433,6 +445,10 @@ def test_the_runs_loader_reads_the_complete_runs_under_its_root_and_names_every_
     assert runs.evaluations is not None and runs.evaluations.index.equals(pd.RangeIndex(4))
     assert runs.evaluations["success"].tolist() == [0.5, 0.25, 0.5, 0.5]
     assert list(runs.evaluations[["arm", "algorithm", "group"]].itertuples(index=False, name=None))[::2] == keys[1:3]
+    untuned = load_confirmatory_runs(replace(plan, constants="second_round"), registered, root)  # RTD3 has none
+    assert untuned.waiting.startswith("no second_round constants for 'rtd3' yet")
+    assert (untuned.planned, untuned.complete, untuned.deviations, untuned.evaluations) == (156, 0, (), None)
+    assert list(untuned.logs.columns) == ["arm", "algorithm", "group", "success"] and untuned.logs.empty
     empty = load_confirmatory_runs(plan, registered, tmp_path / "none")
     assert (empty.complete, empty.deviations, empty.evaluations) == (0, (), None)
     assert list(empty.logs.columns) == ["arm", "algorithm", "group", "success"] and empty.logs.empty
