@@ -342,6 +342,13 @@ def test_the_primaries_power_runs_its_stated_defaults_in_float64_and_checks_its_
         {k: v.astype(np.float64) for k, v in wide.items()}, effects, 10, n_simulations=500
     )
     assert set(primaries_power({"late": late[:2], "speed": late[:2]}, effects, 2, n_simulations=20).values()) == {0.0}
+    edge = np.array([1.0, 1.0, 1.0, 1.0 + 2**-23], dtype=np.float32)  # in float32 its mean would be 1.0
+    one = primaries_power({"late": edge}, {"late": 1e-30}, 3, 0.2, 100)
+    assert (
+        one
+        == primaries_power({"late": edge.astype(np.float64)}, {"late": 1e-30}, 3, 0.2, 100)
+        == {"late": 0.01, "all": 0.01}
+    )
     bad = [
         {"late": late, "speed": late[:20]},
         {"late": np.r_[late[:2], np.nan], "speed": late[:3]},
@@ -388,12 +395,13 @@ def _git(repo: Path, *args: str, date: str = "2026-01-01T10:00:00+00:00") -> Non
 @pytest.fixture
 def registered(tmp_path) -> Path:
     """The first plan in a repository of its own: added on 1 January, removed on 1 February, added
-    again on 1 March and changed on 1 April; first committed, then, on 1 January."""
+    on 1 March, removed on 1 April, added on 1 May and changed on 1 June; first committed, then, on
+    1 January."""
     repo = tmp_path / "repo"
     repo.mkdir()
     _git(repo, "init", "-q")
     plan = repo / "preregistration.yaml"
-    for date, step in (("01", "add"), ("02", "rm"), ("03", "add"), ("04", "change")):
+    for date, step in (("01", "add"), ("02", "rm"), ("03", "add"), ("04", "rm"), ("05", "add"), ("06", "change")):
         if step == "rm":
             _git(repo, "rm", "-q", plan.name)
         else:
@@ -414,36 +422,39 @@ def test_the_runs_loader_reads_the_complete_runs_under_its_root_and_names_every_
     plan, root = load_preregistration(registered), tmp_path / "runs"
     specs = confirmatory_specs(replace(plan, runs_dir=root))
     clean = {"status": "complete", "git_dirty": False, "sessions": [{"git_dirty": False}]}
-    manifests = [
-        clean | {"git_dirty": True, "started": "2026-02-01T00:00:00+00:00"},
-        clean | {"sessions": [{"git_dirty": False}, {"git_dirty": True}], "started": "2026-02-01T00:00:00+00:00"},
-        clean | {"started": "2026-01-01T10:00:00+00:00"},  # the moment it was registered: not before it
-        clean | {"started": "2025-12-31T23:59:59+00:00"},
-        clean | {"status": "partial", "started": "2025-01-01T00:00:00+00:00", "git_dirty": True},
-    ]
-    for i, (spec, manifest) in enumerate(zip(specs, manifests, strict=False)):
+    manifests = {  # by spec; spec 1 has none, and the runs after it and after the partial one still count
+        0: clean | {"git_dirty": True, "started": "2026-02-01T00:00:00+00:00"},
+        2: clean | {"status": "partial", "started": "2025-01-01T00:00:00+00:00", "git_dirty": True},
+        3: clean | {"sessions": [{"git_dirty": False}, {"git_dirty": True}], "started": "2026-02-01T00:00:00+00:00"},
+        4: clean | {"started": "2026-01-01T10:00:00+00:00"},  # the moment it was registered: not before it
+        5: {"status": "complete", "started": "2025-12-31T23:59:59+00:00"},  # a manifest without sessions
+    }
+    for i, spec in enumerate(specs[:6]):
         spec.directory.mkdir(parents=True, exist_ok=True)
         pd.DataFrame({c: [1, 2] for c in LOG_COLUMNS}).assign(success=[False, i % 2 == 0]).to_csv(
             spec.path(".csv"), index=False
         )
-        if i in (1, 2):
+        if i in (3, 4):
             pd.DataFrame({"episodes": [4500, 5000], "success": [0.5, 0.25 * i]}).to_csv(
                 spec.path(".eval.csv"), index=False
             )
-        spec.path(".manifest.json").write_text(json.dumps(manifest))
+        if i in manifests:
+            spec.path(".manifest.json").write_text(json.dumps(manifests[i]))
     runs = load_confirmatory_runs(plan, registered, root)
     assert (runs.planned, runs.complete, runs.done, runs.waiting) == (156, 4, False, "")
     assert runs.deviations == (
         f"{specs[0].name} was trained from an uncommitted tree (--allow-dirty)",
-        f"{specs[1].name} was trained from an uncommitted tree (--allow-dirty)",
-        f"{specs[3].name} started (2025-12-31T23:59:59+00:00) before the pre-registration was committed "
+        f"{specs[3].name} was trained from an uncommitted tree (--allow-dirty)",
+        f"{specs[5].name} started (2025-12-31T23:59:59+00:00) before the pre-registration was committed "
         "(2026-01-01T10:00:00+00:00)",
     )
-    assert runs.logs.index.equals(pd.RangeIndex(8)) and runs.logs["success"].tolist() == [False, True, False, False] * 2
-    keys = [(s.directory.parts[-3], s.algorithm, s.group) for s in specs[:4]]
+    assert runs.logs.index.equals(pd.RangeIndex(8)) and runs.logs["success"].tolist() == [False, True] + [False] * 2 + [
+        False, True, False, False
+    ]  # fmt: skip
+    keys = [(s.directory.parts[-3], s.algorithm, s.group) for s in (specs[0], specs[3], specs[4], specs[5])]
     assert list(runs.logs[["arm", "algorithm", "group"]].itertuples(index=False, name=None))[::2] == keys
     assert runs.evaluations is not None and runs.evaluations.index.equals(pd.RangeIndex(4))
-    assert runs.evaluations["success"].tolist() == [0.5, 0.25, 0.5, 0.5]
+    assert runs.evaluations["success"].tolist() == [0.5, 0.75, 0.5, 1.0]
     assert list(runs.evaluations[["arm", "algorithm", "group"]].itertuples(index=False, name=None))[::2] == keys[1:3]
     untuned = load_confirmatory_runs(replace(plan, constants="second_round"), registered, root)  # RTD3 has none
     assert untuned.waiting.startswith("no second_round constants for 'rtd3' yet")
@@ -457,7 +468,8 @@ def test_the_runs_loader_reads_the_complete_runs_under_its_root_and_names_every_
 def test_the_endpoints_read_any_dtype_as_float64_and_the_late_window_follows_its_fraction():
     third = np.r_[np.zeros(4000), np.tile([1.0, 0.0, 0.0], 334)[:1000]].astype(np.float32)
     assert endpoint_value("late_success", third) == 167 / 500  # float64 arithmetic, not float32's
-    assert endpoint_value("late_success", third, fraction=0.2) == 334 / 1000  # the last fifth
+    late = np.r_[np.zeros(4000), np.ones(500), np.zeros(500)]
+    assert (endpoint_value("late_success", late), endpoint_value("late_success", late, fraction=0.2)) == (0.0, 0.5)
     with pytest.raises(ValueError, match=r"^greedy_success reads a run's evaluation log"):
         endpoint_value("greedy_success", third)
     logs = pd.DataFrame({"algorithm": ["b", "b", "a", "a"], "group": [2, 1, 2, 1], "success": [1, 0, 1, 1]})
