@@ -170,23 +170,26 @@ class CommittedRun:
         if path.exists():
             lines = stored_content(path).decode().splitlines()[1:]
             return float(sum(float(line.split(",")[1]) for line in lines if line))
-        started, finished = self.manifest.get("started"), self.manifest.get("finished")
-        if not (started and finished):
-            return 0.0
-        wall = datetime.fromisoformat(finished) - datetime.fromisoformat(started)
-        return wall.total_seconds() / max(1, self.batch_size)
+        wall = self._wall_seconds
+        return 0.0 if wall is None else wall / max(1, self.batch_size)
 
     @property
     def core_minutes(self) -> float | None:
         """What it cost: its batch's wall clock (start to finish) × the batch's torch threads, over the
         batch's seeds, in minutes. None for a run trained over several sessions, whose start-to-finish
         clock includes the pauses between them."""
-        sessions = self.manifest.get("sessions", [])
-        started, finished = self.manifest.get("started"), self.manifest.get("finished")
-        if len(sessions) != 1 or not (started and finished):
+        wall = self._wall_seconds
+        if len(self.manifest.get("sessions", [])) != 1 or wall is None:
             return None
-        wall = datetime.fromisoformat(finished) - datetime.fromisoformat(started)
-        return wall.total_seconds() / 60 * self.spec.config.torch_threads / self.batch_size
+        return wall / 60 * self.spec.config.torch_threads / self.batch_size
+
+    @property
+    def _wall_seconds(self) -> float | None:
+        """Its manifest's start to finish, in seconds (None where either is missing)."""
+        started, finished = self.manifest.get("started"), self.manifest.get("finished")
+        if not (started and finished):
+            return None
+        return (datetime.fromisoformat(finished) - datetime.fromisoformat(started)).total_seconds()
 
     @property
     def batch_size(self) -> int:
