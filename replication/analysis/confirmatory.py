@@ -49,6 +49,7 @@ __all__ = [
     "basis_differences",
     "benjamini_hochberg",
     "confirmatory_tests",
+    "control_detections",
     "control_outcomes",
     "endpoint_value",
     "equivalence",
@@ -599,22 +600,29 @@ def _better(endpoint: Endpoint) -> str:
     return "greater" if endpoint.higher_is_better else "less"
 
 
-def control_outcomes(plan: Preregistration, tests: pd.DataFrame) -> dict[str, bool]:
-    """Whether each control did what it is for: the positive one detected with its expected sign on
-    every primary endpoint (its test rejects at α and the mean difference points the expected way: +1
-    better, −1 worse, by the endpoint's direction; for a share, the difference's own sign), the
-    negative one not detected."""
-    outcomes = {}
+def control_detections(plan: Preregistration, tests: pd.DataFrame) -> dict[str, dict[str, bool]]:
+    """Whether each control was detected on each primary endpoint it is judged on: its test rejects at
+    α and, for the positive one, its mean difference points the expected way (+1 better, −1 worse, by
+    the endpoint's direction; for a share, the difference's own sign)."""
+    detections = {}
     better = {e.name: 1.0 if e.higher_is_better else -1.0 for e in plan.endpoints}
     for name, control in plan.controls.items():
         rows = tests[tests["family"] == name]
-        rejected = rows["p_adjusted"] < plan.alpha
+        detected = rows["p_adjusted"] < plan.alpha
         if control.expected_sign:
             way = np.sign(rows["mean_difference"]) * rows["endpoint"].map(better)
-            outcomes[name] = bool((rejected & (way == control.expected_sign)).all())
-        else:
-            outcomes[name] = bool((~rejected).all())
-    return outcomes
+            detected &= way == control.expected_sign
+        detections[name] = {str(e): bool(d) for e, d in zip(rows["endpoint"], detected, strict=True)}
+    return detections
+
+
+def control_outcomes(plan: Preregistration, tests: pd.DataFrame) -> dict[str, bool]:
+    """Whether each control did what it is for (:func:`control_detections`): the positive one detected
+    on every primary endpoint, the negative one on none."""
+    return {
+        name: all(found.values()) if plan.controls[name].expected_sign else not any(found.values())
+        for name, found in control_detections(plan, tests).items()
+    }
 
 
 @dataclass(frozen=True)

@@ -172,10 +172,12 @@ def _ruled_out(plan: Preregistration, row: pd.Series) -> str:
 
 def controls_words(plan: Preregistration, tests: pd.DataFrame) -> str:
     """Each control's outcome (:func:`~replication.analysis.confirmatory.control_outcomes`) with its
-    difference from the comparison on every endpoint it is judged on, and what a failure means."""
-    from replication.analysis.confirmatory import control_outcomes
+    difference from the comparison on every endpoint it is judged on, and what a failure means: for
+    the positive control, on which primaries it went undetected
+    (:func:`~replication.analysis.confirmatory.control_detections`)."""
+    from replication.analysis.confirmatory import control_detections, control_outcomes
 
-    said = []
+    said, detections = [], control_detections(plan, tests)
     for name, passed in control_outcomes(plan, tests).items():
         control, rows = plan.controls[name], tests[tests["family"] == name]
         what = re.sub(r"\s*\([^)]*\)$", "", control.why)  # its description, without the reason in brackets
@@ -183,9 +185,12 @@ def controls_words(plan: Preregistration, tests: pd.DataFrame) -> str:
         if control.expected_sign and passed:
             said.append(f"the positive control ({what}) was detected on every primary: {shown}")
         elif control.expected_sign:
+            found = [e for e, d in detections[name].items() if d]
+            missed = [e for e, d in detections[name].items() if not d]
+            where = f"detected on {_nouns(found)} but not on {_nouns(missed)}" if found else "detected on no primary"
             said.append(
-                f"the positive control ({what}) failed, not detected on every primary ({shown}), so no planted "
-                "effect vouches for the tests' sensitivity there"
+                f"the positive control ({what}) failed, {where} ({shown}), so on {_nouns(missed)} no planted "
+                "effect vouches for the tests' sensitivity"
             )
         elif passed:
             said.append(f"the negative control ({what}) was not detected: {shown}")

@@ -574,13 +574,14 @@ def confirmatory_text(
     words = {
         "positive_control": (
             "detected, as it must be",
-            "NOT detected, though planted to be: no planted effect vouches for the test's sensitivity",
+            "NOT detected on every endpoint it is judged on, though planted to be: where its verdict is not the "
+            "planted direction, no planted effect vouches for the test's sensitivity",
         ),
         "negative_control": ("not detected, as it must not be", "detected: a false alarm"),
     }
     for name, passed in controls.items():
-        row = tests[tests["family"] == name].iloc[0]
-        lines.append(f"- {name.replace('_', ' ').capitalize()}: {words[name][0 if passed else 1]} ({line(row)}).")
+        shown = "; ".join(line(r) for _, r in tests[tests["family"] == name].iterrows())
+        lines.append(f"- {name.replace('_', ' ').capitalize()}: {words[name][0 if passed else 1]} ({shown}).")
     if tests["streams_agreeing"].notna().any():
         shifts = tests.groupby("endpoint", sort=False)["interval_end_shift"].max()
         moved = "; ".join(f"{endpoint_label(str(e))} {shift:.2g}" for e, shift in shifts.items())

@@ -12,6 +12,7 @@ from scipy import stats
 from replication.analysis.confirmatory import (
     benjamini_hochberg,
     confirmatory_tests,
+    control_detections,
     control_outcomes,
     endpoint_label,
     endpoint_value,
@@ -557,6 +558,16 @@ def test_a_positive_control_is_detected_when_each_primary_says_worse_in_its_own_
     assert control_outcomes(plan, worse) == {"positive_control": True, "negative_control": True}
     faster = worse.assign(mean_difference=[-0.2, -900.0, 0.01, -40.0])  # fewer episodes: better, not worse
     assert control_outcomes(plan, faster)["positive_control"] is False
+    assert control_detections(plan, faster) == {
+        "positive_control": {"late_success": True, "restricted_episodes_to_50": False},
+        "negative_control": {"late_success": False, "restricted_episodes_to_50": False},
+    }
+    alarm = worse.assign(p_adjusted=[0.001, 0.002, 0.7, 0.01])  # the negative control rejects on one endpoint
+    assert control_detections(plan, alarm)["negative_control"] == {
+        "late_success": False,
+        "restricted_episodes_to_50": True,
+    }
+    assert control_outcomes(plan, alarm) == {"positive_control": True, "negative_control": False}
 
 
 def test_the_power_of_a_plan_with_rounded_ties_tests_each_simulated_study_as_the_plan_does():

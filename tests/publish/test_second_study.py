@@ -143,8 +143,17 @@ def test_each_control_is_said_on_every_primary_and_a_failure_says_what_it_costs(
     assert "the negative control (TD3 exactly as in the comparison, on the next 42 seeds) was not detected" in said
     weak = confirmatory_tests(SECOND, _values(speedup=1000, gain=0.2, control_gain=0.0), streams=0)
     said = controls_words(SECOND, weak)
-    assert "failed, not detected on every primary (speed +1500 [" in said
-    assert "so no planted effect vouches for the tests' sensitivity there" in said
+    assert "failed, detected on speed but not on the late share (speed +1500 [" in said
+    assert (
+        "(equivalent within ±0.15)), so on the late share no planted effect vouches for the tests' sensitivity" in said
+    )
+    from replication.analysis.confirmatory import control_outcomes
+    from replication.publish.study_words import confirmatory_text
+
+    text = confirmatory_text(168, 168, weak, control_outcomes(SECOND, weak), ())
+    line = next(s for s in text.splitlines() if s.startswith("- Positive control: NOT detected on every endpoint"))
+    assert line.count("positive control (TD3) − TD3") == 2  # each primary it is judged on, with its verdict
+    assert "**worse**" in line and "**equivalent within ±0.15**" in line
 
 
 def test_the_readme_answers_from_both_studies_once_the_seconds_tests_are_exported(tmp_path, monkeypatch):
