@@ -123,7 +123,7 @@ def claim_headline(verdicts: dict[str, str]) -> str:
     if worse:
         return f"ATRTD3 did worse than TD3 on {_nouns(worse)}."
     if all(v == "equivalent" for v in verdicts.values()):
-        return "ATRTD3 did as well as TD3, and no better."
+        return "ATRTD3 was not shown to beat TD3, and any difference is smaller than the pre-registered margins."
     return "ATRTD3 was not shown to beat TD3."
 
 
@@ -245,8 +245,10 @@ def two_studies_answer(
                 f"| {str(r['verdict']).split(' (')[0]} |"
             )
     first_primary = first_tests[first_tests["family"] == "primary"].iloc[0]
-    own = first_erratum.iloc[2]["power"] if first_erratum is not None else None  # its rows: as planned, more, own
-    power = f", about {own:.2f} by its erratum" if own is not None else ""
+    power = ""
+    if first_erratum is not None:  # its rows: as planned, with more simulations, on the study's own spread
+        more, own = (float(first_erratum.iloc[i]["power"]) for i in (1, 2))
+        power = f" ({more:.2f} recomputed with more simulations, about {own:.2f} on its own spread, by its erratum)"
     planned = first.power["table"][len(first.seeds)]
     lines += [
         "",

@@ -433,7 +433,7 @@ def confirmatory_answer(plan: Preregistration, tests: pd.DataFrame, erratum: pd.
 PLAIN_HEADLINES = {
     "better": "ATRTD3 beat TD3.",
     "worse": "ATRTD3 did worse than TD3.",
-    "equivalent": "ATRTD3 did as well as TD3, and no better.",
+    "equivalent": "ATRTD3 was not shown to beat TD3, and any difference is smaller than the pre-registered margin.",
     "inconclusive": "ATRTD3 was not shown to beat TD3.",
 }
 """The answer's first sentence for each pre-registered verdict of the primary test, for a reader who

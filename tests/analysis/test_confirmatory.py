@@ -246,7 +246,7 @@ def test_the_answer_waits_for_every_run_then_says_the_verdicts_and_the_controls(
     [
         (0.3, "ATRTD3 beat TD3."),
         (-0.3, "ATRTD3 did worse than TD3."),
-        (0.0, "ATRTD3 did as well as TD3, and no better."),
+        (0.0, "ATRTD3 was not shown to beat TD3, and any difference is smaller than the pre-registered margin."),
     ],
 )
 def test_the_readmes_answer_leads_with_the_confirmatory_verdict_in_plain_words_once_its_tests_exist(shift, headline):

@@ -64,7 +64,9 @@ def test_the_headline_says_the_claim_from_each_primarys_verdict():
         claim_headline({speed: "better", late: "worse"}) == "ATRTD3 beat TD3 on speed and did worse on the late share."
     )
     assert claim_headline({speed: "inconclusive", late: "worse"}) == "ATRTD3 did worse than TD3 on the late share."
-    assert claim_headline({speed: "equivalent", late: "equivalent"}) == "ATRTD3 did as well as TD3, and no better."
+    assert claim_headline({speed: "equivalent", late: "equivalent"}) == (
+        "ATRTD3 was not shown to beat TD3, and any difference is smaller than the pre-registered margins."
+    )
     assert claim_headline({speed: "equivalent", late: "inconclusive"}) == "ATRTD3 was not shown to beat TD3."
     with pytest.raises(ValueError, match="no plain words for the primary endpoint 'greedy_success'"):
         claim_headline({"greedy_success": "worse"})
@@ -102,7 +104,7 @@ def test_a_speedup_alone_is_said_as_such_and_the_late_gain_ruled_out():
 def test_no_effect_is_not_shown_better_and_a_speedup_of_the_smallest_effect_is_ruled_out():
     _, text = _answer(_values(speedup=0, gain=0.0))
     first = text.splitlines()[0]
-    assert first.startswith(("**ATRTD3 was not shown to beat TD3.**", "**ATRTD3 did as well as TD3, and no better.**"))
+    assert first.startswith(("**ATRTD3 was not shown to beat TD3.**", "**ATRTD3 was not shown to beat TD3, and any"))
     assert "A speed-up of 750 episodes or more is ruled out." in first
 
 
@@ -132,7 +134,7 @@ def test_the_table_gives_atrtd3_against_td3_in_both_studies_and_the_first_is_bes
         "ATRTD3's constants searched at the default learning rates and noise) was inconclusive on its one primary, "
         "the late-window Case-1 share,"
     )
-    assert "at a power of 0.82 as planned, about 0.49 by its erratum." in last
+    assert "at a power of 0.82 as planned (0.80 recomputed with more simulations, about 0.49 on its own spread" in last
 
 
 def test_each_control_is_said_on_every_primary_and_a_failure_says_what_it_costs():
@@ -180,7 +182,7 @@ def test_the_readme_answers_from_both_studies_once_the_seconds_tests_are_exporte
     tests = confirmatory_tests(SECOND, _values(speedup=1000, gain=0.2), streams=0)
     tests.to_csv(second_table, index=False)
     assert answer(table).startswith("**ATRTD3 beat TD3.** In a second pre-registered study (42 seeds per algorithm")
-    assert "about 0.49 by its erratum" in answer(table)
+    assert "about 0.49 on its own spread, by its erratum)" in answer(table)
     done = confirmatory.StudyRuns(pd.DataFrame(), 168, 168, ())  # every run in (the tests exist only then)
     monkeypatch.setattr(confirmatory, "load_confirmatory_runs", lambda *args: done)
     page = result(second_table)
