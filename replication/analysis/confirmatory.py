@@ -53,6 +53,7 @@ __all__ = [
     "control_outcomes",
     "endpoint_value",
     "equivalence",
+    "first_committed",
     "greedy_value",
     "holm",
     "holm_rejections",
@@ -71,6 +72,7 @@ __all__ = [
     "primary_effects",
     "seeds_for_power",
     "seeds_for_primaries_power",
+    "study_endpoints",
     "verdict_words",
 ]
 
@@ -145,6 +147,19 @@ def per_seed_endpoints(
     table = pd.DataFrame.from_dict(rows, orient="index")
     table.index = pd.MultiIndex.from_tuples(table.index, names=list(by))
     return table
+
+
+DESCRIBED_ENDPOINTS = ("restricted_episodes_to_50", "late_success", "collapsed")
+"""The endpoints every study's per-seed export holds beside its plan's own, so that both studies'
+arms can be described alike (the first plan has no speed primary and no collapse rate). Ours."""
+
+
+def study_endpoints(plan: Preregistration, runs: StudyRuns) -> pd.DataFrame:
+    """Per complete run of ``runs`` (index arm, algorithm, group): the plan's endpoints, primary and
+    secondary, and :data:`DESCRIBED_ENDPOINTS` (:func:`per_seed_endpoints`)."""
+    planned = [e.name for e in (*plan.endpoints, *plan.secondary_endpoints)]
+    endpoints = list(dict.fromkeys([*planned, *DESCRIBED_ENDPOINTS]))
+    return per_seed_endpoints(runs.logs, endpoints, ["arm", "algorithm", "group"], runs.evaluations)
 
 
 def paired_differences(values: pd.Series, x: tuple, y: tuple) -> np.ndarray:
@@ -646,7 +661,7 @@ class StudyRuns:
         return self.complete == self.planned
 
 
-def _first_committed(path: Path) -> str | None:
+def first_committed(path: Path) -> str | None:
     """When ``path`` was first committed (ISO 8601), from git; None without git or history."""
     import subprocess
 
@@ -682,7 +697,7 @@ def load_confirmatory_runs(plan: Preregistration, preregistration: Path, root: P
     except ValueError as err:  # a constant it names is not tuned yet: no run can exist
         empty = pd.DataFrame(columns=["arm", "algorithm", "group", "success"])
         return StudyRuns(empty, plan.planned_runs, 0, (), None, str(err))
-    registered = _first_committed(Path(preregistration).resolve())
+    registered = first_committed(Path(preregistration).resolve())
     logs, evaluations, deviations = [], [], []
     for spec in specs:
         manifest_path = spec.path(".manifest.json")

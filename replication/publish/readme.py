@@ -22,7 +22,7 @@ from replication.analysis.evidence import VERDICT_CODES
 from replication.experiments.preregistration import Preregistration
 from replication.experiments.profiles import override_words
 from replication.experiments.readings import PILOT, READINGS
-from replication.publish.second_study import endpoint_value, two_studies_answer
+from replication.publish.second_study import endpoint_value, read_studies, second_reading, two_studies_answer
 from replication.publish.study_words import (
     answer_text,
     claims_text,
@@ -289,10 +289,8 @@ def _answer(path: Path) -> str:
     tests_path = path.with_name("confirmatory_tests.csv")
     tests = pd.read_csv(tests_path) if tests_path.exists() else None
     erratum = _erratum(path)
-    second_tests = path.with_name("confirmatory_second_tests.csv")
-    if plan is not None and tests is not None and second_tests.exists():
-        second = load_preregistration(_second_plan_path(path))
-        return two_studies_answer(second, pd.read_csv(second_tests), plan, tests, erratum) + "\n"
+    if plan is not None and tests is not None and path.with_name("confirmatory_second_tests.csv").exists():
+        return two_studies_answer(read_studies(path.parents[1]))
     contrasts = pd.read_csv(path.with_name("held_out_contrasts.csv"))
     return answer_text(pd.read_csv(path), contrasts, plan, tests, erratum) + "\n"
 
@@ -369,6 +367,12 @@ def _second_result(path: Path) -> str:
     for endpoint, rows in tests.groupby("endpoint", sort=False):
         lines += ["", f"On the {endpoint_label(str(endpoint))}:", "", *_tests_table(rows)]
     return "\n".join(lines) + "\n"
+
+
+def _second_reading(path: Path) -> str:
+    """What the second study shows and what it could not see
+    (:func:`~replication.publish.second_study.second_reading`), from the tables beside ``path``."""
+    return second_reading(read_studies(path.parents[1]))
 
 
 def _erratum_rows(erratum: pd.DataFrame | None) -> list[tuple[str, str]]:
@@ -615,7 +619,31 @@ def _diagnosis(root: Path) -> str:
     note = f"\n\nNot yet trained in full: {', '.join(f'`{a}`' for a in missing)}." if missing else ""
     first = finals["plastic_norm_first"]
     return (
-        "\n".join(lines) + f"\n\nAt the first record every arm's norm is {first.min():.1f}–{first.max():.1f}.{note}\n"
+        "\n".join(lines)
+        + f"\n\nAt the first record every arm's norm is {first.min():.1f}–{first.max():.1f}.{note}"
+        + _collapses_beside(root.parent / "tables")
+        + "\n"
+    )
+
+
+def _collapses_beside(tables: Path) -> str:
+    """Each confirmatory study's collapses per arm of its comparison (notebook 13's per-seed exports
+    in ``tables``), so that ATRTD3's are read beside TD3's, which has no plasticity at all."""
+    said = []
+    for study, stem in (("first", "confirmatory_endpoints"), ("second", "confirmatory_second_endpoints")):
+        path = tables / f"{stem}.csv"
+        if not path.exists():
+            continue
+        comparison = pd.read_csv(path).query("arm == 'comparison'").groupby("algorithm")["collapsed"]
+        counts = comparison.sum().astype(int).to_dict()
+        n = comparison.size()
+        said.append(f"{study}: ATRTD3 {counts['atrtd3']} of {n['atrtd3']}, TD3 {counts['td3']} of {n['td3']}")
+    return (
+        "\n\nSeeds that collapsed (the same definition) in each confirmatory study's comparison, "
+        + "; ".join(said)
+        + " (TD3 has no plasticity at all)."
+        if said
+        else ""
     )
 
 
@@ -631,6 +659,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "answer": ("data/tables/held_out_summary.csv", _answer),
     "confirmatory": ("data/tables/confirmatory_tests.csv", _confirmatory_result),
     "confirmatory-second": ("data/tables/confirmatory_second_tests.csv", _second_result),
+    "second-reading": ("data/tables/confirmatory_second_tests.csv", _second_reading),
     "readings": ("replication/experiments/readings.py", _readings),
     "claims-quick": ("data/tables/claims.csv", _claims),
     "claims-paper": ("results/paper/tables/claims.csv", _claims),

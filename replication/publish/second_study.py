@@ -1,78 +1,55 @@
-"""The second confirmatory study in words, computed from its tests table
-(:func:`~replication.analysis.confirmatory.confirmatory_tests`, notebook 13's export): its verdicts on
-its two primaries (speed and the late share, under Holm, each decided by a one-sided superiority
-test), its controls, and the package's answer from both studies, the second deciding where its
-design is better and the first beside it. No number here is typed by hand."""
+"""The confirmatory studies read from their committed tables: typed results (every number by name,
+never by position) and the blocks that the README and the second study's page show, from templates
+(:mod:`replication.publish.templates`: ``answer.md.j2``, ``second_reading.md.j2``).
+
+:func:`read_studies` gathers the numbers: each study's tests table and per-seed endpoints (notebook
+13's exports), both pre-registrations, the tuning database and the runs' manifests. What they mean
+in words is the templates' business; which claims a test supports is decided here, by named
+properties (:attr:`SecondStudy.speed_informative`, :attr:`SecondStudy.late_vouched`, …), so that a
+sentence never claims more than its test."""
 
 from __future__ import annotations
 
+import json
+import math
 import re
 from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
 
 import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_label
-from replication.domain.metrics import LATE_FRACTION
-from replication.experiments.preregistration import Endpoint, Preregistration
-from replication.publish.study_words import CONSTANTS_SAID, CORRECTIONS, signed
+from replication.experiments.preregistration import Preregistration
+from replication.publish.study_words import CONSTANTS_SAID, signed
+from replication.publish.templates import render
 
 __all__ = [
-    "PLAIN_ENDPOINTS",
-    "PlainEndpoint",
+    "ATRTD3",
+    "TD3",
+    "ControlReading",
+    "FirstStudy",
+    "SecondStudy",
+    "Test",
+    "TuningReading",
     "claim_headline",
-    "controls_words",
     "endpoint_value",
+    "read_studies",
+    "second_reading",
+    "second_study_of",
     "two_studies_answer",
 ]
 
+ATRTD3, TD3 = "comparison/atrtd3", "comparison/td3"
+"""The two sides of the comparison in a tests table."""
 
-@dataclass(frozen=True)
-class PlainEndpoint:
-    """How the answer says one endpoint to a reader who is not a statistician: its short name, the
-    sentence of ATRTD3's mean difference from TD3 (``{size}``, ``{way}``, ``{low}``, ``{high}``, in
-    ``unit`` after multiplying by ``scale``), the two ways it can go (better, worse) and the sentence
-    that rules out its smallest effect (``{amount}``)."""
+NOUNS = {"restricted_episodes_to_50": "speed", "late_success": "the late share"}
+"""The primaries' short names in the answer."""
 
-    noun: str
-    sentence: str
-    ways: tuple[str, str]
-    ruled_out: str
-    scale: float
-    unit: str
-
-    def amount(self, value: float, sign: bool = False) -> str:
-        """``value`` (in the endpoint's own unit) in the answer's: "750 episodes", "+15 points"."""
-        return f"{_number(self.scale * value, sign)} {self.unit}"
-
-
-PLAIN_ENDPOINTS = {
-    "restricted_episodes_to_50": PlainEndpoint(
-        "speed",
-        "ATRTD3 reached a rolling 50% Case-1 share {size} episodes {way} than TD3 on average over seeds (95% interval "
-        "{low} to {high} episodes; a run that never did counting at the horizon)",
-        ("sooner", "later"),
-        "A speed-up of {amount} or more is ruled out.",
-        1.0,
-        "episodes",
-    ),
-    "late_success": PlainEndpoint(
-        "the late share",
-        f"over the last {100 * LATE_FRACTION:.0f}% of training ATRTD3 reached the target and stopped in {{size}} "
-        "percentage points {way} of its episodes (95% interval {low} to {high} points)",
-        ("more", "fewer"),
-        "A gain of {amount} or more is ruled out.",
-        100.0,
-        "points",
-    ),
-}
-"""The primaries that the answer can say in plain words (the second plan's two)."""
-
-
-def _number(value: float, sign: bool = False) -> str:
-    """A number as the plain answer says it: whole, with thousands separated, or to one decimal where
-    it is below one (a difference of half a point is not nothing)."""
-    spec = "+" if sign else ""
-    return f"{value:{spec},.0f}" if abs(value) >= 1 or value == 0 else f"{value:{spec}.1f}"
+PAPER_LATE_CLAIM = "joint_stability_improvement"
+"""The paper's smaller late-stage claim (Fig. 11: stability "improved by more than 15.90%"), read as a
+relative gain in the late-window share over TD3's level: the smallest effect the paper's own numbers
+stand for on this base. Our reading."""
 
 
 def endpoint_value(value: float, endpoint: str, sign: str = "") -> str:
@@ -83,182 +60,402 @@ def endpoint_value(value: float, endpoint: str, sign: str = "") -> str:
     return signed(value) if sign else f"{value:.2f}"
 
 
-def _shown(row: pd.Series) -> str:
-    """A test's mean difference and its interval, in its endpoint's unit: "-447 [-1095, -9]"."""
-    mean, low, high = (endpoint_value(row[k], str(row["endpoint"]), "+") for k in ("mean_difference", "low", "high"))
-    return f"{mean} [{low}, {high}]"
+@dataclass(frozen=True)
+class Test:
+    """One pre-registered test, a row of a tests table (notebook 13's export), by name."""
+
+    family: str
+    endpoint: str
+    x: str
+    y: str
+    seeds: int
+    mean: float
+    """The mean per-seed difference x − y, with its 95% BCa interval ``low`` … ``high``."""
+    low: float
+    high: float
+    p: float
+    """The two-sided signed-rank p, raw; ``p_adjusted`` after the family's correction."""
+    p_adjusted: float
+    p_superiority: float
+    """The one-sided superiority p after Holm (NaN where the plan has none)."""
+    tost_p: float
+    margin: float
+    iqm_x: float
+    iqm_y: float
+    verdict: str
+
+    @classmethod
+    def of(cls, row: pd.Series) -> Test:
+        return cls(
+            str(row["family"]),
+            str(row["endpoint"]),
+            str(row["x"]),
+            str(row["y"]),
+            int(row["seeds"]),
+            float(row["mean_difference"]),
+            float(row["low"]),
+            float(row["high"]),
+            float(row["p"]),
+            float(row["p_adjusted"]),
+            float(row.get("p_superiority_adjusted", math.nan)),
+            float(row["tost_p"]),
+            float(row["margin"]),
+            float(row["iqm_x"]),
+            float(row["iqm_y"]),
+            str(row["verdict"]),
+        )
+
+    @property
+    def word(self) -> str:
+        """The verdict's first word: better, worse, equivalent or inconclusive."""
+        return self.verdict.split(" ")[0]
+
+    @property
+    def label(self) -> str:
+        return endpoint_label(self.endpoint)
+
+    @property
+    def noun(self) -> str:
+        return NOUNS.get(self.endpoint, self.label)
+
+    @property
+    def shown(self) -> str:
+        """The mean difference and its interval in the endpoint's unit: "-447 [-1095, -9]"."""
+        mean, low, high = (endpoint_value(v, self.endpoint, "+") for v in (self.mean, self.low, self.high))
+        return f"{mean} [{low}, {high}]"
 
 
-def _verdict(row: pd.Series) -> str:
-    """The verdict's first word: better, worse, equivalent or inconclusive."""
-    return str(row["verdict"]).split(" ")[0]
+def _tests(table: pd.DataFrame) -> dict[tuple[str, str, str, str], Test]:
+    return {(t.family, t.endpoint, t.x, t.y): t for t in (Test.of(r) for _, r in table.iterrows())}
 
 
-def _plain(name: str) -> PlainEndpoint:
-    if name not in PLAIN_ENDPOINTS:
-        raise ValueError(f"no plain words for the primary endpoint {name!r}; expected one of {list(PLAIN_ENDPOINTS)}")
-    return PLAIN_ENDPOINTS[name]
+def _one(tests: dict[tuple[str, str, str, str], Test], family: str, endpoint: str, x: str = ATRTD3) -> Test:
+    key = (family, endpoint, x, TD3)
+    if key not in tests:
+        raise ValueError(f"the tests table has no {family} test of {endpoint} ({x} − {TD3}); it has {sorted(tests)}")
+    return tests[key]
 
 
-def _count(n: int) -> str:
-    return {1: "one", 2: "two", 3: "three"}.get(n, str(n))
+@dataclass(frozen=True)
+class ControlReading:
+    """A control arm's tests on the primaries, and on which of them it was detected."""
+
+    name: str
+    what: str
+    positive: bool
+    tests: tuple[Test, ...]
+    detected: tuple[bool, ...]
+    """Per test: detected (a positive control's planted direction, or a negative control's false alarm)."""
+
+    @property
+    def passed(self) -> bool:
+        """A positive control passes when detected on every primary, a negative one when on none."""
+        return all(self.detected) if self.positive else not any(self.detected)
+
+    @property
+    def missed(self) -> tuple[str, ...]:
+        """The primaries a positive control went undetected on."""
+        return tuple(t.noun for t, d in zip(self.tests, self.detected, strict=True) if not d)
+
+    @property
+    def found(self) -> tuple[str, ...]:
+        return tuple(t.noun for t, d in zip(self.tests, self.detected, strict=True) if d)
 
 
-def _nouns(names: list[str]) -> str:
-    return " and ".join(_plain(n).noun for n in names)
+@dataclass(frozen=True)
+class FirstStudy:
+    """The first confirmatory study, as committed: its ATRTD3 − TD3 tests, its stated power and its
+    erratum's, and the collapses of its two arms."""
+
+    seeds: int
+    constants: str
+    primary: Test
+    rows: tuple[Test, ...]
+    planned_power: float
+    power_recomputed: float | None
+    """The plan's power with more simulations, and on the study's own per-seed spread (its erratum)."""
+    power_own: float | None
+    td3_collapses: int
+    atrtd3_collapses: int
 
 
-def claim_headline(verdicts: dict[str, str]) -> str:
+@dataclass(frozen=True)
+class TuningReading:
+    """The second tuning round against the second study: each search's best 4-seed value and the same
+    endpoint's mean on the study's 42 seeds (the shrinkage of a winner picked on few seeds), and when
+    ATRTD3's search ran against the plan's commit."""
+
+    td3_best: float
+    atrtd3_best: float
+    td3_study: float
+    atrtd3_study: float
+    trials: int
+    trials_after_plan: int
+    search_end: str
+    plan_registered: str
+    first_run: str
+
+
+@dataclass(frozen=True)
+class SecondStudy:
+    """The second confirmatory study's numbers, by name, and what they license."""
+
+    seeds: int
+    constants: str
+    speed: Test
+    late: Test
+    greedy: Test
+    collapse: Test
+    controls: tuple[ControlReading, ...]
+    power: tuple[tuple[str, float], ...]
+    """The plan's power at its seeds, per primary (noun, power)."""
+    td3_time_mean: float
+    td3_time_median: float
+    fastest: int
+    """The fewest episodes in which a run can reach a rolling share (the window's length)."""
+    slower: int
+    """Seeds on which ATRTD3 took more episodes than TD3 to the rolling 50% share."""
+    td3_late_mean: float
+    paper_late_claim: float
+    """The paper's smaller late-stage claim, as a fraction (0.159)."""
+    td3_collapses: int
+    atrtd3_collapses: int
+    collapse_only: tuple[int, int]
+    """Seeds where only ATRTD3 collapsed, and where only TD3 did."""
+    collapse_sign_p: float
+    """The exact two-sided binomial sign test of those discordant seeds."""
+    tuning: TuningReading | None
+    """None where the tuning database or the repository's history is not at hand."""
+    first: FirstStudy
+
+    @property
+    def speed_informative(self) -> bool:
+        """Whether the speed margin could be crossed: it is below TD3's own mean time to the share. When
+        not, a speed-up as large as the margin was impossible by construction, and its equivalence
+        verdict says nothing about speed."""
+        return self.speed.margin < self.td3_time_mean
+
+    @property
+    def late_vouched(self) -> bool:
+        """Whether the positive control was detected on the late share, vouching for its test's sensitivity."""
+        positive = next(c for c in self.controls if c.positive)
+        return "the late share" not in positive.missed
+
+    @property
+    def paper_late_effect(self) -> float:
+        """The paper's late-stage claim on this base: that relative gain over TD3's mean late share."""
+        return self.paper_late_claim * self.td3_late_mean
+
+    @property
+    def paper_effect_excluded(self) -> bool:
+        return self.late.high < self.paper_late_effect
+
+    @property
+    def decided(self) -> tuple[str, ...]:
+        """The primaries whose pre-registered test found a difference (better or worse), by noun."""
+        return tuple(t.noun for t in (self.speed, self.late) if t.word in ("better", "worse"))
+
+    @property
+    def undecided(self) -> tuple[str, ...]:
+        return tuple(t.noun for t in (self.speed, self.late) if t.word not in ("better", "worse"))
+
+    @property
+    def headline(self) -> str:
+        return claim_headline(
+            {t.endpoint: t.word for t in (self.speed, self.late)},
+            {self.speed.endpoint: self.speed_informative, self.late.endpoint: self.late_vouched},
+        )
+
+
+def claim_headline(verdicts: dict[str, str], informative: dict[str, bool] | None = None) -> str:
     """The answer's first sentence from the primaries' verdicts (endpoint → better, worse, equivalent,
     inconclusive), said of the paper's claim that ATRTD3 improves on TD3: beaten on every primary, on
-    some only (and worse on others, if so), worse on some, equivalent on all, or not shown better."""
+    some only (and worse on others), worse on some, equivalent on all, or not shown better. An
+    equivalence counts only where ``informative`` says its test could have seen the margin."""
+    unknown = [e for e in verdicts if e not in NOUNS]
+    if unknown:
+        raise ValueError(f"no plain words for the primary endpoint {unknown[0]!r}; expected one of {list(NOUNS)}")
+    informative = informative or {}
     better = [e for e, v in verdicts.items() if v == "better"]
     worse = [e for e, v in verdicts.items() if v == "worse"]
+
+    def nouns(names: list[str]) -> str:
+        return " and ".join(NOUNS[n] for n in names)
+
     if len(better) == len(verdicts):
         return "ATRTD3 beat TD3."
     if better and worse:
-        return f"ATRTD3 beat TD3 on {_nouns(better)} and did worse on {_nouns(worse)}."
+        return f"ATRTD3 beat TD3 on {nouns(better)} and did worse on {nouns(worse)}."
     if better:
-        return f"ATRTD3 beat TD3 on {_nouns(better)} only."
+        return f"ATRTD3 beat TD3 on {nouns(better)} only."
     if worse:
-        return f"ATRTD3 did worse than TD3 on {_nouns(worse)}."
-    if all(v == "equivalent" for v in verdicts.values()):
+        return f"ATRTD3 did worse than TD3 on {nouns(worse)}."
+    if all(v == "equivalent" and informative.get(e, True) for e, v in verdicts.items()):
         return "ATRTD3 was not shown to beat TD3, and any difference is smaller than the pre-registered margins."
     return "ATRTD3 was not shown to beat TD3."
 
 
-def _endpoint(plan: Preregistration, row: pd.Series) -> Endpoint:
-    """The plan's primary endpoint that a tests row is of."""
-    return next(e for e in plan.endpoints if e.name == row["endpoint"])
+def _controls(plan: Preregistration, tests: pd.DataFrame) -> tuple[ControlReading, ...]:
+    from replication.analysis.confirmatory import control_detections
 
-
-def _primary_sentence(plan: Preregistration, row: pd.Series) -> str:
-    """One primary in plain words: ATRTD3's mean difference from TD3, its interval, and whether the
-    pre-registered test found it beyond chance."""
-    endpoint = _endpoint(plan, row)
-    words = _plain(endpoint.name)
-    difference, low, high = (float(row[k]) for k in ("mean_difference", "low", "high"))
-    better_way = (difference > 0) == endpoint.higher_is_better
-    said = words.sentence.format(
-        size=_number(abs(words.scale * difference)),
-        way=words.ways[0 if better_way else 1],
-        low=_number(words.scale * low, sign=True),
-        high=_number(words.scale * high, sign=True),
-    )
-    holm = CORRECTIONS[plan.primary_correction]
-    verdict = _verdict(row)
-    if verdict == "better":
-        judged = f"beyond chance (one-sided p {row['p_superiority_adjusted']:.2g}, {holm}-corrected)"
-    elif verdict == "worse":
-        judged = f"the wrong way, beyond chance (two-sided p {row['p_adjusted']:.2g}, {holm}-corrected)"
-    elif verdict == "equivalent":
-        judged = f"within {words.amount(endpoint.margin)} either way (TOST p {row['tost_p']:.2g})"
-    else:
-        judged = f"not beyond chance (one-sided p {row['p_superiority_adjusted']:.2g}, {holm}-corrected)"
-    return f"{said}: {judged}"
-
-
-def _ruled_out(plan: Preregistration, row: pd.Series) -> str:
-    """The sentence that rules out the smallest effect of interest, where the interval does ("" if not)."""
-    endpoint = _endpoint(plan, row)
-    excluded = (
-        row["high"] < endpoint.smallest_effect if endpoint.higher_is_better else row["low"] > -endpoint.smallest_effect
-    )
-    if _verdict(row) == "better" or not excluded:
-        return ""
-    words = _plain(endpoint.name)
-    return words.ruled_out.format(amount=words.amount(endpoint.smallest_effect))
-
-
-def controls_words(plan: Preregistration, tests: pd.DataFrame) -> str:
-    """Each control's outcome (:func:`~replication.analysis.confirmatory.control_outcomes`) with its
-    difference from the comparison on every endpoint it is judged on, and what a failure means: for
-    the positive control, on which primaries it went undetected
-    (:func:`~replication.analysis.confirmatory.control_detections`)."""
-    from replication.analysis.confirmatory import control_detections, control_outcomes
-
-    said, detections = [], control_detections(plan, tests)
-    for name, passed in control_outcomes(plan, tests).items():
-        control, rows = plan.controls[name], tests[tests["family"] == name]
+    detections, typed = control_detections(plan, tests), _tests(tests)
+    readings = []
+    for name, control in plan.controls.items():
+        rows = tuple(_one(typed, name, e.name, f"{name}/{control.algorithm}") for e in plan.endpoints)
         what = re.sub(r"\s*\([^)]*\)$", "", control.why)  # its description, without the reason in brackets
-        shown = "; ".join(f"{_plain(str(r['endpoint'])).noun} {_shown(r)} ({r['verdict']})" for _, r in rows.iterrows())
-        if control.expected_sign and passed:
-            said.append(f"the positive control ({what}) was detected on every primary: {shown}")
-        elif control.expected_sign:
-            found = [e for e, d in detections[name].items() if d]
-            missed = [e for e, d in detections[name].items() if not d]
-            where = f"detected on {_nouns(found)} but not on {_nouns(missed)}" if found else "detected on no primary"
-            said.append(
-                f"the positive control ({what}) failed, {where} ({shown}), so on {_nouns(missed)} no planted "
-                "effect vouches for the tests' sensitivity"
-            )
-        elif passed:
-            said.append(f"the negative control ({what}) was not detected: {shown}")
-        else:
-            said.append(f"the negative control WAS detected, a false alarm ({what}): {shown}")
-    return "; ".join(said)
+        detected = tuple(detections[name][t.endpoint] for t in rows)
+        readings.append(ControlReading(name, what, bool(control.expected_sign), rows, detected))
+    return tuple(readings)
 
 
-def _power(plan: Preregistration) -> str:
-    row = plan.power["table"][len(plan.seeds)]
-    return " and ".join(f"{row[e.name]:.2f} on {_plain(e.name).noun}" for e in plan.endpoints)
+def _arm(values: pd.DataFrame, side: str) -> pd.DataFrame:
+    arm, algorithm = side.split("/")
+    return values.xs((arm, algorithm), level=("arm", "algorithm"))
 
 
-def two_studies_answer(
-    second: Preregistration,
-    second_tests: pd.DataFrame,
-    first: Preregistration,
-    first_tests: pd.DataFrame,
-    first_erratum: pd.DataFrame | None,
-) -> str:
-    """The answer from both confirmatory studies, for any reader, the second deciding: its verdict on
-    each primary in plain words (:func:`claim_headline`), what its intervals rule out, its power as
-    planned and its controls (:func:`controls_words`); a table of ATRTD3 − TD3 in both studies; and
-    the first study beside it (its primary's verdict, with its power recomputed on its own spread
-    where ``first_erratum``, :func:`~replication.analysis.confirmatory.power_erratum`, has it)."""
-    comparison = second_tests[(second_tests["x"] == "comparison/atrtd3") & (second_tests["y"] == "comparison/td3")]
-    primaries = comparison[comparison["family"] == "primary"]
-    verdicts = {str(r["endpoint"]): _verdict(r) for _, r in primaries.iterrows()}
-    clauses = [_primary_sentence(second, r) for _, r in primaries.iterrows()]
-    ruled_out = [s for s in (_ruled_out(second, r) for _, r in primaries.iterrows()) if s]
-    effects = " and ".join(_plain(e.name).amount(e.smallest_effect) for e in second.endpoints)
-    paragraph = [
-        f"**{claim_headline(verdicts)}** In a second pre-registered study ({len(second.seeds)} seeds per algorithm, "
-        f"{CONSTANTS_SAID[second.constants]}), decided on its {_count(len(clauses))} primaries: "
-        + "; and ".join(clauses)
-        + ".",
-        *ruled_out,
-        f"It was planned to detect effects of {effects} with power {_power(second)}, on the first study's "
-        "own per-seed spread.",
-    ]
-    lines = [
-        " ".join(paragraph),
-        "",
-        "| study | ATRTD3 − TD3 on | difference [95% CI] | verdict |",
-        "|---|---|---|---|",
-    ]
-    for label, tests in (("second", comparison), ("first", first_tests)):
-        rows = tests[(tests["x"] == "comparison/atrtd3") & (tests["y"] == "comparison/td3")]
-        for _, r in rows.iterrows():
-            lines.append(
-                f"| {label}, {r['family']} | {endpoint_label(str(r['endpoint']))} | {_shown(r)} "
-                f"| {str(r['verdict']).split(' (')[0]} |"
-            )
-    first_primary = first_tests[first_tests["family"] == "primary"].iloc[0]
-    power = ""
-    if first_erratum is not None:  # its rows: as planned, with more simulations, on the study's own spread
-        more, own = (float(first_erratum.iloc[i]["power"]) for i in (1, 2))
-        power = f" ({more:.2f} recomputed with more simulations, about {own:.2f} on its own spread, by its erratum)"
-    planned = first.power["table"][len(first.seeds)]
-    lines += [
-        "",
-        f"Controls of the second study: {controls_words(second, second_tests)}.",
-        "",
-        f"The first pre-registered study ({len(first.seeds)} seeds per algorithm, {CONSTANTS_SAID[first.constants]}, "
-        f"ATRTD3's constants searched at the default learning rates and noise) was {_verdict(first_primary)} on its "
-        f"one primary, the {endpoint_label(str(first_primary['endpoint']))}, at a power of {planned:.2f} as "
-        f"planned{power}. "
-        "The second decides where its design is better: both primaries powered on the first's own spread, a "
-        "positive control calibrated first, ATRTD3's constants searched on TD3's retuned ones.",
-    ]
-    return "\n".join(lines)
+def _erratum_power(erratum: pd.DataFrame | None, basis: str) -> float | None:
+    if erratum is None:
+        return None
+    rows = erratum[erratum["basis"] == basis]
+    return float(rows["power"].iloc[0]) if len(rows) else None
+
+
+def _first_study(
+    plan: Preregistration, tests: pd.DataFrame, values: pd.DataFrame, erratum: pd.DataFrame | None
+) -> FirstStudy:
+    typed = _tests(tests)
+    rows = tuple(t for t in typed.values() if (t.x, t.y) == (ATRTD3, TD3))
+    return FirstStudy(
+        len(plan.seeds),
+        CONSTANTS_SAID[plan.constants],
+        _one(typed, "primary", plan.endpoints[0].name),
+        rows,
+        float(plan.power["table"][len(plan.seeds)]),
+        _erratum_power(erratum, "its basis"),
+        _erratum_power(erratum, "the study's own per-seed differences"),
+        int(_arm(values, TD3)["collapsed"].sum()),
+        int(_arm(values, ATRTD3)["collapsed"].sum()),
+    )
+
+
+def _utc(moment: datetime) -> str:
+    """A moment as the pages say it: "01:55 UTC on 2026-12-21" (Optuna stores naive UTC here)."""
+    moment = moment if moment.tzinfo else moment.replace(tzinfo=UTC)
+    return moment.astimezone(UTC).strftime("%H:%M UTC on %Y-%m-%d")
+
+
+def _tuning(data: Path, atrtd3_late: float, td3_late: float) -> TuningReading | None:
+    """The second tuning round beside the study, from the database and git; None where either is
+    missing (a copy of the tables without the repository)."""
+    from replication.analysis.confirmatory import first_committed
+    from replication.experiments.tuning import SECOND, TUNING_SETTING, open_study
+
+    storage = data / "tuning" / "tuning.sqlite3"
+    registered = first_committed(data / "confirmatory_second" / "preregistration.yaml")
+    if not storage.is_file() or registered is None:
+        return None
+    best, spans = {}, []
+    for algorithm in ("td3", "atrtd3"):
+        done = [t for t in open_study(storage, algorithm, TUNING_SETTING, SECOND).trials if t.state.name == "COMPLETE"]
+        best[algorithm] = max(float(t.value or 0.0) for t in done)
+        if algorithm == "atrtd3":  # a complete trial has both times
+            spans = [(t.datetime_start.replace(tzinfo=UTC), t.datetime_complete) for t in done if t.datetime_start]
+    at = datetime.fromisoformat(registered)
+    manifests = sorted((data / "confirmatory_second").glob("*/study/group*/*.manifest.json"))
+    first_run = min(datetime.fromisoformat(json.loads(m.read_text())["started"]) for m in manifests)
+    return TuningReading(
+        best["td3"],
+        best["atrtd3"],
+        td3_late,
+        atrtd3_late,
+        len(spans),
+        sum(start > at for start, _ in spans),
+        _utc(max(end for _, end in spans if end is not None)),
+        _utc(at),
+        _utc(first_run),
+    )
+
+
+def _sign_test(only_x: int, only_y: int) -> float:
+    from scipy.stats import binomtest
+
+    return float(binomtest(only_x, only_x + only_y).pvalue) if only_x + only_y else 1.0
+
+
+def second_study_of(
+    plan: Preregistration, tests: pd.DataFrame, values: pd.DataFrame, tuning: TuningReading | None, first: FirstStudy
+) -> SecondStudy:
+    """The second study's reading from its tests table, its per-seed endpoints ``values`` (index arm,
+    algorithm, group) and the readings of its tuning and of the first study."""
+    from replication.analysis.claims import claimed
+    from replication.analysis.evidence import ROLLING_WINDOW
+
+    typed = _tests(tests)
+    atrtd3, td3 = _arm(values, ATRTD3), _arm(values, TD3)
+    speed, late = (_one(typed, "primary", e.name) for e in plan.endpoints)
+    times = td3["restricted_episodes_to_50"]
+    collapsed = atrtd3["collapsed"] - td3["collapsed"]
+    only = (int((collapsed > 0).sum()), int((collapsed < 0).sum()))
+    power_row = plan.power["table"][len(plan.seeds)]
+    return SecondStudy(
+        len(plan.seeds),
+        CONSTANTS_SAID[plan.constants],
+        speed,
+        late,
+        _one(typed, "secondary", "greedy_success"),
+        _one(typed, "secondary", "collapsed"),
+        _controls(plan, tests),
+        tuple((NOUNS[e.name], float(power_row[e.name])) for e in plan.endpoints),
+        float(times.mean()),
+        float(times.median()),
+        ROLLING_WINDOW,
+        int((atrtd3["restricted_episodes_to_50"] > times).sum()),
+        float(td3["late_success"].mean()),
+        claimed(PAPER_LATE_CLAIM) / 100,
+        int(td3["collapsed"].sum()),
+        int(atrtd3["collapsed"].sum()),
+        only,
+        _sign_test(*only),
+        tuning,
+        first,
+    )
+
+
+def read_studies(data: Path, tables: Path | None = None) -> SecondStudy:
+    """Both confirmatory studies from the committed files under ``data`` (the repository's ``data/``):
+    their plans, their tests tables and per-seed endpoints (in ``tables``, default ``data/tables``:
+    notebook 13's exports), the first's power erratum, the tuning database and the second study's
+    run manifests."""
+    from replication.experiments.preregistration import load_preregistration
+
+    data = Path(data)
+    tables = Path(tables) if tables is not None else data / "tables"
+    second = load_preregistration(data / "confirmatory_second" / "preregistration.yaml")
+    first = load_preregistration(data / "confirmatory" / "preregistration.yaml")
+    index = ["arm", "algorithm", "group"]
+    values = pd.read_csv(tables / "confirmatory_second_endpoints.csv", index_col=index)
+    erratum_path = tables / "confirmatory_power_erratum.csv"
+    erratum = pd.read_csv(erratum_path) if erratum_path.exists() else None
+    first_study = _first_study(
+        first,
+        pd.read_csv(tables / "confirmatory_tests.csv"),
+        pd.read_csv(tables / "confirmatory_endpoints.csv", index_col=index),
+        erratum,
+    )
+    tuning = _tuning(
+        data, float(_arm(values, ATRTD3)["late_success"].mean()), float(_arm(values, TD3)["late_success"].mean())
+    )
+    return second_study_of(second, pd.read_csv(tables / "confirmatory_second_tests.csv"), values, tuning, first_study)
+
+
+def two_studies_answer(study: SecondStudy) -> str:
+    """The answer from both confirmatory studies, for any reader (``answer.md.j2``): the headline, three
+    plain sentences without p-values, the table of ATRTD3 − TD3 in both studies with its pre-registered
+    verdicts (marked where a verdict says less than it seems), the controls and the first study."""
+    return render("answer", s=study, first=study.first)
+
+
+def second_reading(study: SecondStudy) -> str:
+    """What the second study shows and what it could not see (``second_reading.md.j2``): each claim
+    no stronger than its test, and the errata."""
+    return render("second_reading", s=study, first=study.first, tuning=study.tuning)

@@ -19,13 +19,13 @@ from scipy import stats
 from replication.analysis.confirmatory import (
     STABILITY_STREAMS,
     Equivalence,
-    _first_committed,
     benjamini_hochberg,
     confirmatory_tests,
     control_outcomes,
     endpoint_label,
     endpoint_value,
     equivalence,
+    first_committed,
     greedy_value,
     holm,
     holm_rejections,
@@ -412,10 +412,10 @@ def registered(tmp_path) -> Path:
 
 
 def test_a_plan_was_registered_when_git_first_added_it(registered, tmp_path):
-    assert _first_committed(registered) == "2026-01-01T10:00:00+00:00"
+    assert first_committed(registered) == "2026-01-01T10:00:00+00:00"
     (tmp_path / "plain").mkdir()
-    assert _first_committed(tmp_path / "plain" / "preregistration.yaml") is None  # no repository
-    assert _first_committed(tmp_path / "missing" / "preregistration.yaml") is None  # no folder
+    assert first_committed(tmp_path / "plain" / "preregistration.yaml") is None  # no repository
+    assert first_committed(tmp_path / "missing" / "preregistration.yaml") is None  # no folder
 
 
 def test_the_runs_loader_reads_the_complete_runs_under_its_root_and_names_every_deviation(registered, tmp_path):

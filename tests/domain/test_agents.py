@@ -576,3 +576,30 @@ def test_without_the_rewrite_the_agent_learns_from_the_step_reward_but_the_score
     stored = agent.buffer.storage[k, : int(agent.buffer.sizes[k]), 12].double().numpy()
     np.testing.assert_allclose(stored, result.rewards, rtol=1e-6)  # λ4·r_step only
     np.testing.assert_allclose(result.rewritten, result.rewards + result.final_info["R_joint_vel"])  # Eq. 8
+
+
+def test_atrtd3_forgets_before_it_acts():
+    """Alg. A1 l. 6 before l. 7: the first exploring action is the forgetful actor's, computed here by
+    hand from a copy of the actor with amnesia applied to fc1 from a copy of the plasticity stream,
+    then the exploration stream's noise; the same action from the actor before amnesia differs."""
+    import copy
+
+    agent = _agent("atrtd3", replace(TINY, amnesia_threshold=1.0, amnesia_k=0.9), seeds=(0,))
+    obs = np.linspace(-1, 1, 9, dtype=np.float32)[None]
+    plasticity = torch.Generator().manual_seed(0)
+    plasticity.set_state(agent.streams("plasticity")[0].get_state())
+    exploration = torch.Generator().manual_seed(0)
+    exploration.set_state(agent.streams("exploration")[0].get_state())
+    forgetful, unchanged = copy.deepcopy(agent.actor), copy.deepcopy(agent.actor)
+    with torch.no_grad():
+        fc1 = forgetful.layer_weight("fc1")
+        fc1[0] = amnesia(fc1[0], 1.0, 0.9, plasticity)
+    noise = 0.5 * agent.config.exploration_noise * torch.randn(3, generator=exploration)
+
+    def explored(actor):
+        with torch.no_grad():
+            return (actor(torch.as_tensor(obs)[:, None])[0, 0] + noise).clamp(-0.5, 0.5).numpy()
+
+    action = agent.act(obs)[0]
+    np.testing.assert_array_equal(action, explored(forgetful))
+    assert np.abs(action - explored(unchanged)).max() > 1e-3

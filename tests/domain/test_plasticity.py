@@ -196,3 +196,27 @@ def test_the_rebirth_statistic_keeps_the_values_precision_and_its_test_is_strict
     at = torch.tensor([0.25, 0.2499])
     assert rebirth_due(at, 10, 10, 0.25).tolist() == [False, True]
     assert rebirth_due(at, 9, 10, 0.25).dtype == torch.bool and rebirth_due(at, 10, 10, 0.25).dtype == torch.bool
+
+
+def test_tetanic_stimulation_at_kappa_equal_to_the_draw_leaves_the_weight():
+    """Alg. 1 l. 8 stimulates when the draw is below κ (P = κ for a draw in [0, 1)): with κ set to the
+    stream's next draw exactly, the entry stays; one float32 step above it, the entry moves."""
+    weight = torch.tensor([[0.5, -0.25]])
+    before = weight - torch.tensor([[0.1, 0.0]])  # entry 0 strengthened most
+    draw = float(torch.rand(1, generator=torch.Generator().manual_seed(3))[0])
+    stays = tetanic_stimulation(before, weight, 1, draw, torch.Generator().manual_seed(3))
+    assert torch.equal(stays, weight)
+    above = float(np.nextafter(np.float32(draw), np.float32(1)))
+    moves = tetanic_stimulation(before, weight, 1, above, torch.Generator().manual_seed(3))
+    assert moves[0, 0] > weight[0, 0] and moves[0, 1] == weight[0, 1]
+
+
+def test_amnesia_at_a_threshold_equal_to_the_draw_keeps_the_row():
+    """Alg. 2 l. 4–5 forgets a row when its draw is below τ_a: with τ_a set to the stream's next draw
+    exactly, the row stays; one float32 step above it, the row shrinks."""
+    weight = torch.tensor([[0.5, -0.25]])
+    draw = float(torch.rand(1, generator=torch.Generator().manual_seed(5))[0])
+    assert torch.equal(amnesia(weight, draw, 0.5, torch.Generator().manual_seed(5)), weight)
+    above = float(np.nextafter(np.float32(draw), np.float32(1)))
+    shrunk = amnesia(weight, above, 0.5, torch.Generator().manual_seed(5))
+    assert torch.all(shrunk.abs() < weight.abs())

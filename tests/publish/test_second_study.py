@@ -2,6 +2,8 @@
 what its two primaries' pre-registered tests decided on planted effects, with the numbers of the
 tests table, and the first study beside it from its committed tables."""
 
+import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,15 @@ import pytest
 
 from replication.analysis.confirmatory import confirmatory_tests
 from replication.experiments.preregistration import load_preregistration
-from replication.publish.second_study import claim_headline, controls_words, endpoint_value, two_studies_answer
+from replication.publish.second_study import (
+    SecondStudy,
+    claim_headline,
+    endpoint_value,
+    read_studies,
+    second_reading,
+    second_study_of,
+    two_studies_answer,
+)
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 SECOND = load_preregistration(DATA / "confirmatory_second" / "preregistration.yaml")
@@ -49,10 +59,19 @@ def _values(speedup: float, gain: float, control_gain: float = -0.3, seed: int =
     return pd.DataFrame(rows).set_index(["arm", "algorithm", "group"]).sort_index()
 
 
-def _answer(values: pd.DataFrame, first_power: float | None = 0.49) -> tuple[pd.DataFrame, str]:
-    erratum = None if first_power is None else pd.DataFrame({"power": [0.82, 0.80, first_power]})
+COMMITTED = read_studies(DATA)
+
+
+def _study(values: pd.DataFrame, **changes: object) -> tuple[pd.DataFrame, SecondStudy]:
+    """The second study's reading of planted ``values`` (the committed tuning and first study beside),
+    with ``changes`` to its fields."""
     tests = confirmatory_tests(SECOND, values, streams=0)
-    return tests, two_studies_answer(SECOND, tests, FIRST, FIRST_TESTS, erratum)
+    return tests, replace(second_study_of(SECOND, tests, values, COMMITTED.tuning, COMMITTED.first), **changes)
+
+
+def _paragraph(answer: str) -> str:
+    """The plain sentences under the answer's bold line."""
+    return answer.split("\n\n")[0].split("** ", 1)[1]
 
 
 def test_the_headline_says_the_claim_from_each_primarys_verdict():
@@ -68,48 +87,88 @@ def test_the_headline_says_the_claim_from_each_primarys_verdict():
         "ATRTD3 was not shown to beat TD3, and any difference is smaller than the pre-registered margins."
     )
     assert claim_headline({speed: "equivalent", late: "inconclusive"}) == "ATRTD3 was not shown to beat TD3."
+    # an equivalence whose margin could not be crossed, or that no control vouches for, claims nothing
+    both = {speed: "equivalent", late: "equivalent"}
+    assert claim_headline(both, {speed: False, late: True}) == "ATRTD3 was not shown to beat TD3."
+    assert claim_headline(both, {speed: True, late: False}) == "ATRTD3 was not shown to beat TD3."
     with pytest.raises(ValueError, match="no plain words for the primary endpoint 'greedy_success'"):
         claim_headline({"greedy_success": "worse"})
 
 
-def test_a_planted_gain_on_both_primaries_is_said_with_the_tests_numbers():
-    tests, text = _answer(_values(speedup=1000, gain=0.2))
-    primary = tests[tests["family"] == "primary"].set_index("endpoint")
-    assert list(primary["verdict"]) == ["better", "better"]
-    speed, late = primary.loc["restricted_episodes_to_50"], primary.loc["late_success"]
-    first = text.splitlines()[0]
-    assert first.startswith(
-        "**ATRTD3 beat TD3.** In a second pre-registered study (42 seeds per algorithm, both on TD3's retuned "
-        "learning rates and noise, ATRTD3's constants searched on them), decided on its two primaries: ATRTD3 reached "
-        f"a rolling 50% Case-1 share {-speed['mean_difference']:,.0f} episodes sooner than TD3"
+def test_the_committed_reading_recomputes_from_the_per_seed_endpoints():
+    """Every number the second study's words rest on, recomputed here from the exported per-seed
+    endpoints with pandas and scipy, and against the independent audit's figures."""
+    from scipy.stats import binomtest
+
+    values = pd.read_csv(DATA / "tables" / "confirmatory_second_endpoints.csv")
+    arm = {
+        a: values[(values["arm"] == "comparison") & (values["algorithm"] == a)].set_index("group")
+        for a in ("atrtd3", "td3")
+    }
+    times = arm["td3"]["restricted_episodes_to_50"]
+    s = COMMITTED
+    assert (s.td3_time_mean, s.td3_time_median) == (times.mean(), times.median())
+    assert (round(s.td3_time_mean), s.td3_time_median) == (667, 473)  # the audit's
+    assert s.slower == int((arm["atrtd3"]["restricted_episodes_to_50"] > times).sum()) == 25
+    assert (s.td3_collapses, s.atrtd3_collapses) == (17, 14)
+    discordant = arm["atrtd3"]["collapsed"] - arm["td3"]["collapsed"]
+    assert s.collapse_only == ((discordant > 0).sum(), (discordant < 0).sum()) == (6, 9)
+    assert s.collapse_sign_p == pytest.approx(binomtest(6, 15).pvalue) and round(s.collapse_sign_p, 3) == 0.607
+    assert s.paper_late_effect == pytest.approx(0.159 * arm["td3"]["late_success"].mean())
+    assert not s.speed_informative and s.speed.margin == 750  # the margin exceeds TD3's own mean time
+    assert not s.late_vouched and not s.paper_effect_excluded  # the control missed; +0.134 > +0.085
+    assert (s.first.td3_collapses, s.first.atrtd3_collapses, s.first.seeds) == (2, 8, 26)
+    assert s.tuning is not None and (s.tuning.td3_best, s.tuning.atrtd3_best) == (0.766, 0.646)
+    assert (round(s.tuning.td3_study, 3), round(s.tuning.atrtd3_study, 3)) == (0.535, 0.589)
+    assert (s.tuning.trials, s.tuning.trials_after_plan) == (12, 11)
+
+
+def test_the_answer_is_three_plain_sentences_without_p_values_that_say_what_the_study_could_not_see():
+    text = two_studies_answer(COMMITTED)
+    plain = _paragraph(text)
+    assert len(plain) <= 400 and not re.search(r"\bp\b|TOST|Holm", plain)
+    assert len(re.findall(r"\.(\s|$)", plain)) == 3
+    assert text.startswith("**ATRTD3 was not shown to beat TD3.** Both trained on the same 42 seeds;")
+    assert "On average ATRTD3 took 59 more episodes to succeed in half of 100 in a row (range -299 to +244)" in plain
+    assert "succeeded in 5 points more of its late episodes (-2 to +13)" in plain
+    assert plain.endswith(
+        "Neither difference is clear of chance; the study could not have seen a speed-up of its margin, nor can it "
+        "rule out the paper's late-stage gain."
     )
-    assert f"episodes sooner than TD3 on average over seeds (95% interval {speed['low']:+,.0f} to " in first
-    assert f"beyond chance (one-sided p {speed['p_superiority_adjusted']:.2g}, Holm-corrected)" in first
-    assert "; and over the last 10% of training ATRTD3 reached the target and stopped in " in first
-    assert f"stopped in {100 * late['mean_difference']:.0f} percentage points more of its episodes" in first
-    assert "ruled out" not in first
-    assert "with power 0.98 on speed and 0.81 on the late share, on the first study's own per-seed spread" in first
+    assert (
+        "| second, primary | episodes to a rolling Case-1 share of 50% (the horizon where never) | +59 [-299, +244] "
+        "| equivalent within ±750 * |" in text
+    )
+    assert "exceeds TD3's own mean time to the share (667)" in text
+    # a margin TD3's own time could cross: no mark, no sentence about it, and the equivalence counts
+    reachable = replace(COMMITTED, td3_time_mean=2000.0)
+    text = two_studies_answer(reachable)
+    assert "±750 * |" not in text and "could not have seen" not in text and "exceeds TD3's own" not in text
 
 
-def test_a_speedup_alone_is_said_as_such_and_the_late_gain_ruled_out():
-    tests, text = _answer(_values(speedup=1000, gain=0.0))
-    primary = tests[tests["family"] == "primary"].set_index("endpoint")
-    assert primary.loc["late_success", "verdict"] != "better" and primary.loc["late_success", "high"] < 0.15
-    first = text.splitlines()[0]
-    assert first.startswith("**ATRTD3 beat TD3 on speed only.**")
-    assert "A gain of 15 points or more is ruled out." in first
-    assert "not beyond chance (one-sided p" in first or "within 15 points either way (TOST p" in first
+def test_a_planted_gain_on_both_primaries_is_said_as_a_gain_clear_of_chance():
+    _, study = _study(_values(speedup=1000, gain=0.2))
+    assert [study.speed.word, study.late.word] == ["better", "better"]
+    text = two_studies_answer(study)
+    assert text.startswith("**ATRTD3 beat TD3.**")
+    plain = _paragraph(text)
+    assert f"On average ATRTD3 took {-study.speed.mean:,.0f} fewer episodes" in plain
+    assert f"succeeded in {100 * study.late.mean:.0f} points more of its late episodes" in plain
+    assert plain.startswith("Both trained") and "Both differences are clear of chance" in plain
+    assert "the positive control (TD3 with its learning rates 75% of the way (log space) from tuned to the " in text
+    assert "defaults) was detected on every primary" in text
 
 
-def test_no_effect_is_not_shown_better_and_a_speedup_of_the_smallest_effect_is_ruled_out():
-    _, text = _answer(_values(speedup=0, gain=0.0))
-    first = text.splitlines()[0]
-    assert first.startswith(("**ATRTD3 was not shown to beat TD3.**", "**ATRTD3 was not shown to beat TD3, and any"))
-    assert "A speed-up of 750 episodes or more is ruled out." in first
+def test_a_speedup_alone_is_said_as_such():
+    _, study = _study(_values(speedup=1000, gain=0.0))
+    text = two_studies_answer(study)
+    assert text.startswith("**ATRTD3 beat TD3 on speed only.**")
+    assert "The difference in speed is clear of chance, not the one in the late share" in _paragraph(text)
 
 
 def test_the_table_gives_atrtd3_against_td3_in_both_studies_and_the_first_is_beside_it():
-    tests, text = _answer(_values(speedup=1000, gain=0.2), first_power=0.49)
+    _, study = _study(_values(speedup=1000, gain=0.2))
+    text = two_studies_answer(study)
     rows = [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| study")]
     assert [r.split(" | ")[0] for r in rows] == [
         "| second, primary",
@@ -119,43 +178,47 @@ def test_the_table_gives_atrtd3_against_td3_in_both_studies_and_the_first_is_bes
         "| first, primary",
         "| first, secondary",
     ]
-    speed = tests[(tests["family"] == "primary") & (tests["endpoint"] == "restricted_episodes_to_50")].iloc[0]
-    assert f"| {endpoint_value(speed['mean_difference'], speed['endpoint'], '+')} [" in rows[0]
-    assert rows[4] == (
-        "| first, primary | late-window Case-1 share | -0.13 [-0.25, +0.005] | inconclusive |"
-    )  # the committed first study
-    assert (
-        rows[5].startswith("| first, secondary | episodes to a rolling Case-1 share of 50% (the horizon where never) |")
-        and "| -447 [-1095, -9] |" in rows[5]
-    )
-    last = text.splitlines()[-1]
-    assert last.startswith(
+    assert f"| {endpoint_value(study.speed.mean, study.speed.endpoint, '+')} [" in rows[0]
+    assert rows[4] == "| first, primary | late-window Case-1 share | -0.13 [-0.25, +0.005] | inconclusive |"
+    assert "| -447 [-1095, -9] | inconclusive |" in rows[5]
+    assert 'an interval that excludes zero can stand beside "inconclusive"' in text
+    assert text.splitlines()[-2].startswith(
         "The first pre-registered study (26 seeds per algorithm, both on TD3's tuned learning rates and noise, "
         "ATRTD3's constants searched at the default learning rates and noise) was inconclusive on its one primary, "
-        "the late-window Case-1 share,"
+        "the late-window Case-1 share, at a planned power of 0.82 (about 0.49 on its own spread, by its erratum)."
     )
-    assert "at a power of 0.82 as planned (0.80 recomputed with more simulations, about 0.49 on its own spread" in last
 
 
-def test_each_control_is_said_on_every_primary_and_a_failure_says_what_it_costs():
-    tests, _ = _answer(_values(speedup=1000, gain=0.2))
-    said = controls_words(SECOND, tests)
-    assert said.startswith("the positive control (TD3 with its learning rates 75% of the way (log space) from tuned")
-    assert "was detected on every primary: speed +1500 [" in said
-    assert "the negative control (TD3 exactly as in the comparison, on the next 42 seeds) was not detected" in said
-    weak = confirmatory_tests(SECOND, _values(speedup=1000, gain=0.2, control_gain=0.0), streams=0)
-    said = controls_words(SECOND, weak)
-    assert "failed, detected on speed but not on the late share (speed +1500 [" in said
+def test_a_control_that_misses_a_primary_is_said_with_what_it_costs():
+    _, weak = _study(_values(speedup=1000, gain=0.2, control_gain=0.0))
+    text = two_studies_answer(weak)
+    assert "was detected on speed but not on the late share, so no planted effect vouches for the sensitivity" in text
+    reading = second_reading(weak)
+    assert "- **The positive control failed on the late share.**" in reading
+    assert "the plan's own rule is that this qualifies the verdicts there" in reading
+    _, strong = _study(_values(speedup=1000, gain=0.2))
+    assert "- **The positive control was detected on every primary.**" in second_reading(strong)
+
+
+def test_the_reading_says_each_claim_no_stronger_than_its_test():
+    text = second_reading(COMMITTED)
+    assert "- **Speed: the margin could not be crossed.**" in text
     assert (
-        "(equivalent within ±0.15)), so on the late share no planted effect vouches for the tests' sensitivity" in said
+        "says nothing about speed. The negative control, TD3 against TD3 on new seeds, moved by +339 [-62, +843]"
+        in text
     )
-    from replication.analysis.confirmatory import control_outcomes
-    from replication.publish.study_words import confirmatory_text
-
-    text = confirmatory_text(168, 168, weak, control_outcomes(SECOND, weak), ())
-    line = next(s for s in text.splitlines() if s.startswith("- Positive control: NOT detected on every endpoint"))
-    assert line.count("positive control (TD3) − TD3") == 2  # each primary it is judged on, with its verdict
-    assert "**worse**" in line and "**equivalent within ±0.15**" in line
+    assert (
+        "ATRTD3 was slower than its TD3 pair on 25 of 42 seeds, and its IQM is 630 episodes against TD3's 504" in text
+    )
+    assert "The two-sided signed-rank p is 0.031, 0.062 after Holm: not below α" in text
+    assert "is +0.085.\n  The interval's upper end, +0.134, lies above it" in text
+    assert "an exact sign test gives p 0.61 (the plan's normal approximation, 0.44)" in text
+    assert "TD3's best 4-seed trial scored 0.766, and its mean late share on the study's 42 seeds is 0.535" in text
+    assert "11 of its 12 trials started after the plan" in text
+    assert "by the plan's own definition it is 2 of 26 (ATRTD3: 8)" in text
+    crossed = second_reading(replace(COMMITTED, td3_time_mean=2000.0))
+    assert "could not be crossed" not in crossed and "says nothing about speed" not in crossed
+    assert "tuned scores" not in second_reading(replace(COMMITTED, tuning=None))
 
 
 def test_the_readme_answers_from_both_studies_once_the_seconds_tests_are_exported(tmp_path, monkeypatch):
@@ -171,7 +234,13 @@ def test_the_readme_answers_from_both_studies_once_the_seconds_tests_are_exporte
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(DATA / name, tmp_path / name)
     (tmp_path / "tables").mkdir()
-    for name in ("held_out_summary", "held_out_contrasts", "confirmatory_tests", "confirmatory_power_erratum"):
+    for name in (
+        "held_out_summary",
+        "held_out_contrasts",
+        "confirmatory_tests",
+        "confirmatory_endpoints",
+        "confirmatory_power_erratum",
+    ):
         shutil.copy(DATA / "tables" / f"{name}.csv", tmp_path / "tables" / f"{name}.csv")
     source, answer = TABLES["answer"]
     table = tmp_path / Path(source).relative_to("data")
@@ -179,10 +248,13 @@ def test_the_readme_answers_from_both_studies_once_the_seconds_tests_are_exporte
     result = TABLES["confirmatory-second"][1]
     second_table = tmp_path / "tables" / "confirmatory_second_tests.csv"
     assert "0 of its 168 runs complete" in result(second_table) and "no interim look" in result(second_table)
-    tests = confirmatory_tests(SECOND, _values(speedup=1000, gain=0.2), streams=0)
-    tests.to_csv(second_table, index=False)
-    assert answer(table).startswith("**ATRTD3 beat TD3.** In a second pre-registered study (42 seeds per algorithm")
+    values = _values(speedup=1000, gain=0.2)
+    confirmatory_tests(SECOND, values, streams=0).to_csv(second_table, index=False)
+    values.to_csv(tmp_path / "tables" / "confirmatory_second_endpoints.csv")
+    assert answer(table).startswith("**ATRTD3 beat TD3.** Both trained on the same 42 seeds;")
     assert "about 0.49 on its own spread, by its erratum)" in answer(table)
+    reading = TABLES["second-reading"][1](second_table)  # no tuning database nor history here: said without
+    assert "- **Speed:" in reading and "tuned scores" not in reading
     done = confirmatory.StudyRuns(pd.DataFrame(), 168, 168, ())  # every run in (the tests exist only then)
     monkeypatch.setattr(confirmatory, "load_confirmatory_runs", lambda *args: done)
     page = result(second_table)
