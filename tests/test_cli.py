@@ -205,3 +205,27 @@ def test_version_is_the_packages_and_the_citation_and_changelog_name_it(capsys):
     assert f"version: {version}" in (root / "CITATION.cff").read_text()
     assert f"## {version.removesuffix('.dev0')}" in (root / "CHANGELOG.md").read_text()
     assert (root / "LICENSE").read_text().startswith("MIT License")
+
+
+@pytest.mark.parametrize(
+    ("content", "said"),
+    [
+        (None, "no pre-registration at {path}; expected a YAML file of the plan's fields"),
+        ("# Title\n\nsome: [text\n", "{path} is not valid YAML at line 4; expected a YAML file of the plan's fields"),
+        ("- a list\n", "{path}: a pre-registration is a mapping of fields, got list"),
+        ("question: why\n", "{path}: "),
+    ],
+)
+def test_a_bad_plan_file_is_one_line_naming_it_and_the_expected_form(tmp_path, capsys, content, said):
+    path = tmp_path / "plan.yaml"
+    if content is not None:
+        path.write_text(content)
+    assert main(["confirm", "--preregistration", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("replicate: error: " + said.format(path=path)) and err.count("\n") == 1
+
+
+def test_verify_with_nothing_to_verify_fails_and_says_what_it_looked_for(tmp_path, capsys):
+    assert main(["verify", "--runs", str(tmp_path / "nothing")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"replicate: error: no committed run to verify under {tmp_path / 'nothing'}: expected")

@@ -63,6 +63,11 @@ def choose_runs(
     from replication.experiments.verify import committed_runs, draw_runs, estimate_seconds
 
     runs = committed_runs(Path(runs_dir))
+    if not runs:
+        raise ValueError(
+            f"no committed run to verify under {runs_dir}: expected complete runs (a .manifest.json beside each "
+            "log) there, e.g. --runs data/runs/quick"
+        )
     chosen = [r for r in runs if r.spec.name in names] if names else draw_runs(runs, sample, seed)
     missing = sorted(set(names) - {r.spec.name for r in chosen})
     if missing:

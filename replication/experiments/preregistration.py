@@ -214,12 +214,27 @@ def _controls(raw: dict, algorithms: tuple[str, ...], n_seeds: int, path: Path) 
     return controls
 
 
-def load_preregistration(path: str | Path) -> Preregistration:
-    """The pre-registration at ``path``, checked field by field (ValueError naming the field)."""
+def _read_yaml(path: Path) -> Any:
+    """The YAML at ``path``; ValueError naming it and the expected form if it is missing or not YAML."""
     import yaml
 
+    expected = "expected a YAML file of the plan's fields, like data/confirmatory_second/preregistration.yaml"
+    try:
+        return yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"no pre-registration at {path}; {expected}") from None
+    except (IsADirectoryError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path} is not a pre-registration ({type(err).__name__}); {expected}") from None
+    except yaml.YAMLError as err:
+        where = getattr(err, "problem_mark", None)
+        at = f" at line {where.line + 1}" if where is not None else ""
+        raise ValueError(f"{path} is not valid YAML{at}; {expected}") from None
+
+
+def load_preregistration(path: str | Path) -> Preregistration:
+    """The pre-registration at ``path``, checked field by field (ValueError naming the field)."""
     path = Path(path)
-    raw = yaml.safe_load(path.read_text())
+    raw = _read_yaml(path)
     if not isinstance(raw, dict):
         raise ValueError(f"{path}: a pre-registration is a mapping of fields, got {type(raw).__name__}")
     setting = _require(raw, "setting", path)

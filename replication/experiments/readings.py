@@ -17,6 +17,7 @@ from replication.experiments.runs import RunSpec
 from replication.experiments.seeds import SEED_BLOCKS, check_grid
 
 __all__ = [
+    "BASE_PILOT_SEEDS",
     "HELD_OUT",
     "HELD_OUT_SEEDS",
     "PAPER_LIKE",
@@ -261,6 +262,11 @@ PILOT: dict[str, Reading] = {
 """The pilot of the paper-like task (issue 19): where does TD3 learn it? Each setting is a set of
 overrides of the ``study`` profile on top of the paper-like reading, trained for TD3 on
 :data:`PILOT_SEEDS`. All of it is our design."""
+
+BASE_PILOT_SEEDS = (*SEED_BLOCKS["pilot"][:10], *SEED_BLOCKS["pilot"][38:44])
+"""The base pilot's seeds (issue 42): sixteen, the pilot's five (101–105) and eleven that no tuning,
+calibration or study had used (106–110, 139–144), trained in ``td3_256`` (``replicate pilot --settings
+td3_256 --seeds …``). Ours."""
 
 PEER_READINGS = ("base", "paper_like")
 """The readings the SB3 peer trains in (``replicate peer``'s default): today's task and the most

@@ -4,14 +4,61 @@
 ``-p seeds [7]`` arrives as the string "[7]"; a bad value would otherwise surface cells later as
 an unrelated pandas or numpy error. :func:`check_parameters` names the parameter, the value and
 what was expected, before anything runs.
+
+A notebook run with other parameters than the committed ones (:data:`COMMITTED`) writes its figures
+and tables only where it is told: into the repository's ``figures/`` and ``data/tables/``, which
+hold the committed artefacts, it refuses.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
-__all__ = ["check_parameters"]
+__all__ = ["COMMITTED", "check_parameters", "committed_parameters"]
+
+REPOSITORY = Path(__file__).resolve().parents[2]
+COMMITTED_FOLDERS = (REPOSITORY / "figures", REPOSITORY / "data" / "tables")
+"""Where the committed artefacts lie: a notebook with changed parameters may not write there."""
+
+
+def committed_parameters() -> dict[str, Any]:
+    """The parameters the committed artefacts were made with, as every notebook's parameters cell
+    sets them (tested), from the library where it names them: the quick profile's grid, the paper's
+    groups, the late window's fraction (:data:`~replication.domain.metrics.LATE_FRACTION`)."""
+    from replication.domain.metrics import LATE_FRACTION
+    from replication.experiments.seeds import GROUPS, PAPER_TABLE_GROUPS
+    from replication.experiments.tuning import TUNING_TRIALS
+
+    return {
+        "profile": "quick",
+        "seeds": list(GROUPS),
+        "reading": "",
+        "groups": list(PAPER_TABLE_GROUPS),
+        "fig10_groups": list(PAPER_TABLE_GROUPS),
+        "late_fraction": LATE_FRACTION,
+        "smoothing": 50,
+        "n_resamples": 2000,
+        "n_poses": 1000,
+        "n_targets": 1000,
+        "dh_table": "paper",
+        "target_mode": "fixed",
+        "planned_trials": TUNING_TRIALS,
+        "runs_dir": "../data/runs",
+        "studies_dir": "../data/studies",
+        "sensitivity_dir": "../data/sensitivity",
+        "pilot_dir": "../data/pilot",
+        "tuning_dir": "../data/tuning",
+        "held_out_dir": "../data/held_out",
+        "confirmatory_dir": "../data/confirmatory",
+        "confirmatory_second_dir": "../data/confirmatory_second",
+        "formats": ["pdf", "svg", "png"],
+    }
+
+
+COMMITTED = committed_parameters()
+"""The committed artefacts' parameters (:func:`committed_parameters`)."""
 
 
 def _is_int(value: Any) -> bool:
@@ -98,7 +145,25 @@ _RULES: dict[str, tuple[Callable[[Any], bool], Callable[[], str] | str]] = {
 
 def check_parameters(**parameters: Any) -> None:
     """ValueError for the first parameter whose value is not what the notebooks expect (names not
-    listed here are not checked)."""
+    listed here are not checked); then for a changed parameter whose artefacts would go into the
+    committed folders (:data:`COMMITTED_FOLDERS`), naming both and how to write elsewhere."""
+    _check_values(parameters)
+    changed = [n for n, v in parameters.items() if n in COMMITTED and v != COMMITTED[n]]
+    into = [n for n in ("figures_dir", "tables_dir") if n in parameters and _committed_folder(parameters[n])]
+    if changed and into:
+        name, folder = changed[0], into[0]
+        raise ValueError(
+            f"notebook parameter {name} = {parameters[name]!r} is not the committed {COMMITTED[name]!r}, and "
+            f"{folder} = {parameters[folder]!r} holds the committed artefacts: write elsewhere with "
+            "-p figures_dir OUT/figures -p tables_dir OUT/tables (OUT outside the repository)"
+        )
+
+
+def _committed_folder(value: Any) -> bool:
+    return isinstance(value, str) and Path(value).resolve() in COMMITTED_FOLDERS
+
+
+def _check_values(parameters: dict[str, Any]) -> None:
     for name, value in parameters.items():
         if name not in _RULES:
             continue

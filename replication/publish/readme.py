@@ -532,6 +532,16 @@ def _interpretations(_: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def committed_manifests(data: Path) -> list[Path]:
+    """The run manifests under ``data`` that git tracks, sorted: the committed runs, never a local
+    run's (an ignored ``data/runs/smoke`` changes no committed table). Every manifest found where git
+    tracks none (a copy of the data without its repository)."""
+    from replication.common.files import tracked_by_git
+
+    found = sorted(data.rglob("*.manifest.json"))
+    return tracked_by_git(found) or found
+
+
 def _provenance(data: Path) -> str:
     """What trained the committed runs, folder by folder, from their manifests: how many runs had a
     training session on an uncommitted tree (``git_dirty``), and how many sessions name a commit the
@@ -543,7 +553,7 @@ def _provenance(data: Path) -> str:
         return found.returncode == 0
 
     folders: dict[str, list[int]] = {}
-    for path in sorted(data.rglob("*.manifest.json")):
+    for path in committed_manifests(data):
         sessions = json.loads(path.read_text()).get("sessions", [])
         counts = folders.setdefault(path.relative_to(data).parts[0], [0, 0, 0])
         counts[0] += 1
@@ -561,7 +571,7 @@ def _reproducibility(data: Path) -> str:
     from replication.experiments.verify import cpu_words
 
     folders: dict[str, dict[tuple[str, str], int]] = {}
-    for path in sorted(data.rglob("*.manifest.json")):
+    for path in committed_manifests(data):
         manifest = json.loads(path.read_text())
         parts = path.relative_to(data).parts
         folder = "/".join(parts[:2] if parts[0] == "runs" else parts[:1])

@@ -45,3 +45,83 @@ def test_a_notebook_stops_at_its_parameters_with_that_message(tmp_path):
         execute_notebook(copy, {"smoothing": "abc", "runs_dir": str(REPO / "data" / "runs")})
     # cells: 0 the title, 1 the parameters, 2 papermill's injected ones, 3 the first code cell: before any data
     assert failure.value.cell == 3
+
+
+def _parameter_defaults(notebook: Path) -> dict[str, object]:
+    """The values a notebook's parameters cell sets (the literal ones)."""
+    import ast
+    import json
+
+    cell = next(c for c in json.loads(notebook.read_text())["cells"] if "parameters" in c["metadata"].get("tags", []))
+    values = {}
+    for node in ast.parse("".join(cell["source"])).body:
+        if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name):
+            try:
+                values[node.targets[0].id] = ast.literal_eval(node.value)
+            except ValueError:  # os.environ.get(...): the export folders
+                continue
+    return values
+
+
+def test_every_notebooks_defaults_are_the_committed_parameters():
+    """The notebooks' parameters cells and the library agree on what made the committed artefacts
+    (the late window's fraction is the library's LATE_FRACTION, the grid's seeds its GROUPS, …)."""
+    from replication.domain.metrics import LATE_FRACTION
+    from replication.publish.parameters import COMMITTED
+
+    assert COMMITTED["late_fraction"] == LATE_FRACTION
+    notebooks = sorted((Path(__file__).resolve().parents[2] / "notebooks").glob("[0-9]*.ipynb"))
+    checked = 0
+    for notebook in notebooks:
+        for name, value in _parameter_defaults(notebook).items():
+            if name in COMMITTED:
+                assert value == COMMITTED[name], f"{notebook.name}: {name} = {value!r}, committed {COMMITTED[name]!r}"
+                checked += 1
+    assert checked > 60
+
+
+def test_a_changed_parameter_may_not_write_into_the_committed_folders(monkeypatch, tmp_path):
+    from replication.publish.parameters import REPOSITORY
+
+    monkeypatch.chdir(REPOSITORY / "notebooks")
+    committed = {"figures_dir": "../figures", "tables_dir": "../data/tables"}
+    check_parameters(profile="quick", late_fraction=0.1, **committed)  # as committed: in place
+    with pytest.raises(ValueError, match=r"^notebook parameter profile = 'smoke' is not the committed 'quick', and "):
+        check_parameters(profile="smoke", **committed)
+    with pytest.raises(ValueError, match=r"late_fraction = 0.2 is not the committed 0.1, and figures_dir = '\.\./fig"):
+        check_parameters(late_fraction=0.2, **committed)
+    check_parameters(profile="smoke", figures_dir=str(tmp_path / "f"), tables_dir=str(tmp_path / "t"))  # elsewhere
+
+
+def test_papermill_with_a_changed_parameter_changes_no_tracked_file(monkeypatch, tmp_path):
+    """As the how-to runs it, without the test suite's export folders: the notebook refuses in its
+    second cell, and git sees no change."""
+    import subprocess
+
+    import papermill
+
+    from replication.publish.parameters import REPOSITORY
+
+    monkeypatch.delenv("REPLICATION_FIGURES_DIR", raising=False)
+    monkeypatch.delenv("REPLICATION_TABLES_DIR", raising=False)
+
+    def changed() -> str:
+        return subprocess.run(
+            ["git", "status", "--porcelain", "--", "figures", "data/tables"],
+            cwd=REPOSITORY,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+
+    before = changed()
+    notebook = REPOSITORY / "notebooks" / "02_fig7_learning_curves.ipynb"
+    with pytest.raises(papermill.PapermillExecutionError, match="holds the committed artefacts"):
+        papermill.execute_notebook(
+            str(notebook),
+            str(tmp_path / "out.ipynb"),
+            parameters={"profile": "smoke"},
+            cwd=str(notebook.parent),
+            progress_bar=False,
+        )
+    assert changed() == before

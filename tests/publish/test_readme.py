@@ -86,6 +86,29 @@ def test_the_provenance_table_counts_dirty_runs_and_sessions_at_lost_commits(tmp
     assert rows == ["| `data/a` | 2 | 1 | 1 |", "| `data/b` | 1 | 0 | 1 |"]
 
 
+def test_local_runs_beside_the_committed_ones_change_no_table(tmp_path):
+    """A run trained locally (say, ``replicate grid --profile smoke`` into an ignored folder) is not
+    committed data: the provenance and reproducibility tables count only the manifests git tracks."""
+    import json
+    import subprocess
+
+    from replication.publish.readme import TABLES, committed_manifests
+
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(["git", "init", "-q", str(tmp_path)], check=True)
+    manifest = {"sessions": [], "config": {"kernels": "portable"}, "cpu": {}}
+    for run in ("runs/quick/group1/td3", "runs/smoke/group1/td3"):
+        (tmp_path / run).parent.mkdir(parents=True)
+        (tmp_path / f"{run}.manifest.json").write_text(json.dumps(manifest))
+    subprocess.run([*git, "add", "runs/quick"], cwd=tmp_path, check=True)
+    subprocess.run([*git, "commit", "-q", "-m", "x"], cwd=tmp_path, check=True)
+    assert committed_manifests(tmp_path) == [tmp_path / "runs/quick/group1/td3.manifest.json"]
+    provenance = TABLES["provenance"][1](tmp_path)
+    assert "| `data/runs` | 1 | 0 | 0 |" in provenance
+    reproducibility = TABLES["reproducibility"][1](tmp_path)
+    assert "`data/runs/quick`" in reproducibility and "smoke" not in reproducibility
+
+
 def test_the_diagnosis_table_marks_collapses_and_reads_each_arm_that_is_complete(tmp_path):
     """A fake diagnosis: the full arm collapses on seed 301 (700 episodes, best window 1.0, last 0.0),
     the no_tetanic arm does not; the other two arms are not trained and are named as such."""

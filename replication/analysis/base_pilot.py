@@ -1,0 +1,153 @@
+"""The base pilot of the deciding study (issue 42): does TD3 at the reference's 256-256 width and
+hyperparameters learn the paper-like task on (nearly) every seed, at which horizon does its curve
+level off, and how much does each candidate endpoint spread over seeds?
+
+Every rule here was declared (committed) before the pilot's new runs were read: the acceptance of a
+base (:data:`MAX_COLLAPSES`, :data:`MIN_MEDIAN_GREEDY`), the horizon (:func:`levelling_horizon`) and
+the candidate endpoints (:func:`base_pilot_endpoints`). All of it is ours.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from replication.analysis.confirmatory import endpoint_value, greedy_value
+from replication.analysis.diagnosis import COLLAPSE_WINDOW
+from replication.analysis.evidence import load_complete_runs
+from replication.analysis.pilot import LEARNED
+from replication.experiments.readings import BASE_PILOT_SEEDS, PILOT, reading_specs
+
+__all__ = [
+    "EARLY_FRACTION",
+    "LEVEL_RISE",
+    "MAX_COLLAPSES",
+    "MIN_MEDIAN_GREEDY",
+    "BaseVerdict",
+    "base_pilot_endpoints",
+    "base_verdict",
+    "endpoint_spread",
+    "levelling_horizon",
+    "load_base_pilot",
+    "window_medians",
+]
+
+MAX_COLLAPSES = 1
+"""A base is accepted when at most this many of its 16 seeds collapse
+(:func:`~replication.analysis.diagnosis.collapse`)."""
+
+MIN_MEDIAN_GREEDY = 0.8
+"""… and when its seeds' median greedy late success (held-out targets, no noise) is at least this."""
+
+LEVEL_RISE = 0.02
+"""TD3's curve has levelled off at a horizon H when the median over seeds of its Case-1 share in the
+500-episode window ending at H is less than this above the window ending 1,000 episodes before."""
+
+EARLY_FRACTION = 0.5
+"""The candidate speed endpoint beside the time to a rolling 50% share: the mean Case-1 share over
+the first half of training (a run that learns sooner scores higher; no censoring)."""
+
+
+def load_base_pilot(root: str | Path = "data/pilot", setting: str = "td3_256") -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The base pilot's complete runs of ``setting`` on :data:`BASE_PILOT_SEEDS`: episode and evaluation
+    logs with setting, algorithm and group columns."""
+    specs = reading_specs(PILOT, [setting], list(BASE_PILOT_SEEDS), root, "pilot setting")
+    return load_complete_runs(specs, "setting", f"no complete base-pilot run under {root}; train: replicate pilot")
+
+
+def _early_share(success: np.ndarray, fraction: float = EARLY_FRACTION) -> float:
+    return float(success[: round(fraction * len(success))].mean())
+
+
+def base_pilot_endpoints(logs: pd.DataFrame, evaluations: pd.DataFrame) -> pd.DataFrame:
+    """One row per seed (index group): each candidate endpoint (the late-window share, the greedy late
+    share, the episodes to a rolling 50% share and their log, the early share), whether it collapsed,
+    and whether it learned (late and greedy shares both at least 0.8)."""
+    rows = {}
+    evaluated = dict(iter(evaluations.groupby("group")))
+    for group, log in logs.groupby("group"):
+        success = log["success"].to_numpy(dtype=np.float64)
+        time = endpoint_value("restricted_episodes_to_50", success)
+        row = {
+            "late_success": endpoint_value("late_success", success),
+            "greedy_success": greedy_value(evaluated[group], len(success)),
+            "episodes_to_50": time,
+            "log_episodes_to_50": float(np.log(time)),
+            "early_success": _early_share(success),
+            "collapsed": bool(endpoint_value("collapsed", success)),
+        }
+        row["learned"] = row["late_success"] >= LEARNED and row["greedy_success"] >= LEARNED
+        rows[group] = row
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("group")
+
+
+def endpoint_spread(endpoints: pd.DataFrame) -> pd.Series:
+    """Each candidate endpoint's SD over seeds (ddof 1), the basis of the study's power."""
+    columns = ["late_success", "greedy_success", "episodes_to_50", "log_episodes_to_50", "early_success"]
+    return endpoints[columns].std(ddof=1)
+
+
+def window_medians(logs: pd.DataFrame, window: int = COLLAPSE_WINDOW) -> pd.Series:
+    """The median over seeds of each seed's Case-1 share in consecutive ``window``-episode windows,
+    indexed by the window's last episode (500, 1,000, …)."""
+    shares = {}
+    for group, log in logs.groupby("group"):
+        success = log["success"].to_numpy(dtype=np.float64)
+        n = len(success) // window
+        shares[group] = success[: n * window].reshape(n, window).mean(axis=1)
+    table = pd.DataFrame(shares)
+    table.index = (table.index + 1) * window
+    return table.median(axis=1).rename_axis("episode")
+
+
+def levelling_horizon(medians: pd.Series, rise: float = LEVEL_RISE, step: int = 1000) -> tuple[int, bool]:
+    """The smallest horizon H at which ``medians`` (:func:`window_medians`) rose by less than ``rise``
+    over the last ``step`` episodes; where none does, the longest horizon measured. Returns the horizon
+    and whether the curve levelled off there."""
+    for episode, value in medians.items():
+        before = int(episode) - step
+        if before in medians.index and value - medians[before] < rise:
+            return int(episode), True
+    return int(medians.index.max()), False
+
+
+@dataclass(frozen=True)
+class BaseVerdict:
+    """The base pilot's acceptance, by the rule declared before its runs."""
+
+    seeds: int
+    collapses: int
+    learned: int
+    median_greedy: float
+
+    @property
+    def accepted(self) -> bool:
+        return self.collapses <= MAX_COLLAPSES and self.median_greedy >= MIN_MEDIAN_GREEDY
+
+    @property
+    def failed_on(self) -> tuple[str, ...]:
+        """What a rejected base failed on, in words."""
+        failed = []
+        if self.collapses > MAX_COLLAPSES:
+            failed.append(f"{self.collapses} of {self.seeds} seeds collapsed (at most {MAX_COLLAPSES})")
+        if self.median_greedy < MIN_MEDIAN_GREEDY:
+            failed.append(f"median greedy late success {self.median_greedy:.2f} (at least {MIN_MEDIAN_GREEDY})")
+        return tuple(failed)
+
+
+def base_verdict(endpoints: pd.DataFrame, expected: Sequence[int] = BASE_PILOT_SEEDS) -> BaseVerdict:
+    """The acceptance of a base from its seeds' endpoints (:func:`base_pilot_endpoints`); ValueError
+    until every seed of ``expected`` is in (no verdict on part of the pilot)."""
+    missing = sorted(set(expected) - set(endpoints.index))
+    if missing:
+        raise ValueError(f"the base pilot is not complete: seeds {missing} missing of {len(expected)}")
+    return BaseVerdict(
+        len(endpoints),
+        int(endpoints["collapsed"].sum()),
+        int(endpoints["learned"].sum()),
+        float(endpoints["greedy_success"].median()),
+    )
