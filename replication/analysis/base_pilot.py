@@ -53,7 +53,8 @@ the first half of training (a run that learns sooner scores higher; no censoring
 
 
 def load_base_pilot(root: str | Path = "data/pilot", setting: str = "td3_256") -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The base pilot's complete runs of ``setting`` on :data:`BASE_PILOT_SEEDS`: episode and evaluation
+    """The base pilot's complete runs of ``setting`` on
+    :data:`~replication.experiments.readings.BASE_PILOT_SEEDS`: episode and evaluation
     logs with setting, algorithm and group columns."""
     specs = reading_specs(PILOT, [setting], list(BASE_PILOT_SEEDS), root, "pilot setting")
     return load_complete_runs(specs, "setting", f"no complete base-pilot run under {root}; train: replicate pilot")

@@ -42,6 +42,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = [
+    "DESCRIBED_ENDPOINTS",
     "STABILITY_STREAMS",
     "Equivalence",
     "StudyRuns",

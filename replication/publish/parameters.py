@@ -16,9 +16,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["COMMITTED", "check_parameters", "committed_parameters"]
+__all__ = ["COMMITTED", "COMMITTED_FOLDERS", "REPOSITORY", "check_parameters", "committed_parameters"]
 
 REPOSITORY = Path(__file__).resolve().parents[2]
+"""The repository the package runs from (an editable install's checkout)."""
 COMMITTED_FOLDERS = (REPOSITORY / "figures", REPOSITORY / "data" / "tables")
 """Where the committed artefacts lie: a notebook with changed parameters may not write there."""
 
