@@ -6,6 +6,10 @@ loads from the network: MathJax is served from the site (sphinx-mathjax-offline)
 its assets, and search is Sphinx's own index.
 """
 
+import re
+
+from docutils import nodes
+
 project = "ATRTD3 replication"
 author = "The ATRTD3 replication authors"
 copyright = f"2026, {author} (MIT licence)"
@@ -52,5 +56,26 @@ def _escape_bars(app, what, name, obj, options, lines):
     lines[:] = [line.replace("|", "\\|") for line in lines]
 
 
+_BREAK_AFTER = re.compile(r"(?<=[_.=])(?=[^\s_.=])")
+"""Where an identifier in a table cell may wrap: after an underscore, a dot or an equals sign
+(``late_success_median``, ``agent.actor_lr``, ``env.target_mode=per_episode``). The site's CSS
+wraps cells at word boundaries only, so that a narrow column never breaks a word."""
+
+
+def _break_identifiers(app, doctree, docname):
+    """Give every identifier in a table cell a line-break opportunity (``<wbr>``) after each
+    :data:`_BREAK_AFTER` mark, as a browser gives a URL; words stay whole."""
+    for entry in doctree.findall(nodes.entry):
+        for text in list(entry.findall(nodes.Text)):
+            pieces = _BREAK_AFTER.split(str(text))
+            if len(pieces) == 1:
+                continue
+            parts: list[nodes.Node] = []
+            for piece in pieces:
+                parts += [nodes.Text(piece), nodes.raw("", "<wbr>", format="html")]
+            text.parent.replace(text, parts[:-1])
+
+
 def setup(app):
     app.connect("autodoc-process-docstring", _escape_bars)
+    app.connect("doctree-resolved", _break_identifiers)

@@ -55,6 +55,13 @@ def _changed(repo: Path) -> str:
     return subprocess.run(status, capture_output=True, check=True).stdout.decode()
 
 
+def _untracked(repo: Path) -> str:
+    """Files in the working tree that git neither tracks nor ignores."""
+    status = ["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=all"]
+    lines = subprocess.run(status, capture_output=True, check=True, text=True).stdout.splitlines(keepends=True)
+    return "".join(line for line in lines if line.startswith("??"))
+
+
 def _commands(err: str) -> list[list[str]]:
     """The commands a message offers, one a line after a colon."""
     found = []
@@ -66,12 +73,11 @@ def _commands(err: str) -> list[list[str]]:
     return found
 
 
-def _follow(command: list[str], elsewhere: Path) -> int:
-    """Run a hint's command as the user would, ``DIR`` being a folder of their choice."""
-    words = [str(elsewhere) if w == "DIR" else w for w in command]
-    if words[0] == "git":
-        return subprocess.run(words).returncode
-    return main(words[1:])
+def _follow(command: list[str]) -> int:
+    """Run a hint's command as the user would: typed as printed, in the clone's root."""
+    if command[0] == "git":
+        return subprocess.run(command).returncode
+    return main(command[1:])
 
 
 def _refused(argv: list[str], capsys) -> str:
@@ -81,17 +87,17 @@ def _refused(argv: list[str], capsys) -> str:
     return err
 
 
-def test_a_changed_config_on_a_committed_run_names_the_command_that_trains_it_elsewhere(clone, tmp_path, capsys):
+def test_a_changed_config_on_a_committed_run_names_the_command_that_trains_it_elsewhere(clone, capsys):
     err = _refused([*TRAIN[:-1], "episodes=7"], capsys)
     assert "made by a different config (episodes: 6 there, 7 asked for)" in err and "it is committed data" in err
-    elsewhere = ["replicate", *TRAIN[:5], "--profile", "smoke", "--set=episodes=7", "--output", "DIR"]
+    elsewhere = ["replicate", *TRAIN[:5], "--profile", "smoke", "--set=episodes=7", "--output", "../replication-runs"]
     assert _commands(err) == [elsewhere]
-    assert _follow(elsewhere, tmp_path / "mine") == 0
-    assert len((tmp_path / "mine/smoke/group1/td3.csv").read_text().splitlines()) == 1 + 7
-    assert _changed(clone) == ""
+    assert _follow(elsewhere) == 0
+    assert len((clone.parent / "replication-runs/smoke/group1/td3.csv").read_text().splitlines()) == 1 + 7
+    assert _changed(clone) == "" and _untracked(clone) == ""  # the hint, typed as printed, leaves no folder behind
 
 
-def test_a_deleted_manifest_of_a_committed_run_is_refused_and_restored_by_git(clone, tmp_path, capsys):
+def test_a_deleted_manifest_of_a_committed_run_is_refused_and_restored_by_git(clone, capsys):
     """The issue's case: a user deleted a committed manifest and reran with another config; before, the
     run was retrained over the committed one."""
     (RUN / "td3.manifest.json").unlink()
@@ -99,22 +105,22 @@ def test_a_deleted_manifest_of_a_committed_run_is_refused_and_restored_by_git(cl
     assert "td3.manifest.json missing from the working tree" in err and "it is committed data" in err
     restore, elsewhere = _commands(err)
     assert restore == ["git", "checkout", "--", str(RUN / "td3.manifest.json")]
-    assert elsewhere[-2:] == ["--output", "DIR"] and "--set=episodes=7" in elsewhere
-    assert _follow(elsewhere, tmp_path / "mine") == 0 and _changed(clone).strip() == f"D {RUN}/td3.manifest.json"
-    assert _follow(restore, tmp_path) == 0 and _changed(clone) == ""
+    assert elsewhere[-2:] == ["--output", "../replication-runs"] and "--set=episodes=7" in elsewhere
+    assert _follow(elsewhere) == 0 and _changed(clone).strip() == f"D {RUN}/td3.manifest.json"
+    assert _follow(restore) == 0 and _changed(clone) == ""
     assert main(TRAIN) == 0 and "smoke/group1/td3: complete" in capsys.readouterr().out  # as committed
 
 
-def test_a_deleted_folder_of_committed_runs_is_refused_with_the_same_config_too(clone, tmp_path, capsys):
+def test_a_deleted_folder_of_committed_runs_is_refused_with_the_same_config_too(clone, capsys):
     shutil.rmtree(RUN)
     err = _refused(TRAIN, capsys)
     restore = _commands(err)[0]
     assert restore[:3] == ["git", "checkout", "--"] and str(RUN / "td3.csv") in restore
-    assert _follow(restore, tmp_path) == 0
+    assert _follow(restore) == 0
     assert "td3" not in _changed(clone) and "ddpg.csv" in _changed(clone)  # that run alone is restored
 
 
-def test_a_truncated_committed_log_in_a_grid_names_that_run_alone(clone, tmp_path, capsys):
+def test_a_truncated_committed_log_in_a_grid_names_that_run_alone(clone, capsys):
     log = RUN / "td3.csv"
     log.write_text("".join(log.read_text().splitlines(keepends=True)[:4]))
     grid = ["grid", "--seeds", "1", "--algorithms", "td3", "ddpg", *SMOKE, "--jobs", "1"]
@@ -123,7 +129,7 @@ def test_a_truncated_committed_log_in_a_grid_names_that_run_alone(clone, tmp_pat
     restore, elsewhere = _commands(err)
     assert restore == ["git", "checkout", "--", str(log)]
     assert elsewhere[:6] == ["replicate", "train", "--algorithm", "td3", "--group", "1"]  # not the grid
-    assert _follow(restore, tmp_path) == 0 and _changed(clone) == ""
+    assert _follow(restore) == 0 and _changed(clone) == ""
     assert main(grid) == 0 and "2 already complete" in capsys.readouterr().out
 
 
@@ -137,7 +143,7 @@ def test_a_truncated_log_outside_git_names_the_command_that_retrains_that_run_al
     err = _refused(["grid", "--seeds", "1", "--algorithms", "td3", "ddpg", *SMOKE, "--output", str(runs)], capsys)
     (command,) = _commands(err)
     assert command == ["replicate", *TRAIN[:7], "--set=episodes=6", "--output", str(runs), "--force"]
-    assert _follow(command, tmp_path) == 0
+    assert _follow(command) == 0
     assert len(log.read_text().splitlines()) == 1 + 6
     assert {p: p.read_bytes() for p in other} == other  # the other run is left alone
 

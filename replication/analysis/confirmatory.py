@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike
 from scipy import stats
 
 from replication.analysis.evidence import MEASURES, episodes_to_share
-from replication.domain.metrics import LATE_FRACTION, late_window_width
+from replication.domain.metrics import LATE_FRACTION, late_window
 from replication.experiments.preregistration import ENDPOINTS, TIE_DECIMALS, TIES, Endpoint, Preregistration
 
 if TYPE_CHECKING:
@@ -84,7 +84,7 @@ def endpoint_value(name: str, success: Any, fraction: float = LATE_FRACTION) -> 
     episodes to a rolling share (the horizon, the run's length, where the share is never reached)."""
     success = np.asarray(success, dtype=np.float64)
     if name == "late_success":
-        return float(success[-int(late_window_width(len(success), fraction)) :].mean())
+        return float(late_window(success, fraction).mean())
     if name in ENDPOINTS and name.startswith("restricted_episodes_to_"):
         share = int(name.rsplit("_", 1)[1]) / 100
         return float(min(episodes_to_share(success, share), len(success)))
@@ -118,7 +118,7 @@ def greedy_value(evaluation: pd.DataFrame, episodes: int, fraction: float = LATE
     (:data:`~replication.experiments.runs.EVAL_COLUMNS`): the Case-1 share of the evaluation episodes
     of the evaluations run once the late window had begun (at least ``episodes`` − its width
     training episodes done: from 4,500 of 5,000, ten evaluations of ten targets each)."""
-    start = episodes - int(late_window_width(episodes, fraction))
+    start = int(late_window(np.arange(episodes), fraction)[0])  # training episodes done when the window begins
     late = evaluation[evaluation["episodes"] >= start]
     if late.empty:
         raise ValueError(f"no evaluation in the late window (from episode {start}); was eval_every 0?")

@@ -24,7 +24,6 @@ from replication.domain.metrics import (
     joint_statistics_of,
     joint_velocity_statistics,
     late_window,
-    late_window_width,
     skill_level,
 )
 from replication.experiments.profiles import resolve_config
@@ -33,11 +32,11 @@ from replication.experiments.runs import RunConfig, read_log
 from replication.experiments.seeds import GROUPS, PAPER_TABLE_GROUPS
 
 __all__ = [
+    "RUN",
     "claims_report",
     "fig9_improvements",
     "fig11_improvements",
     "joint_velocity_table",
-    "late_episodes",
     "late_spread",
     "late_summary",
     "load_grid",
@@ -51,6 +50,9 @@ __all__ = [
     "sensitivity_summary",
     "smoothed",
 ]
+
+RUN = ["group", "algorithm"]
+"""The columns that tell one run of a grid from another."""
 
 _PAPER = Path(__file__).resolve().parents[2] / "data" / "paper"
 
@@ -116,7 +118,7 @@ def smoothed(grid: pd.DataFrame, column: str, window: int) -> pd.Series:
     """``column`` as a centred rolling mean over ``window`` episodes within each run (for the curves)."""
     if window < 1:
         raise ValueError(f"smoothing window must be at least 1 episode, got {window}")
-    return grid.groupby(["group", "algorithm"], sort=False)[column].transform(
+    return grid.groupby(RUN, sort=False)[column].transform(
         lambda s: s.rolling(window, min_periods=1, center=True).mean()
     )
 
@@ -129,16 +131,10 @@ def seed_spread(grid: pd.DataFrame, column: str, window: int) -> pd.DataFrame:
     return quantiles.rename(columns={0.25: "q25", 0.5: "median", 0.75: "q75"}).reset_index()
 
 
-def late_episodes(grid: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
-    """:func:`~replication.domain.metrics.late_window` of every run at once."""
-    runs = grid.groupby(["group", "algorithm"], sort=False)["episode"]
-    return grid[grid["episode"] > runs.transform("max") - late_window_width(runs.transform("nunique"), fraction)]
-
-
 def late_summary(grid: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
     """Per run, over the late window: mean average score, mean and variance of the final distance, success rate."""
-    late = late_episodes(grid, fraction)
-    summary = late.groupby(["group", "algorithm"]).agg(
+    late = late_window(grid, fraction, by=RUN)
+    summary = late.groupby(RUN).agg(
         average_score=("average_score", "mean"),
         final_distance=("final_distance", "mean"),
         final_distance_variance=("final_distance", lambda s: float(np.var(s))),
@@ -152,8 +148,8 @@ def late_spread(grid: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataF
 
     Standard deviation of the average score and of the final distance over each run's late window.
     """
-    late = late_episodes(grid, fraction)
-    return late.groupby(["group", "algorithm"]).agg(
+    late = late_window(grid, fraction, by=RUN)
+    return late.groupby(RUN).agg(
         average_score_std=("average_score", lambda s: float(np.std(s))),
         final_distance_std=("final_distance", lambda s: float(np.std(s))),
     )
@@ -187,7 +183,7 @@ def joint_velocity_table(grid: pd.DataFrame, group: int, fraction: float = LATE_
 
     Per algorithm, mean and variance of each joint's final ω in the late window.
     """
-    late = late_episodes(grid[grid["group"] == group], fraction)
+    late = late_window(grid[grid["group"] == group], fraction, by=RUN)
     rows = {algorithm: joint_velocity_statistics(run) for algorithm, run in late.groupby("algorithm", sort=False)}
     return pd.DataFrame.from_dict(rows, orient="index").reindex([a for a in reversed(ALGORITHM_NAMES) if a in rows])
 
@@ -304,8 +300,8 @@ def claims_report(
             )
         )
 
-    late = late_episodes(grid[grid["group"].isin(PAPER_TABLE_GROUPS)], fraction)
-    omegas = {key: run[[f"omega_{j}" for j in JOINTS]].to_numpy() for key, run in late.groupby(["group", "algorithm"])}
+    late = late_window(grid[grid["group"].isin(PAPER_TABLE_GROUPS)], fraction, by=RUN)
+    omegas = {key: run[[f"omega_{j}" for j in JOINTS]].to_numpy() for key, run in late.groupby(RUN)}
 
     def skill(omegas: np.ndarray) -> float:
         return skill_level(joint_statistics_of(omegas))

@@ -6,7 +6,7 @@ Statistical inference over these (bootstrap intervals, verdicts) is in :mod:`rep
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -26,7 +26,6 @@ __all__ = [
     "joint_statistics_of",
     "joint_velocity_statistics",
     "late_window",
-    "late_window_width",
     "rolling_successes",
     "skill_level",
 ]
@@ -92,7 +91,7 @@ Figs. 7–8, the primary endpoint of the confirmatory study and the tuning's obj
 shows the window but gives no size)."""
 
 
-def late_window_width(n_episodes: ArrayLike, fraction: float = LATE_FRACTION) -> Any:
+def _late_width(n_episodes: ArrayLike, fraction: float) -> Any:
     """How many of a run's last episodes form the late window: round(fraction · n), at least one."""
     if not 0 < fraction <= 1:
         raise ValueError(f"late-window fraction must be in (0, 1], got {fraction!r}")
@@ -114,10 +113,24 @@ def rolling_successes(success: ArrayLike, window: int) -> np.ndarray:
     return np.convolve(outcomes, np.ones(window, dtype=np.int64), mode="valid")
 
 
-def late_window(log: pd.DataFrame, fraction: float = LATE_FRACTION) -> pd.DataFrame:
-    """The last ``fraction`` of a run's episodes (at least one): the paper's "local magnification"."""
-    episodes = log["episode"]
-    return log[episodes > episodes.max() - late_window_width(episodes.nunique(), fraction)]
+def late_window(log: pd.DataFrame | ArrayLike, fraction: float = LATE_FRACTION, by: Sequence[str] | None = None) -> Any:
+    """The last ``fraction`` of a run's episodes, round(fraction · n) and at least one: the paper's
+    "local magnification" of Figs. 7–8, and the one place the late window is chosen.
+
+    ``log`` is a run's log (a frame with an ``episode`` column), or its per-episode values in order
+    (an array: the window is its last entries). ``by`` names the columns that tell runs apart in a
+    frame of many (e.g. ``["group", "algorithm"]``): then each run gets its own window."""
+    if not hasattr(log, "columns"):  # values in order (pandas stays unimported in the domain)
+        values = np.asarray(log)
+        if values.ndim != 1:
+            raise ValueError(f"late_window needs one run's values in order, got shape {values.shape}")
+        return values[len(values) - int(_late_width(len(values), fraction)) :]
+    frame = cast("pd.DataFrame", log)
+    if by is None:
+        episodes = frame["episode"]
+        return frame[episodes > episodes.max() - _late_width(episodes.nunique(), fraction)]
+    runs = frame.groupby(list(by), sort=False)["episode"]
+    return frame[frame["episode"] > runs.transform("max") - _late_width(runs.transform("nunique"), fraction)]
 
 
 def improvement(ours: ArrayLike, other: ArrayLike, higher_is_better: bool) -> Any:

@@ -117,17 +117,22 @@ def mend_command(spec: RunSpec) -> list[str] | None:
     return None
 
 
+ELSEWHERE = "../replication-runs"
+"""The folder a hint proposes for training away from the committed data: beside the repository, so
+that the hint, typed as printed, leaves the working tree as committed."""
+
+
 def _elsewhere(command: list[str]) -> list[str]:
-    """``command`` training into a folder of the user's choice (``--output DIR``)."""
+    """``command`` training into :data:`ELSEWHERE` (``--output``) instead of its own folder."""
     if "--output" in command:
         at = command.index("--output")
-        return [*command[: at + 1], "DIR", *command[at + 2 :]]
-    return [*command, "--output", "DIR"]
+        return [*command[: at + 1], ELSEWHERE, *command[at + 2 :]]
+    return [*command, "--output", ELSEWHERE]
 
 
 def mend_hint(spec: RunSpec, fallback: Sequence[str] = ()) -> str:
     """What to do about ``spec``'s files in the way, one command a line: for a committed run, restore
-    its changed files (``git checkout``) or train it elsewhere (``--output DIR``); else the command
+    its changed files (``git checkout``) or train it elsewhere (``--output ../replication-runs``); else the command
     that retrains just that run with ``--force``. ``fallback`` is the user's own command, for a run
     that no narrower command names (without one, the hint says so in words)."""
     command = mend_command(spec) or list(fallback)
@@ -140,6 +145,8 @@ def mend_hint(spec: RunSpec, fallback: Sequence[str] = ()) -> str:
     lines = [COMMITTED]
     if changed:
         lines.append("restore its committed files: " + shlex.join(["git", "checkout", "--", *map(str, changed)]))
-    elsewhere = shlex.join(_elsewhere(command)) if command else "rerun the command that trained it with --output DIR"
+    elsewhere = (
+        shlex.join(_elsewhere(command)) if command else f"rerun the command that trained it with --output {ELSEWHERE}"
+    )
     lines.append(("or train" if changed else "train") + " it into another folder: " + elsewhere)
     return "\n  ".join(lines)

@@ -139,7 +139,8 @@ def apply_overrides(config: RunConfig, changes: Overrides = NO_OVERRIDES) -> Run
         fields = dataclasses.fields(_SECTIONS[section])
         allowed = [f.name for f in fields if not (section == "" and f.name in ("env", "agent"))]
         if name not in allowed:
-            raise ValueError(f"--set {key}={value!r}: unknown field {key}; expected one of {allowed}")
+            sections = ", or env.FIELD or agent.FIELD" if section == "" else ""
+            raise ValueError(f"--set {key}={value!r}: unknown field {key}; expected one of {allowed}{sections}")
         by_section[section][name] = value
     try:
         env = replace(config.env, **by_section["env"])

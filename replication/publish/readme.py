@@ -178,8 +178,8 @@ def _pilot(path: Path) -> str:
     """The pilot (notebook 11): per setting, TD3's late-window Case-1 share over seeds, and SB3's."""
     table = pd.read_csv(path)
     lines = [
-        "| setting | algorithm | seeds | late-window Case-1 share, median [quartiles] | seeds ≥ 0.8 | at episode 1,500 "
-        "| last evaluations | what it changes |",
+        "| setting | algorithm | seeds | late share, median [quartiles] | seeds ≥ 0.8 | share at 1,500 "
+        "| greedy, last evaluations | what it changes |",
         "|---" * 8 + "|",
     ]
     for v in table.to_dict("records"):
@@ -301,6 +301,13 @@ def answer(root: Path) -> str:
     return _answer(Path(root) / TABLES["answer"][0])
 
 
+def _test_label(family: str, x: str, y: str) -> str:
+    """A test's row label: "primary: ATRTD3 − TD3"; a control's sides name it already
+    ("positive control (TD3) − TD3")."""
+    sides = f"{side_label(x)} − {side_label(y)}"
+    return sides if family.endswith("control") else f"{family.replace('_', ' ')}: {sides}"
+
+
 def _tests_table(rows: pd.DataFrame) -> list[str]:
     """Confirmatory tests (notebook 13's export), one row each: the per-seed difference x − y with its
     interval, both IQMs, the corrected one-sided p where the plan has a superiority test, the
@@ -308,9 +315,9 @@ def _tests_table(rows: pd.DataFrame) -> list[str]:
     one_sided = "p_superiority_adjusted" in rows.columns and bool(rows["p_superiority_adjusted"].notna().any())
     extra = ("one-sided p (corrected) | ", "---|") if one_sided else ("", "")
     lines = [
-        f"| test | x − y | seeds | mean difference [95% BCa CI] | IQM x / y | {extra[0]}Wilcoxon p (corrected) "
+        f"| test: x − y | seeds | mean difference [95% BCa CI] | IQM x / y | {extra[0]}Wilcoxon p (corrected) "
         "| TOST p (margin) | verdict |",
-        f"|---|---|---|---|---|{extra[1]}---|---|---|",
+        f"|---|---|---|---|{extra[1]}---|---|---|",
     ]
     for r in rows.itertuples():
         e = r.endpoint
@@ -319,7 +326,7 @@ def _tests_table(rows: pd.DataFrame) -> list[str]:
         if one_sided:
             superiority = "– | " if pd.isna(r.p_superiority_adjusted) else f"{r.p_superiority_adjusted:.2g} | "
         lines.append(
-            f"| {r.family.replace('_', ' ')} | {side_label(r.x)} − {side_label(r.y)} | {r.seeds} | {mean} [{low}, "
+            f"| {_test_label(r.family, r.x, r.y)} | {r.seeds} | {mean} [{low}, "
             f"{high}] | {endpoint_value(r.iqm_x, e)} / {endpoint_value(r.iqm_y, e)} | {superiority}{r.p_adjusted:.2g} "
             f"| {r.tost_p:.2g} (±{r.margin:g}) | {r.verdict} |"
         )

@@ -331,7 +331,7 @@ def test_the_confirmatory_pages_result_says_the_verdicts_then_every_test_by_endp
     assert "On the episodes to a rolling Case-1 share of 50% (the horizon where never):" in text
     rows = [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| test")]
     assert len(rows) == len(table) == 8
-    assert any(r.startswith("| secondary | ATRTD3 − TD3 | 26 | ") and "| worse |" in r for r in rows)
+    assert any(r.startswith("| secondary: ATRTD3 − TD3 | 26 | ") and "| worse |" in r for r in rows)
 
 
 def test_a_failed_positive_control_is_said_with_its_difference_and_what_it_costs_the_verdict():

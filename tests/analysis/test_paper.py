@@ -6,6 +6,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from replication.analysis import paper as analysis
 from replication.analysis.stats import bootstrap_interval, verdict
@@ -42,10 +44,34 @@ def test_late_window_is_the_last_tenth():
     assert late_window(log, 0.1)["episode"].tolist() == [46, 47, 48, 49, 50]
     assert late_window(log, 0.001)["episode"].tolist() == [50]
     grid = synthetic_grid()
-    late = analysis.late_episodes(grid, 0.1)
+    late = late_window(grid, 0.1, by=analysis.RUN)
     assert len(late) == 16 * 5 and late["episode"].min() == 46
     with pytest.raises(ValueError, match="fraction must be in"):
         late_window(log, 0.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    lengths=st.lists(st.integers(1, 400), min_size=1, max_size=4),
+    fraction=st.floats(0.001, 1.0, allow_nan=False),
+)
+def test_one_late_window_for_a_run_its_values_and_a_grid_of_runs(lengths, fraction):
+    """Issue 43: a frame, a run's values in order and a frame of many runs (``by``) select the same
+    last round(fraction · n) episodes, at least one, each run its own."""
+    runs = [
+        pd.DataFrame({"episode": np.arange(1, n + 1), "group": g, "value": np.arange(n) * 10 + g})
+        for g, n in enumerate(lengths)
+    ]
+    grid = pd.concat(runs, ignore_index=True)
+    together = late_window(grid, fraction, by=["group"])
+    for g, (run, n) in enumerate(zip(runs, lengths, strict=True)):
+        width = max(1, round(fraction * n))
+        alone = late_window(run, fraction)
+        assert alone["episode"].tolist() == list(range(n - width + 1, n + 1))
+        assert late_window(run["value"].to_numpy(), fraction).tolist() == alone["value"].tolist()
+        assert together[together["group"] == g]["value"].tolist() == alone["value"].tolist()
+    with pytest.raises(ValueError, match="one run's values in order"):
+        late_window(np.zeros((2, 3)), fraction)
 
 
 def test_improvement_definitions():
@@ -58,7 +84,7 @@ def test_fig9_improvements_by_hand():
     grid = synthetic_grid()
     table = analysis.fig9_improvements(grid, 0.1)
     assert len(table) == 4 * 3
-    late = analysis.late_episodes(grid, 0.1)
+    late = late_window(grid, 0.1, by=analysis.RUN)
     g1 = late[late["group"] == 1]
     ours = g1[g1["algorithm"] == "atrtd3"]["average_score"].mean()
     td3 = g1[g1["algorithm"] == "td3"]["average_score"].mean()
@@ -71,7 +97,7 @@ def test_fig9_improvements_by_hand():
 def test_joint_velocity_table_is_mean_and_variance_in_the_window():
     grid = synthetic_grid()
     table = analysis.joint_velocity_table(grid, 2, 0.1)
-    late = analysis.late_episodes(grid, 0.1)
+    late = late_window(grid, 0.1, by=analysis.RUN)
     run = late[(late["group"] == 2) & (late["algorithm"] == "ddpg")]
     assert table.loc["ddpg", "elbow_mean"] == pytest.approx(run["omega_elbow"].mean())
     assert table.loc["ddpg", "elbow_variance"] == pytest.approx(run["omega_elbow"].var(ddof=0))

@@ -45,6 +45,7 @@ def test_profiles_and_overrides():
         ("huge", {}, r"unknown profile 'huge'; expected one of \['smoke', 'quick', 'paper', 'study'\]"),
         ("smoke", {"agent.kappa": 0.3}, r"unknown field agent.kappa; expected one of \[.*'tetanic_kappa'"),
         ("smoke", {"critic.lr": 0.1}, r"unknown section 'critic'"),
+        ("smoke", {"nonsense": 1}, r"nonsense; expected one of \[.*'episodes'.*\], or env.FIELD or agent.F"),
         ("smoke", {"agent.tetanic_kappa": 2}, r"tetanic_kappa must be a probability .* got 2"),
         ("smoke", {"episodes": 0}, r"RunConfig.episodes must be a positive integer, got 0"),
         ("smoke", {"env.target_mode": "sometimes"}, r"target_mode must be one of"),

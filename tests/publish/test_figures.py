@@ -3,6 +3,7 @@ and readable scales."""
 
 from pathlib import Path
 
+import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -254,3 +255,30 @@ def test_a_figure_is_refused_at_export_where_its_text_is_small_or_overlaps(tmp_p
     assert list(tmp_path.iterdir()) == []  # nothing written
     for fig in (fine, crowded, tiny, crossed):
         plt.close(fig)
+
+
+def test_the_front_pages_figure_reads_at_8_pt_or_more_across_its_column_on_screen_and_in_print():
+    """Issue 44: the README's and the front page's figure, drawn from the committed tables and saved as
+    the package saves it, shown across the site's column (736 px on a 1280 px screen, 648 px in
+    print): its smallest text, scaled with the image, is at least 8 pt (a CSS pixel is 0.75 pt)."""
+    import io
+    import struct
+
+    tables = Path(__file__).resolve().parents[2] / "data" / "tables"
+    values = pd.read_csv(tables / "confirmatory_second_endpoints.csv").set_index(["arm", "algorithm", "group"])
+    tests = pd.read_csv(tables / "confirmatory_second_tests.csv")
+    buffer = io.BytesIO()
+    with matplotlib.rc_context():  # the notebooks' style, for this figure only
+        figures.paper_style()
+        fig = figures.plot_confirmatory_differences(values, tests, "restricted_episodes_to_50")
+        fig.canvas.draw()
+        texts = fig.findobj(matplotlib.text.Text)
+        smallest = min(t.get_fontsize() for t in texts if t.get_visible() and t.get_text())
+        fig.savefig(buffer, format="png", dpi=200)  # as save_figure does (bbox tight)
+    width = struct.unpack(">I", buffer.getvalue()[16:20])[0]  # the PNG header's IHDR width
+    plt.close(fig)
+    committed = Path(__file__).resolve().parents[2] / "figures" / "confirmatory_second_restricted_episodes_to_50.png"
+    assert struct.unpack(">I", committed.read_bytes()[16:20])[0] == width  # the committed image is this one
+    for column in (736, 648):
+        shown = smallest * (200 / 72) * (column / width) * 0.75  # pt → image px → CSS px → pt
+        assert shown >= 8, (column, smallest, width, shown)

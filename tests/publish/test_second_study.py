@@ -259,9 +259,10 @@ def test_the_readme_answers_from_both_studies_once_the_seconds_tests_are_exporte
     monkeypatch.setattr(confirmatory, "load_confirmatory_runs", lambda *args: done)
     page = result(second_table)
     assert "- Primary: ATRTD3 − TD3, episodes to a rolling Case-1 share of 50%" in page and "one-sided p " in page
-    header = next(line for line in page.splitlines() if line.startswith("| test |"))
+    header = next(line for line in page.splitlines() if line.startswith("| test: x − y |"))
     assert "| one-sided p (corrected) | Wilcoxon p (corrected) |" in header
-    assert any(line.startswith("| primary | ATRTD3 − TD3 | 42 | -") for line in page.splitlines())
+    assert any(line.startswith("| primary: ATRTD3 − TD3 | 42 | -") for line in page.splitlines())
+    assert any(line.startswith("| positive control (TD3) − TD3 | 42 |") for line in page.splitlines())
 
 
 def test_the_estimation_plot_draws_the_seconds_speed_primary_in_episodes():

@@ -1,7 +1,7 @@
 """The docs site, built offline and opened in a real browser (headless Chromium, Debian's package,
 driven by Playwright): every page opens with no console error and no request off the disk, every
-image loads, no table overflows its column, the front page states the verdict computed from the
-data, and search finds "tetanic".
+image loads, nothing is wider than the column and no table cell breaks a word, the front page states
+the verdict computed from the data, and search finds "tetanic".
 Without the browser (or Playwright) the browser tests skip and say why, except where the environment
 variable CI is set: CI installs Chromium, and there a missing browser fails them."""
 
@@ -108,16 +108,61 @@ def _pages(site: Path) -> list[Path]:
     return sorted(p for p in site.rglob("*.html") if "_static" not in p.parts and p.name != "genindex.html")
 
 
-def _overflowing_tables(page) -> list[str]:
-    """Tables that do not fit the page's main column, measured in the page: sticking out of it, or
-    scrolling sideways inside an element that scrolls (furo's table wrapper, a cell's output)."""
+def _broken_words(page) -> list[str]:
+    """Words that a table cell breaks across two lines ("primar/y"): a run of letters or digits whose
+    text spans more than one line box. Identifiers may wrap after ``_ . =``, which split runs."""
     return page.evaluate(
         """(() => {
-            const article = document.querySelector('article');
-            if (!article) return [];
-            const column = article.closest('.content') || article;  // furo's column: the article and its gutter
+            const broken = [];
+            for (const cell of document.querySelectorAll('article th, article td')) {
+                const walker = document.createTreeWalker(cell, NodeFilter.SHOW_TEXT);
+                for (let node = walker.nextNode(); node; node = walker.nextNode()) {
+                    for (const word of node.data.matchAll(/[\\p{L}\\p{N}]+/gu)) {
+                        const range = document.createRange();
+                        range.setStart(node, word.index);
+                        range.setEnd(node, word.index + word[0].length);
+                        const boxes = Array.from(range.getClientRects()).filter(r => r.width > 0);
+                        const lines = new Set(boxes.map(r => Math.round(r.top)));
+                        if (lines.size > 1) broken.push(word[0]);
+                    }
+                }
+            }
+            return broken;
+        })()"""
+    )
+
+
+def _wider_than_the_column(page) -> list[str]:
+    """Elements that reach past the page's column (the article) on either side, but for those inside
+    a box that scrolls (a code block, a notebook's output, displayed maths): they scroll in it."""
+    return page.evaluate(
+        """(() => {
+            const column = document.querySelector('article');
+            if (!column) return [];
+            const box = column.getBoundingClientRect();
+            const scrolls = e => {
+                for (let a = e.parentElement; a && a !== column; a = a.parentElement) {
+                    if (['auto', 'scroll'].includes(getComputedStyle(a).overflowX)) return true;
+                }
+                return false;
+            };
+            return Array.from(column.querySelectorAll('*')).filter(e => {
+                const r = e.getBoundingClientRect();
+                return r.width > 0 && (r.right > box.right + 1 || r.left < box.left - 1) && !scrolls(e);
+            }).map(e => `${e.tagName}.${e.className}: ${(e.innerText || '').slice(0, 40)}`);
+        })()"""
+    )
+
+
+def _docs_tables_not_fitting(page) -> list[str]:
+    """A docs page's tables that do not fit its column (sticking out, or scrolling sideways in
+    furo's wrapper). A notebook's output (a DataFrame as pandas prints it) may scroll in its own box."""
+    return page.evaluate(
+        """(() => {
+            const column = document.querySelector('article');
+            if (!column) return [];
             const right = column.getBoundingClientRect().right + 1;
-            return Array.from(column.querySelectorAll('table')).filter(t => {
+            return Array.from(column.querySelectorAll('table')).filter(t => !t.closest('.cell_output')).filter(t => {
                 if (t.getBoundingClientRect().right > right) return true;
                 for (let e = t.parentElement; e && e !== column; e = e.parentElement) {
                     if (e.scrollWidth > e.clientWidth + 1 && getComputedStyle(e).overflowX !== 'visible') return true;
@@ -128,14 +173,19 @@ def _overflowing_tables(page) -> list[str]:
     )
 
 
+def _typeset(page) -> None:
+    """Wait for MathJax to typeset the page's maths (where it has any), so that its width is final."""
+    page.evaluate("window.MathJax?.startup?.promise ? MathJax.startup.promise.then(() => true) : true")
+
+
 MAX_SCREENS = 10
 """The longest a page of the docs may be, in screens of 1280 × 800 px (the notebooks and the API
 reference aside): a study to a page."""
 REFERENCE_PAGES = {"api", "genindex", "search", "py-modindex"}
 
-WIDTHS = {"screen": 1280, "print": 680}
-"""The widths every page's tables must fit: a 1280 px screen, and a printed page (A4 less its margins,
-about 170 mm, in CSS pixels), with the print styles."""
+WIDTHS = (("screen", 1280), ("screen", 800), ("print", 680))
+"""The widths every page must fit, words whole: a 1280 px screen, an 800 px one (a laptop's half, a
+tablet), and a printed page (A4 less its margins, about 170 mm, in CSS pixels) with the print styles."""
 
 
 def test_the_front_page_states_the_verdict_computed_from_the_data(browser, site):
@@ -148,7 +198,7 @@ def test_the_front_page_states_the_verdict_computed_from_the_data(browser, site)
 
 
 @pytest.mark.slow
-def test_every_page_opens_with_no_error_no_remote_request_its_images_loaded_and_no_table_overflowing(browser, site):
+def test_every_page_opens_with_no_error_no_remote_request_its_images_loaded_and_fits_its_column(browser, site):
     pages = _pages(site)
     notebooks = sorted((ROOT / "notebooks").glob("[0-9]*.ipynb"))
     assert {p.stem for p in pages} >= {n.stem for n in notebooks} | {
@@ -166,11 +216,14 @@ def test_every_page_opens_with_no_error_no_remote_request_its_images_loaded_and_
         assert errors == [] and remote == [], where
         images = _images(page)
         assert all(width > 0 for _, width in images), (where, [src for src, width in images if width == 0])
-        for media, width in WIDTHS.items():
+        _typeset(page)
+        for media, width in WIDTHS:
             page.set_viewport_size({"width": width, "height": 800})
             page.emulate_media(media=media)
-            assert _overflowing_tables(page) == [], (where, media)
-        page.set_viewport_size({"width": WIDTHS["screen"], "height": 800})
+            assert _broken_words(page) == [], (where, media, width)
+            assert _wider_than_the_column(page) == [], (where, media, width)
+            assert _docs_tables_not_fitting(page) == [], (where, media, width)
+        page.set_viewport_size({"width": 1280, "height": 800})
         page.emulate_media(media="screen")
         if path.parent == site and path.stem not in REFERENCE_PAGES:  # a page of the docs reads in a few screens
             assert page.evaluate("document.documentElement.scrollHeight") <= MAX_SCREENS * 800, where

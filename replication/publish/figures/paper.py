@@ -15,7 +15,7 @@ from matplotlib import ticker
 
 from replication.analysis.paper import seed_spread, smoothed
 from replication.common.names import ALGORITHM_LABELS, BASELINES
-from replication.domain.metrics import JOINTS, LATE_FRACTION, late_window_width
+from replication.domain.metrics import JOINTS, LATE_FRACTION, late_window
 from replication.experiments.seeds import GROUPS, PAPER_TABLE_GROUPS
 
 if TYPE_CHECKING:
@@ -193,8 +193,7 @@ def plot_fig10(
     )
     for row, group in enumerate(groups):
         runs = grid[grid["group"] == group]
-        last = runs["episode"].max()
-        start = last - int(late_window_width(runs["episode"].nunique(), fraction)) + 1
+        last, start = int(runs["episode"].max()), int(late_window(runs, fraction, by=["algorithm"])["episode"].min())
         for k, joint in enumerate(JOINTS):
             ax, late = axes[2 * row, k], axes[2 * row + 1, k]
             for algorithm, color in ALGORITHM_COLORS.items():

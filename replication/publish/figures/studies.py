@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 from replication.publish.figures.style import ALGORITHM_COLORS, COLUMN_WIDTH, FULL_WIDTH, mark_zero_and_missing
 
 __all__ = [
+    "FRONT_FONT",
     "plot_confirmatory_curves",
     "plot_confirmatory_differences",
     "plot_forest",
@@ -243,15 +244,21 @@ def plot_held_out_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Figure
     return fig
 
 
+FRONT_FONT = 9
+"""Points: the text of the front page's figure (:func:`plot_confirmatory_differences`), drawn at
+7 in and shown 736 px wide on screen, 648 px in print, where 9 pt reads as 9.7 and 8.5 pt."""
+
+
 def plot_confirmatory_differences(values: pd.DataFrame, tests: pd.DataFrame, endpoint: str) -> plt.Figure:
     """The confirmatory study's tests of one ``endpoint`` as an estimation plot, one row per test
     (:func:`~replication.analysis.confirmatory.confirmatory_tests`): each seed's paired difference
     x − y (dots), the mean with its 95% BCa interval (black), zero (line) and the pre-registered
-    equivalence margin (grey band), with the verdict at the right."""
+    equivalence margin (grey band), with the verdict at the right. The front page shows it across
+    its column: its text, at :data:`FRONT_FONT` pt, reads at 8 pt or more there and in print."""
     rows = tests[tests["endpoint"] == endpoint].reset_index(drop=True)
     if rows.empty:
         raise ValueError(f"no test of endpoint {endpoint!r}; the tests have {sorted(set(tests['endpoint']))}")
-    fig, ax = plt.subplots(figsize=(FULL_WIDTH, 0.5 + 0.42 * len(rows)), layout="constrained")
+    fig, ax = plt.subplots(figsize=(FULL_WIDTH, 1.0 + 0.42 * len(rows)), layout="constrained")
     margin = float(rows["margin"].iloc[0])
     ax.axvspan(-margin, margin, color="0.9", linewidth=0, label=f"equivalence margin ±{margin:g}")
     ax.axvline(0, color="0.4", linewidth=0.8)
@@ -262,14 +269,14 @@ def plot_confirmatory_differences(values: pd.DataFrame, tests: pd.DataFrame, end
         ax.plot(d, i + jitter.uniform(-0.18, 0.18, len(d)), "o", color="tab:blue", alpha=0.45, markersize=3)
         ax.plot([r["low"], r["high"]], [i, i], color="black", linewidth=2.0)
         ax.plot(r["mean_difference"], i, "D", color="black", markersize=4)
-        ax.annotate(str(r["verdict"]), (1.01, i), xycoords=("axes fraction", "data"), va="center", fontsize=8)
+        ax.annotate(str(r["verdict"]), (1.01, i), xycoords=("axes fraction", "data"), va="center", fontsize=FRONT_FONT)
     ax.set_yticks(range(len(rows)), [f"{side_label(r.x)} − {side_label(r.y)}" for r in rows.itertuples()])
     ax.invert_yaxis()
-    ax.tick_params(labelsize=8)
-    ax.set_xlabel(f"per-seed difference x − y: {endpoint_label(endpoint)}", fontsize=8)
+    ax.tick_params(labelsize=FRONT_FONT)
+    ax.set_xlabel(f"per-seed difference x − y:\n{endpoint_label(endpoint)}", fontsize=FRONT_FONT)
     ax.plot([], [], "o", color="tab:blue", alpha=0.45, markersize=3, label="one seed")
     ax.plot([], [], "D-", color="black", markersize=4, label="mean, 95% BCa interval")
-    ax.legend(fontsize=8, frameon=False, loc="lower left", bbox_to_anchor=(0, 1), ncols=3)
+    fig.legend(fontsize=FRONT_FONT, frameon=False, loc="outside upper center", ncols=3)
     return fig
 
 
