@@ -17,9 +17,9 @@ import numpy as np
 import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_value, greedy_value
-from replication.analysis.diagnosis import COLLAPSE_WINDOW
 from replication.analysis.evidence import load_complete_runs
 from replication.analysis.pilot import LEARNED
+from replication.domain.metrics import COLLAPSE_WINDOW
 from replication.experiments.readings import BASE_PILOT_SEEDS, PILOT, reading_specs
 
 __all__ = [
@@ -38,7 +38,7 @@ __all__ = [
 
 MAX_COLLAPSES = 1
 """A base is accepted when at most this many of its 16 seeds collapse
-(:func:`~replication.analysis.diagnosis.collapse`)."""
+(:func:`~replication.domain.metrics.collapse`)."""
 
 MIN_MEDIAN_GREEDY = 0.8
 """… and when its seeds' median greedy late success (held-out targets, no noise) is at least this."""

@@ -89,7 +89,7 @@ def endpoint_value(name: str, success: Any, fraction: float = LATE_FRACTION) -> 
         share = int(name.rsplit("_", 1)[1]) / 100
         return float(min(episodes_to_share(success, share), len(success)))
     if name == "collapsed":
-        from replication.analysis.diagnosis import collapse
+        from replication.domain.metrics import collapse
 
         return float(collapse(success).collapsed)
     if name == "greedy_success":

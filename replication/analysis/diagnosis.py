@@ -1,63 +1,18 @@
-"""Why ATRTD3 falls late (exploratory): a run's collapse, and the diagnosis arms read against the
-full one, seed by seed (``replicate diagnose``; :mod:`replication.experiments.diagnosis`)."""
+"""Why ATRTD3 falls late (exploratory): each run's collapse (:func:`replication.domain.metrics.collapse`),
+and the diagnosis arms read against the full one, seed by seed (``replicate diagnose``;
+:mod:`replication.experiments.diagnosis`)."""
 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
-from numpy.typing import ArrayLike
 
-from replication.domain.metrics import late_window, rolling_successes
+from replication.domain.metrics import collapse, late_window
 from replication.experiments.runs import read_log, run_file_name
 
-__all__ = ["COLLAPSE_DROP", "COLLAPSE_WINDOW", "Collapse", "collapse", "diagnosis_outcomes", "final_diagnostics"]
-
-COLLAPSE_WINDOW = 500
-"""Episodes of the sliding window in which a run's Case-1 share is measured."""
-
-COLLAPSE_DROP = 0.2
-"""A run collapsed when its last window's Case-1 share is more than this below its best window's."""
-
-
-@dataclass(frozen=True)
-class Collapse:
-    """A run's Case-1 episodes in its best and in its last sliding window, counted (so that a drop of
-    exactly :data:`COLLAPSE_DROP` is not a collapse by a float rounding)."""
-
-    best_successes: int
-    last_successes: int
-    window: int
-    best_end: int
-    """The episode that ends the best window (the first, where several tie)."""
-
-    @property
-    def best(self) -> float:
-        return self.best_successes / self.window
-
-    @property
-    def last(self) -> float:
-        return self.last_successes / self.window
-
-    @property
-    def drop(self) -> float:
-        return (self.best_successes - self.last_successes) / self.window
-
-    @property
-    def collapsed(self) -> bool:
-        return self.best_successes - self.last_successes > COLLAPSE_DROP * self.window
-
-
-def collapse(success: ArrayLike, window: int = COLLAPSE_WINDOW) -> Collapse:
-    """The best and the last ``window``-episode Case-1 counts of a run's per-episode outcomes (in order)."""
-    sums = rolling_successes(success, window)  # sums[i]: episodes i+1 … i+window
-    if not len(sums):
-        raise ValueError(f"a run of {len(np.asarray(success))} episodes has no window of {window}")
-    best = int(np.argmax(sums))
-    return Collapse(int(sums[best]), int(sums[-1]), window, best + window)
+__all__ = ["diagnosis_outcomes", "final_diagnostics"]
 
 
 def diagnosis_outcomes(root: Path, arms: Iterable[str], seeds: Iterable[int]) -> pd.DataFrame:

@@ -139,22 +139,23 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 
 def _tune(args: argparse.Namespace) -> int:
-    from replication.experiments.tuning import check_tuning_seeds, tune, write_tuned_constants
+    from replication.experiments.tuning import check_tuning_seeds, setting_of, tune, write_tuned_constants
 
+    tuning_round = ROUNDS[args.round]
+    setting = setting_of(tuning_round, args.setting)
     if args.export:
-        path = write_tuned_constants(Path(args.output) / "tuning.sqlite3", Path(args.export), args.setting)
+        path = write_tuned_constants(Path(args.output) / "tuning.sqlite3", Path(args.export), setting)
         print(f"wrote {path}: each round's best constants from {Path(args.output) / 'tuning.sqlite3'}")
         return 0
     if args.algorithm is None:
         raise ValueError(f"tune needs --algorithm, one of {list(ROUNDS[args.round].spaces)} (or --export)")
-    tuning_round = ROUNDS[args.round]
     seeds = check_tuning_seeds(args.seeds or list(tuning_round.seeds))
     check_writable(args.output)
     start = time.perf_counter()
     with executor(args.executor, args.address, args.jobs) as on:
         train = trial_trainer(args.jobs, args.force, on, args.replace_committed)
         trials = args.trials or tuning_round.trials
-        study = tune(args.algorithm, args.setting, trials, seeds, Path(args.output), train, tuning_round=tuning_round)
+        study = tune(args.algorithm, setting, trials, seeds, Path(args.output), train, tuning_round=tuning_round)
     best = study.best_trial
     print(f"{study.study_name}: {len(study.trials)} trials; best: trial {best.number}, value {best.value:.3f}")
     print(f"  its settings: {best.params}")

@@ -356,7 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="complete trials to reach (the same for every algorithm; default: the round's)",
     )
     tune.add_argument(
-        "--setting", default=TUNING_SETTING, help=f"the pilot setting trials train in (default: {TUNING_SETTING})"
+        "--setting", help=f"the pilot setting trials train in (default: the round's, else {TUNING_SETTING})"
     )
     tune.add_argument(
         "--seeds",

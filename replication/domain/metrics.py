@@ -6,6 +6,7 @@ Statistical inference over these (bootstrap intervals, verdicts) is in :mod:`rep
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
@@ -15,9 +16,13 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = [
+    "COLLAPSE_DROP",
+    "COLLAPSE_WINDOW",
     "JOINTS",
     "LATE_FRACTION",
+    "Collapse",
     "average_score",
+    "collapse",
     "episode_summary",
     "final_distance",
     "final_joint_velocities",
@@ -131,6 +136,50 @@ def late_window(log: pd.DataFrame | ArrayLike, fraction: float = LATE_FRACTION, 
         return frame[episodes > episodes.max() - _late_width(episodes.nunique(), fraction)]
     runs = frame.groupby(list(by), sort=False)["episode"]
     return frame[frame["episode"] > runs.transform("max") - _late_width(runs.transform("nunique"), fraction)]
+
+
+COLLAPSE_WINDOW = 500
+"""Episodes of the sliding window in which a run's Case-1 share is measured."""
+
+COLLAPSE_DROP = 0.2
+"""A run collapsed when its last window's Case-1 share is more than this below its best window's."""
+
+
+@dataclass(frozen=True)
+class Collapse:
+    """A run's Case-1 episodes in its best and in its last sliding window, counted (so that a drop of
+    exactly :data:`COLLAPSE_DROP` is not a collapse by a float rounding)."""
+
+    best_successes: int
+    last_successes: int
+    window: int
+    best_end: int
+    """The episode that ends the best window (the first, where several tie)."""
+
+    @property
+    def best(self) -> float:
+        return self.best_successes / self.window
+
+    @property
+    def last(self) -> float:
+        return self.last_successes / self.window
+
+    @property
+    def drop(self) -> float:
+        return (self.best_successes - self.last_successes) / self.window
+
+    @property
+    def collapsed(self) -> bool:
+        return self.best_successes - self.last_successes > COLLAPSE_DROP * self.window
+
+
+def collapse(success: ArrayLike, window: int = COLLAPSE_WINDOW) -> Collapse:
+    """The best and the last ``window``-episode Case-1 counts of a run's per-episode outcomes (in order)."""
+    sums = rolling_successes(success, window)  # sums[i]: episodes i+1 … i+window
+    if not len(sums):
+        raise ValueError(f"a run of {len(np.asarray(success))} episodes has no window of {window}")
+    best = int(np.argmax(sums))
+    return Collapse(int(sums[best]), int(sums[-1]), window, best + window)
 
 
 def improvement(ours: ArrayLike, other: ArrayLike, higher_is_better: bool) -> Any:

@@ -3,7 +3,7 @@ with the diagnostics log (:mod:`replication.domain.agents.diagnostics`) and with
 mechanisms off in turn, on seeds that collapsed and seeds that did not.
 
 In the confirmatory study 8 of 26 ATRTD3 seeds end more than 0.2 below their best 500-episode
-window (:func:`replication.analysis.diagnosis.collapse`), against 2 of 26 TD3 seeds. The ``full``
+window (:func:`replication.domain.metrics.collapse`), against 2 of 26 TD3 seeds. The ``full``
 arm is the committed run itself (its config hash), retrained with its diagnostics on the CPU kind
 that trained it (an AMD EPYC with AVX2, native kernels), so that every arm pairs bitwise with the
 committed run up to the mechanism switched off. Each switch keeps the random streams aligned: a

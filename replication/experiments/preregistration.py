@@ -14,7 +14,7 @@ Endpoints (:data:`ENDPOINTS`) are per-seed measures of a run, computed by
   Case-1 share first reaches 50% (90%), a run that never does counting as the horizon (its length):
   a restricted time to the goal, lower is better;
 - ``collapsed``: 1 if the run ends more than 0.2 below its best 500-episode window (a late collapse,
-  :func:`replication.analysis.diagnosis.collapse`), else 0, lower is better; its mean difference is
+  :func:`replication.domain.metrics.collapse`), else 0, lower is better; its mean difference is
   a difference of collapse rates, and its signed-rank test a sign test of the discordant seeds;
 - ``greedy_success``: the greedy policy's Case-1 share over the evaluation episodes (held-out targets,
   no exploration noise, no amnesia) of the evaluations run in the late window, higher is better.

@@ -38,10 +38,13 @@ if TYPE_CHECKING:
 __all__ = [
     "ENDPOINT",
     "FIRST",
+    "LESS_COLLAPSES",
+    "OBJECTIVES",
     "ROUNDS",
     "SEARCH_SPACES",
     "SECOND",
     "STARTUP_TRIALS",
+    "THIRD",
     "TUNING_SEED",
     "TUNING_SEEDS",
     "TUNING_SETTING",
@@ -56,6 +59,7 @@ __all__ = [
     "objective_value",
     "open_study",
     "round_best",
+    "setting_of",
     "study_name",
     "trial_specs",
     "trials_table",
@@ -72,6 +76,17 @@ ENDPOINT = (
 what the paper's Figs. 7–8 show (success over training), it is defined for every run (no censoring,
 unlike a time to a threshold), it reads the same at any training length, and it is the measure on
 which the paper-like reading fails (≈ 0.2). Ours."""
+
+LESS_COLLAPSES = (
+    "the late-window Case-1 share averaged over the trial's seeds, less the share of its seeds that collapsed "
+    "(a last 500-episode window more than 0.2 below the run's best, metrics.collapse)"
+)
+"""The objective of a round that must not reward luck (issue 42): a setting that wins on two seeds and
+falls on the third scores a third of a point below one that holds on all three, about three times
+the spread of the late share over seeds at 256-256. Ours."""
+
+OBJECTIVES = (ENDPOINT, LESS_COLLAPSES)
+"""What a round's trials may score."""
 
 TUNING_SEEDS = tuple(SEED_BLOCKS["tuning"][:2])
 """The seeds of every trial (201, 202): two, the same for every algorithm and trial. Ours."""
@@ -157,6 +172,14 @@ class Round:
     base_from: Mapping[str, str] = field(default_factory=dict)
     """Per algorithm: the algorithm of the same round whose best trial's settings its trials train on
     (that search must be complete first)."""
+    objective: str = ENDPOINT
+    """What each trial scores (one of :data:`OBJECTIVES`)."""
+    setting: str | None = None
+    """The one pilot setting the round searches in (None: the one ``--setting`` names)."""
+
+    def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"unknown objective {self.objective!r}; expected one of {OBJECTIVES}")
 
 
 FIRST = Round(
@@ -187,8 +210,54 @@ of 4 seeds (203–206, which no trial of the first round used: its best settings
 confirmatory study's primary endpoint. The space is the first round's, which reaches small κ·T
 (κ from 0, T from 2), where the collapse diagnosis points. Ours."""
 
-ROUNDS = {"first": FIRST, "second": SECOND}
+_REFERENCE = {  # the TD3 reference's learning rates and noise: the agent's defaults (AgentConfig)
+    "agent.actor_lr": 3e-4,
+    "agent.critic_lr": 3e-4,
+    "agent.exploration_noise": 0.1,
+}
+_AROUND_REFERENCE = {
+    "agent.actor_lr": Param(1e-4, 1e-3, log=True),
+    "agent.critic_lr": Param(1e-4, 1e-3, log=True),
+    "agent.exploration_noise": Param(0.05, 0.3, log=True),
+}
+_CONSTANTS = {name: p for name, p in SEARCH_SPACES["atrtd3"].items() if name != "agent.rebirth_threshold"}
+_DEFAULT_CONSTANTS = {  # ATRTD3's four constants at the agent's defaults (AgentConfig)
+    "agent.tetanic_top_t": 32,
+    "agent.tetanic_kappa": 0.5,
+    "agent.amnesia_threshold": 0.001,
+    "agent.amnesia_k": 0.01,
+}
+
+THIRD = Round(
+    "third",
+    "the third round (issue 42), on the base where TD3 learns (td3_256: 256-256 networks, the TD3 "
+    "reference's hyperparameters): TD3 over its learning rates and noise around the reference's, ATRTD3 "
+    "over its four constants together with the same learning rates and noise; each starts from its "
+    "defaults (trial 0); 6 trials of 3 fresh tuning seeds each, the same budget for both, scored by "
+    "LESS_COLLAPSES",
+    tuple(SEED_BLOCKS["tuning"][6:9]),
+    6,
+    {"td3": dict(_AROUND_REFERENCE), "atrtd3": {**_CONSTANTS, **_AROUND_REFERENCE}},
+    {"td3": dict(_REFERENCE), "atrtd3": {**_DEFAULT_CONSTANTS, **_REFERENCE}},
+    objective=LESS_COLLAPSES,
+    setting="td3_256",
+)
+"""The deciding study's tuning (issue 42). Neither search builds on the other: ATRTD3 searches its
+learning rates and noise with its constants, which no earlier round did, so both are tuned from the
+same starting point, each at its own defaults. The ranges: a factor of about three either side of the
+reference's learning rates and noise, ATRTD3's constants over the first round's ranges (its rebirth
+threshold stays at its default). 6 trials of 3 seeds (207–209, which no round used) at 5,000 episodes
+cost about 6 core-hours per algorithm at 256-256, within the issue's budget; 3 seeds so that the
+objective sees a collapse on one of them. Ours."""
+
+ROUNDS = {"first": FIRST, "second": SECOND, "third": THIRD}
 """The rounds of tuning, by name (``replicate tune --round``)."""
+
+
+def setting_of(tuning_round: Round, setting: str | None = None) -> str:
+    """The pilot setting a search of ``tuning_round`` trains in: the one named, else the round's own,
+    else :data:`~replication.experiments.readings.TUNING_SETTING`."""
+    return setting or tuning_round.setting or TUNING_SETTING
 
 
 def check_tuning_seeds(seeds: list[int]) -> list[int]:
@@ -213,6 +282,8 @@ def _check(
         raise ValueError(f"unknown algorithm {algorithm!r}; {where} {list(tuning_round.spaces)}")
     if setting not in settings:
         raise ValueError(f"unknown pilot setting {setting!r}; expected one of {list(settings)}")
+    if tuning_round.setting is not None and setting != tuning_round.setting:
+        raise ValueError(f"the {tuning_round.name} round searches in {tuning_round.setting!r}, got --setting {setting}")
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ValueError(f"--trials must be a positive integer, got {trials!r}")
 
@@ -238,12 +309,18 @@ def trial_specs(
     return reading_specs(table, [setting], seeds, Path(output) / tuning_round.name / algorithm / f"trial{number:03d}")
 
 
-def objective_value(specs: list[RunSpec], fraction: float = LATE_FRACTION) -> float:
-    """:data:`ENDPOINT` of complete runs: the mean over runs of their late-window success share."""
-    from replication.domain.metrics import late_window
+def objective_value(specs: list[RunSpec], fraction: float = LATE_FRACTION, objective: str = ENDPOINT) -> float:
+    """``objective`` (:data:`ENDPOINT`, the mean over runs of their late-window success share, or
+    :data:`LESS_COLLAPSES`, that less the share of runs that collapsed) of complete runs."""
+    from replication.domain.metrics import collapse, late_window
 
-    shares = [float(late_window(read_log(spec.path(".csv")), fraction)["success"].mean()) for spec in specs]
-    return float(sum(shares) / len(shares))
+    if objective not in OBJECTIVES:
+        raise ValueError(f"unknown objective {objective!r}; expected one of {OBJECTIVES}")
+    successes = [read_log(spec.path(".csv"))["success"].to_numpy(dtype=float) for spec in specs]
+    value = sum(float(late_window(s, fraction).mean()) for s in successes) / len(successes)
+    if objective == LESS_COLLAPSES:
+        value -= sum(collapse(s).collapsed for s in successes) / len(successes)
+    return float(value)
 
 
 def study_name(algorithm: str, setting: str, tuning_round: Round = FIRST) -> str:
@@ -328,7 +405,7 @@ def tune(
             number, params = trial.number, trial.params
         specs = trial_specs(algorithm, setting, params, number, seeds, output, settings, base, tuning_round)
         train(specs)
-        study.tell(number, objective_value(specs))
+        study.tell(number, objective_value(specs, objective=tuning_round.objective))
 
 
 def _base(storage: Path, algorithm: str, setting: str, tuning_round: Round) -> dict[str, object]:
@@ -383,7 +460,7 @@ def _check_same_search(
         "sampler_seed": seed,
         "space": {n: [p.low, p.high, p.log, p.integer] for n, p in tuning_round.spaces[algorithm].items()},
         "setting": setting,
-        "endpoint": ENDPOINT,
+        "endpoint": tuning_round.objective,
     }
     if tuning_round.name:  # the first round's studies predate these records
         record |= {

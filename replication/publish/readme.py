@@ -192,6 +192,13 @@ def _pilot(path: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _base_pilot(path: Path) -> str:
+    """The base pilot of the deciding study (notebook 11's exports)."""
+    from replication.publish.base_pilot import read_base_pilot
+
+    return read_base_pilot(path)
+
+
 def _pilot_words(path: Path) -> str:
     """The pilot's answer in words (notebook 11's), from its exported tables."""
     contrasts = path.with_name("pilot_contrasts.csv")
@@ -688,6 +695,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "study-peer-words": ("data/tables/robustness_peer.csv", _peer_words),
     "pilot": ("data/tables/pilot_summary.csv", _pilot),
     "pilot-words": ("data/tables/pilot_summary.csv", _pilot_words),
+    "base-pilot": ("data/tables/base_pilot_endpoints.csv", _base_pilot),
     "tuning": ("data/tables/tuning_budget.csv", _tuning),
     "tuning-second": ("data/tuning", _tuning_second),
     "held-out-words": ("data/tables/held_out_summary.csv", _held_out_words),

@@ -21,7 +21,7 @@ import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_label
 from replication.experiments.preregistration import Preregistration
-from replication.publish.study_words import CONSTANTS_SAID, signed
+from replication.publish.study_words import CONSTANTS_SAID, side_label, signed
 from replication.publish.templates import render
 
 __all__ = [
@@ -77,12 +77,19 @@ class Test:
     """The two-sided signed-rank p, raw; ``p_adjusted`` after the family's correction."""
     p_adjusted: float
     p_superiority: float
-    """The one-sided superiority p after Holm (NaN where the plan has none)."""
+    """The one-sided superiority p after Holm (NaN where the plan has none); raw: ``p_superiority_raw``."""
     tost_p: float
     margin: float
     iqm_x: float
     iqm_y: float
     verdict: str
+    p_superiority_raw: float = math.nan
+    p_x_better: float = math.nan
+    """The probability of improvement: P(x's seed beats y's)."""
+    streams_agreeing: float = math.nan
+    """The share of other bootstrap streams whose interval holds or excludes zero as this one (NaN: not run)."""
+    interval_end_shift: float = math.nan
+    """The most an interval's end moves over the other streams."""
 
     @classmethod
     def of(cls, row: pd.Series) -> Test:
@@ -103,6 +110,10 @@ class Test:
             float(row["iqm_x"]),
             float(row["iqm_y"]),
             str(row["verdict"]),
+            float(row.get("p_superiority", math.nan)),
+            float(row.get("p_x_better", math.nan)),
+            float(row.get("streams_agreeing", math.nan)),
+            float(row.get("interval_end_shift", math.nan)),
         )
 
     @property
@@ -113,6 +124,15 @@ class Test:
     @property
     def label(self) -> str:
         return endpoint_label(self.endpoint)
+
+    @property
+    def sides(self) -> str:
+        """x − y in words: "ATRTD3 − TD3", "positive control (TD3) − TD3"."""
+        return f"{side_label(self.x)} − {side_label(self.y)}"
+
+    @property
+    def holds_zero(self) -> bool:
+        return self.low <= 0 <= self.high
 
     @property
     def noun(self) -> str:

@@ -15,8 +15,10 @@ from replication.common.names import ALGORITHM_LABELS, ALGORITHM_NAMES
 from replication.domain.metrics import LATE_FRACTION
 from replication.experiments.preregistration import Control, Preregistration
 from replication.experiments.readings import READINGS
+from replication.publish.templates import render
 
 __all__ = [
+    "CONTROL_WORDS",
     "answer_text",
     "claims_text",
     "confirmatory_answer",
@@ -534,6 +536,17 @@ def plain_answer(
     return "\n".join(lines)
 
 
+CONTROL_WORDS = {
+    "positive_control": (
+        "detected, as it must be",
+        "NOT detected on every endpoint it is judged on, though planted to be: where its verdict is not the "
+        "planted direction, no planted effect vouches for the test's sensitivity",
+    ),
+    "negative_control": ("not detected, as it must not be", "detected: a false alarm"),
+}
+"""What a control's outcome means, passed or not (``confirmatory_result.md.j2``)."""
+
+
 def confirmatory_text(
     planned: int,
     complete: int,
@@ -545,60 +558,28 @@ def confirmatory_text(
     waiting: str = "",
 ) -> str:
     """The confirmatory study's answer in the pre-registered words
-    (:func:`~replication.analysis.confirmatory.confirmatory_tests`): the primary verdict with its
-    interval and p-values, the secondary ones, whether the controls did what they are for, and every
-    deviation; or, until every run is in, how many are (and what the study waits for, if it cannot
-    begin), and that nothing is read before (no interim look)."""
+    (:func:`~replication.analysis.confirmatory.confirmatory_tests`, ``confirmatory_result.md.j2``): the
+    primary verdict with its interval and p-values, the secondary ones, whether the controls did what
+    they are for, and every deviation; or, until every run is in, how many are (and what the study
+    waits for, if it cannot begin), and that nothing is read before (no interim look)."""
+    from replication.publish.second_study import Test
+
+    context: dict[str, object] = dict(study=study, command=command, planned=planned, complete=complete)
     if tests is None or complete < planned:
-        wait = f" It cannot begin yet: {waiting}." if waiting else ""
-        return (
-            f"{study} has {complete} of its {planned} runs complete.{wait} By its pre-registration no result is "
-            f"read before all are in (no interim look): train the rest with `{command}`."
-        )
-
-    def line(r: pd.Series) -> str:
-        one_sided = ""
-        if pd.notna(r.get("p_superiority")):  # a plan's one-sided superiority test, which decides "better"
-            one_sided = f"one-sided p {r['p_superiority']:.3g}, corrected {r['p_superiority_adjusted']:.3g}; two-sided "
-        return (
-            f"{side_label(r['x'])} − {side_label(r['y'])}, {endpoint_label(r['endpoint'])}: "
-            f"{r['mean_difference']:+.3g} [{r['low']:+.3g}, {r['high']:+.3g}] "
-            f"({r['seeds']} seeds; {one_sided}Wilcoxon p {r['p']:.3g}, corrected {r['p_adjusted']:.3g}; "
-            f"TOST p {r['tost_p']:.3g} at ±{r['margin']:g}; P(first better) {r['p_x_better']:.2f}): **{r['verdict']}**"
-        )
-
-    primary = tests[tests["family"] == "primary"]
-    secondary = tests[tests["family"] == "secondary"]
-    lines = [f"- Primary: {line(r)}." for _, r in primary.iterrows()]
-    lines += [f"- Secondary: {line(r)}." for _, r in secondary.iterrows()]
-    words = {
-        "positive_control": (
-            "detected, as it must be",
-            "NOT detected on every endpoint it is judged on, though planted to be: where its verdict is not the "
-            "planted direction, no planted effect vouches for the test's sensitivity",
-        ),
-        "negative_control": ("not detected, as it must not be", "detected: a false alarm"),
-    }
-    for name, passed in controls.items():
-        shown = "; ".join(line(r) for _, r in tests[tests["family"] == name].iterrows())
-        lines.append(f"- {name.replace('_', ' ').capitalize()}: {words[name][0 if passed else 1]} ({shown}).")
+        return render("confirmatory_result", waiting=waiting, **context).rstrip("\n")
+    typed = [Test.of(r) for _, r in tests.iterrows()]
+    shifts: list[tuple[str, float]] = []
     if tests["streams_agreeing"].notna().any():
-        shifts = tests.groupby("endpoint", sort=False)["interval_end_shift"].max()
-        moved = "; ".join(f"{endpoint_label(str(e))} {shift:.2g}" for e, shift in shifts.items())
-        unstable = tests[tests["streams_agreeing"] < 1]
-        flips = "; ".join(
-            f"{side_label(r['x'])} − {side_label(r['y'])} on the {endpoint_label(r['endpoint'])}, whose interval "
-            f"{'holds' if r['low'] <= 0 <= r['high'] else 'excludes'} zero here and not in "
-            f"{1 - r['streams_agreeing']:.0%} of the other streams"
-            for _, r in unstable.iterrows()
-        )
-        where = f"in every stream but: {flips}." if flips else "in every stream."
-        lines.append(
-            f"- Stability over other bootstrap streams: the intervals' ends move by at most ({moved}). Every "
-            f"interval holds or excludes zero as here {where} The tests draw nothing: their verdicts are the "
-            "same in every stream."
-        )
-    lines.append(
-        "- Deviations from the pre-registration: " + ("; ".join(deviations) if deviations else "none found") + "."
-    )
-    return "\n".join(lines)
+        by_endpoint = tests.groupby("endpoint", sort=False)["interval_end_shift"].max()
+        shifts = [(endpoint_label(str(e)), float(shift)) for e, shift in by_endpoint.items()]
+    return render(
+        "confirmatory_result",
+        waiting=None,
+        tests=typed,
+        controls=controls,
+        control_words=CONTROL_WORDS,
+        shifts=shifts,
+        unstable=[t for t in typed if t.streams_agreeing < 1],
+        deviations=deviations,
+        **context,
+    ).rstrip("\n")

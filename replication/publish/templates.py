@@ -29,6 +29,11 @@ def _p(value: float) -> str:
     return f"{value:.2g}"
 
 
+def _g(value: float, digits: int = 6, sign: bool = False) -> str:
+    """``value`` at ``digits`` significant digits, as Python's ``g`` format writes it: "+0.0547", "1.6e-06"."""
+    return f"{value:{'+' if sign else ''}.{digits}g}"
+
+
 def _percent(value: float, digits: int = 0) -> str:
     """A share as a percentage: 0.159 → "15.9%" at one digit."""
     return f"{100 * value:.{digits}f}%"
@@ -51,7 +56,7 @@ def _environment() -> Any:
         keep_trailing_newline=True,
         autoescape=False,  # Markdown, not HTML
     )
-    env.filters.update(number=number, signed=signed_number, p=_p, percent=_percent, points=_points)
+    env.filters.update(number=number, signed=signed_number, g=_g, p=_p, percent=_percent, points=_points)
     return env
 
 

@@ -350,7 +350,7 @@ def test_a_failed_positive_control_is_said_with_its_difference_and_what_it_costs
 
 
 def test_a_collapse_is_the_drop_from_the_best_sliding_window_to_the_last():
-    from replication.analysis.diagnosis import collapse
+    from replication.domain.metrics import collapse
 
     # 4-episode windows over 1 1 1 1 0 0 0 1: best 1.0 (episodes 1-4), last 0.25 (episodes 5-8)
     c = collapse([1, 1, 1, 1, 0, 0, 0, 1], window=4)
@@ -371,7 +371,7 @@ def test_the_committed_confirmatory_atrtd3_runs_collapse_as_the_issue_counts():
     """8 of 26 ATRTD3 seeds of the confirmatory comparison end more than 0.2 below their best
     500-episode window, 2 of 26 TD3 seeds (counted from the committed logs; TD3's seed 302 drops by
     exactly 0.2, from 0.70 to 0.50, which is not more)."""
-    from replication.analysis.diagnosis import collapse
+    from replication.domain.metrics import collapse
     from replication.experiments.runs import read_log
 
     root = Path(__file__).resolve().parents[2] / "data/confirmatory/comparison/study"

@@ -293,9 +293,8 @@ def test_the_rolling_share_is_pandas_rolling_sum_over_full_windows_and_both_endp
     """One rolling Case-1 count (metrics.rolling_successes): convergence speed and the collapse read it."""
     import pandas as pd
 
-    from replication.analysis.diagnosis import collapse
     from replication.analysis.evidence import episodes_to_share
-    from replication.domain.metrics import rolling_successes
+    from replication.domain.metrics import collapse, rolling_successes
 
     rng = np.random.default_rng(4)
     success = rng.uniform(size=300) < np.linspace(0.1, 0.9, 300)

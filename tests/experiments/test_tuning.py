@@ -272,3 +272,56 @@ def test_the_second_round_starts_at_the_first_rounds_best_and_atrtd3_searches_on
         )
         assert specs[0].directory.parts[-6:-3] == ("again", "atrtd3", f"trial{trained.index(specs):03d}")
     assert trained[0][0].config.agent.tetanic_top_t == SECOND.first["atrtd3"]["agent.tetanic_top_t"]
+
+
+def test_the_third_round_searches_both_algorithms_alike_on_the_base_where_td3_learns(tmp_path):
+    """Issue 42: TD3's learning rates and noise, and ATRTD3's four constants with the same three, in
+    td3_256, from each one's defaults, on seeds no round used, scored by the late share less collapses."""
+    from replication.domain.agents.config import AgentConfig
+    from replication.experiments.tuning import FIRST, LESS_COLLAPSES, ROUNDS, SECOND, THIRD, setting_of
+
+    assert ROUNDS["third"] is THIRD and THIRD.setting == "td3_256" and THIRD.objective == LESS_COLLAPSES
+    assert set(THIRD.spaces) == {"td3", "atrtd3"} and not THIRD.base_from
+    td3, atrtd3 = THIRD.spaces["td3"], THIRD.spaces["atrtd3"]
+    assert atrtd3.keys() == td3.keys() | {
+        f"agent.{n}" for n in ("tetanic_top_t", "tetanic_kappa", "amnesia_threshold", "amnesia_k")
+    }
+    defaults = AgentConfig()
+    for name, value in THIRD.first["atrtd3"].items():  # each trial 0 is the agent's defaults, inside its range
+        assert (
+            value == getattr(defaults, name.removeprefix("agent.")) and atrtd3[name].low <= value <= atrtd3[name].high
+        )
+    assert THIRD.first["td3"] == {k: v for k, v in THIRD.first["atrtd3"].items() if k in td3}
+    earlier = {*FIRST.seeds, *SECOND.seeds}
+    assert len(THIRD.seeds) == 3 and not earlier & set(THIRD.seeds) and check_tuning_seeds(list(THIRD.seeds))
+    assert setting_of(THIRD) == "td3_256" and setting_of(SECOND) == TUNING_SETTING == setting_of(FIRST)
+    with pytest.raises(ValueError, match="the third round searches in 'td3_256', got --setting td3_64_scaled"):
+        tune("td3", "td3_64_scaled", 1, list(THIRD.seeds), tmp_path, _train, tuning_round=THIRD)
+
+
+def test_the_late_share_less_collapses_takes_a_third_of_a_point_for_one_collapsed_seed_of_three(tmp_path):
+    import numpy as np
+
+    from replication.experiments.runs import LOG_COLUMNS
+    from replication.experiments.tuning import ENDPOINT, LESS_COLLAPSES
+
+    class Spec:
+        def __init__(self, success):
+            self.file = tmp_path / f"run{len(list(tmp_path.iterdir()))}.csv"
+            frame = {c: np.zeros(len(success)) for c in LOG_COLUMNS}
+            frame["episode"], frame["success"] = np.arange(1, len(success) + 1), success
+            import pandas as pd
+
+            pd.DataFrame(frame)[list(LOG_COLUMNS)].to_csv(self.file, index=False)
+
+        def path(self, suffix):
+            return self.file
+
+    held = np.r_[np.zeros(1000), np.ones(1000)]  # learns and keeps it: late share 1, no collapse
+    fell = np.r_[np.ones(1500), np.zeros(500)]  # learns at once, then falls: late share 0, collapsed
+    specs = [Spec(held), Spec(held), Spec(fell)]
+    assert objective_value(specs) == pytest.approx(2 / 3)
+    assert objective_value(specs, objective=ENDPOINT) == pytest.approx(2 / 3)
+    assert objective_value(specs, objective=LESS_COLLAPSES) == pytest.approx(2 / 3 - 1 / 3)
+    with pytest.raises(ValueError, match="unknown objective 'best seed'"):
+        objective_value(specs, objective="best seed")

@@ -4,6 +4,7 @@ as one namespace: ``figures.plot_fig7``, ``figures.save_figure``."""
 from replication.publish.figures.environment import arm_points, plot_arm, plot_outcome_cases, plot_reward_decomposition
 from replication.publish.figures.paper import plot_fig7, plot_fig8, plot_fig10, plot_fig11, plot_improvement_bars
 from replication.publish.figures.studies import (
+    plot_base_pilot,
     plot_confirmatory_curves,
     plot_confirmatory_differences,
     plot_forest,
@@ -38,6 +39,7 @@ __all__ = [
     "arm_points",
     "paper_style",
     "plot_arm",
+    "plot_base_pilot",
     "plot_confirmatory_curves",
     "plot_confirmatory_differences",
     "plot_fig7",

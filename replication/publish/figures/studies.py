@@ -25,6 +25,7 @@ from replication.publish.figures.style import ALGORITHM_COLORS, COLUMN_WIDTH, FU
 
 __all__ = [
     "FRONT_FONT",
+    "plot_base_pilot",
     "plot_confirmatory_curves",
     "plot_confirmatory_differences",
     "plot_forest",
@@ -160,6 +161,27 @@ def plot_pilot_curves(logs: pd.DataFrame, smoothing: int = 100) -> plt.Figure:
     ax.axhline(0.8, color="0.4", linewidth=0.7, linestyle=":", label="the bar: 80% Case 1")
     ax.set_xlabel("episode")
     ax.set_ylabel(f"Case-1 share (rolling {smoothing})")
+    ax.set_ylim(0, 1)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside right center", fontsize=8, frameon=False)
+    return fig
+
+
+def plot_base_pilot(logs: pd.DataFrame, medians: pd.Series, horizon: int, smoothing: int = 100) -> plt.Figure:
+    """The base pilot: each seed's rolling Case-1 share (``smoothing`` episodes, thin), the median over
+    seeds of each 500-episode window's share (dots, :func:`~replication.analysis.base_pilot.window_medians`)
+    and the horizon the pilot gives (dashed)."""
+    fig, ax = plt.subplots(figsize=(FULL_WIDTH, 2.8), layout="constrained")
+    for _, run in logs.groupby("group"):
+        rolling = run["success"].astype(float).rolling(smoothing).mean()
+        ax.plot(run["episode"], rolling, color="tab:orange", linewidth=0.5, alpha=0.45)
+    ax.plot([], [], color="tab:orange", linewidth=0.5, label=f"one seed (rolling {smoothing})")
+    step = int(medians.index[0])
+    ax.plot(medians.index - step / 2, medians.to_numpy(), "o-", color="black", markersize=3, linewidth=1.0,
+            label=f"median over seeds, per {step}-episode window")  # fmt: skip
+    ax.axvline(horizon, color="0.3", linestyle="--", linewidth=0.8, label=f"horizon: {horizon:,} episodes")
+    ax.axhline(0.8, color="0.4", linewidth=0.7, linestyle=":", label="the bar: 80% Case 1")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("Case-1 share")
     ax.set_ylim(0, 1)
     fig.legend(*ax.get_legend_handles_labels(), loc="outside right center", fontsize=8, frameon=False)
     return fig

@@ -1,0 +1,93 @@
+"""The base pilot's reading (notebook 11, docs/pilot.md): its acceptance, its horizon and the spread
+of its candidate endpoints, typed here and worded in ``templates/base_pilot.md.j2``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from replication.analysis.base_pilot import (
+    LEVEL_RISE,
+    MAX_COLLAPSES,
+    MIN_MEDIAN_GREEDY,
+    BaseVerdict,
+    base_verdict,
+    endpoint_spread,
+    levelling_horizon,
+)
+from replication.publish.templates import render
+
+__all__ = ["ENDPOINT_LABELS", "BaseReading", "base_reading", "base_text", "read_base_pilot"]
+
+ENDPOINT_LABELS = {
+    "late_success": "late-window Case-1 share",
+    "greedy_success": "late greedy-evaluation Case-1 share",
+    "episodes_to_50": "episodes to a rolling 50% share",
+    "log_episodes_to_50": "log of those episodes",
+    "early_success": "Case-1 share over the first half",
+}
+"""The candidate endpoints (:func:`~replication.analysis.base_pilot.base_pilot_endpoints`) in words."""
+
+
+@dataclass(frozen=True)
+class BaseReading:
+    """What the base pilot shows: its verdict, TD3's curve by window (``medians``), the horizon it
+    gives, each candidate endpoint's mean and SD over seeds, and the paper's smaller late-stage claim
+    (a relative gain, ``paper_late_claim``) as a difference in the late share on this base."""
+
+    verdict: BaseVerdict
+    medians: pd.Series
+    horizon: int
+    levelled: bool
+    means: pd.Series
+    spread: pd.Series
+    paper_late_claim: float
+
+    @property
+    def paper_late_effect(self) -> float:
+        return self.paper_late_claim * float(self.means["late_success"])
+
+    @property
+    def rises(self) -> pd.Series:
+        """Each window's median less the median 1,000 episodes before (NaN for the first two)."""
+        return self.medians - self.medians.shift(2)
+
+
+def base_reading(endpoints: pd.DataFrame, medians: pd.Series) -> BaseReading:
+    """The reading of the base pilot from its per-seed endpoints and its window medians."""
+    from replication.analysis.claims import claimed
+    from replication.publish.second_study import PAPER_LATE_CLAIM
+
+    horizon, levelled = levelling_horizon(medians)
+    columns = list(ENDPOINT_LABELS)
+    return BaseReading(
+        base_verdict(endpoints),
+        medians,
+        horizon,
+        levelled,
+        endpoints[columns].mean(),
+        endpoint_spread(endpoints),
+        claimed(PAPER_LATE_CLAIM) / 100,
+    )
+
+
+def base_text(reading: BaseReading) -> str:
+    """The base pilot's reading in words and two small tables (Markdown)."""
+    return render(
+        "base_pilot",
+        r=reading,
+        max_collapses=MAX_COLLAPSES,
+        min_greedy=MIN_MEDIAN_GREEDY,
+        rise=LEVEL_RISE,
+        labels=ENDPOINT_LABELS,
+    )
+
+
+def read_base_pilot(path: Path) -> str:
+    """The docs block from notebook 11's exports: ``base_pilot_endpoints.csv`` (``path``) and
+    ``base_pilot_windows.csv`` beside it."""
+    endpoints = pd.read_csv(path, index_col="group")
+    windows = pd.read_csv(path.with_name("base_pilot_windows.csv"), index_col="episode")["median_success"]
+    return base_text(base_reading(endpoints, windows))

@@ -1,0 +1,56 @@
+"""The base pilot's reading in words (issue 42): accepted or not by the declared rule, the horizon
+levelled or not, and each candidate endpoint's mean and SD, from hand-made endpoints."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from replication.experiments.readings import BASE_PILOT_SEEDS
+from replication.publish.base_pilot import base_reading, base_text, read_base_pilot
+
+LEVELLING = pd.Series([0.1, 0.3, 0.5, 0.6, 0.7, 0.75, 0.76, 0.77, 0.775, 0.78], index=range(500, 5001, 500))
+
+
+def _endpoints(collapses: int = 0, greedy: float = 0.9) -> pd.DataFrame:
+    n = len(BASE_PILOT_SEEDS)
+    late = np.linspace(0.7, 0.9, n)
+    return pd.DataFrame(
+        {
+            "late_success": late,
+            "greedy_success": np.full(n, greedy),
+            "episodes_to_50": np.linspace(500, 1500, n),
+            "log_episodes_to_50": np.log(np.linspace(500, 1500, n)),
+            "early_success": np.full(n, 0.4),
+            "collapsed": np.arange(n) < collapses,
+            "learned": (late >= 0.8) & (greedy >= 0.8),
+        },
+        index=pd.Index(BASE_PILOT_SEEDS, name="group"),
+    )
+
+
+def test_an_accepted_base_that_levels_off_says_so_with_its_numbers():
+    text = base_text(base_reading(_endpoints(collapses=1), LEVELLING))
+    assert text.startswith("**The base is accepted** by the rule committed before its new runs were read")
+    assert "1 of 16 seeds collapsed, the median greedy late success is 0.90, and 8 of 16 seeds learned" in text
+    assert "TD3's curve levels off at 4,500 episodes" in text and "failed on" not in text
+    assert "| 4,500 | 0.78 | +0.015 |" in text and "| 500 | 0.10 | – |" in text  # 0.775 − 0.76
+    assert "| late-window Case-1 share | 0.800 | 0.063 |" in text  # SD of 16 evenly from 0.7 to 0.9, ddof 1
+    assert "| episodes to a rolling 50% share | 1,000 | 317 |" in text
+    # 15.90% of the mean late share 0.800
+    assert "(15.90% of TD3's level, our reading) is a difference of +0.127 in the late-window share" in text
+
+
+def test_a_rejected_base_names_what_it_failed_on_and_a_rising_curve_is_said_to_rise():
+    rising = pd.Series(np.linspace(0.1, 0.8, 10), index=range(500, 5001, 500))
+    text = base_text(base_reading(_endpoints(collapses=3, greedy=0.7), rising))
+    assert text.startswith("**The base is not accepted**")
+    assert "It failed on: 3 of 16 seeds collapsed (at most 1); median greedy late success 0.70 (at least 0.8)." in text
+    assert "has not levelled off by 5,000 episodes" in text and "a curve still rising" in text
+
+
+def test_no_reading_until_every_seed_is_in_and_the_docs_block_reads_the_exports(tmp_path):
+    with pytest.raises(ValueError, match="the base pilot is not complete: seeds \\[139, 140"):
+        base_reading(_endpoints().drop(index=[139, 140]), LEVELLING)
+    _endpoints().to_csv(tmp_path / "base_pilot_endpoints.csv")
+    LEVELLING.rename("median_success").rename_axis("episode").to_frame().to_csv(tmp_path / "base_pilot_windows.csv")
+    assert read_base_pilot(tmp_path / "base_pilot_endpoints.csv") == base_text(base_reading(_endpoints(), LEVELLING))
