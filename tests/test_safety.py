@@ -63,7 +63,7 @@ def test_force_refuses_committed_runs_and_the_hint_points_elsewhere(clone, capsy
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "(episodes: 1200 there, 10 asked for)" in err  # and no field the user did not change
-    assert "it is committed data" in err and "--output DIR" in err  # not a command that replaces it
+    assert "it is committed data" in err and "--output ../replication-runs" in err  # not a command that replaces it
     assert main([*argv, "--force"]) == 2  # --force alone does not replace committed data
     assert "would replace 1 committed run(s)" in capsys.readouterr().err
     grid = ["grid", "--profile", "quick", "--seeds", "2", "--force", "--output", str(clone / "data/runs")]

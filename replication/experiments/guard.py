@@ -17,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from replication.common.files import tracked_by_git
-from replication.experiments.profiles import override_words, parse_overrides, resolve_config
+from replication.experiments.profiles import override_words, resolve_config
 from replication.experiments.readings import HELD_OUT, PILOT, READINGS, reading_specs
 from replication.experiments.runs import RUN_FILES, RunInTheWay, RunSpec, config_hash
 from replication.experiments.store import config_differences, run_state
@@ -89,9 +89,9 @@ def _candidates(spec: RunSpec) -> Iterable[tuple[list[str], list[RunSpec]]]:
     would train."""
     if not spec.compressed:  # a grid run or the sensitivity study's: `train` names it alone
         base = resolve_config(spec.profile).to_dict()
-        changes = config_differences(base, spec.config.to_dict())
-        sets = [f"--set={words}" for words in override_words({name: new for name, (_, new) in changes.items()})]
-        config = resolve_config(spec.profile, parse_overrides(s.removeprefix("--set=") for s in sets))
+        changes = {name: new for name, (_, new) in config_differences(base, spec.config.to_dict()).items()}
+        config = resolve_config(spec.profile, changes)  # the typed changes; words only for the hint
+        sets = [f"--set={words}" for words in override_words(changes)]
         words = ["train", "--algorithm", spec.algorithm, "--group", str(spec.group), "--profile", spec.profile]
         yield [*words, *sets, "--output", str(spec.output)], [replace(spec, config=config, study="")]
         return
