@@ -93,46 +93,48 @@ def summary_text(evidence: pd.DataFrame, medians: pd.DataFrame | None = None) ->
 
 
 def claims_text(evidence: pd.DataFrame, shown: tuple[str, ...] = ("base", "paper_like"), versus: str = "td3") -> str:
-    """Per claim, what holds under which reading, in words computed from ``evidence``: how many
-    reading × baseline comparisons gave each verdict, where the claim (or ATRTD3's advantage) holds,
-    and ATRTD3's probability of improvement over ``versus`` with its 95% interval over seeds in the
-    ``shown`` readings."""
+    """Per claim, what holds under which reading, in words computed from ``evidence`` (``claims.md.j2``):
+    how many reading × baseline comparisons gave each verdict, where the claim (or ATRTD3's advantage)
+    holds, and ATRTD3's probability of improvement over ``versus`` with its 95% interval over seeds in
+    the ``shown`` readings."""
     good = {"reproduced", "ATRTD3 better"}
-    lines = []
+    claims = []
     for claim, rows in evidence.groupby("claim", sort=False):
         verdicts = rows["verdict"].str.removesuffix(" (one seed)")
-        counts = ", ".join(f"{n} {v}" for v, n in verdicts.value_counts().items())
-        holds = rows[verdicts.isin(good)]
-        where = "; ".join(f"{r.reading} vs {r.versus.upper()}" for r in holds.itertuples()) or "nowhere"
         column, kind, bound = STUDY_CLAIMS[claim]
-        what = f"paper: {kind.replace('_', ' ')} {bound}%" if bound is not None else f"ours: {MEASURES[column].label}"
-        intervals = ", ".join(
-            f"{r.poi:.2f} [{r.poi_low:.2f}, {r.poi_high:.2f}] in {r.reading} ({r.seeds} seeds)"
-            for r in rows[(rows["versus"] == versus) & rows["reading"].isin(shown)].itertuples()
+        paper = bound is not None
+        claims.append(
+            {
+                "claim": claim,
+                "what": f"paper: {kind.replace('_', ' ')} {bound}%" if paper else f"ours: {MEASURES[column].label}",
+                "counts": [f"{n} {v}" for v, n in verdicts.value_counts().items()],
+                "comparisons": len(rows),
+                "readings": rows["reading"].nunique(),
+                "holds_word": "reproduced" if paper else "ATRTD3 better",
+                "where": [f"{r.reading} vs {r.versus.upper()}" for r in rows[verdicts.isin(good)].itertuples()],
+                "intervals": rows[(rows["versus"] == versus) & rows["reading"].isin(shown)].to_dict("records"),
+            }
         )
-        lines.append(
-            f"- **{claim}** ({what}): {counts} over {len(rows)} comparisons "
-            f"({rows['reading'].nunique()} readings × their baselines); "
-            f"{'reproduced' if bound is not None else 'ATRTD3 better'} {where}. "
-            f"P(ATRTD3 better than {versus.upper()}): {intervals}."
-        )
-    return "\n".join(lines)
+    return render("claims", claims=claims, versus=versus).rstrip("\n")
 
 
 def peer_text(peer: pd.DataFrame) -> str:
-    """What the peer comparison (:func:`~replication.analysis.evidence.peer_table`) shows, per reading and version of
-    our TD3, in
-    words computed from it: on which measures ours is better or worse than SB3's TD3."""
-    if peer.empty:
-        return "No peer runs yet: train them with replicate peer."
-    lines = []
-    for (reading, ours), rows in peer.groupby(["reading", "ours"], sort=False):
-        better, worse = (_measures_with(rows, v) for v in ("our TD3 better", "our TD3 worse"))
-        lines.append(
-            f"- {reading}, {ours}: better than SB3's TD3 on {better}, worse on {worse}, not shown different "
-            f"on the other {int((rows['verdict'] == 'no difference shown').sum())} of {len(rows)} measures."
-        )
-    return "\n".join(lines)
+    """What the peer comparison (:func:`~replication.analysis.evidence.peer_table`) shows, per reading
+    and version of our TD3, in words computed from it (``peer.md.j2``): on which measures ours is
+    better or worse than SB3's TD3."""
+    groups = peer.groupby(["reading", "ours"], sort=False) if len(peer) else []
+    rows = [
+        {
+            "reading": reading,
+            "ours": ours,
+            "better": _measures_with(group, "our TD3 better"),
+            "worse": _measures_with(group, "our TD3 worse"),
+            "same": int((group["verdict"] == "no difference shown").sum()),
+            "measures": len(group),
+        }
+        for (reading, ours), group in groups
+    ]
+    return render("peer", rows=rows).rstrip("\n")
 
 
 def _measures_with(rows: pd.DataFrame, verdict: str) -> str:
@@ -163,46 +165,19 @@ def controls_text(controls: pd.DataFrame) -> str:
 
 
 def pilot_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
-    """The pilot's answer in words, computed from :func:`~replication.analysis.pilot.pilot_summary` and
-    :func:`~replication.analysis.pilot.pilot_contrasts`."""
+    """The pilot's answer in words (``pilot.md.j2``), computed from
+    :func:`~replication.analysis.pilot.pilot_summary` and :func:`~replication.analysis.pilot.pilot_contrasts`."""
     ours = summary[summary["algorithm"] == "td3"]
-    learning = ours[ours["learns"]]
-    lines = []
-    if learning.empty:
-        best = ours.loc[ours["late_success_median"].idxmax()]
-        lines.append(
-            f"**In no setting of the pilot does TD3 learn the paper-like task** (late-window Case-1 share ≥ "
-            f"{LEARNED:.0%} in ≥ {LEARNED_SEEDS:.0%} of seeds). The best is `{best['setting']}`: median "
-            f"{best['late_success_median']:.2f} [quartiles {best['late_success_q25']:.2f}–"
-            f"{best['late_success_q75']:.2f}], {best['seeds_learned']} of {best['seeds']} seeds learned."
-        )
-    else:
-        first = learning.iloc[0]
-        lines.append(
-            f"**TD3 learns the paper-like task in `{first['setting']}`**: median late-window Case-1 share "
-            f"{first['late_success_median']:.2f}, {first['seeds_learned']} of {first['seeds']} seeds at "
-            f"≥ {LEARNED:.0%}."
-        )
-    for _, row in ours.iterrows():
-        lines.append(
-            f"- `{row['setting']}`: median {row['late_success_median']:.2f} "
-            f"[{row['late_success_q25']:.2f}–{row['late_success_q75']:.2f}] "
-            f"(at episode 1,500: {row['success_at_1500_median']:.2f}; last evaluations "
-            f"{row['eval_success_median']:.2f}); {row['seeds_learned']}/{row['seeds']} seeds learned."
-        )
     primary = contrasts[contrasts["measure"] == MEASURES["late_success"].label] if len(contrasts) else contrasts
-    if len(primary):
-        lines.append(
-            "\nPaired by seed, on the late-window Case-1 share (P(first better) [95% CI]; mean difference "
-            "[95% CI], which decides the word):"
-        )
-    for _, row in primary.iterrows():
-        lines.append(
-            f"- {row['contrast']} ({row['seeds']} seeds): {row['poi']:.2f} [{row['poi_low']:.2f}, "
-            f"{row['poi_high']:.2f}]; {row['difference']:+.2f} [{row['difference_low']:+.2f}, "
-            f"{row['difference_high']:+.2f}]: {_poi_word(row)}."
-        )
-    return "\n".join(lines)
+    return render(
+        "pilot",
+        ours=ours.to_dict("records"),
+        learning=ours[ours["learns"]].to_dict("records"),
+        best=ours.loc[ours["late_success_median"].idxmax()].to_dict(),
+        primary=[(row, _poi_word(pd.Series(row))) for row in primary.to_dict("records")],
+        learned=LEARNED,
+        learned_seeds=LEARNED_SEEDS,
+    ).rstrip("\n")
 
 
 def _poi_word(row: pd.Series) -> str:
@@ -215,8 +190,8 @@ def _poi_word(row: pd.Series) -> str:
 
 
 def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
-    """The held-out comparison's answer in words, from :func:`~replication.analysis.pilot.pilot_summary` and
-    :func:`~replication.analysis.pilot.held_out_contrasts`
+    """The held-out comparison's answer in words (``held_out.md.j2``), from
+    :func:`~replication.analysis.pilot.pilot_summary` and :func:`~replication.analysis.pilot.held_out_contrasts`
     of its runs: what tuning bought each algorithm, and how ATRTD3 compares, tuned and at the defaults,
     on the training episodes (the endpoint) and on the greedy evaluations (no exploration noise)."""
     by_measure = {
@@ -225,53 +200,37 @@ def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
     }
     primary = by_measure["late_success"]
     cells = summary.set_index(["setting", "algorithm"])
-    lines = ["Late-window Case-1 share on held-out seeds, median [quartiles]; paired differences [95% CI]:"]
-    for algorithm in ALGORITHM_NAMES:
-        parts = []
-        for setting in ("tuned", "defaults"):
-            if (setting, algorithm) in cells.index:
-                cell = cells.loc[(setting, algorithm)]
-                parts.append(
-                    f"{setting} {cell['late_success_median']:.2f} [{cell['late_success_q25']:.2f}–"
-                    f"{cell['late_success_q75']:.2f}] ({cell['seeds_learned']}/{cell['seeds']} seeds learned; "
-                    f"last evaluations {cell['eval_success_median']:.2f})"
-                )
-        label = f"{algorithm}: tuned vs defaults"
-        if label in primary.index:
-            parts.append(f"tuning bought {_difference(primary.loc[label])}")
-        if parts:
-            lines.append(f"- {algorithm.upper()}: " + "; ".join(parts) + ".")
-    for column, rows in by_measure.items():
-        where = "training episodes (the endpoint)" if column == "late_success" else "greedy evaluations (no noise)"
-        for label, row in rows.iterrows():
-            if "atrtd3 vs" in str(label) or "td3 vs ddpg" in str(label):
-                lines.append(f"- {label}, {where}: {_difference(row)}.")
-    return "\n".join(lines)
+    algorithms = [
+        (
+            algorithm,
+            [(s, cells.loc[(s, algorithm)]) for s in ("tuned", "defaults") if (s, algorithm) in cells.index],
+            _difference(primary.loc[label]) if (label := f"{algorithm}: tuned vs defaults") in primary.index else "",
+        )
+        for algorithm in ALGORITHM_NAMES
+    ]
+    where = {"late_success": "training episodes (the endpoint)", "eval_success": "greedy evaluations (no noise)"}
+    shown = [
+        (label, where[column], _difference(row))
+        for column, rows in by_measure.items()
+        for label, row in rows.iterrows()
+        if "atrtd3 vs" in str(label) or "td3 vs ddpg" in str(label)
+    ]
+    return render("held_out", algorithms=algorithms, contrasts=shown).rstrip("\n")
 
 
 def noise_text(constants: pd.DataFrame) -> str:
     """What the searches did to the exploration noise (:func:`~replication.experiments.tuning.constants_table`),
-    which the endpoint's training episodes carry: a confound of the tuned comparison, said in words."""
+    which the endpoint's training episodes carry: a confound of the tuned comparison, said in words
+    (``noise.md.j2``)."""
     rows = constants.xs("agent.exploration_noise", level="setting")
-    noise, default = rows["tuned"], float(rows["default"].iloc[0])
-    lowered = ", ".join(f"{a.upper()} {v:.3f}" for a, v in noise.items())
-    unsearched = [a.upper() for a in ALGORITHM_NAMES if a not in noise.index]
     rates = constants.xs("agent.actor_lr", level="setting").index
-    default_rates = [a.upper() for a in ALGORITHM_NAMES if a not in rates]
-    return (
-        f"The endpoint counts training episodes, whose actions carry exploration noise (σ = {default:g} by "
-        f"default). The searches of the algorithms that tune it set it to {lowered}; "
-        + (f"{', '.join(unsearched)} did not search it and keeps {default:g}. " if unsearched else "")
-        + "Less noise alone raises the training episodes' Case-1 share, so on the endpoint the tuned comparison "
-        "favours the algorithms whose noise was lowered; the greedy evaluations, without noise, compare the "
-        "policies themselves. Even they do not isolate ATRTD3's mechanisms: "
-        + (
-            f"{', '.join(default_rates)} also trains at the default learning rates, which the other searches changed; "
-            if default_rates
-            else ""
-        )
-        + "a comparison of the mechanisms alone would give ATRTD3 TD3's tuned learning rates and noise."
-    )
+    return render(
+        "noise",
+        default=float(rows["default"].iloc[0]),
+        lowered=list(rows["tuned"].items()),
+        unsearched=[a.upper() for a in ALGORITHM_NAMES if a not in rows.index],
+        default_rates=[a.upper() for a in ALGORITHM_NAMES if a not in rates],
+    ).rstrip("\n")
 
 
 def _difference(row: pd.Series) -> str:
