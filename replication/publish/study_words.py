@@ -43,9 +43,9 @@ def _tally(rows: pd.DataFrame, verdicts: tuple[str, ...]) -> str:
 
 def summary_text(evidence: pd.DataFrame, medians: pd.DataFrame | None = None) -> str:
     """What the study shows, in words computed from ``evidence``
-    (:func:`~replication.analysis.evidence.evidence_table`) and the
-    study's per-reading medians: tallies over the comparisons that can go either way, the readings of
-    the paper apart from ATRTD3's controls (ablations), the rows left out named with why
+    (:func:`~replication.analysis.evidence.evidence_table`) and the study's per-reading medians
+    (``summary.md.j2``): tallies over the comparisons that can go either way, the readings of the paper
+    apart from ATRTD3's controls (ablations), the rows left out named with why
     (:func:`~replication.analysis.evidence.comparison_status`), "not shown different" never read as
     "no difference", and the evidence against ATRTD3 in the paper-like reading stated."""
     status = comparison_status(evidence, medians if medians is not None else pd.DataFrame())
@@ -53,18 +53,23 @@ def summary_text(evidence: pd.DataFrame, medians: pd.DataFrame | None = None) ->
     controls = counted["reading"].map(lambda r: READINGS[r].algorithms == ("atrtd3",) if r in READINGS else False)
     paper_verdicts = ("reproduced", "not reproduced", "inconclusive", "inconclusive (baseline near 0)")
     ours_verdicts = ("ATRTD3 better", "ATRTD3 worse", "no difference shown")
-    lines = []
+    parts = []
     for label, rows in (
         ("readings of the paper", counted[~controls]),
         ("ATRTD3's controls (ablations)", counted[controls]),
     ):
         claims, ours = rows[rows["paper (%)"].notna()], rows[rows["paper (%)"].isna()]
         low, high = (int(rows["seeds"].min()), int(rows["seeds"].max())) if len(rows) else (0, 0)
-        seeds = f"{low}–{high}" if low != high else str(low)
-        lines.append(
-            f"**{label[0].upper()}{label[1:]}** ({rows['reading'].nunique()} readings, {seeds} seeds, paired by seed): "
-            f"the paper's percentage claims {len(claims)} times ({_tally(claims, paper_verdicts)}); our measures "
-            f"of speed and precision {len(ours)} times ({_tally(ours, ours_verdicts)})."
+        parts.append(
+            {
+                "label": label,
+                "readings": rows["reading"].nunique(),
+                "seeds": f"{low}–{high}" if low != high else str(low),
+                "claims": len(claims),
+                "claim_tally": _tally(claims, paper_verdicts),
+                "ours": len(ours),
+                "ours_tally": _tally(ours, ours_verdicts),
+            }
         )
     left = []
     for kind in ("same runs", "cannot reject", "floor"):
@@ -72,24 +77,14 @@ def summary_text(evidence: pd.DataFrame, medians: pd.DataFrame | None = None) ->
         if len(rows):
             where = ", ".join(sorted({f"{r.reading} vs {r.versus.upper()}" for r in rows.itertuples()}))
             left.append(f"{len(rows)} that {COMPARISON_STATUS[kind]} ({where})")
-    if left:
-        lines.append("Left out of these tallies: " + "; ".join(left) + ".")
-    lines.append(
-        '"No difference shown" is absence of evidence, not evidence of absence: with these seeds only large '
-        "effects are detectable, and no equivalence test was run here (the confirmatory study runs one). "
-        + _chance(len(counted[counted["paper (%)"].isna()]))
-    )
     against = evidence[(evidence["reading"] == "paper_like") & (evidence["poi_high"] < 0.5) & (status == "counted")]
-    if len(against):
-        lines.append(
-            "In the paper-like reading the evidence runs against ATRTD3 where it is clear: "
-            + "; ".join(
-                f"{r.measure} vs {r.versus.upper()}, P(ATRTD3 better) {r.poi:.2f} [{r.poi_low:.2f}, {r.poi_high:.2f}]"
-                for r in against.itertuples()
-            )
-            + "."
-        )
-    return "\n\n".join(lines)
+    return render(
+        "summary",
+        parts=parts,
+        left=left,
+        comparisons=len(counted[counted["paper (%)"].isna()]),
+        against=against.to_dict("records"),
+    ).rstrip("\n")
 
 
 def claims_text(evidence: pd.DataFrame, shown: tuple[str, ...] = ("base", "paper_like"), versus: str = "td3") -> str:
@@ -143,25 +138,23 @@ def _measures_with(rows: pd.DataFrame, verdict: str) -> str:
     return f"{len(measures)} ({'; '.join(measures)})" if measures else "0"
 
 
-def _chance(comparisons: int) -> str:
-    return (
-        f"The intervals are not corrected for multiple comparisons: of {comparisons} comparisons with no true "
-        f"difference, about {0.05 * comparisons:.0f} would exclude 0.5 by chance alone."
-    )
-
-
 def controls_text(controls: pd.DataFrame) -> str:
-    """What ATRTD3's controls show, in words computed from :func:`~replication.analysis.evidence.control_table`."""
+    """What ATRTD3's controls show, in words computed from :func:`~replication.analysis.evidence.control_table`
+    (``controls.md.j2``)."""
     counts = controls["verdict"].value_counts()
     better = controls[controls["verdict"] == "full ATRTD3 better"]
-    where = "; ".join(f"{r.control}: {r.measure}" for r in better.itertuples()) or "none"
-    return (
-        f"Against its {controls['control'].nunique()} controls, on {controls['measure'].nunique()} measures each "
-        f"({len(controls)} comparisons, {controls['seeds'].min()}–{controls['seeds'].max()} seeds), the full "
-        f"ATRTD3 was better in {counts.get('full ATRTD3 better', 0)} ({where}), worse in "
-        f"{counts.get('full ATRTD3 worse', 0)}, and not shown different in {counts.get('no difference shown', 0)}. "
-        + _chance(len(controls))
-    )
+    return render(
+        "controls",
+        controls=controls["control"].nunique(),
+        measures=controls["measure"].nunique(),
+        comparisons=len(controls),
+        low=controls["seeds"].min(),
+        high=controls["seeds"].max(),
+        better=counts.get("full ATRTD3 better", 0),
+        where=[f"{r.control}: {r.measure}" for r in better.itertuples()],
+        worse=counts.get("full ATRTD3 worse", 0),
+        same=counts.get("no difference shown", 0),
+    ).rstrip("\n")
 
 
 def pilot_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
