@@ -1,0 +1,73 @@
+"""Group-sequential looks for the deciding study (issue 42): a study that may stop early, at declared
+seed counts, spends its one-sided alpha over its looks by the Lan–DeMets spending function of
+O'Brien–Fleming type, so that the chance of a false rejection at any look stays alpha.
+
+:func:`obrien_fleming_spending` is the spending function; :func:`boundaries` turns it into one
+critical z per look, from the joint normal law of the looks' statistics (corr(z_i, z_j) =
+sqrt(t_i / t_j) for information fractions t_i ≤ t_j); :func:`nominal_alphas` gives each look's
+one-sided p threshold, which a test's p-value is held to. Published values pin them (gsDesign's
+``sfLDOF``, rpact's ``asOF``: 2.963 and 1.969 at two equal looks, 3.710, 2.511 and 1.993 at three;
+O'Brien and Fleming's own 1979 constants, 2.797 and 1.977, are a different rule).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy import optimize, stats
+
+__all__ = ["boundaries", "nominal_alphas", "obrien_fleming_spending"]
+
+
+def obrien_fleming_spending(t: float | np.ndarray, alpha: float = 0.025) -> np.ndarray:
+    """Lan and DeMets (1983), O'Brien–Fleming type: the one-sided alpha spent by information fraction
+    ``t`` ∈ (0, 1], α(t) = 2 − 2 Φ(z_{1−α/2} / √t); α(1) = alpha."""
+    t = np.asarray(t, dtype=np.float64)
+    if np.any((t <= 0) | (t > 1)):
+        raise ValueError(f"information fractions must lie in (0, 1], got {t}")
+    if not 0 < alpha < 0.5:
+        raise ValueError(f"a one-sided alpha lies in (0, 0.5), got {alpha}")
+    return 2.0 - 2.0 * stats.norm.cdf(stats.norm.ppf(1.0 - alpha / 2.0) / np.sqrt(t))
+
+
+_PRECISE = {"seed": 0, "abseps": 1e-7, "releps": 1e-7, "maxpts": 100_000}
+
+
+def _check_fractions(fractions: Sequence[float]) -> np.ndarray:
+    t = np.asarray(fractions, dtype=np.float64)
+    if t.ndim != 1 or len(t) == 0 or np.any(np.diff(t) <= 0) or t[-1] != 1.0 or t[0] <= 0:
+        raise ValueError(f"looks need increasing information fractions ending at 1, got {list(fractions)}")
+    return t
+
+
+def boundaries(fractions: Sequence[float], alpha: float = 0.025) -> np.ndarray:
+    """The critical z of each look at the information ``fractions`` (increasing, the last 1): look k
+    rejects when z_k ≥ c_k, having not rejected before, with probability α(t_k) − α(t_{k−1}) under the
+    null (:func:`obrien_fleming_spending`)."""
+    t = _check_fractions(fractions)
+    spent = obrien_fleming_spending(t, alpha)
+    c: list[float] = []
+    for k in range(len(t)):
+        if k == 0:
+            c.append(float(stats.norm.isf(spent[0])))
+            continue
+        corr = np.sqrt(np.minimum.outer(t[: k + 1], t[: k + 1]) / np.maximum.outer(t[: k + 1], t[: k + 1]))
+        # scipy integrates the normal law by quasi-Monte Carlo: seeded, and fine, so that a boundary is
+        # the same number every time
+        earlier = stats.multivariate_normal(mean=np.zeros(k), cov=corr[:k, :k], **_PRECISE)
+        joint = stats.multivariate_normal(mean=np.zeros(k + 1), cov=corr, **_PRECISE)
+        none_before = float(earlier.cdf(np.array(c)))
+        increment = spent[k] - spent[k - 1]
+
+        def excess(ck: float, joint=joint, none_before=none_before, increment=increment) -> float:
+            # P(no rejection before, z_k ≥ ck) − increment
+            return none_before - float(joint.cdf(np.array([*c, ck]))) - increment
+
+        c.append(float(optimize.brentq(excess, 0.0, 10.0, xtol=1e-7)))
+    return np.array(c)
+
+
+def nominal_alphas(fractions: Sequence[float], alpha: float = 0.025) -> np.ndarray:
+    """Each look's one-sided p threshold: 1 − Φ(c_k) for the :func:`boundaries` c_k."""
+    return stats.norm.sf(boundaries(fractions, alpha))
