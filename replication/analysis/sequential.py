@@ -13,6 +13,7 @@ O'Brien and Fleming's own 1979 constants, 2.797 and 1.977, are a different rule)
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from scipy import optimize, stats
@@ -41,6 +42,11 @@ def _check_fractions(fractions: Sequence[float]) -> np.ndarray:
     return t
 
 
+def _excess(ck: float, joint: Any, before: list[float], none_before: float, increment: float) -> float:
+    """P(no rejection at the looks before, z_k ≥ ck) less the alpha look k may spend."""
+    return none_before - float(joint.cdf(np.array([*before, ck]))) - increment
+
+
 def boundaries(fractions: Sequence[float], alpha: float = 0.025) -> np.ndarray:
     """The critical z of each look at the information ``fractions`` (increasing, the last 1): look k
     rejects when z_k ≥ c_k, having not rejected before, with probability α(t_k) − α(t_{k−1}) under the
@@ -57,14 +63,9 @@ def boundaries(fractions: Sequence[float], alpha: float = 0.025) -> np.ndarray:
         # the same number every time
         earlier = stats.multivariate_normal(mean=np.zeros(k), cov=corr[:k, :k], **_PRECISE)
         joint = stats.multivariate_normal(mean=np.zeros(k + 1), cov=corr, **_PRECISE)
-        none_before = float(earlier.cdf(np.array(c)))
-        increment = spent[k] - spent[k - 1]
-
-        def excess(ck: float, joint=joint, none_before=none_before, increment=increment) -> float:
-            # P(no rejection before, z_k ≥ ck) − increment
-            return none_before - float(joint.cdf(np.array([*c, ck]))) - increment
-
-        c.append(float(optimize.brentq(excess, 0.0, 10.0, xtol=1e-7)))
+        none_before = float(earlier.cdf(np.array(c)))  # P(no rejection at the looks before)
+        increment = float(spent[k] - spent[k - 1])
+        c.append(float(optimize.brentq(_excess, 0.0, 10.0, args=(joint, c, none_before, increment), xtol=1e-7)))
     return np.array(c)
 
 
