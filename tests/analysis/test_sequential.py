@@ -47,3 +47,40 @@ def test_under_the_null_the_looks_reject_alpha_of_the_time_in_all():
     assert nominal_alphas(fractions) == pytest.approx(stats.norm.sf(c))
     with pytest.raises(ValueError, match="increasing information fractions ending at 1"):
         boundaries([0.5, 0.9])
+
+
+BASE = np.linspace(0.65, 0.9, 16)  # a pilot's per-seed late shares, spread like the 256-256 pilot's
+
+
+def test_one_look_is_the_fixed_sample_signed_rank_test_on_the_same_draws():
+    from replication.analysis.sequential import design_power
+
+    result = design_power(BASE, 0.05, 0.1, (20,), n_simulations=4000, seed=3)
+    rng = np.random.default_rng(3)
+    x = BASE[rng.integers(0, 16, size=(4000, 20))] + 0.05
+    y = BASE[rng.integers(0, 16, size=(4000, 20))]
+    p = stats.wilcoxon(x - y, alternative="greater", axis=1, method="exact").pvalue
+    superior = p <= 0.025
+    assert result.superiority == pytest.approx(superior.mean())
+    assert result.expected_seeds == 20 and result.stopped_at == (1.0,)
+
+
+def test_the_looks_keep_both_errors_within_alpha_and_stop_early_on_a_large_effect():
+    from replication.analysis.sequential import design_power
+
+    looks = (10, 15, 20)
+    null = design_power(BASE, 0.0, 0.1, looks, n_simulations=20_000)
+    se = np.sqrt(0.025 * 0.975 / 20_000)
+    assert null.superiority <= 0.025 + 3 * se  # no effect: superiority declared at most alpha of the time
+    at_margin = design_power(BASE, 0.1, 0.1, looks, n_simulations=20_000)
+    assert at_margin.equivalence <= 0.025 + 3 * se  # a difference as large as the margin: equivalence rarely
+    large = design_power(BASE, 0.5, 0.1, looks, n_simulations=2000)
+    assert large.superiority == 1.0 and large.expected_seeds == 10 and large.stopped_at[0] == 1.0
+    assert sum(null.stopped_at) == pytest.approx(1.0) and 10 <= null.expected_seeds <= 20
+    # the exact test's smallest p at 8 seeds is 2⁻⁸ = 0.0039, above the first look's 0.0015: it never stops there
+    assert design_power(BASE, 0.5, 0.1, (8, 16), n_simulations=500).stopped_at[0] == 0.0
+    for bad, message in (((1, 4), "at least 2"), ((8, 8), "increasing"), ((), "increasing")):
+        with pytest.raises(ValueError, match=message):
+            design_power(BASE, 0.0, 0.1, bad)
+    with pytest.raises(ValueError, match="margin is positive"):
+        design_power(BASE, 0.0, 0.0, looks)
