@@ -23,6 +23,7 @@ from replication.domain.metrics import COLLAPSE_WINDOW
 from replication.experiments.readings import BASE_PILOT_SEEDS, PILOT, reading_specs
 
 __all__ = [
+    "CANDIDATES",
     "EARLY_FRACTION",
     "LEVEL_RISE",
     "MAX_COLLAPSES",
@@ -35,6 +36,11 @@ __all__ = [
     "load_base_pilot",
     "window_medians",
 ]
+
+CANDIDATES = ("td3_256", "td3_256_scaled", "td3_128")
+"""The bases tried in turn (issue 42), each on :data:`~replication.experiments.readings.BASE_PILOT_SEEDS`
+and read by the same rules, until one is accepted: the TD3 reference's width and hyperparameters,
+then the same with the critics on scaled actions (SB3's one difference), then 128-128."""
 
 MAX_COLLAPSES = 1
 """A base is accepted when at most this many of its 16 seeds collapse

@@ -258,6 +258,10 @@ PILOT: dict[str, Reading] = {
     ),
     "td3_128": _pilot({"agent.hidden_sizes": [128, 128]}, "TD3 with 128-128 networks"),
     "td3_256": _pilot({"agent.hidden_sizes": [256, 256]}, "TD3 with the TD3 reference's 256-256 networks"),
+    "td3_256_scaled": _pilot(
+        {"agent.hidden_sizes": [256, 256], "agent.normalize_critic_actions": True},
+        "TD3 with 256-256 networks, the critics seeing actions scaled to [−1, 1]: the base pilot's second candidate",
+    ),
 }
 """The pilot of the paper-like task (issue 19): where does TD3 learn it? Each setting is a set of
 overrides of the ``study`` profile on top of the paper-like reading, trained for TD3 on

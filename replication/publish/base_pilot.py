@@ -50,6 +50,11 @@ class BaseReading:
         return self.paper_late_claim * float(self.means["late_success"])
 
     @property
+    def rise_after(self) -> float:
+        """How much the median rose from the horizon to the longest window measured."""
+        return float(self.medians.iloc[-1] - self.medians[self.horizon])
+
+    @property
     def rises(self) -> pd.Series:
         """Each window's median less the median 1,000 episodes before (NaN for the first two)."""
         return self.medians - self.medians.shift(2)

@@ -48,6 +48,16 @@ def test_a_rejected_base_names_what_it_failed_on_and_a_rising_curve_is_said_to_r
     assert "has not levelled off by 5,000 episodes" in text and "a curve still rising" in text
 
 
+def test_a_dip_that_the_rule_reads_as_levelling_is_said_to_rise_again():
+    """The 256-256 pilot's case: the median dips at 3,000 episodes, so the rule stops at 3,500, and
+    the curve then rises by 0.14."""
+    dip = pd.Series([0.13, 0.34, 0.43, 0.48, 0.57, 0.54, 0.58, 0.62, 0.69, 0.72], index=range(500, 5001, 500))
+    text = base_text(base_reading(_endpoints(), dip))
+    assert "levels off at 3,500 episodes by the rule" in text
+    assert "It rises again after that, by +0.14 to 5,000 episodes: the rule read a dip, not a plateau" in text
+    assert "rises again" not in base_text(base_reading(_endpoints(), LEVELLING))
+
+
 def test_no_reading_until_every_seed_is_in_and_the_docs_block_reads_the_exports(tmp_path):
     with pytest.raises(ValueError, match="the base pilot is not complete: seeds \\[139, 140"):
         base_reading(_endpoints().drop(index=[139, 140]), LEVELLING)
