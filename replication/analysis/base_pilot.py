@@ -20,7 +20,7 @@ from replication.analysis.confirmatory import endpoint_value, greedy_value
 from replication.analysis.evidence import load_complete_runs
 from replication.analysis.pilot import LEARNED
 from replication.domain.metrics import COLLAPSE_WINDOW
-from replication.experiments.readings import BASE_PILOT_SEEDS, PILOT, reading_specs
+from replication.experiments.readings import BASE_PILOT_SEEDS, BASES, reading_specs
 
 __all__ = [
     "CANDIDATES",
@@ -37,10 +37,9 @@ __all__ = [
     "window_medians",
 ]
 
-CANDIDATES = ("td3_256", "td3_256_scaled", "td3_128")
-"""The bases tried in turn (issue 42), each on :data:`~replication.experiments.readings.BASE_PILOT_SEEDS`
-and read by the same rules, until one is accepted: the TD3 reference's width and hyperparameters,
-then the same with the critics on scaled actions (SB3's one difference), then 128-128."""
+CANDIDATES = tuple(BASES)
+"""The bases tried in turn (issue 42, :data:`~replication.experiments.readings.BASES`), each on
+:data:`~replication.experiments.readings.BASE_PILOT_SEEDS` and read by the same rules, until one is accepted."""
 
 MAX_COLLAPSES = 1
 """A base is accepted when at most this many of its 16 seeds collapse
@@ -62,7 +61,7 @@ def load_base_pilot(root: str | Path = "data/pilot", setting: str = "td3_256") -
     """The base pilot's complete runs of ``setting`` on
     :data:`~replication.experiments.readings.BASE_PILOT_SEEDS`: episode and evaluation
     logs with setting, algorithm and group columns."""
-    specs = reading_specs(PILOT, [setting], list(BASE_PILOT_SEEDS), root, "pilot setting")
+    specs = reading_specs(BASES, [setting], list(BASE_PILOT_SEEDS), root, "base")
     return load_complete_runs(specs, "setting", f"no complete base-pilot run under {root}; train: replicate pilot")
 
 

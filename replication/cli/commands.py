@@ -31,6 +31,7 @@ from replication.experiments.readings import (
     PEER_READINGS,
     PILOT,
     PILOT_PEER,
+    PILOT_SETTINGS,
     reading_specs,
     sensitivity_specs,
     study_specs,
@@ -101,7 +102,8 @@ def _pilot_seeds(args: argparse.Namespace) -> list[int] | None:
 
 
 def _pilot(args: argparse.Namespace) -> int:
-    specs = reading_specs(PILOT, args.settings, _pilot_seeds(args), args.output, "pilot setting")
+    settings = args.settings or list(PILOT)  # the bases train when named
+    specs = reading_specs(PILOT_SETTINGS, settings, _pilot_seeds(args), args.output, "pilot setting")
     return _run_all(with_overrides(specs, args.set), args, args.output)
 
 

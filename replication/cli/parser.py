@@ -15,6 +15,7 @@ from replication.experiments.constants import CONSTANTS, TUNED_FILE
 from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
 from replication.experiments.profiles import PROFILES, parse_override
 from replication.experiments.readings import (
+    BASES,
     HELD_OUT,
     HELD_OUT_SEEDS,
     PEER_READINGS,
@@ -244,7 +245,12 @@ def build_parser() -> argparse.ArgumentParser:
         + "; ".join(f"{name}: {setting.doc}" for name, setting in PILOT.items())
         + ". Complete runs are skipped, partial ones resume.",
     )
-    pilot.add_argument("--settings", nargs="+", metavar="NAME", help=f"these settings (default: all of {list(PILOT)})")
+    pilot.add_argument(
+        "--settings",
+        nargs="+",
+        metavar="NAME",
+        help=f"these settings (default: all of {list(PILOT)}; the base pilot's, {list(BASES)}, when named)",
+    )
     pilot.add_argument(
         "--seeds", nargs="+", type=int, metavar="N", help=f"seeds (default: {PILOT_SEEDS[0]}–{PILOT_SEEDS[-1]})"
     )

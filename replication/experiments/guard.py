@@ -18,7 +18,7 @@ from pathlib import Path
 
 from replication.common.files import tracked_by_git
 from replication.experiments.profiles import override_words, resolve_config
-from replication.experiments.readings import HELD_OUT, PILOT, READINGS, reading_specs
+from replication.experiments.readings import HELD_OUT, PILOT_SETTINGS, READINGS, reading_specs
 from replication.experiments.runs import RUN_FILES, RunInTheWay, RunSpec, config_hash
 from replication.experiments.store import config_differences, run_state
 
@@ -100,7 +100,7 @@ def _candidates(spec: RunSpec) -> Iterable[tuple[list[str], list[RunSpec]]]:
         table = {spec.study: replace(HELD_OUT[spec.study], algorithms=(spec.algorithm,))}
         words = ["held-out", "--settings", spec.study, "--seeds", seed, "--algorithms", spec.algorithm]
         yield [*words, "--output", root], reading_specs(table, None, [spec.group], root)
-    for command, option, table in (("study", "--readings", READINGS), ("pilot", "--settings", PILOT)):
+    for command, option, table in (("study", "--readings", READINGS), ("pilot", "--settings", PILOT_SETTINGS)):
         if spec.study in table:
             words = [command, option, spec.study, "--seeds", seed, "--output", root]
             yield words, reading_specs(table, [spec.study], [spec.group], root)

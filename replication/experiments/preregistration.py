@@ -39,7 +39,7 @@ from typing import Any
 from replication.common.names import ALGORITHM_NAMES
 from replication.experiments.constants import CONSTANTS
 from replication.experiments.profiles import NO_OVERRIDES, Overrides, parse_overrides
-from replication.experiments.readings import PILOT, Reading, reading_specs
+from replication.experiments.readings import PILOT_SETTINGS, Reading, reading_specs
 from replication.experiments.runs import RunSpec
 from replication.experiments.seeds import SEED_BLOCKS
 
@@ -238,8 +238,8 @@ def load_preregistration(path: str | Path) -> Preregistration:
     if not isinstance(raw, dict):
         raise ValueError(f"{path}: a pre-registration is a mapping of fields, got {type(raw).__name__}")
     setting = _require(raw, "setting", path)
-    if setting not in PILOT:
-        raise ValueError(f"{path}: setting {setting!r} is not a pilot setting; expected one of {list(PILOT)}")
+    if setting not in PILOT_SETTINGS:
+        raise ValueError(f"{path}: setting {setting!r} is not a pilot setting; expected one of {list(PILOT_SETTINGS)}")
     constants = _require(raw, "constants", path)
     if constants not in CONSTANTS:
         raise ValueError(f"{path}: constants {constants!r}; expected one of {list(CONSTANTS)}")
@@ -315,7 +315,7 @@ def load_preregistration(path: str | Path) -> Preregistration:
 def confirmatory_readings(plan: Preregistration) -> dict[str, Reading]:
     """The study's arms (:data:`ARMS`) as readings of the pre-registered setting and constants (a
     control's handicap is not among them: :func:`confirmatory_specs` applies it after the constants)."""
-    setting = PILOT[plan.setting].overrides
+    setting = PILOT_SETTINGS[plan.setting].overrides
     n, first = len(plan.seeds), plan.seeds[0]
     arms = {"comparison": Reading(setting, plan.question, n, plan.algorithms, first, plan.constants)}
     for arm, control in plan.controls.items():

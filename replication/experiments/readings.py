@@ -17,6 +17,7 @@ from replication.experiments.runs import RunSpec
 from replication.experiments.seeds import SEED_BLOCKS, check_grid
 
 __all__ = [
+    "BASES",
     "BASE_PILOT_SEEDS",
     "HELD_OUT",
     "HELD_OUT_SEEDS",
@@ -27,6 +28,7 @@ __all__ = [
     "PILOT_EPISODES",
     "PILOT_PEER",
     "PILOT_SEEDS",
+    "PILOT_SETTINGS",
     "READINGS",
     "SENSITIVITY",
     "SENSITIVITY_EPISODES",
@@ -258,14 +260,25 @@ PILOT: dict[str, Reading] = {
     ),
     "td3_128": _pilot({"agent.hidden_sizes": [128, 128]}, "TD3 with 128-128 networks"),
     "td3_256": _pilot({"agent.hidden_sizes": [256, 256]}, "TD3 with the TD3 reference's 256-256 networks"),
-    "td3_256_scaled": _pilot(
-        {"agent.hidden_sizes": [256, 256], "agent.normalize_critic_actions": True},
-        "TD3 with 256-256 networks, the critics seeing actions scaled to [−1, 1]: the base pilot's second candidate",
-    ),
 }
 """The pilot of the paper-like task (issue 19): where does TD3 learn it? Each setting is a set of
 overrides of the ``study`` profile on top of the paper-like reading, trained for TD3 on
 :data:`PILOT_SEEDS`. All of it is our design."""
+
+BASES: dict[str, Reading] = {
+    "td3_256": PILOT["td3_256"],
+    "td3_256_scaled": _pilot(
+        {"agent.hidden_sizes": [256, 256], "agent.normalize_critic_actions": True},
+        "TD3 with 256-256 networks, the critics seeing actions scaled to [−1, 1] (SB3's one difference)",
+    ),
+    "td3_128": PILOT["td3_128"],
+}
+"""The bases the deciding study's base pilot tries in turn (issue 42), on :data:`BASE_PILOT_SEEDS`,
+until one is accepted: the TD3 reference's width and hyperparameters, the same with the critics on
+scaled actions, then 128-128. Two are settings of the pilot too. Ours (the order is the issue's)."""
+
+PILOT_SETTINGS: dict[str, Reading] = {**PILOT, **BASES}
+"""Every setting ``replicate pilot`` trains, and that a tuning or a plan may name: the pilot's and the bases'."""
 
 BASE_PILOT_SEEDS = (*SEED_BLOCKS["pilot"][:10], *SEED_BLOCKS["pilot"][38:44])
 """The base pilot's seeds (issue 42): sixteen, the pilot's five (101–105) and eleven that no tuning,

@@ -27,7 +27,7 @@ from replication.common.names import ALGORITHM_NAMES
 from replication.domain.metrics import LATE_FRACTION
 from replication.experiments.constants import TUNED, TUNED_FILE
 from replication.experiments.profiles import resolve_config
-from replication.experiments.readings import PILOT, STUDY_PROFILE, TUNING_SETTING, Reading, reading_specs
+from replication.experiments.readings import PILOT_SETTINGS, STUDY_PROFILE, TUNING_SETTING, Reading, reading_specs
 from replication.experiments.runs import RunSpec, read_log
 from replication.experiments.seeds import SEED_BLOCKS, check_grid
 
@@ -248,7 +248,11 @@ same starting point, each at its own defaults. The ranges: a factor of about thr
 reference's learning rates and noise, ATRTD3's constants over the first round's ranges (its rebirth
 threshold stays at its default). 6 trials of 3 seeds (207–209, which no round used) at 5,000 episodes
 cost about 6 core-hours per algorithm at 256-256, within the issue's budget; 3 seeds so that the
-objective sees a collapse on one of them. Ours."""
+objective sees a collapse on one of them. Ours.
+
+Its setting must be the base the base pilot accepts (:data:`~replication.analysis.base_pilot.CANDIDATES`
+in turn). td3_256, declared here first, was not accepted (median greedy late success 0.79 < 0.8):
+no trial of this round may run until a base is accepted and the setting names it."""
 
 ROUNDS = {"first": FIRST, "second": SECOND, "third": THIRD}
 """The rounds of tuning, by name (``replicate tune --round``)."""
@@ -295,7 +299,7 @@ def trial_specs(
     number: int,
     seeds: list[int],
     output: Path,
-    settings: dict[str, Reading] = PILOT,
+    settings: dict[str, Reading] = PILOT_SETTINGS,
     base: Mapping[str, object] | None = None,
     tuning_round: Round = FIRST,
 ) -> list[RunSpec]:
@@ -372,7 +376,7 @@ def tune(
     output: Path,
     train: Callable[[list[RunSpec]], object],
     seed: int = TUNING_SEED,
-    settings: dict[str, Reading] = PILOT,
+    settings: dict[str, Reading] = PILOT_SETTINGS,
     tuning_round: Round = FIRST,
 ) -> optuna.Study:
     """Run ``algorithm``'s search of ``tuning_round`` in ``setting`` until it has ``trials`` complete trials:
@@ -551,7 +555,7 @@ def constants_table(best: dict[str, dict[str, object]], setting: str = TUNING_SE
     tuned value, side by side."""
     import pandas as pd
 
-    defaults = resolve_config(STUDY_PROFILE, PILOT[setting].overrides)
+    defaults = resolve_config(STUDY_PROFILE, PILOT_SETTINGS[setting].overrides)
     rows = []
     for algorithm, values in best.items():
         for setting_name, value in values.items():
@@ -568,7 +572,7 @@ def constants_table(best: dict[str, dict[str, object]], setting: str = TUNING_SE
 
 
 def budget_table(
-    trials: pd.DataFrame, planned: int, setting: str = TUNING_SETTING, settings: dict[str, Reading] = PILOT
+    trials: pd.DataFrame, planned: int, setting: str = TUNING_SETTING, settings: dict[str, Reading] = PILOT_SETTINGS
 ) -> pd.DataFrame:
     """Per algorithm: the complete trials (of ``planned``), the seeds and episodes of each, the best
     value so far and its trial: the budget each algorithm had, reported beside what it found."""

@@ -362,7 +362,7 @@ def _second_result(path: Path) -> str:
 
     from replication.analysis.confirmatory import control_outcomes, load_confirmatory_runs
     from replication.experiments.preregistration import confirmatory_specs, load_preregistration
-    from replication.publish.study_words import confirmatory_text
+    from replication.publish.second_study import confirmatory_text
 
     plan_path = _second_plan_path(path)
     plan = load_preregistration(plan_path)

@@ -26,6 +26,7 @@ from replication.publish.templates import render
 
 __all__ = [
     "ATRTD3",
+    "CONTROL_WORDS",
     "TD3",
     "ControlReading",
     "FirstStudy",
@@ -33,6 +34,7 @@ __all__ = [
     "Test",
     "TuningReading",
     "claim_headline",
+    "confirmatory_text",
     "endpoint_value",
     "read_studies",
     "second_reading",
@@ -479,3 +481,50 @@ def second_reading(study: SecondStudy) -> str:
     """What the second study shows and what it could not see (``second_reading.md.j2``): each claim
     no stronger than its test, and the errata."""
     return render("second_reading", s=study, first=study.first, tuning=study.tuning)
+
+
+CONTROL_WORDS = {
+    "positive_control": (
+        "detected, as it must be",
+        "NOT detected on every endpoint it is judged on, though planted to be: where its verdict is not the "
+        "planted direction, no planted effect vouches for the test's sensitivity",
+    ),
+    "negative_control": ("not detected, as it must not be", "detected: a false alarm"),
+}
+"""What a control's outcome means, passed or not (``confirmatory_result.md.j2``)."""
+
+
+def confirmatory_text(
+    planned: int,
+    complete: int,
+    tests: pd.DataFrame | None,
+    controls: dict[str, bool],
+    deviations: tuple[str, ...],
+    study: str = "The confirmatory study",
+    command: str = "replicate confirm",
+    waiting: str = "",
+) -> str:
+    """The confirmatory study's answer in the pre-registered words
+    (:func:`~replication.analysis.confirmatory.confirmatory_tests`, ``confirmatory_result.md.j2``): the
+    primary verdict with its interval and p-values, the secondary ones, whether the controls did what
+    they are for, and every deviation; or, until every run is in, how many are (and what the study
+    waits for, if it cannot begin), and that nothing is read before (no interim look)."""
+    context: dict[str, object] = dict(study=study, command=command, planned=planned, complete=complete)
+    if tests is None or complete < planned:
+        return render("confirmatory_result", waiting=waiting, **context).rstrip("\n")
+    typed = [Test.of(r) for _, r in tests.iterrows()]
+    shifts: list[tuple[str, float]] = []
+    if tests["streams_agreeing"].notna().any():
+        by_endpoint = tests.groupby("endpoint", sort=False)["interval_end_shift"].max()
+        shifts = [(endpoint_label(str(e)), float(shift)) for e, shift in by_endpoint.items()]
+    return render(
+        "confirmatory_result",
+        waiting=None,
+        tests=typed,
+        controls=controls,
+        control_words=CONTROL_WORDS,
+        shifts=shifts,
+        unstable=[t for t in typed if t.streams_agreeing < 1],
+        deviations=deviations,
+        **context,
+    ).rstrip("\n")

@@ -8,7 +8,6 @@ import re
 
 import pandas as pd
 
-from replication.analysis.confirmatory import endpoint_label
 from replication.analysis.evidence import COMPARISON_STATUS, MEASURES, STUDY_CLAIMS, comparison_status
 from replication.analysis.pilot import LEARNED, LEARNED_SEEDS
 from replication.common.names import ALGORITHM_LABELS, ALGORITHM_NAMES
@@ -18,11 +17,9 @@ from replication.experiments.readings import READINGS
 from replication.publish.templates import render
 
 __all__ = [
-    "CONTROL_WORDS",
     "answer_text",
     "claims_text",
     "confirmatory_answer",
-    "confirmatory_text",
     "controls_text",
     "held_out_text",
     "noise_text",
@@ -486,52 +483,3 @@ def plain_answer(
         "by ATRTD3's mechanisms alone.",
     ]
     return "\n".join(lines)
-
-
-CONTROL_WORDS = {
-    "positive_control": (
-        "detected, as it must be",
-        "NOT detected on every endpoint it is judged on, though planted to be: where its verdict is not the "
-        "planted direction, no planted effect vouches for the test's sensitivity",
-    ),
-    "negative_control": ("not detected, as it must not be", "detected: a false alarm"),
-}
-"""What a control's outcome means, passed or not (``confirmatory_result.md.j2``)."""
-
-
-def confirmatory_text(
-    planned: int,
-    complete: int,
-    tests: pd.DataFrame | None,
-    controls: dict[str, bool],
-    deviations: tuple[str, ...],
-    study: str = "The confirmatory study",
-    command: str = "replicate confirm",
-    waiting: str = "",
-) -> str:
-    """The confirmatory study's answer in the pre-registered words
-    (:func:`~replication.analysis.confirmatory.confirmatory_tests`, ``confirmatory_result.md.j2``): the
-    primary verdict with its interval and p-values, the secondary ones, whether the controls did what
-    they are for, and every deviation; or, until every run is in, how many are (and what the study
-    waits for, if it cannot begin), and that nothing is read before (no interim look)."""
-    from replication.publish.second_study import Test
-
-    context: dict[str, object] = dict(study=study, command=command, planned=planned, complete=complete)
-    if tests is None or complete < planned:
-        return render("confirmatory_result", waiting=waiting, **context).rstrip("\n")
-    typed = [Test.of(r) for _, r in tests.iterrows()]
-    shifts: list[tuple[str, float]] = []
-    if tests["streams_agreeing"].notna().any():
-        by_endpoint = tests.groupby("endpoint", sort=False)["interval_end_shift"].max()
-        shifts = [(endpoint_label(str(e)), float(shift)) for e, shift in by_endpoint.items()]
-    return render(
-        "confirmatory_result",
-        waiting=None,
-        tests=typed,
-        controls=controls,
-        control_words=CONTROL_WORDS,
-        shifts=shifts,
-        unstable=[t for t in typed if t.streams_agreeing < 1],
-        deviations=deviations,
-        **context,
-    ).rstrip("\n")

@@ -221,7 +221,7 @@ def test_the_runs_loader_counts_complete_runs_and_names_each_deviation(tmp_path)
 
 
 def test_the_answer_waits_for_every_run_then_says_the_verdicts_and_the_controls():
-    from replication.publish.study_words import confirmatory_text
+    from replication.publish.second_study import confirmatory_text
 
     plan = load_preregistration(PREREGISTRATION)
     waiting = confirmatory_text(156, 100, None, {}, ())
