@@ -230,8 +230,8 @@ _DEFAULT_CONSTANTS = {  # ATRTD3's four constants at the agent's defaults (Agent
 
 THIRD = Round(
     "third",
-    "the third round (issue 42), on the base where TD3 learns (td3_256: 256-256 networks, the TD3 "
-    "reference's hyperparameters): TD3 over its learning rates and noise around the reference's, ATRTD3 "
+    "the third round (issue 42), on the base where TD3 learns (the base pilot's accepted one; none yet): "
+    "TD3 over its learning rates and noise around the reference's, ATRTD3 "
     "over its four constants together with the same learning rates and noise; each starts from its "
     "defaults (trial 0); 6 trials of 3 fresh tuning seeds each, the same budget for both, scored by "
     "LESS_COLLAPSES",
@@ -247,8 +247,8 @@ learning rates and noise with its constants, which no earlier round did, so both
 same starting point, each at its own defaults. The ranges: a factor of about three either side of the
 reference's learning rates and noise, ATRTD3's constants over the first round's ranges (its rebirth
 threshold stays at its default). 6 trials of 3 seeds (207–209, which no round used) at 5,000 episodes
-cost about 6 core-hours per algorithm at 256-256, within the issue's budget; 3 seeds so that the
-objective sees a collapse on one of them. Ours.
+cost about 5 core-hours per algorithm at 256-256 (15.8 core-minutes a seed-run, the base pilot's),
+within the issue's budget; 3 seeds so that the objective sees a collapse on one of them. Ours.
 
 Its setting must be the base the base pilot accepts (:data:`~replication.analysis.base_pilot.CANDIDATES`
 in turn). td3_256, declared here first, was not accepted (median greedy late success 0.79 < 0.8):
