@@ -1,6 +1,7 @@
 """The confirmatory studies read from their committed tables: typed results (every number by name,
 never by position) and the blocks that the README and the second study's page show, from templates
-(:mod:`replication.publish.templates`: ``answer.md.j2``, ``second_reading.md.j2``).
+(:mod:`replication.publish.templates`: ``answer.md.j2``, ``second_reading.md.j2``), and either
+study's result in its pre-registered words (:func:`confirmatory_text`, ``confirmatory_result.md.j2``).
 
 :func:`read_studies` gathers the numbers: each study's tests table and per-seed endpoints (notebook
 13's exports), both pre-registrations, the tuning database and the runs' manifests. What they mean
