@@ -62,6 +62,16 @@ def test_the_readme_gives_the_suites_measured_time_as_the_howto_does():
     assert "python -m pytest -m slow -n auto --dist loadfile`, about 400 s" in readme and "about 400 s idle" in howto
 
 
+def test_no_page_states_a_count_of_tests_that_the_next_test_makes_wrong():
+    """Issue 44: the how-to said 573 tests when the suite had 625; a count goes stale with every test
+    (pytest --collect-only counts them)."""
+    import re
+
+    for page in [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]:
+        stale = re.findall(r"\b\d[\d,]* tests\b", page.read_text())
+        assert stale == [], (page.name, stale)
+
+
 def test_the_api_page_documents_every_module_of_the_package():
     import re
 
