@@ -24,8 +24,10 @@ from replication.experiments.readings import BASE_PILOT_SEEDS, BASES, reading_sp
 
 __all__ = [
     "CANDIDATES",
+    "CANDIDATE_ENDPOINTS",
     "EARLY_FRACTION",
     "LEVEL_RISE",
+    "LEVEL_STEP",
     "MAX_COLLAPSES",
     "MIN_MEDIAN_GREEDY",
     "BaseVerdict",
@@ -35,6 +37,7 @@ __all__ = [
     "levelling_horizon",
     "load_base_pilot",
     "window_medians",
+    "window_rises",
 ]
 
 CANDIDATES = tuple(BASES)
@@ -91,10 +94,13 @@ def base_pilot_endpoints(logs: pd.DataFrame, evaluations: pd.DataFrame) -> pd.Da
     return pd.DataFrame.from_dict(rows, orient="index").rename_axis("group")
 
 
+CANDIDATE_ENDPOINTS = ("late_success", "greedy_success", "episodes_to_50", "log_episodes_to_50", "early_success")
+"""The columns of :func:`base_pilot_endpoints` that a study might take as its endpoints."""
+
+
 def endpoint_spread(endpoints: pd.DataFrame) -> pd.Series:
     """Each candidate endpoint's SD over seeds (ddof 1), the basis of the study's power."""
-    columns = ["late_success", "greedy_success", "episodes_to_50", "log_episodes_to_50", "early_success"]
-    return endpoints[columns].std(ddof=1)
+    return endpoints[list(CANDIDATE_ENDPOINTS)].std(ddof=1)
 
 
 def window_medians(logs: pd.DataFrame, window: int = COLLAPSE_WINDOW) -> pd.Series:
@@ -110,13 +116,22 @@ def window_medians(logs: pd.DataFrame, window: int = COLLAPSE_WINDOW) -> pd.Seri
     return table.median(axis=1).rename_axis("episode")
 
 
-def levelling_horizon(medians: pd.Series, rise: float = LEVEL_RISE, step: int = 1000) -> tuple[int, bool]:
+LEVEL_STEP = 1000
+"""The episodes over which :func:`levelling_horizon` measures the rise."""
+
+
+def window_rises(medians: pd.Series, step: int = LEVEL_STEP) -> pd.Series:
+    """Each window's median less the median ``step`` episodes before (NaN where there is none)."""
+    before = medians.reindex(medians.index - step).to_numpy()
+    return medians - before
+
+
+def levelling_horizon(medians: pd.Series, rise: float = LEVEL_RISE, step: int = LEVEL_STEP) -> tuple[int, bool]:
     """The smallest horizon H at which ``medians`` (:func:`window_medians`) rose by less than ``rise``
     over the last ``step`` episodes; where none does, the longest horizon measured. Returns the horizon
     and whether the curve levelled off there."""
-    for episode, value in medians.items():
-        before = int(episode) - step
-        if before in medians.index and value - medians[before] < rise:
+    for episode, rose in window_rises(medians, step).items():
+        if rose < rise:  # NaN (no window that far back) is not less
             return int(episode), True
     return int(medians.index.max()), False
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from replication.analysis.base_pilot import (
+    CANDIDATE_ENDPOINTS,
     LEVEL_RISE,
     MAX_COLLAPSES,
     MIN_MEDIAN_GREEDY,
@@ -16,6 +17,7 @@ from replication.analysis.base_pilot import (
     base_verdict,
     endpoint_spread,
     levelling_horizon,
+    window_rises,
 )
 from replication.publish.templates import render
 
@@ -56,8 +58,8 @@ class BaseReading:
 
     @property
     def rises(self) -> pd.Series:
-        """Each window's median less the median 1,000 episodes before (NaN for the first two)."""
-        return self.medians - self.medians.shift(2)
+        """Each window's median less the median 1,000 episodes before, as the horizon's rule reads it."""
+        return window_rises(self.medians)
 
 
 def base_reading(endpoints: pd.DataFrame, medians: pd.Series) -> BaseReading:
@@ -66,7 +68,7 @@ def base_reading(endpoints: pd.DataFrame, medians: pd.Series) -> BaseReading:
     from replication.publish.second_study import PAPER_LATE_CLAIM
 
     horizon, levelled = levelling_horizon(medians)
-    columns = list(ENDPOINT_LABELS)
+    columns = list(CANDIDATE_ENDPOINTS)
     return BaseReading(
         base_verdict(endpoints),
         medians,

@@ -29,6 +29,10 @@ def _endpoints(collapses: int = 0, greedy: float = 0.9) -> pd.DataFrame:
 
 
 def test_an_accepted_base_that_levels_off_says_so_with_its_numbers():
+    from replication.analysis.base_pilot import CANDIDATE_ENDPOINTS
+    from replication.publish.base_pilot import ENDPOINT_LABELS
+
+    assert tuple(ENDPOINT_LABELS) == CANDIDATE_ENDPOINTS  # every candidate worded, none more
     text = base_text(base_reading(_endpoints(collapses=1), LEVELLING))
     assert text.startswith("**The base is accepted** by the rule committed before its new runs were read")
     assert "1 of 16 seeds collapsed, the median greedy late success is 0.90, and 8 of 16 seeds learned" in text
