@@ -43,6 +43,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DESCRIBED_ENDPOINTS",
+    "ERRATUM_MORE",
+    "ERRATUM_OWN",
+    "ERRATUM_STATED",
     "STABILITY_STREAMS",
     "Equivalence",
     "StudyRuns",
@@ -433,6 +436,12 @@ def plan_power(
     )
 
 
+ERRATUM_STATED = "stated in the plan (its basis)"
+ERRATUM_MORE = "its basis"
+ERRATUM_OWN = "the study's own per-seed differences"
+"""The ``basis`` of :func:`power_erratum`'s rows: the plan's power, the same with more simulated
+studies, and on the study's own spread."""
+
 ERRATUM_SIMULATIONS = 200_000
 """Simulated studies per row of :func:`power_erratum` (its Monte-Carlo error is then below 0.0012)."""
 
@@ -453,8 +462,8 @@ def power_erratum(
     seeds = len(plan.seeds)
     effect = next(e.smallest_effect for e in plan.endpoints if e.name == plan.power["basis"]["endpoint"])
     stated, planned = float(plan.power["table"][seeds]), int(plan.power["simulations"])
-    rows = [("stated in the plan (its basis)", basis, planned, stated)]
-    for label, differences in (("its basis", basis), ("the study's own per-seed differences", own)):
+    rows = [(ERRATUM_STATED, basis, planned, stated)]
+    for label, differences in ((ERRATUM_MORE, basis), (ERRATUM_OWN, own)):
         value = power(differences, effect, seeds, plan.alpha, n_simulations, int(plan.power["seed"]))
         rows.append((label, differences, n_simulations, value))
     return pd.DataFrame(

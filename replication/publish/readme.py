@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import re
 import subprocess
 from collections.abc import Callable
@@ -17,14 +18,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from replication.analysis.confirmatory import endpoint_label
+from replication.analysis.confirmatory import ERRATUM_STATED, endpoint_label
 from replication.analysis.evidence import VERDICT_CODES
-from replication.experiments.preregistration import Preregistration
 from replication.experiments.profiles import override_words
 from replication.experiments.readings import PILOT, READINGS
-from replication.publish.second_study import endpoint_value, read_studies, second_reading, two_studies_answer
+from replication.publish.rows import Test
+from replication.publish.second_study import read_studies, second_reading, two_studies_answer
 from replication.publish.study_words import (
-    answer_text,
     claims_text,
     confirmatory_answer,
     controls_text,
@@ -32,9 +32,9 @@ from replication.publish.study_words import (
     noise_text,
     peer_text,
     pilot_text,
-    side_label,
     summary_text,
 )
+from replication.publish.templates import render
 
 __all__ = ["CLAIM_LABELS", "TABLES", "answer", "render_readme", "rewrite_pages"]
 
@@ -51,55 +51,21 @@ CLAIM_LABELS = {
 _BLOCK = re.compile(r"(<!-- results:(?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- /results:(?P=name) -->)", re.S)
 
 
-def _number(value: float, digits: int = 1) -> str:
-    return f"{value:.{digits}f}".replace("-", "−")
+def _block(name: str, **context: object) -> str:
+    """The block template ``blocks/NAME.md.j2`` filled with ``context``."""
+    return render(f"blocks/{name}", **context)
 
 
 def _claims(path: Path) -> str:
     """The claims report (notebook 08) of one profile: paper, reproduced, 95% interval, verdict."""
-    report = pd.read_csv(path)
-    lines = ["| claim (paper) | paper | reproduced | 95% CI | verdict |", "|---|---|---|---|---|"]
-    for row in report.to_dict("records"):
-        interval = f"[{_number(row['95% CI low'])}, {_number(row['95% CI high'])}]"
-        undefined = "cross zero" in str(row["notes"])
-        verdict = row["verdict"] + (
-            " (the reference values cross zero: the relative change is undefined)" if undefined else ""
-        )
-        lines.append(
-            f"| {CLAIM_LABELS[row['claim']]} | {_number(row['paper (%)'], 2)}% | {_number(row['reproduced (%)'])}% "
-            f"| {interval} | {verdict} |"
-        )
-    return "\n".join(lines) + "\n"
+    return _block("claims", rows=pd.read_csv(path).to_dict("records"), labels=CLAIM_LABELS)
 
 
 def _study(path: Path, readings: tuple[str, ...] = ("base", "paper_like")) -> str:
     """The readings study (notebook 10) in its two main readings: per claim and baseline, ATRTD3's
     probability of improvement with its interval over seeds, the paper's percentage form beside it."""
     table = pd.read_csv(path)
-    table = table[table["reading"].isin(readings)]
-    lines = [
-        "| claim | reading | versus | seeds | P(ATRTD3 better) [95% CI] | change of seed means, % [95% CI] | verdict |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for v in table.to_dict("records"):
-        poi = f"{v['poi']:.2f} [{v['poi_low']:.2f}, {v['poi_high']:.2f}]"
-        if v["verdict"] == "inconclusive (baseline near 0)":  # a ratio to a mean near 0: no stable value
-            percent = "undefined (baseline near 0)"
-        elif pd.notna(v["percent"]):
-            percent = f"{_number(v['percent'])} [{_number(v['percent_low'])}, {_number(v['percent_high'])}]"
-        else:
-            percent = "—"
-        lines.append(
-            f"| {v['claim']} | {v['reading']} | {v['versus'].upper()} | {v['seeds']} | {poi} | {percent} "
-            f"| {v['verdict']} |"
-        )
-    lines += [
-        "",
-        "Where the baseline's own 95% interval for its seed mean contains 0, the change in % is a ratio to a "
-        "mean that may be 0: it has no stable value (its bootstrap interval need not even contain the "
-        "estimate), so none is shown and the claim is inconclusive; P(ATRTD3 better) still is defined.",
-    ]
-    return "\n".join(lines) + "\n"
+    return _block("study", rows=table[table["reading"].isin(readings)].to_dict("records"))
 
 
 GRID_COLUMNS = 4
@@ -110,27 +76,14 @@ def _verdict_grid(path: Path) -> str:
     """Claims × readings, the verdicts against DDPG, TD3, RTD3 as one character each: one table per
     :data:`GRID_COLUMNS` readings, so that none is wider than the page."""
     grid = pd.read_csv(path, index_col=0, keep_default_na=False)
-    tables = []
-    for start in range(0, len(grid.columns), GRID_COLUMNS):
-        part = grid.iloc[:, start : start + GRID_COLUMNS]
-        lines = ["| claim | " + " | ".join(part.columns) + " |", "|---" * (len(part.columns) + 1) + "|"]
-        lines += [f"| {claim} | " + " | ".join(f"`{c}`" for c in row) + " |" for claim, row in part.iterrows()]
-        tables.append("\n".join(lines))
-    legend = ", ".join(f"`{code}` {name}" for name, code in VERDICT_CODES.items())
-    return "\n\n".join(tables) + f"\n\nAgainst DDPG, TD3, RTD3 in that order: {legend}; `·` no such comparison.\n"
+    parts = [grid.iloc[:, start : start + GRID_COLUMNS] for start in range(0, len(grid.columns), GRID_COLUMNS)]
+    parts_shown = [{"columns": list(part.columns), "rows": list(part.iterrows())} for part in parts]
+    return _block("verdicts", parts=parts_shown, codes=VERDICT_CODES)
 
 
 def _readings(_: Path) -> str:
     """The readings of the study, from :data:`replication.experiments.readings.READINGS` (the code, not a copy)."""
-    lines = [
-        "| reading | overrides of the `study` profile | algorithms | seeds | what it asks |",
-        "|---|---|---|---|---|",
-    ]
-    for name, reading in READINGS.items():
-        overrides = ", ".join(f"`{o}`" for o in override_words(reading.overrides)) or "(none)"
-        algorithms = ", ".join(a.upper() for a in reading.algorithms)
-        lines.append(f"| {name} | {overrides} | {algorithms} | {reading.seeds} | {reading.doc} |")
-    return "\n".join(lines) + "\n"
+    return _block("readings", rows=[(n, r, override_words(r.overrides)) for n, r in READINGS.items()])
 
 
 def _study_summary(path: Path) -> str:
@@ -160,13 +113,7 @@ PEER_MEASURES = (
 def _peer(path: Path) -> str:
     """Our TD3 against Stable-Baselines3's in each reading the peer trained in (notebook 10)."""
     table = pd.read_csv(path)
-    lines = ["| reading | our TD3 | measure | seeds | P(our TD3 better) [95% CI] | verdict |", "|---" * 6 + "|"]
-    for v in table[table["measure"].isin(PEER_MEASURES)].to_dict("records"):
-        lines.append(
-            f"| {v['reading']} | {v['ours']} | {v['measure']} | {v['seeds']} | {v['poi']:.2f} [{v['poi_low']:.2f}, "
-            f"{v['poi_high']:.2f}] | {v['verdict']} |"
-        )
-    return "\n".join(lines) + "\n"
+    return _block("peer", rows=table[table["measure"].isin(PEER_MEASURES)].to_dict("records"))
 
 
 def _peer_words(path: Path) -> str:
@@ -176,20 +123,7 @@ def _peer_words(path: Path) -> str:
 
 def _pilot(path: Path) -> str:
     """The pilot (notebook 11): per setting, TD3's late-window Case-1 share over seeds, and SB3's."""
-    table = pd.read_csv(path)
-    lines = [
-        "| setting | algorithm | seeds | late share, median [quartiles] | seeds ≥ 0.8 | share at 1,500 "
-        "| greedy, last evaluations | what it changes |",
-        "|---" * 8 + "|",
-    ]
-    for v in table.to_dict("records"):
-        name = "SB3's TD3" if v["algorithm"] == "sb3_td3" else v["algorithm"].upper()
-        lines.append(
-            f"| {v['setting']} | {name} | {v['seeds']} | {v['late_success_median']:.2f} [{v['late_success_q25']:.2f}, "
-            f"{v['late_success_q75']:.2f}] | {v['seeds_learned']} | {v['success_at_1500_median']:.2f} "
-            f"| {v['eval_success_median']:.2f} | {PILOT[v['setting']].doc} |"
-        )
-    return "\n".join(lines) + "\n"
+    return _block("pilot", rows=pd.read_csv(path).to_dict("records"), docs={n: s.doc for n, s in PILOT.items()})
 
 
 def _base_pilot(path: Path) -> str:
@@ -210,20 +144,10 @@ def _tuning(path: Path) -> str:
     seeds and its tuned constants beside the defaults."""
     budget = pd.read_csv(path)
     constants = pd.read_csv(path.with_name("tuning_constants.csv"))
-    lines = [
-        "| algorithm | trials × seeds | best value (tuning seeds) | tuned constants (default → tuned) |",
-        "|---" * 4 + "|",
+    rows = [
+        (v, constants[constants["algorithm"] == v["algorithm"]].to_dict("records")) for v in budget.to_dict("records")
     ]
-    for v in budget.to_dict("records"):
-        mine = constants[constants["algorithm"] == v["algorithm"]]
-        values = ", ".join(
-            f"{r['setting'].split('.')[-1]} {r['default']:.3g} → {r['tuned']:.3g}" for _, r in mine.iterrows()
-        )
-        lines.append(
-            f"| {v['algorithm'].upper()} | {v['complete trials']} × {v['seeds per trial']} | {v['best value']:.2f} "
-            f"| {values} |"
-        )
-    return "\n".join(lines) + "\n"
+    return _block("tuning", rows=rows)
 
 
 def _tuning_second(root: Path) -> str:
@@ -232,32 +156,18 @@ def _tuning_second(root: Path) -> str:
     beside its best."""
     from replication.experiments.tuning import SECOND, TUNING_SETTING, open_study
 
-    lines = [
-        "| algorithm | complete trials × seeds | trial 0 (first-round best) | best (trial) | trial 0 → best |",
-        "|---" * 5 + "|",
-    ]
+    searches: list[dict[str, object]] = []
     for algorithm in SECOND.spaces:
         try:
             study = open_study(root / "tuning.sqlite3", algorithm, TUNING_SETTING, SECOND)
         except ValueError:
-            lines.append(f"| {algorithm.upper()} | 0 of {SECOND.trials} × {len(SECOND.seeds)} | | | not begun |")
+            searches.append({"algorithm": algorithm, "done": None})
             continue
         done = [t for t in study.trials if t.state.name == "COMPLETE"]
         first = next((t for t in done if t.number == 0), None)
         best = max(done, key=lambda t: (t.value, -t.number)) if done else None
-        settings = (
-            ", ".join(
-                f"{name.split('.')[-1]} {first.params[name]:.3g} → {best.params[name]:.3g}" for name in best.params
-            )
-            if first and best
-            else ""
-        )
-        lines.append(
-            f"| {algorithm.upper()} | {len(done)} of {SECOND.trials} × {len(SECOND.seeds)} | "
-            f"{f'{first.value:.3f}' if first else ''} | "
-            f"{f'{best.value:.3f} ({best.number})' if best else ''} | {settings} |"
-        )
-    return "\n".join(lines) + "\n"
+        searches.append({"algorithm": algorithm, "done": len(done), "first": first, "best": best})
+    return _block("tuning_second", searches=searches, trials=SECOND.trials, seeds=len(SECOND.seeds))
 
 
 def _held_out_words(path: Path) -> str:
@@ -284,22 +194,12 @@ def _erratum(table: Path) -> pd.DataFrame | None:
 
 
 def _answer(path: Path) -> str:
-    """The answer, from the strongest evidence committed: both confirmatory studies', the second
-    deciding (:func:`~replication.publish.second_study.two_studies_answer`), once notebook 13 has
-    exported the second's tests (it does only when every planned run is in); the first's alone
-    (:func:`~replication.publish.study_words.answer_text`) before; the held-out comparison's before
-    either."""
-    from replication.experiments.preregistration import load_preregistration
-
-    plan_path = _plan_path(path)
-    plan = load_preregistration(plan_path) if plan_path.exists() else None
-    tests_path = path.with_name("confirmatory_tests.csv")
-    tests = pd.read_csv(tests_path) if tests_path.exists() else None
-    erratum = _erratum(path)
-    if plan is not None and tests is not None and path.with_name("confirmatory_second_tests.csv").exists():
-        return two_studies_answer(read_studies(path.parents[1]))
-    contrasts = pd.read_csv(path.with_name("held_out_contrasts.csv"))
-    return answer_text(pd.read_csv(path), contrasts, plan, tests, erratum) + "\n"
+    """The answer, from both confirmatory studies', the second deciding
+    (:func:`~replication.publish.second_study.two_studies_answer`), from notebook 13's exports of
+    their tests (the second's exists only when every planned run is in)."""
+    if not path.with_name("confirmatory_second_tests.csv").exists():
+        raise FileNotFoundError(0, "the second study's tests are not exported", str(path))
+    return two_studies_answer(read_studies(path.parents[1]))
 
 
 def answer(root: Path) -> str:
@@ -308,36 +208,15 @@ def answer(root: Path) -> str:
     return _answer(Path(root) / TABLES["answer"][0])
 
 
-def _test_label(family: str, x: str, y: str) -> str:
-    """A test's row label: "primary: ATRTD3 − TD3"; a control's sides name it already
-    ("positive control (TD3) − TD3")."""
-    sides = f"{side_label(x)} − {side_label(y)}"
-    return sides if family.endswith("control") else f"{family.replace('_', ' ')}: {sides}"
-
-
-def _tests_table(rows: pd.DataFrame) -> list[str]:
-    """Confirmatory tests (notebook 13's export), one row each: the per-seed difference x − y with its
-    interval, both IQMs, the corrected one-sided p where the plan has a superiority test, the
-    corrected Wilcoxon p, TOST's p and the verdict."""
-    one_sided = "p_superiority_adjusted" in rows.columns and bool(rows["p_superiority_adjusted"].notna().any())
-    extra = ("one-sided p (corrected) | ", "---|") if one_sided else ("", "")
-    lines = [
-        f"| test: x − y | seeds | mean difference [95% BCa CI] | IQM x / y | {extra[0]}Wilcoxon p (corrected) "
-        "| TOST p (margin) | verdict |",
-        f"|---|---|---|---|{extra[1]}---|---|---|",
-    ]
-    for r in rows.itertuples():
-        e = r.endpoint
-        low, mean, high = (endpoint_value(v, e, "+") for v in (r.low, r.mean_difference, r.high))
-        superiority = ""
-        if one_sided:
-            superiority = "– | " if pd.isna(r.p_superiority_adjusted) else f"{r.p_superiority_adjusted:.2g} | "
-        lines.append(
-            f"| {_test_label(r.family, r.x, r.y)} | {r.seeds} | {mean} [{low}, "
-            f"{high}] | {endpoint_value(r.iqm_x, e)} / {endpoint_value(r.iqm_y, e)} | {superiority}{r.p_adjusted:.2g} "
-            f"| {r.tost_p:.2g} (±{r.margin:g}) | {r.verdict} |"
-        )
-    return lines
+def _study_tests(tests: pd.DataFrame) -> str:
+    """Every test of a tests table (notebook 13's export), endpoint by endpoint (``blocks/tests.md.j2``);
+    a column of one-sided p-values where the endpoint has a superiority test (the second plan's primaries)."""
+    endpoints = []
+    for endpoint, rows in tests.groupby("endpoint", sort=False):
+        shown = [Test.of(r) for _, r in rows.iterrows()]
+        one_sided = any(not math.isnan(t.p_superiority) for t in shown)
+        endpoints.append((str(endpoint), endpoint_label(str(endpoint)), shown, one_sided))
+    return _block("tests", endpoints=endpoints)
 
 
 def _confirmatory_result(path: Path) -> str:
@@ -347,10 +226,7 @@ def _confirmatory_result(path: Path) -> str:
 
     plan = load_preregistration(_plan_path(path))
     tests = pd.read_csv(path)
-    lines = [confirmatory_answer(plan, tests, _erratum(path))]  # the verdict lines
-    for endpoint, rows in tests.groupby("endpoint", sort=False):
-        lines += ["", f"On the {endpoint_label(str(endpoint))}:", "", *_tests_table(rows)]
-    return "\n".join(lines) + "\n"
+    return confirmatory_answer(plan, tests, _erratum(path)) + "\n\n" + _study_tests(tests)
 
 
 def _second_result(path: Path) -> str:
@@ -358,8 +234,6 @@ def _second_result(path: Path) -> str:
     exists (every planned run in), how many runs are complete and that nothing is read before (no
     interim look); then the verdicts in the plan's words (with the deviations its runs' manifests
     show) and every pre-registered test, endpoint by endpoint."""
-    import json
-
     from replication.analysis.confirmatory import control_outcomes, load_confirmatory_runs
     from replication.experiments.preregistration import confirmatory_specs, load_preregistration
     from replication.publish.second_study import confirmatory_text
@@ -377,10 +251,8 @@ def _second_result(path: Path) -> str:
         return confirmatory_text(len(specs), complete, None, {}, (), "The study", command) + "\n"
     tests = pd.read_csv(path)
     runs = load_confirmatory_runs(plan, plan_path, plan_path.parent)
-    lines = [confirmatory_text(runs.planned, runs.complete, tests, control_outcomes(plan, tests), runs.deviations)]
-    for endpoint, rows in tests.groupby("endpoint", sort=False):
-        lines += ["", f"On the {endpoint_label(str(endpoint))}:", "", *_tests_table(rows)]
-    return "\n".join(lines) + "\n"
+    verdicts = confirmatory_text(runs.planned, runs.complete, tests, control_outcomes(plan, tests), runs.deviations)
+    return verdicts + "\n\n" + _study_tests(tests)
 
 
 def _second_reading(path: Path) -> str:
@@ -389,24 +261,12 @@ def _second_reading(path: Path) -> str:
     return second_reading(read_studies(path.parents[1]))
 
 
-def _erratum_rows(erratum: pd.DataFrame | None) -> list[tuple[str, str]]:
-    """The plan table's erratum rows: its power recomputed (notebook 13), with the Monte-Carlo error."""
-    if erratum is None:
-        return []
-    return [
-        (
-            f"erratum: the power, recomputed on {r.basis}",
-            f"{r.power:.2f} ± {r.mc_error:.3f} at {r.seeds} seeds ({r.simulations:,} simulated studies; "
-            f"per-seed SD {r.sd:.3f})",
-        )
-        for r in erratum.iloc[1:].itertuples()
-    ]
-
-
 def _preregistration(path: Path) -> str:
     """The first confirmatory study's pre-registration, rendered: every decision, from the committed
-    file, with the erratum to its power."""
-    return _plan_table(path, _erratum_rows(_erratum(path.parents[1] / "tables" / "confirmatory_tests.csv")))
+    file, with the erratum to its power (its rows recomputed, notebook 13's export)."""
+    erratum = _erratum(path.parents[1] / "tables" / "confirmatory_tests.csv")
+    recomputed = [] if erratum is None else erratum[erratum["basis"] != ERRATUM_STATED].to_dict("records")
+    return _plan_table(path, recomputed)
 
 
 def _second_preregistration(path: Path) -> str:
@@ -414,27 +274,22 @@ def _second_preregistration(path: Path) -> str:
     return _plan_table(path, [])
 
 
+def _plan_table(path: Path, erratum: list[dict[str, object]]) -> str:
+    """A pre-registration as a two-column table: every decision, from the committed file."""
+    from replication.experiments.preregistration import load_preregistration
+
+    return _block("plan", plan=load_preregistration(path), erratum=erratum)
+
+
 def _calibration(root: Path) -> str:
     """The positive control's calibration (exploratory), from its runs: each handicap against TD3's
     base on both primaries, and the power at the second plan's seeds."""
     from replication.analysis.calibration import calibration_table, load_calibration
-    from replication.analysis.confirmatory import endpoint_label
     from replication.experiments.preregistration import load_preregistration
 
-    plan = load_preregistration(root.parent / "confirmatory_second" / "preregistration.yaml")
-    table = calibration_table(load_calibration(root), len(plan.seeds))
-    lines = [
-        f"| learning rates moved (log space, tuned → defaults) | endpoint | seeds worse | mean difference | SD | "
-        f"power at {len(plan.seeds)} seeds |",
-        "|---|---|---|---|---|---|",
-    ]
-    for r in table.itertuples():
-        digits = 3 if r.endpoint == "late_success" else 0
-        lines.append(
-            f"| {r.fraction:.0%} | {endpoint_label(r.endpoint)} | {r.seeds_worse} of {r.seeds} | "
-            f"{r.mean_difference:+.{digits}f} | {r.sd:.{digits}f} | {r.power:.2f} ± {r.mc_error:.3f} |"
-        )
-    return "\n".join(lines) + "\n"
+    seeds = len(load_preregistration(root.parent / "confirmatory_second" / "preregistration.yaml").seeds)
+    rows = list(calibration_table(load_calibration(root), seeds).itertuples())
+    return _block("calibration", rows=rows, seeds=seeds)
 
 
 def _paper_width(pilot: Path) -> str:
@@ -447,86 +302,33 @@ def _paper_width(pilot: Path) -> str:
     from replication.experiments.tuning import SECOND
     from replication.experiments.verify import committed_runs
 
-    def cost(folder: Path) -> tuple[float, int, int]:
+    def cost(folder: Path) -> dict[str, float]:
         runs = committed_runs(folder)
         minutes = [m for r in runs if (m := r.core_minutes) is not None]
-        return median(minutes), len(minutes), max(r.batch_size for r in runs)
+        return {"minutes": median(minutes), "runs": len(minutes), "batch": max(r.batch_size for r in runs)}
 
     plan = load_preregistration(pilot.parent / "confirmatory_second" / "preregistration.yaml")
     narrow, wide = cost(pilot / "td3_64_scaled"), cost(pilot / "td3_256")
     study = cost(pilot.parent / "confirmatory" / "comparison")
-    rows = [
+    costs = [
         ("the pilot, `td3_64_scaled` (64-64)", narrow),
         ("the pilot, `td3_256` (256-256)", wide),
         ("the first confirmatory study's comparison (64-64)", study),
     ]
-    lines = ["| runs | core-minutes a seed-run (median) | runs timed | seeds a batch |", "|---|---|---|---|"]
-    lines += [f"| {name} | {m:.1f} | {n} | {b} |" for name, (m, n, b) in rows]
-    ratio = wide[0] / narrow[0]
+    ratio = wide["minutes"] / narrow["minutes"]
     tuning = len(SECOND.spaces) * SECOND.trials * len(SECOND.seeds)
     runs = plan.planned_runs + tuning
-    low, high = runs * study[0] * ratio / 60, runs * wide[0] / 60
-    return (
-        "\n".join(lines)
-        + f"\n\nIn equal batches a 256-256 seed-run costs {ratio:.1f} times a 64-64 one. The second study at that "
-        f"width is its {plan.planned_runs} runs and a tuning round at that width ({tuning} runs: both algorithms' "
-        f"{SECOND.trials} trials × {len(SECOND.seeds)} seeds): {runs} seed-runs, about {high:,.0f} core-hours at the "
-        f"pilot's price, or {low:,.0f} if large batches save as much at 256-256 as at 64-64 (an extrapolation).\n"
+    return _block(
+        "paper_width",
+        costs=costs,
+        ratio=ratio,
+        planned=plan.planned_runs,
+        tuning=tuning,
+        trials=SECOND.trials,
+        seeds=len(SECOND.seeds),
+        high=runs * wide["minutes"] / 60,
+        low=runs * study["minutes"] * ratio / 60,
     )
-
-
-def _alpha_words(plan: Preregistration) -> str:
-    """The plan's α, its tests' sides and its corrections."""
-    sides = (
-        "; one-sided superiority tests of the primaries, beside two-sided ones" if plan.superiority else " two-sided"
-    )
-    corrections = (
-        f"{plan.primary_correction} over the primary tests, {plan.secondary_correction} over the secondary ones"
-    )
-    return f"{plan.alpha:g}{sides}; {corrections}"
-
-
-def _power_words(plan: Preregistration) -> str:
-    """The plan's stated power at its seed count: one number, or one per primary."""
-    stated, n = plan.power["table"][len(plan.seeds)], len(plan.seeds)
-    values = ", ".join(f"{k} {v:.2f}" for k, v in stated.items()) if isinstance(stated, dict) else f"{stated:.2f}"
-    return f"{values} at {n} seeds (target {plan.power['target']:g}; {plan.power['simulations']} simulated studies)"
-
-
-def _plan_table(path: Path, erratum: list[tuple[str, str]]) -> str:
-    """A pre-registration as a two-column table: every decision, from the committed file."""
-    from replication.experiments.preregistration import load_preregistration
-
-    plan = load_preregistration(path)
-    seeds = f"{plan.seeds[0]}–{plan.seeds[-1]} ({len(plan.seeds)} per arm)"
-    endpoints = lambda es: "; ".join(  # noqa: E731
-        f"{e.name} (smallest effect {e.smallest_effect:g}, equivalence margin ±{e.margin:g}, "
-        f"{'higher' if e.higher_is_better else 'lower'} is better)"
-        for e in es
-    )
-    rows = [
-        ("question", plan.question),
-        ("setting", f"`{plan.setting}`, constants `{plan.constants}`"),
-        ("seeds", seeds),
-        ("primary comparison", f"{plan.primary[0]} vs {plan.primary[1]}, on {endpoints(plan.endpoints)}"),
-        (
-            "secondary",
-            (", ".join(f"{a} vs {b}" for a, b in plan.secondary) or f"{plan.primary[0]} vs {plan.primary[1]}")
-            + f"; endpoints {endpoints(plan.secondary_endpoints)}",
-        ),
-        ("α and corrections", _alpha_words(plan)),
-        *((("ties", f"{plan.ties} (decision: ties)"),) if plan.ties != "floating-point" else ()),
-        ("power", _power_words(plan)),
-        *erratum,
-        *(
-            (name.replace("_", " "), f"{c.why}; seeds from {plan.seeds[0] + c.seed_offset}")
-            for name, c in plan.controls.items()
-        ),
-        *((f"decision: {k}", v) for k, v in plan.decisions.items()),
-        ("output", f"`{plan.runs_dir}`"),
-    ]
-    lines = ["| | |", "|---|---|", *(f"| {k} | {v} |" for k, v in rows)]
-    return "\n".join(lines) + "\n"
 
 
 def _interpretations(_: Path) -> str:
@@ -537,13 +339,11 @@ def _interpretations(_: Path) -> str:
     from replication.experiments.runs import RunConfig
     from replication.publish.configs import config_frame
 
-    lines = ["| field | default | what it is, and why |", "|---|---|---|"]
+    rows = []
     for prefix, config in (("env", EnvConfig()), ("agent", AgentConfig()), ("run", RunConfig(episodes=1200))):
         frame = config_frame(config)
-        for row in frame[frame["source"] == "interpretation"].reset_index().itertuples():
-            what = str(row.description).replace("|", "\\|")
-            lines.append(f"| `{prefix}.{row.field}` | `{row.value}` | {what} |")
-    return "\n".join(lines) + "\n"
+        rows += [(prefix, r) for r in frame[frame["source"] == "interpretation"].reset_index().itertuples()]
+    return _block("interpretations", rows=rows)
 
 
 def committed_manifests(data: Path) -> list[Path]:
@@ -573,10 +373,7 @@ def _provenance(data: Path) -> str:
         counts[0] += 1
         counts[1] += any(s.get("git_dirty") for s in sessions)
         counts[2] += sum(not in_history(s["git_commit"]) for s in sessions if s.get("git_commit"))
-    lines = ["| data | runs | runs with a session on an uncommitted tree | sessions at a commit not in the history |"]
-    lines.append("|---|---|---|---|")
-    lines += [f"| `data/{name}` | {n} | {dirty} | {lost} |" for name, (n, dirty, lost) in folders.items()]
-    return "\n".join(lines) + "\n"
+    return _block("provenance", folders=folders)
 
 
 def _reproducibility(data: Path) -> str:
@@ -593,82 +390,52 @@ def _reproducibility(data: Path) -> str:
         kinds = folders.setdefault(folder, {})
         key = (mode, cpu_words(manifest.get("cpu", {})))
         kinds[key] = kinds.get(key, 0) + 1
-    where = {
-        "portable": "on any x86-64 CPU with AVX2",
-        "native": "on the CPU kind that trained them, with its kernels",
-        "SB3 (peer)": "not promised (Stable-Baselines3's own training)",
-    }
-    lines = ["| data | runs | kernels | trained on | bytes repeat |", "|---|---|---|---|---|"]
-    for folder, kinds in folders.items():
-        for (mode, cpu), n in kinds.items():
-            lines.append(f"| `data/{folder}` | {n} | {mode} | {cpu} | {where[mode]} |")
-    return "\n".join(lines) + "\n"
+    return _block("reproducibility", folders=folders)
 
 
 def _diagnosis(root: Path) -> str:
     """The diagnosis of ATRTD3's late collapse (exploratory), from its runs under ``root``: per seed,
     each arm's late-window Case-1 share (a collapse marked) and the plastic layer's weight norm at the
-    end; the arms whose runs are not all in are left out, and said so."""
+    end; the arms whose runs are not all in are left out, and said so; then each confirmatory study's
+    collapses (:func:`_collapses`)."""
     from replication.analysis.diagnosis import diagnosis_outcomes, final_diagnostics
     from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
     from replication.experiments.runs import run_file_name
 
-    seeds = [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]]
+    seeds = [(g, kind) for kind, group in DIAGNOSIS_SEEDS.items() for g in group]
+    groups = [g for g, _ in seeds]
     done = [
         a
         for a in DIAGNOSIS_ARMS
-        if all((root / a / "study" / f"group{g}" / run_file_name("atrtd3", ".csv")).exists() for g in seeds)
+        if all((root / a / "study" / f"group{g}" / run_file_name("atrtd3", ".csv")).exists() for g in groups)
     ]
     if not done:
         raise FileNotFoundError(0, "no diagnosis arm is complete", str(root))
-    outcomes, finals = diagnosis_outcomes(root, done, seeds), final_diagnostics(root, done, seeds)
-    kind = {g: k for k, group in DIAGNOSIS_SEEDS.items() for g in group}
-    header = "| seed (in the study) | " + " | ".join(f"`{a}`" for a in done) + " |"
-    rule = "|---|" + "---|" * len(done)
-    shares, norms = (
-        ["Late-window Case-1 share:", "", header, rule],
-        ["Plastic layer's weight norm at the end:", "", header, rule],
-    )
-    for g in seeds:
-        share = [f"{outcomes.loc[(a, g), 'late_success']:.2f}" for a in done]
-        marked = [
-            f"{v} (collapsed)" if outcomes.loc[(a, g), "collapsed"] else v for a, v in zip(done, share, strict=True)
-        ]
-        shares.append(f"| {g} ({kind[g]}) | " + " | ".join(marked) + " |")
-        norms.append(
-            f"| {g} ({kind[g]}) | " + " | ".join(f"{finals.loc[(a, g), 'plastic_norm_last']:,.0f}" for a in done) + " |"
-        )
-    lines = [*shares, "", *norms]
-    missing = [a for a in DIAGNOSIS_ARMS if a not in done]
-    note = f"\n\nNot yet trained in full: {', '.join(f'`{a}`' for a in missing)}." if missing else ""
-    first = finals["plastic_norm_first"]
-    return (
-        "\n".join(lines)
-        + f"\n\nAt the first record every arm's norm is {first.min():.1f}–{first.max():.1f}.{note}"
-        + _collapses_beside(root.parent / "tables")
-        + "\n"
+    finals = final_diagnostics(root, done, groups)
+    return _block(
+        "diagnosis",
+        arms=done,
+        seeds=seeds,
+        outcomes=diagnosis_outcomes(root, done, groups),
+        finals=finals,
+        first_low=finals["plastic_norm_first"].min(),
+        first_high=finals["plastic_norm_first"].max(),
+        missing=[a for a in DIAGNOSIS_ARMS if a not in done],
+        collapses=_collapses(root.parent / "tables"),
     )
 
 
-def _collapses_beside(tables: Path) -> str:
-    """Each confirmatory study's collapses per arm of its comparison (notebook 13's per-seed exports
-    in ``tables``), so that ATRTD3's are read beside TD3's, which has no plasticity at all."""
-    said = []
+def _collapses(tables: Path) -> list[tuple[str, dict[str, int], dict[str, int]]]:
+    """Each confirmatory study's collapses per algorithm of its comparison, and its seeds (notebook
+    13's per-seed exports in ``tables``), so that ATRTD3's are read beside TD3's, which has no
+    plasticity at all."""
+    found = []
     for study, stem in (("first", "confirmatory_endpoints"), ("second", "confirmatory_second_endpoints")):
         path = tables / f"{stem}.csv"
-        if not path.exists():
-            continue
-        comparison = pd.read_csv(path).query("arm == 'comparison'").groupby("algorithm")["collapsed"]
-        counts = comparison.sum().astype(int).to_dict()
-        n = comparison.size()
-        said.append(f"{study}: ATRTD3 {counts['atrtd3']} of {n['atrtd3']}, TD3 {counts['td3']} of {n['td3']}")
-    return (
-        "\n\nSeeds that collapsed (the same definition) in each confirmatory study's comparison, "
-        + "; ".join(said)
-        + " (TD3 has no plasticity at all)."
-        if said
-        else ""
-    )
+        if path.exists():
+            comparison = pd.read_csv(path).query("arm == 'comparison'").groupby("algorithm")["collapsed"]
+            found.append((study, comparison.sum().astype(int).to_dict(), comparison.size().to_dict()))
+    return found
 
 
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {

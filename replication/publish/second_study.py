@@ -12,7 +12,6 @@ sentence never claims more than its test."""
 from __future__ import annotations
 
 import json
-import math
 import re
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -22,7 +21,8 @@ import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_label
 from replication.experiments.preregistration import Preregistration
-from replication.publish.study_words import CONSTANTS_SAID, side_label, signed
+from replication.publish.rows import ATRTD3, NOUNS, TD3, Test
+from replication.publish.study_words import CONSTANTS_SAID
 from replication.publish.templates import render
 
 __all__ = [
@@ -36,116 +36,16 @@ __all__ = [
     "TuningReading",
     "claim_headline",
     "confirmatory_text",
-    "endpoint_value",
     "read_studies",
     "second_reading",
     "second_study_of",
     "two_studies_answer",
 ]
 
-ATRTD3, TD3 = "comparison/atrtd3", "comparison/td3"
-"""The two sides of the comparison in a tests table."""
-
-NOUNS = {"restricted_episodes_to_50": "speed", "late_success": "the late share"}
-"""The primaries' short names in the answer."""
-
 PAPER_LATE_CLAIM = "joint_stability_improvement"
 """The paper's smaller late-stage claim (Fig. 11: stability "improved by more than 15.90%"), read as a
 relative gain in the late-window share over TD3's level: the smallest effect the paper's own numbers
 stand for on this base. Our reading."""
-
-
-def endpoint_value(value: float, endpoint: str, sign: str = "") -> str:
-    """A value of ``endpoint`` as the answers and tables show it: a count of episodes at no decimal, a
-    share (or a rate) at two (:func:`~replication.publish.study_words.signed` with ``sign`` "+")."""
-    if endpoint.startswith("restricted_episodes_to_"):
-        return f"{value:{sign}.0f}"
-    return signed(value) if sign else f"{value:.2f}"
-
-
-@dataclass(frozen=True)
-class Test:
-    """One pre-registered test, a row of a tests table (notebook 13's export), by name."""
-
-    family: str
-    endpoint: str
-    x: str
-    y: str
-    seeds: int
-    mean: float
-    """The mean per-seed difference x − y, with its 95% BCa interval ``low`` … ``high``."""
-    low: float
-    high: float
-    p: float
-    """The two-sided signed-rank p, raw; ``p_adjusted`` after the family's correction."""
-    p_adjusted: float
-    p_superiority: float
-    """The one-sided superiority p after Holm (NaN where the plan has none); raw: ``p_superiority_raw``."""
-    tost_p: float
-    margin: float
-    iqm_x: float
-    iqm_y: float
-    verdict: str
-    p_superiority_raw: float = math.nan
-    p_x_better: float = math.nan
-    """The probability of improvement: P(x's seed beats y's)."""
-    streams_agreeing: float = math.nan
-    """The share of other bootstrap streams whose interval holds or excludes zero as this one (NaN: not run)."""
-    interval_end_shift: float = math.nan
-    """The most an interval's end moves over the other streams."""
-
-    @classmethod
-    def of(cls, row: pd.Series) -> Test:
-        return cls(
-            str(row["family"]),
-            str(row["endpoint"]),
-            str(row["x"]),
-            str(row["y"]),
-            int(row["seeds"]),
-            float(row["mean_difference"]),
-            float(row["low"]),
-            float(row["high"]),
-            float(row["p"]),
-            float(row["p_adjusted"]),
-            float(row.get("p_superiority_adjusted", math.nan)),
-            float(row["tost_p"]),
-            float(row["margin"]),
-            float(row["iqm_x"]),
-            float(row["iqm_y"]),
-            str(row["verdict"]),
-            float(row.get("p_superiority", math.nan)),
-            float(row.get("p_x_better", math.nan)),
-            float(row.get("streams_agreeing", math.nan)),
-            float(row.get("interval_end_shift", math.nan)),
-        )
-
-    @property
-    def word(self) -> str:
-        """The verdict's first word: better, worse, equivalent or inconclusive."""
-        return self.verdict.split(" ")[0]
-
-    @property
-    def label(self) -> str:
-        return endpoint_label(self.endpoint)
-
-    @property
-    def sides(self) -> str:
-        """x − y in words: "ATRTD3 − TD3", "positive control (TD3) − TD3"."""
-        return f"{side_label(self.x)} − {side_label(self.y)}"
-
-    @property
-    def holds_zero(self) -> bool:
-        return self.low <= 0 <= self.high
-
-    @property
-    def noun(self) -> str:
-        return NOUNS.get(self.endpoint, self.label)
-
-    @property
-    def shown(self) -> str:
-        """The mean difference and its interval in the endpoint's unit: "-447 [-1095, -9]"."""
-        mean, low, high = (endpoint_value(v, self.endpoint, "+") for v in (self.mean, self.low, self.high))
-        return f"{mean} [{low}, {high}]"
 
 
 def _tests(table: pd.DataFrame) -> dict[tuple[str, str, str, str], Test]:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from functools import cache
 from typing import Any
 
-__all__ = ["number", "render", "signed_number"]
+__all__ = ["endpoint_value", "number", "render", "signed", "signed_number"]
 
 
 def number(value: float, digits: int = 0, sign: bool = False) -> str:
@@ -22,6 +22,30 @@ def number(value: float, digits: int = 0, sign: bool = False) -> str:
 def signed_number(value: float, digits: int = 0) -> str:
     """:func:`number` with its sign."""
     return number(value, digits, sign=True)
+
+
+def signed(value: float) -> str:
+    """A difference of shares with its sign at two decimals, or at one significant digit where two
+    decimals would round it to zero (an interval's end at +0.005 is not at 0)."""
+    return f"{value:+.2f}" if round(value, 2) != 0 or value == 0 else f"{value:+.1g}"
+
+
+def endpoint_value(value: float, endpoint: str, sign: str = "") -> str:
+    """A value of ``endpoint`` as the answers and tables show it: a count of episodes at no decimal, a
+    share (or a rate) at two (:func:`signed` with ``sign`` "+")."""
+    if endpoint.startswith("restricted_episodes_to_"):
+        return f"{value:{sign}.0f}"
+    return signed(value) if sign else f"{value:.2f}"
+
+
+def _minus(value: float, digits: int = 1) -> str:
+    """``value`` at ``digits`` decimals with a typographic minus: -3.25 → "−3.2" (the claims' tables)."""
+    return f"{value:.{digits}f}".replace("-", "−")
+
+
+def _missing(value: Any) -> bool:
+    """Jinja test ``is missing``: None or NaN (an empty cell of an exported table)."""
+    return value is None or value != value
 
 
 def _p(value: float) -> str:
@@ -56,7 +80,11 @@ def _environment() -> Any:
         keep_trailing_newline=True,
         autoescape=False,  # Markdown, not HTML
     )
+    from replication.analysis.confirmatory import endpoint_label
+
     env.filters.update(number=number, signed=signed_number, g=_g, p=_p, percent=_percent, points=_points)
+    env.filters.update(difference=signed, value=endpoint_value, minus=_minus, endpoint_label=endpoint_label)
+    env.tests["missing"] = _missing
     return env
 
 

@@ -244,68 +244,48 @@ def test_the_answer_waits_for_every_run_then_says_the_verdicts_and_the_controls(
 @pytest.mark.parametrize(
     ("shift", "headline"),
     [
-        (0.3, "ATRTD3 beat TD3."),
-        (-0.3, "ATRTD3 did worse than TD3."),
-        (0.0, "ATRTD3 was not shown to beat TD3, and any difference is smaller than the pre-registered margin."),
+        (0.3, "Confirmed: ATRTD3 beats TD3"),
+        (-0.3, "Contradicted: ATRTD3 trails TD3"),
+        (0.0, "Not confirmed: ATRTD3 and TD3 are equivalent within ±0.15"),
     ],
 )
-def test_the_readmes_answer_leads_with_the_confirmatory_verdict_in_plain_words_once_its_tests_exist(shift, headline):
-    from replication.publish.study_words import answer_text, signed
+def test_the_confirmatory_page_leads_with_the_pre_registered_verdict_and_says_each_control(shift, headline):
+    from replication.publish.study_words import confirmatory_answer
+    from replication.publish.templates import signed
 
     plan = load_preregistration(PREREGISTRATION)
-    tables = PREREGISTRATION.parents[1] / "tables"
-    summary, contrasts = (pd.read_csv(tables / f"held_out_{t}.csv") for t in ("summary", "contrasts"))
-    before = answer_text(summary, contrasts, plan)
-    assert "26 seeds per arm" in before and "its runs are being trained" in before
     table = confirmatory_tests(plan, _values(plan, {"atrtd3": shift}, np.random.default_rng(0)), streams=0)
-    mean = table["mean_difference"].iloc[0]
-    lines = answer_text(summary, contrasts, plan, table).splitlines()
-    assert lines[0].startswith(
-        f"**{headline}** In a pre-registered study (26 seeds per algorithm, both on TD3's tuned learning rates and "
-        "noise), over the last 10% of training ATRTD3 reached the target and stopped in "
-        f"{abs(100 * mean):.0f} percentage points {'fewer' if mean < 0 else 'more'} of its episodes than TD3"
-    )
-    assert ("less sensitive than planned" in lines[0]) is False  # no erratum given: the power as planned
-    rows = [line for line in lines if line.startswith("| ") and not line.startswith("| ATRTD3 against")]
-    assert [r.split(" | ")[0] for r in rows] == [
-        "| TD3, pre-registered, the primary test",
-        "| RTD3, pre-registered",
-        "| DDPG, pre-registered",
-        "| TD3, exploratory (20 held-out seeds, each at its own tuned constants)",
-    ]
-    assert rows[0].startswith(f"| TD3, pre-registered, the primary test | {signed(mean)} [")
+    primary = table.iloc[0]
+    first, second = confirmatory_answer(plan, table).splitlines()
+    assert first.startswith(f"- **{headline}** (pre-registered, 26 seeds per arm, power 0.82 as planned, at an effect")
     assert (
-        rows[3]
-        == "| TD3, exploratory (20 held-out seeds, each at its own tuned constants) | -0.29 [-0.40, -0.19] | worse |"
-    )
-    controls = next(line for line in lines if line.startswith("Controls: "))
-    assert "the positive control (TD3 with exploration noise 0.1 instead of its tuned 0.022) was detected: " in controls
+        f"ATRTD3 − TD3 = {signed(primary['mean_difference'])} [{signed(primary['low'])}, {signed(primary['high'])}] "
+        f"(95% BCa CI; Wilcoxon p {primary['p_adjusted']:.2g}, Holm-corrected; TOST p {primary['tost_p']:.2g} at ±0.15"
+    ) in first
+    assert first.endswith("), both on TD3's tuned learning rates and noise.")
     assert (
-        "; the negative control (TD3 exactly as in the comparison, on the next 26 seeds) was not detected: " in controls
+        second.startswith("- ATRTD3 ")
+        and "(Benjamini–Hochberg-corrected). The positive control (TD3 with exploration" in second
     )
-    assert lines[-1].startswith(
-        f"Why the two estimates against TD3 differ (-0.29 exploratory, {signed(mean)} pre-registered)"
+    assert (
+        "; the negative control (TD3 exactly as in the comparison, on the next 26 seeds) was not detected: " in second
     )
 
 
-def test_the_answer_says_a_power_below_the_target_in_words_and_the_page_gives_the_erratum():
-    from replication.publish.study_words import answer_text, confirmatory_answer
+def test_the_confirmatory_page_gives_the_power_as_planned_and_as_recomputed():
+    from replication.analysis.confirmatory import ERRATUM_MORE, ERRATUM_OWN, ERRATUM_STATED
+    from replication.publish.study_words import confirmatory_answer
 
     plan = load_preregistration(PREREGISTRATION)
-    tables = PREREGISTRATION.parents[1] / "tables"
-    summary, contrasts = (pd.read_csv(tables / f"held_out_{t}.csv") for t in ("summary", "contrasts"))
     table = confirmatory_tests(plan, _values(plan, {"atrtd3": 0.0}, np.random.default_rng(0)), streams=0)
-
-    def erratum(own):
-        return pd.DataFrame({"power": [0.8155, 0.797, own], "simulations": [2000, 200_000, 200_000]})
-
-    low = answer_text(summary, contrasts, plan, table, erratum(0.49)).splitlines()[0]
-    assert low.endswith(
-        "The study was less sensitive than planned: it would have detected a gain of 15 points about 49% of the "
-        "time, not the 82% its plan stated, so smaller differences either way remain open."
+    erratum = pd.DataFrame(
+        {
+            "basis": [ERRATUM_STATED, ERRATUM_OWN, ERRATUM_MORE],  # by name, in any order
+            "power": [0.8155, 0.49, 0.797],
+            "simulations": [2000, 200_000, 200_000],
+        }
     )
-    assert "less sensitive" not in answer_text(summary, contrasts, plan, table, erratum(0.85))
-    page = confirmatory_answer(plan, table, erratum(0.49))
+    page = confirmatory_answer(plan, table, erratum)
     assert "power 0.82 as planned; erratum: 0.80 with 200,000 simulated studies, 0.49 on the study's own spread" in page
 
 
@@ -335,7 +315,8 @@ def test_the_confirmatory_pages_result_says_the_verdicts_then_every_test_by_endp
 
 
 def test_a_failed_positive_control_is_said_with_its_difference_and_what_it_costs_the_verdict():
-    from replication.publish.study_words import confirmatory_answer, signed
+    from replication.publish.study_words import confirmatory_answer
+    from replication.publish.templates import signed
 
     plan = load_preregistration(PREREGISTRATION)
     values = _values(plan, {"atrtd3": 0.0}, np.random.default_rng(1))

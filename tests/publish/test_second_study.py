@@ -15,12 +15,12 @@ from replication.experiments.preregistration import load_preregistration
 from replication.publish.second_study import (
     SecondStudy,
     claim_headline,
-    endpoint_value,
     read_studies,
     second_reading,
     second_study_of,
     two_studies_answer,
 )
+from replication.publish.templates import endpoint_value
 
 DATA = Path(__file__).resolve().parents[2] / "data"
 SECOND = load_preregistration(DATA / "confirmatory_second" / "preregistration.yaml")
@@ -222,9 +222,9 @@ def test_the_reading_says_each_claim_no_stronger_than_its_test():
 
 
 def test_the_readme_answers_from_both_studies_once_the_seconds_tests_are_exported(tmp_path, monkeypatch):
-    """The README's answer: the first study's alone while the second's tests are not exported, both
-    (the second deciding) once they are; the docs page's block waits for every run, then gives each
-    test with its one-sided p."""
+    """The README's answer: none while the second's tests are not exported (the block names the
+    notebook to run), both (the second deciding) once they are; the docs page's block waits for
+    every run, then gives each test with its one-sided p."""
     import shutil
 
     import replication.analysis.confirmatory as confirmatory
@@ -244,7 +244,8 @@ def test_the_readme_answers_from_both_studies_once_the_seconds_tests_are_exporte
         shutil.copy(DATA / "tables" / f"{name}.csv", tmp_path / "tables" / f"{name}.csv")
     source, answer = TABLES["answer"]
     table = tmp_path / Path(source).relative_to("data")
-    assert answer(table).startswith("**ATRTD3 was not shown to beat TD3.** In a pre-registered study (26 seeds")
+    with pytest.raises(FileNotFoundError, match="the second study's tests are not exported"):
+        answer(table)
     result = TABLES["confirmatory-second"][1]
     second_table = tmp_path / "tables" / "confirmatory_second_tests.csv"
     assert "0 of its 168 runs complete" in result(second_table) and "no interim look" in result(second_table)

@@ -17,7 +17,7 @@ from matplotlib import ticker
 from replication.analysis.confirmatory import endpoint_label, paired_by_position
 from replication.analysis.paper import seed_spread
 from replication.common.names import ALGORITHM_LABELS, BASELINES
-from replication.publish.study_words import side_label
+from replication.publish.rows import side_label
 
 if TYPE_CHECKING:
     import pandas as pd
