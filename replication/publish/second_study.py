@@ -199,23 +199,12 @@ def claim_headline(verdicts: dict[str, str], informative: dict[str, bool] | None
     if unknown:
         raise ValueError(f"no plain words for the primary endpoint {unknown[0]!r}; expected one of {list(NOUNS)}")
     informative = informative or {}
-    better = [e for e, v in verdicts.items() if v == "better"]
-    worse = [e for e, v in verdicts.items() if v == "worse"]
-
-    def nouns(names: list[str]) -> str:
-        return " and ".join(NOUNS[n] for n in names)
-
-    if len(better) == len(verdicts):
-        return "ATRTD3 beat TD3."
-    if better and worse:
-        return f"ATRTD3 beat TD3 on {nouns(better)} and did worse on {nouns(worse)}."
-    if better:
-        return f"ATRTD3 beat TD3 on {nouns(better)} only."
-    if worse:
-        return f"ATRTD3 did worse than TD3 on {nouns(worse)}."
-    if all(v == "equivalent" and informative.get(e, True) for e, v in verdicts.items()):
-        return "ATRTD3 was not shown to beat TD3, and any difference is smaller than the pre-registered margins."
-    return "ATRTD3 was not shown to beat TD3."
+    better = [NOUNS[e] for e, v in verdicts.items() if v == "better"]
+    worse = [NOUNS[e] for e, v in verdicts.items() if v == "worse"]
+    equivalent = all(v == "equivalent" and informative.get(e, True) for e, v in verdicts.items())
+    return render(
+        "headline", all_better=len(better) == len(verdicts), better=better, worse=worse, equivalent=equivalent
+    ).rstrip("\n")
 
 
 def _controls(plan: Preregistration, tests: pd.DataFrame) -> tuple[ControlReading, ...]:

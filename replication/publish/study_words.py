@@ -161,19 +161,10 @@ def pilot_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
         ours=ours.to_dict("records"),
         learning=ours[ours["learns"]].to_dict("records"),
         best=ours.loc[ours["late_success_median"].idxmax()].to_dict(),
-        primary=[(row, _poi_word(pd.Series(row))) for row in primary.to_dict("records")],
+        primary=primary.to_dict("records"),
         learned=LEARNED,
         learned_seeds=LEARNED_SEEDS,
     ).rstrip("\n")
-
-
-def _poi_word(row: pd.Series) -> str:
-    """The verdict of a paired contrast, by the interval of its mean difference (seed by seed)."""
-    if row["difference_low"] > 0:
-        return "the first is better"
-    if row["difference_high"] < 0:
-        return "the second is better"
-    return f"no difference shown ({row['seeds']} seeds detect only large differences; not evidence of none)"
 
 
 def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
@@ -191,13 +182,13 @@ def held_out_text(summary: pd.DataFrame, contrasts: pd.DataFrame) -> str:
         (
             algorithm,
             [(s, cells.loc[(s, algorithm)]) for s in ("tuned", "defaults") if (s, algorithm) in cells.index],
-            _difference(primary.loc[label]) if (label := f"{algorithm}: tuned vs defaults") in primary.index else "",
+            primary.loc[label].to_dict() if (label := f"{algorithm}: tuned vs defaults") in primary.index else None,
         )
         for algorithm in ALGORITHM_NAMES
     ]
     where = {"late_success": "training episodes (the endpoint)", "eval_success": "greedy evaluations (no noise)"}
     shown = [
-        (label, where[column], _difference(row))
+        (label, where[column], row.to_dict())
         for column, rows in by_measure.items()
         for label, row in rows.iterrows()
         if "atrtd3 vs" in str(label) or "td3 vs ddpg" in str(label)
@@ -218,13 +209,6 @@ def noise_text(constants: pd.DataFrame) -> str:
         unsearched=[a.upper() for a in ALGORITHM_NAMES if a not in rows.index],
         default_rates=[a.upper() for a in ALGORITHM_NAMES if a not in rates],
     ).rstrip("\n")
-
-
-def _difference(row: pd.Series) -> str:
-    return (
-        f"{row['difference']:+.2f} [{row['difference_low']:+.2f}, {row['difference_high']:+.2f}] "
-        f"(P(first better) {row['poi']:.2f} [{row['poi_low']:.2f}, {row['poi_high']:.2f}]): {_poi_word(row)}"
-    )
 
 
 CORRECTIONS = {"holm": "Holm", "benjamini-hochberg": "Benjamini–Hochberg"}
