@@ -170,7 +170,7 @@ def sensitivity_words(summary: pd.DataFrame) -> str:
 
 def runs_source(profile: str, reading: str = "") -> str:
     """Which runs a grid notebook reads, in words (:func:`~replication.analysis.paper.load_runs`)."""
-    return f"reading {reading!r} of the readings study" if reading else f"profile {profile!r}"
+    return _words("runs_source", profile=profile, reading=reading)
 
 
 def ours_not_the_papers(profile: str, smoothing: int, late_fraction: float, reading: str = "") -> str:

@@ -146,3 +146,27 @@ def test_the_shared_paragraph_names_the_reading_its_length_and_its_command():
     assert "`replicate study --readings strict_stop`" in text
     assert words.runs_source("quick", "strict_stop") == "reading 'strict_stop' of the readings study"
     assert words.runs_source("paper") == "profile 'paper'"
+
+
+def test_no_sentence_of_a_results_block_or_a_notebooks_words_is_built_in_an_f_string():
+    """The modules that write the README's and the docs' results blocks and the notebooks' words hand
+    their numbers to templates (replication/publish/templates): an f-string there with four words or
+    more outside an error message is a sentence in Python, and fails."""
+    import ast
+    import re
+    from pathlib import Path
+
+    import replication.publish as publish
+
+    root = Path(publish.__file__).parent
+    modules = ("readme", "study_words", "second_study", "words", "base_pilot", "rows", "templates")
+    found = []
+    for name in modules:
+        tree = ast.parse((root / f"{name}.py").read_text())
+        errors = {id(n) for r in ast.walk(tree) if isinstance(r, ast.Raise) for n in ast.walk(r)}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.JoinedStr) and id(node) not in errors:
+                text = " ".join(v.value for v in node.values if isinstance(v, ast.Constant))
+                if len(re.findall(r"[A-Za-z']{2,}", text)) >= 4:
+                    found.append(f"{name}.py:{node.lineno}: {text!r}")
+    assert not found, found
