@@ -23,9 +23,9 @@ def _reached(*args, **kwargs):
 
 
 WORK = [  # where each command's long work starts, after its checks
-    "replication.cli.commands.train_all",
-    "replication.cli.commands.train_here",
-    "replication.cli.commands.trial_trainer",
+    "replication.experiments.commands.train_all",
+    "replication.experiments.commands.train_here",
+    "replication.experiments.commands.trial_trainer",
     "replication.experiments.tuning.tune",
     "replication.experiments.tuning.write_tuned_constants",
     "replication.experiments.peer.train_peers",

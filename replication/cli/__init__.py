@@ -1,41 +1,18 @@
-"""The ``replicate`` command.
-
-    replicate train --algorithm A (--group G | --seeds N ...) [--profile P] [--output DIR] [--set field=value ...]
-    replicate grid [--profile P] [--seeds N ... | --groups G ...] [--algorithms A ...] [--jobs N] [--batch-size S]
-    replicate sensitivity [--groups G ...] [--episodes N] [--jobs N] [--batch-size S]
-    replicate study [--readings NAME ...] [--seeds N ...] [--jobs N] [--batch-size S]
-    replicate regenerate [--profile P] [--seeds N ...] [--out DIR] [--only NAME ...] [--no-train]
-    replicate pilot [--settings NAME ...] [--seeds N ...] [--jobs N] [--batch-size S]
-    replicate peer [--readings NAME ...] [--seeds N ...] [--pilot]
-    replicate tune --algorithm A [--round R] [--trials N] [--setting NAME] [--seeds S ...] [--jobs N] | --export [FILE]
-    replicate held-out [--settings tuned defaults] [--seeds S ...] [--jobs N]
-    replicate confirm [--preregistration FILE] [--arms ARM ...] [--jobs N] [--allow-dirty]
-    replicate readme [--check]
-    replicate report [--out DIR]   (the docs site)
-    replicate animate [--profile P] [--group G] [--runs DIR] [--output FILE]
-    replicate diagnose [--arms ARM ...] [--seeds S ...] [--jobs N]
-    replicate calibrate [--tuning DIR] [--output DIR] [--jobs N]
-    replicate verify [--sample K] [--runs DIR] [--seed S] [--run NAME ...] [--golden [--write]]
-
-``study`` trains the readings study (``readings.READINGS``), ``pilot`` the pilot of the paper-like
-task (``readings.PILOT``), ``held-out`` the four algorithms at their tuned and default constants
-on held-out seeds (``readings.HELD_OUT``); ``--constants tuned`` gives any run the tuning's best.
-``grid``, ``sensitivity``, ``study`` and ``regenerate`` train on local processes, or on a Ray cluster with
-``--executor ray [--address HOST:PORT]`` (:mod:`replication.experiments.ray_executor`).
-
-``train`` trains one run, ``grid`` the groups × algorithms of §4.5 in parallel processes (complete
-runs are skipped unless ``--force``; partial ones resume from their checkpoint), and ``regenerate``
-trains what is missing and re-executes every report notebook with papermill (in place for the
-committed ``quick`` profile, under ``results/<profile>`` for the others), exporting figures and tables.
-"""
+"""The ``replicate`` command: its grammar drawn from the typed commands
+(:mod:`replication.experiments.commands`, :mod:`replication.publish.commands`) by
+:mod:`replication.cli.parser`; ``replicate --help`` lists them, ``replicate COMMAND --help`` gives
+each one's options. The errors a command can meet, each said in one line with its exit status:
+bad input (2, before any long work), a run that blocks the work (2, with the command that mends it),
+a failed run of a grid (1), an interruption (130, saying what was kept)."""
 
 from __future__ import annotations
 
 import signal
 import sys
 
-from replication.cli.parser import SET_HELP, build_parser
+from replication.cli.parser import build_parser, parse
 from replication.common.signals import raise_keyboard_interrupt
+from replication.experiments.commands import SET_HELP
 from replication.experiments.runs import RunInTheWay
 
 __all__ = ["SET_HELP", "build_parser", "main"]
@@ -43,18 +20,14 @@ __all__ = ["SET_HELP", "build_parser", "main"]
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = build_parser().parse_args(argv)
-    if getattr(args, "batch_size", None) is not None and args.batch_size < 1:
-        print(f"replicate: error: --batch-size must be at least 1, got {args.batch_size}", file=sys.stderr)
-        return 2
-    if getattr(args, "jobs", 1) < 1:
-        print(f"replicate: error: --jobs must be at least 1, got {args.jobs}", file=sys.stderr)
-        return 2
+    command, given = parse(build_parser(), argv)
+    options = None
     signal.signal(signal.SIGTERM, raise_keyboard_interrupt)  # SIGTERM stops as Ctrl-C does
     try:
-        return args.run(args)
+        options = command.options(**given)  # its checks (--jobs, --batch-size) before any work
+        return command.run(options)
     except KeyboardInterrupt:
-        if getattr(args, "force", False):  # the runs it completed are new; the others are back as they were
+        if getattr(options, "force", False):  # the runs it completed are new; the others are back as they were
             what = "the runs it completed are replaced, the others are back as they were (rerun with --force "
             what += "to replace them too)"
         else:

@@ -141,8 +141,7 @@ def test_best_constants_are_each_algorithms_best_complete_trial_in_python_types(
 
 
 def test_named_constants_apply_per_algorithm_and_set_applies_on_top(monkeypatch, tmp_path):
-    from replication.cli import build_parser
-    from replication.cli.commands import _specs
+    from replication.cli.parser import build_parser, parse
     from replication.experiments import constants, readings
 
     tuned = {"td3": {"agent.actor_lr": 0.000123, "agent.tetanic_top_t": 7}}
@@ -165,7 +164,8 @@ def test_named_constants_apply_per_algorithm_and_set_applies_on_top(monkeypatch,
     ddpg = next(s for s in specs if s.algorithm == "ddpg")
     assert ddpg.config.agent == resolve_config("study", {"episodes": 9}).agent == default.agent
     argv = ["grid", "--algorithms", "ddpg", "td3", "--constants", "tuned", "--set", "agent.actor_lr=0.5"]
-    specs = _specs(build_parser().parse_args([*argv, "--output", str(tmp_path)]), [1], ["ddpg", "td3"])
+    command, given = parse(build_parser(), [*argv, "--output", str(tmp_path)])
+    specs = command.options(**given).specs([1], ["ddpg", "td3"])
     assert [s.config.agent.actor_lr for s in specs] == [0.5, 0.5]  # --set wins over the constants
     assert specs[1].config.agent.tetanic_top_t == 7 and specs[0].config.agent.tetanic_top_t != 7
 
@@ -182,10 +182,10 @@ def test_the_held_out_comparison_uses_seeds_no_trial_or_pilot_run_saw():
 
 def test_replicate_held_out_trains_the_named_algorithms_on_the_held_out_seeds(monkeypatch, tmp_path):
     from replication import cli
-    from replication.cli import commands
+    from replication.experiments import commands
 
     seen = []
-    monkeypatch.setattr(commands, "_run_all", lambda specs, args, output=None: seen.append(specs) or 0)
+    monkeypatch.setattr(commands, "_study", lambda specs, options, output: seen.append(specs) or 0)
     argv = ["held-out", "--settings", "defaults", "--algorithms", "td3", "ddpg", "--output", str(tmp_path)]
     assert cli.main(argv) == 0
     (specs,) = seen
