@@ -11,6 +11,7 @@ import shlex
 import sys
 import time
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -214,29 +215,26 @@ def regenerate(
     """
     paths = _chosen(notebooks, only)
     config = resolve_config(profile)
-    in_place = out is None and profile == REFERENCE_PROFILE
-    out = Path(".") if in_place else Path(out or Path("results") / profile)
-    figures, tables = (Path("figures"), Path("data/tables")) if in_place else (out / "figures", out / "tables")
-    executed = notebooks if in_place else out / "notebooks"
-    site = SITE_DIR if in_place else out / "site"
-    listing = out / "artefacts.json" if not in_place else Path("data") / "artefacts.json"
-    if listing.exists():
-        read_listing(listing)  # a damaged listing is named now, not after every notebook has run
-    check_site_folder(site, "the site folder")  # replaced whole at the end: a user's folder is refused now
-    for folder in (figures, tables, executed, runs, site.parent):
-        check_writable(folder)  # before any training or notebook: a file in the way is reported now
-
+    where = _Where.of(profile, notebooks, out)
+    where.check(runs)
     reads = {path: notebook_reads(path) for path in paths}  # a bad declaration is named before any work
-    wanted_reads = {name for names in reads.values() for name in names}
     if train:  # what the chosen notebooks read and is not trained yet (the pilot, tuning: their own commands)
         trained = {
             "runs": lambda: [RunSpec(profile, g, a, config, runs) for g in seeds for a in ALGORITHM_NAMES],
             "sensitivity": sensitivity_specs,
             "studies": lambda: study_specs(TRAINED_READINGS, output=studies),
         }
-        for name, specs in trained.items():
-            if name in wanted_reads:
-                run_grid(specs(), jobs=jobs, batch_size=batch_size, executor=executor)
+        wanted_reads = {name for names in reads.values() for name in names}
+        for specs in (specs for name, specs in trained.items() if name in wanted_reads):  # in this order
+            run_grid(specs(), jobs=jobs, batch_size=batch_size, executor=executor)
+    folders = {
+        "studies": studies,
+        "pilot": pilot,
+        "tuning": tuning,
+        "held_out": held_out,
+        "confirmatory": confirmatory,
+        "confirmatory_second": confirmatory_second,
+    }
 
     def relative(p: Path) -> str:
         return os.path.relpath(p.resolve(), notebooks.resolve())
@@ -245,49 +243,12 @@ def regenerate(
         "seeds": list(seeds),
         "profile": profile,
         "runs_dir": relative(runs),
-        "figures_dir": relative(figures),
-        "tables_dir": relative(tables),
-        "studies_dir": relative(studies),
-        "pilot_dir": relative(pilot),
-        "tuning_dir": relative(tuning),
-        "held_out_dir": relative(held_out),
-        "confirmatory_dir": relative(confirmatory),
-        "confirmatory_second_dir": relative(confirmatory_second),
-    }
-    digested = {
-        "studies": studies,
-        "pilot": pilot,
-        "tuning": tuning,
-        "held_out": held_out,
-        "confirmatory": confirmatory,
-        "confirmatory_second": confirmatory_second,
+        "figures_dir": relative(where.figures),
+        "tables_dir": relative(where.tables),
+        **{f"{name}_dir": relative(folder) for name, folder in folders.items()},
     }
     data = {str(p): _sha256(p) for p in sorted((runs / profile).rglob("*.csv")) if not p.name.endswith(".timing.csv")}
-    run_logs = sorted(data)
-    artefacts, failures = [], []
-    bar = tqdm(paths, desc="notebooks", unit="nb", disable=None)  # count and ETA; disabled when not on a terminal
-    started = time.perf_counter()
-    for done, path in enumerate(bar):
-        bar.set_postfix_str(path.name)
-        if bar.disable:  # plain lines in logs and pipes, with the count and ETA too
-            print(progress_line(done, len(paths), path.name, time.perf_counter() - started), flush=True)
-        before = _snapshot([figures, tables])
-        target = executed / path.name
-        try:
-            execute_notebook(path, _parameters(path, wanted), output=target)
-        except NotebookFailed as failure:
-            failures.append(failure)
-            tqdm.write(f"FAILED {failure}", file=sys.stderr)
-            continue
-        written = sorted(p for p, t in _snapshot([figures, tables]).items() if before.get(p) != t)
-        inputs = list(run_logs) if "runs" in reads[path] else []
-        for name, folder in digested.items():
-            if name in reads[path]:
-                if str(folder) not in data:  # once per folder: the notebooks read it, nothing writes it
-                    data[str(folder)] = _study_digest(folder)
-                inputs.append(str(folder))
-        for p in [target, *written]:
-            artefacts.append({"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": inputs})
+    artefacts, failures = _execute(paths, reads, wanted, where, data, folders)
     manifest = {
         "profile": profile,
         "config_of_runs": config.to_dict(),
@@ -296,9 +257,77 @@ def regenerate(
         "failed": [str(f) for f in failures],
     }
     complete = not failures and {p.name for p in paths} == {p.name for p in notebook_paths(notebooks)}
-    written_manifest = write_manifest(listing, manifest, None if complete else {p.name for p in paths})
+    written_manifest = write_manifest(where.listing, manifest, None if complete else {p.name for p in paths})
     listed = len(written_manifest["artefacts"])
     print(f"{len(paths) - len(failures)} of {len(paths)} notebooks executed; {listed} artefacts listed")
     if complete:
-        print(f"site: {build_site(site, Path('docs'), executed, figures)}")
+        print(f"site: {build_site(where.site, Path('docs'), where.executed, where.figures)}")
     return 1 if failures else 0
+
+
+@dataclass(frozen=True)
+class _Where:
+    """Where a regeneration writes: in place for the reference profile (``notebooks/``, ``figures/``,
+    ``data/tables/``, ``data/artefacts.json``, the site in ``results/site``), else all under ``out``."""
+
+    figures: Path
+    tables: Path
+    executed: Path
+    site: Path
+    listing: Path
+
+    @classmethod
+    def of(cls, profile: str, notebooks: Path, out: Path | None) -> _Where:
+        if out is None and profile == REFERENCE_PROFILE:
+            return cls(Path("figures"), Path("data/tables"), notebooks, SITE_DIR, Path("data") / "artefacts.json")
+        root = Path(out or Path("results") / profile)
+        return cls(root / "figures", root / "tables", root / "notebooks", root / "site", root / "artefacts.json")
+
+    def check(self, runs: Path) -> None:
+        """What would fail late, named now: a damaged listing, a site folder that is a user's, a file in
+        the way of a folder the work writes."""
+        if self.listing.exists():
+            read_listing(self.listing)  # a damaged listing is named now, not after every notebook has run
+        check_site_folder(self.site, "the site folder")  # replaced whole at the end: a user's folder is refused now
+        for folder in (self.figures, self.tables, self.executed, runs, self.site.parent):
+            check_writable(folder)  # before any training or notebook: a file in the way is reported now
+
+
+def _execute(
+    paths: list[Path],
+    reads: dict[Path, Any],
+    wanted: dict[str, object],
+    where: _Where,
+    data: dict[str, str],
+    folders: dict[str, Path],
+) -> tuple[list[dict[str, object]], list[NotebookFailed]]:
+    """Execute each notebook of ``paths`` with its parameters from ``wanted``, with a progress bar:
+    the artefacts each wrote (its executed copy, the figures and tables that changed), each with the
+    data it read (digested into ``data`` once per folder), and the notebooks that failed."""
+    run_logs = sorted(data)
+    artefacts: list[dict[str, object]] = []
+    failures: list[NotebookFailed] = []
+    bar = tqdm(paths, desc="notebooks", unit="nb", disable=None)  # count and ETA; disabled when not on a terminal
+    started = time.perf_counter()
+    for done, path in enumerate(bar):
+        bar.set_postfix_str(path.name)
+        if bar.disable:  # plain lines in logs and pipes, with the count and ETA too
+            print(progress_line(done, len(paths), path.name, time.perf_counter() - started), flush=True)
+        before = _snapshot([where.figures, where.tables])
+        target = where.executed / path.name
+        try:
+            execute_notebook(path, _parameters(path, wanted), output=target)
+        except NotebookFailed as failure:
+            failures.append(failure)
+            tqdm.write(f"FAILED {failure}", file=sys.stderr)
+            continue
+        written = sorted(p for p, t in _snapshot([where.figures, where.tables]).items() if before.get(p) != t)
+        inputs = list(run_logs) if "runs" in reads[path] else []
+        for name, folder in folders.items():
+            if name in reads[path]:
+                if str(folder) not in data:  # once per folder: the notebooks read it, nothing writes it
+                    data[str(folder)] = _study_digest(folder)
+                inputs.append(str(folder))
+        for p in [target, *written]:
+            artefacts.append({"path": str(p), "sha256": _sha256(p), "notebook": path.name, "data": inputs})
+    return artefacts, failures
