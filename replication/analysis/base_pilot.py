@@ -9,6 +9,7 @@ the candidate endpoints (:func:`base_pilot_endpoints`). All of it is ours.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +22,7 @@ from replication.analysis.evidence import load_complete_runs
 from replication.analysis.pilot import LEARNED
 from replication.domain.metrics import COLLAPSE_WINDOW
 from replication.experiments.readings import BASE_PILOT_SEEDS, BASES, reading_specs
+from replication.experiments.runs import RunSpec
 
 __all__ = [
     "CANDIDATES",
@@ -31,8 +33,10 @@ __all__ = [
     "MAX_COLLAPSES",
     "MIN_MEDIAN_GREEDY",
     "BaseVerdict",
+    "accepted_base",
     "base_pilot_endpoints",
     "base_verdict",
+    "complete_candidates",
     "endpoint_spread",
     "levelling_horizon",
     "load_base_pilot",
@@ -58,6 +62,28 @@ LEVEL_RISE = 0.02
 EARLY_FRACTION = 0.5
 """The candidate speed endpoint beside the time to a rolling 50% share: the mean Case-1 share over
 the first half of training (a run that learns sooner scores higher; no censoring)."""
+
+
+def complete_candidates(root: str | Path = "data/pilot") -> list[str]:
+    """The candidates of :data:`CANDIDATES`, in their order, whose every seed of
+    :data:`~replication.experiments.readings.BASE_PILOT_SEEDS` has a complete run under ``root``: a
+    base is read only whole."""
+
+    def complete(spec: RunSpec) -> bool:
+        manifest = spec.path(".manifest.json")
+        return bool(manifest.exists() and json.loads(manifest.read_text()).get("status") == "complete")
+
+    return [
+        setting
+        for setting in CANDIDATES
+        if all(complete(s) for s in reading_specs(BASES, [setting], list(BASE_PILOT_SEEDS), root, "base"))
+    ]
+
+
+def accepted_base(verdicts: dict[str, BaseVerdict]) -> str | None:
+    """The base the deciding study takes: the first of :data:`CANDIDATES` (tried in turn) that its
+    verdict accepts, or None while none is."""
+    return next((c for c in CANDIDATES if c in verdicts and verdicts[c].accepted), None)
 
 
 def load_base_pilot(root: str | Path = "data/pilot", setting: str = "td3_256") -> tuple[pd.DataFrame, pd.DataFrame]:

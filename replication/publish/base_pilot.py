@@ -3,6 +3,7 @@ of its candidate endpoints, typed here and worded in ``templates/base_pilot.md.j
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -10,18 +11,21 @@ import pandas as pd
 
 from replication.analysis.base_pilot import (
     CANDIDATE_ENDPOINTS,
+    CANDIDATES,
     LEVEL_RISE,
     MAX_COLLAPSES,
     MIN_MEDIAN_GREEDY,
     BaseVerdict,
+    accepted_base,
     base_verdict,
     endpoint_spread,
     levelling_horizon,
     window_rises,
 )
+from replication.experiments.readings import BASES
 from replication.publish.templates import render
 
-__all__ = ["ENDPOINT_LABELS", "BaseReading", "base_reading", "base_text", "read_base_pilot"]
+__all__ = ["ENDPOINT_LABELS", "BaseReading", "base_reading", "base_readings", "base_text", "read_base_pilot"]
 
 ENDPOINT_LABELS = {
     "late_success": "late-window Case-1 share",
@@ -39,6 +43,7 @@ class BaseReading:
     gives, each candidate endpoint's mean and SD over seeds, and the paper's smaller late-stage claim
     (a relative gain, ``paper_late_claim``) as a difference in the late share on this base."""
 
+    setting: str
     verdict: BaseVerdict
     medians: pd.Series
     horizon: int
@@ -62,14 +67,15 @@ class BaseReading:
         return window_rises(self.medians)
 
 
-def base_reading(endpoints: pd.DataFrame, medians: pd.Series) -> BaseReading:
-    """The reading of the base pilot from its per-seed endpoints and its window medians."""
+def base_reading(endpoints: pd.DataFrame, medians: pd.Series, setting: str = "td3_256") -> BaseReading:
+    """The reading of one candidate base, ``setting``, from its per-seed endpoints and its window medians."""
     from replication.analysis.claims import claimed
     from replication.publish.second_study import PAPER_LATE_CLAIM
 
     horizon, levelled = levelling_horizon(medians)
     columns = list(CANDIDATE_ENDPOINTS)
     return BaseReading(
+        setting,
         base_verdict(endpoints),
         medians,
         horizon,
@@ -80,11 +86,18 @@ def base_reading(endpoints: pd.DataFrame, medians: pd.Series) -> BaseReading:
     )
 
 
-def base_text(reading: BaseReading) -> str:
-    """The base pilot's reading in words and two small tables (Markdown)."""
+def base_text(readings: Sequence[BaseReading]) -> str:
+    """The base pilot's readings in words and small tables (Markdown), one candidate after another in
+    the order they were tried, then which base the deciding study takes, or which is tried next."""
+    tried = [r.setting for r in readings]
+    accepted = accepted_base({r.setting: r.verdict for r in readings})
+    untried = [c for c in CANDIDATES if c not in tried]
     return render(
         "base_pilot",
-        r=reading,
+        readings=readings,
+        accepted=accepted,
+        next=untried[0] if untried and accepted is None else None,
+        docs={name: BASES[name].doc for name in CANDIDATES},
         max_collapses=MAX_COLLAPSES,
         min_greedy=MIN_MEDIAN_GREEDY,
         rise=LEVEL_RISE,
@@ -92,9 +105,23 @@ def base_text(reading: BaseReading) -> str:
     )
 
 
+def base_readings(endpoints: pd.DataFrame, windows: pd.DataFrame) -> list[BaseReading]:
+    """Each candidate's reading, in the order tried, from notebook 11's exports: per-seed endpoints
+    and window medians, each with a ``setting`` column."""
+    return [
+        base_reading(
+            endpoints[endpoints["setting"] == c].drop(columns="setting"),
+            windows[windows["setting"] == c]["median_success"],
+            c,
+        )
+        for c in CANDIDATES
+        if c in set(endpoints["setting"])
+    ]
+
+
 def read_base_pilot(path: Path) -> str:
     """The docs block from notebook 11's exports: ``base_pilot_endpoints.csv`` (``path``) and
     ``base_pilot_windows.csv`` beside it."""
     endpoints = pd.read_csv(path, index_col="group")
-    windows = pd.read_csv(path.with_name("base_pilot_windows.csv"), index_col="episode")["median_success"]
-    return base_text(base_reading(endpoints, windows))
+    windows = pd.read_csv(path.with_name("base_pilot_windows.csv"), index_col="episode")
+    return base_text(base_readings(endpoints, windows))

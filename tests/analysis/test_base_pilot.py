@@ -70,3 +70,21 @@ def test_a_base_is_accepted_with_at_most_one_collapse_and_a_median_greedy_share_
     assert base_verdict(low, seeds).failed_on == ("median greedy late success 0.79 (at least 0.8)",)
     with pytest.raises(ValueError, match=r"not complete: seeds \[15\] missing of 16"):
         base_verdict(good.iloc[:15], seeds)
+
+
+def test_a_candidate_is_read_only_whole_and_the_first_accepted_in_the_declared_order_is_the_base(tmp_path):
+    import json
+
+    from replication.analysis.base_pilot import CANDIDATES, BaseVerdict, accepted_base, complete_candidates
+    from replication.experiments.readings import BASES, reading_specs
+
+    assert CANDIDATES == ("td3_256", "td3_256_scaled", "td3_128")  # the order issue 42 declares
+    for setting, seeds in (("td3_128", BASE_PILOT_SEEDS), ("td3_256", BASE_PILOT_SEEDS[:-1])):
+        for spec in reading_specs(BASES, [setting], list(seeds), tmp_path, "base"):
+            spec.path(".manifest.json").parent.mkdir(parents=True, exist_ok=True)
+            spec.path(".manifest.json").write_text(json.dumps({"status": "complete"}))
+    assert complete_candidates(tmp_path) == ["td3_128"]  # td3_256 lacks its last seed
+    good, bad = BaseVerdict(16, 1, 10, 0.8), BaseVerdict(16, 2, 10, 0.9)
+    assert accepted_base({"td3_128": good, "td3_256": bad}) == "td3_128"
+    assert accepted_base({"td3_128": good, "td3_256_scaled": good}) == "td3_256_scaled"  # tried before td3_128
+    assert accepted_base({"td3_256": bad}) is None
