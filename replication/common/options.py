@@ -46,9 +46,11 @@ def option(
         "required": required,
         "const": const,
     }
-    if isinstance(default, (list, dict)):
-        frozen = tuple(default) if isinstance(default, list) else dict(default)
-        return field(default_factory=lambda: frozen, metadata=metadata)
+    if isinstance(default, list):  # a sequence is a tuple in the options
+        items = tuple(default)
+        return field(default_factory=lambda: items, metadata=metadata)
+    if isinstance(default, dict):  # a fresh dict each time
+        return field(default_factory=lambda: dict(default), metadata=metadata)
     return field(default=default, metadata=metadata)
 
 
