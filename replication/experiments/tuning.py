@@ -230,7 +230,7 @@ _DEFAULT_CONSTANTS = {  # ATRTD3's four constants at the agent's defaults (Agent
 
 THIRD = Round(
     "third",
-    "the third round (issue 42), on the base where TD3 learns (the base pilot's accepted one; none yet): "
+    "the third round (issue 42), on the base where TD3 learns (td3_256_scaled, the one the base pilot accepted): "
     "TD3 over its learning rates and noise around the reference's, ATRTD3 "
     "over its four constants together with the same learning rates and noise; each starts from its "
     "defaults (trial 0); 6 trials of 3 fresh tuning seeds each, the same budget for both, scored by "
@@ -240,7 +240,7 @@ THIRD = Round(
     {"td3": dict(_AROUND_REFERENCE), "atrtd3": {**_CONSTANTS, **_AROUND_REFERENCE}},
     {"td3": dict(_REFERENCE), "atrtd3": {**_DEFAULT_CONSTANTS, **_REFERENCE}},
     objective=LESS_COLLAPSES,
-    setting="td3_256",
+    setting="td3_256_scaled",
 )
 """The deciding study's tuning (issue 42). Neither search builds on the other: ATRTD3 searches its
 learning rates and noise with its constants, which no earlier round did, so both are tuned from the
@@ -250,9 +250,9 @@ threshold stays at its default). 6 trials of 3 seeds (207–209, which no round 
 cost about 5 core-hours per algorithm at 256-256 (15.8 core-minutes a seed-run, the base pilot's),
 within the issue's budget; 3 seeds so that the objective sees a collapse on one of them. Ours.
 
-Its setting must be the base the base pilot accepts (:data:`~replication.analysis.base_pilot.CANDIDATES`
-in turn). td3_256, declared here first, was not accepted (median greedy late success 0.79 < 0.8):
-no trial of this round may run until a base is accepted and the setting names it."""
+Its setting is the base the base pilot accepted (:data:`~replication.analysis.base_pilot.CANDIDATES`
+in turn): td3_256, declared here first, was not (median greedy late success 0.79 < 0.8); td3_256_scaled
+was (no collapse in 16 seeds, median greedy late success 0.82). No trial ran before the switch."""
 
 ROUNDS = {"first": FIRST, "second": SECOND, "third": THIRD}
 """The rounds of tuning, by name (``replicate tune --round``)."""

@@ -150,16 +150,17 @@ def _tuning(path: Path) -> str:
     return _block("tuning", rows=rows)
 
 
-def _tuning_second(root: Path) -> str:
-    """The second tuning round, from its database: each search's complete trials (of the round's
-    budget), its best value and trial on the round's seeds, and its trial 0 (the first round's best)
-    beside its best."""
-    from replication.experiments.tuning import SECOND, TUNING_SETTING, open_study
+def _tuning_round(root: Path, name: str, trial_zero: str) -> str:
+    """A declared tuning round (:data:`~replication.experiments.tuning.ROUNDS`), from its database:
+    each search's complete trials (of the round's budget), its best value and trial on the round's
+    seeds, and its trial 0 (``trial_zero``: what it starts from) beside its best."""
+    from replication.experiments.tuning import ROUNDS, open_study, setting_of
 
+    tuning_round = ROUNDS[name]
     searches: list[dict[str, object]] = []
-    for algorithm in SECOND.spaces:
+    for algorithm in tuning_round.spaces:
         try:
-            study = open_study(root / "tuning.sqlite3", algorithm, TUNING_SETTING, SECOND)
+            study = open_study(root / "tuning.sqlite3", algorithm, setting_of(tuning_round), tuning_round)
         except ValueError:
             searches.append({"algorithm": algorithm, "done": None})
             continue
@@ -167,7 +168,19 @@ def _tuning_second(root: Path) -> str:
         first = next((t for t in done if t.number == 0), None)
         best = max(done, key=lambda t: (t.value, -t.number)) if done else None
         searches.append({"algorithm": algorithm, "done": len(done), "first": first, "best": best})
-    return _block("tuning_second", searches=searches, trials=SECOND.trials, seeds=len(SECOND.seeds))
+    return _block(
+        "tuning_round", searches=searches, trials=tuning_round.trials, seeds=len(tuning_round.seeds), zero=trial_zero
+    )
+
+
+def _tuning_second(root: Path) -> str:
+    """The second tuning round, each search from its first-round best."""
+    return _tuning_round(root, "second", "first-round best")
+
+
+def _tuning_third(root: Path) -> str:
+    """The third tuning round (the deciding study's base), each search from its defaults."""
+    return _tuning_round(root, "third", "defaults")
 
 
 def _held_out_words(path: Path) -> str:
@@ -465,6 +478,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "base-pilot": ("data/tables/base_pilot_endpoints.csv", _base_pilot),
     "tuning": ("data/tables/tuning_budget.csv", _tuning),
     "tuning-second": ("data/tuning", _tuning_second),
+    "tuning-third": ("data/tuning", _tuning_third),
     "held-out-words": ("data/tables/held_out_summary.csv", _held_out_words),
 }
 """Each README table: its source (relative to the repository) and how it is written."""

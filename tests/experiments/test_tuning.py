@@ -276,11 +276,18 @@ def test_the_second_round_starts_at_the_first_rounds_best_and_atrtd3_searches_on
 
 def test_the_third_round_searches_both_algorithms_alike_on_the_base_where_td3_learns(tmp_path):
     """Issue 42: TD3's learning rates and noise, and ATRTD3's four constants with the same three, in
-    td3_256, from each one's defaults, on seeds no round used, scored by the late share less collapses."""
+    the base the base pilot accepted (by the committed exports), from each one's defaults, on seeds no
+    round used, scored by the late share less collapses."""
+    from pathlib import Path
+
     from replication.domain.agents.config import AgentConfig
     from replication.experiments.tuning import FIRST, LESS_COLLAPSES, ROUNDS, SECOND, THIRD, setting_of
+    from replication.publish.base_pilot import read_base_pilot
 
-    assert ROUNDS["third"] is THIRD and THIRD.setting == "td3_256" and THIRD.objective == LESS_COLLAPSES
+    tables = Path(__file__).resolve().parents[2] / "data" / "tables"
+    assert f"**The deciding study's base is `{THIRD.setting}`**" in read_base_pilot(tables / "base_pilot_endpoints.csv")
+
+    assert ROUNDS["third"] is THIRD and THIRD.setting == "td3_256_scaled" and THIRD.objective == LESS_COLLAPSES
     assert set(THIRD.spaces) == {"td3", "atrtd3"} and not THIRD.base_from
     td3, atrtd3 = THIRD.spaces["td3"], THIRD.spaces["atrtd3"]
     assert atrtd3.keys() == td3.keys() | {
@@ -294,8 +301,8 @@ def test_the_third_round_searches_both_algorithms_alike_on_the_base_where_td3_le
     assert THIRD.first["td3"] == {k: v for k, v in THIRD.first["atrtd3"].items() if k in td3}
     earlier = {*FIRST.seeds, *SECOND.seeds}
     assert len(THIRD.seeds) == 3 and not earlier & set(THIRD.seeds) and check_tuning_seeds(list(THIRD.seeds))
-    assert setting_of(THIRD) == "td3_256" and setting_of(SECOND) == TUNING_SETTING == setting_of(FIRST)
-    with pytest.raises(ValueError, match="the third round searches in 'td3_256', got --setting td3_64_scaled"):
+    assert setting_of(THIRD) == "td3_256_scaled" and setting_of(SECOND) == TUNING_SETTING == setting_of(FIRST)
+    with pytest.raises(ValueError, match="the third round searches in 'td3_256_scaled', got --setting td3_64"):
         tune("td3", "td3_64_scaled", 1, list(THIRD.seeds), tmp_path, _train, tuning_round=THIRD)
 
 
