@@ -525,9 +525,10 @@ def tuned_constants(storage: Path, setting: str = TUNING_SETTING) -> dict[str, d
     rounds = {"first": best_constants(trials_table(storage, setting))}
     for name, tuning_round in ROUNDS.items():
         if tuning_round is not FIRST:
-            done = [a for a in tuning_round.spaces if _budget_spent(storage, a, setting, tuning_round)]
+            where = tuning_round.setting or setting  # a round declared on its own base searches there
+            done = [a for a in tuning_round.spaces if _budget_spent(storage, a, where, tuning_round)]
             if done:
-                rounds[name] = {a: round_best(storage, a, setting, tuning_round) for a in done}
+                rounds[name] = {a: round_best(storage, a, where, tuning_round) for a in done}
     return rounds
 
 

@@ -1,6 +1,8 @@
 """Equal-budget tuning (issue 19): tuning seeds apart from every reported seed, a reproducible search
 that a killed run resumes to the same trials, the endpoint it maximises."""
 
+from pathlib import Path
+
 import pytest
 
 from replication.experiments.batch import train_batch
@@ -332,3 +334,19 @@ def test_the_late_share_less_collapses_takes_a_third_of_a_point_for_one_collapse
     assert objective_value(specs, objective=LESS_COLLAPSES) == pytest.approx(2 / 3 - 1 / 3)
     with pytest.raises(ValueError, match="unknown objective 'best seed'"):
         objective_value(specs, objective="best seed")
+
+
+def test_the_export_reads_a_round_declared_on_its_own_base_in_that_base(monkeypatch):
+    """tuned.json takes a round's best from the setting it searched: the third round's from
+    td3_256_scaled, the second's from the tuning setting."""
+    from replication.experiments import tuning
+
+    asked = []
+    monkeypatch.setattr(tuning, "trials_table", lambda storage, setting: None)
+    monkeypatch.setattr(tuning, "best_constants", lambda trials: {})
+    monkeypatch.setattr(tuning, "_budget_spent", lambda storage, a, setting, r: asked.append((r.name, setting)) or True)
+    monkeypatch.setattr(tuning, "round_best", lambda storage, a, setting, r: {"setting": setting})
+    rounds = tuning.tuned_constants(Path("unused.sqlite3"))
+    assert rounds["third"] == {a: {"setting": "td3_256_scaled"} for a in tuning.THIRD.spaces}
+    assert rounds["second"] == {a: {"setting": tuning.TUNING_SETTING} for a in tuning.SECOND.spaces}
+    assert {setting for name, setting in asked if name == "third"} == {"td3_256_scaled"}
