@@ -25,7 +25,15 @@ from replication.analysis.base_pilot import (
 from replication.experiments.readings import BASES
 from replication.publish.templates import render
 
-__all__ = ["ENDPOINT_LABELS", "BaseReading", "base_reading", "base_readings", "base_text", "read_base_pilot"]
+__all__ = [
+    "ENDPOINT_LABELS",
+    "BaseReading",
+    "base_reading",
+    "base_readings",
+    "base_text",
+    "read_base_pilot",
+    "read_readings",
+]
 
 ENDPOINT_LABELS = {
     "late_success": "late-window Case-1 share",
@@ -51,6 +59,11 @@ class BaseReading:
     means: pd.Series
     spread: pd.Series
     paper_late_claim: float
+
+    @property
+    def doc(self) -> str:
+        """What the base is, in words (:data:`~replication.experiments.readings.BASES`)."""
+        return BASES[self.setting].doc
 
     @property
     def paper_late_effect(self) -> float:
@@ -119,9 +132,14 @@ def base_readings(endpoints: pd.DataFrame, windows: pd.DataFrame) -> list[BaseRe
     ]
 
 
-def read_base_pilot(path: Path) -> str:
-    """The docs block from notebook 11's exports: ``base_pilot_endpoints.csv`` (``path``) and
+def read_readings(path: Path) -> list[BaseReading]:
+    """Each candidate's reading from notebook 11's exports: ``base_pilot_endpoints.csv`` (``path``) and
     ``base_pilot_windows.csv`` beside it."""
     endpoints = pd.read_csv(path, index_col="group")
     windows = pd.read_csv(path.with_name("base_pilot_windows.csv"), index_col="episode")
-    return base_text(base_readings(endpoints, windows))
+    return base_readings(endpoints, windows)
+
+
+def read_base_pilot(path: Path) -> str:
+    """The docs block from notebook 11's exports (:func:`read_readings`)."""
+    return base_text(read_readings(path))

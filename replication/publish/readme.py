@@ -22,6 +22,8 @@ from replication.analysis.confirmatory import ERRATUM_STATED, endpoint_label
 from replication.analysis.evidence import VERDICT_CODES
 from replication.experiments.profiles import override_words
 from replication.experiments.readings import PILOT, READINGS
+from replication.publish.base_pilot import BaseReading
+from replication.publish.base_pilot import read_readings as base_readings_of
 from replication.publish.rows import Test
 from replication.publish.second_study import read_studies, second_reading, two_studies_answer
 from replication.publish.study_words import (
@@ -212,7 +214,14 @@ def _answer(path: Path) -> str:
     their tests (the second's exists only when every planned run is in)."""
     if not path.with_name("confirmatory_second_tests.csv").exists():
         raise FileNotFoundError(0, "the second study's tests are not exported", str(path))
-    return two_studies_answer(read_studies(path.parents[1]))
+    return two_studies_answer(read_studies(path.parents[1]), _deciding_base(path.with_name("base_pilot_endpoints.csv")))
+
+
+def _deciding_base(path: Path) -> BaseReading | None:
+    """The reading of the base the base pilot accepted (notebook 11's exports at ``path``), or None."""
+    if not path.exists():
+        return None
+    return next((r for r in base_readings_of(path) if r.verdict.accepted), None)
 
 
 def answer(root: Path) -> str:

@@ -21,6 +21,7 @@ import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_label
 from replication.experiments.preregistration import Preregistration
+from replication.publish.base_pilot import BaseReading
 from replication.publish.rows import ATRTD3, NOUNS, TD3, Test
 from replication.publish.study_words import CONSTANTS_SAID
 from replication.publish.templates import render
@@ -360,11 +361,12 @@ def read_studies(data: Path, tables: Path | None = None) -> SecondStudy:
     return second_study_of(second, pd.read_csv(tables / "confirmatory_second_tests.csv"), values, tuning, first_study)
 
 
-def two_studies_answer(study: SecondStudy) -> str:
+def two_studies_answer(study: SecondStudy, deciding: BaseReading | None = None) -> str:
     """The answer from both confirmatory studies, for any reader (``answer.md.j2``): the headline, three
     plain sentences without p-values, the table of ATRTD3 − TD3 in both studies with its pre-registered
-    verdicts (marked where a verdict says less than it seems), the controls and the first study."""
-    return render("answer", s=study, first=study.first)
+    verdicts (marked where a verdict says less than it seems), the controls and the first study; and,
+    once the base pilot has accepted a base (``deciding``), that the study on it decides."""
+    return render("answer", s=study, first=study.first, deciding=deciding)
 
 
 def second_reading(study: SecondStudy) -> str:

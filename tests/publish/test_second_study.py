@@ -279,3 +279,18 @@ def test_the_estimation_plot_draws_the_seconds_speed_primary_in_episodes():
     assert labels[0] == "ATRTD3 − TD3" and len(labels) == 3  # the comparison and the two controls
     assert "episodes" in ax.get_xlabel() and ax.texts[0].get_text() == "better"
     plt.close("all")
+
+
+def test_once_a_base_is_accepted_the_answer_says_the_study_on_it_decides_and_why_the_second_could_not():
+    from replication.publish.base_pilot import read_readings
+
+    study = read_studies(DATA)
+    accepted = next(r for r in read_readings(DATA / "tables" / "base_pilot_endpoints.csv") if r.verdict.accepted)
+    text = two_studies_answer(study, accepted)
+    assert f"TD3 itself collapsed on {study.td3_collapses} of its {study.seeds} seeds" in text
+    assert (
+        f"A third study decides, pre-registered after its tuning, on a base where TD3 learns, `{accepted.setting}`"
+        in text
+    )
+    assert f"TD3 collapsed there on {accepted.verdict.collapses} of 16 pilot seeds" in text
+    assert "The second decides" not in text and "The second decides" in two_studies_answer(study)
