@@ -34,6 +34,7 @@ from replication.experiments.launch import (
 from replication.experiments.profiles import PROFILES, resolve_config, with_overrides
 from replication.experiments.readings import (
     BASES,
+    DECIDING_BASE,
     HELD_OUT,
     HELD_OUT_SEEDS,
     PEER_READINGS,
@@ -44,6 +45,8 @@ from replication.experiments.readings import (
     READINGS,
     SENSITIVITY_EPISODES,
     SENSITIVITY_GROUPS,
+    THIRD_HELD_OUT,
+    THIRD_HELD_OUT_SEEDS,
     reading_specs,
     sensitivity_specs,
     study_specs,
@@ -270,27 +273,43 @@ def pilot(options: Pilot) -> int:
     return _study(with_overrides(specs, options.set), options, options.output)
 
 
+HELD_OUT_ROUNDS = {"first": (HELD_OUT, "data/held_out"), "third": (THIRD_HELD_OUT, "data/held_out_third")}
+"""Each held-out comparison, by the tuning round it re-evaluates: its table of settings and its runs' root."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class HeldOut(Runs):
+    round: str = option(
+        "first",
+        choices=tuple(HELD_OUT_ROUNDS),
+        help="the round whose winners are re-evaluated: first (readings.HELD_OUT, 64-64, the four algorithms) "
+        f"or third (readings.THIRD_HELD_OUT: TD3 and ATRTD3 on {DECIDING_BASE}, seeds "
+        f"{THIRD_HELD_OUT_SEEDS[0]}–{THIRD_HELD_OUT_SEEDS[-1]}) (default: first)",
+    )
     settings: tuple[str, ...] | None = option(
-        None, metavar="NAME", help=f"these settings (default: all of {list(HELD_OUT)})"
+        None, metavar="NAME", help=f"these settings (default: the round's, all of {list(HELD_OUT)} for the first)"
     )
     seeds: tuple[int, ...] | None = option(
-        None, metavar="N", help=f"seeds (default: {HELD_OUT_SEEDS[0]}–{HELD_OUT_SEEDS[-1]})"
+        None, metavar="N", help=f"seeds (default: the round's, {HELD_OUT_SEEDS[0]}–{HELD_OUT_SEEDS[-1]} for the first)"
     )
-    algorithms: tuple[str, ...] = option(list(ALGORITHM_NAMES), metavar="A", help="some of the four (default: all)")
-    output: str = option("data/held_out", help="root of the comparison's runs (default: data/held_out)")
+    algorithms: tuple[str, ...] | None = option(None, metavar="A", help="some of the round's algorithms (default: all)")
+    output: str | None = option(
+        None, help="root of the comparison's runs (default: data/held_out; with --round third, data/held_out_third)"
+    )
     set: Overrides = option(
         {}, metavar="FIELD=VALUE", help="override a field of every run, after the constants (e.g. log_format=compact)"
     )
 
 
 def held_out(options: HeldOut) -> int:
-    _, algorithms = check_grid([], options.algorithms)
-    table = {name: replace(r, algorithms=tuple(algorithms)) for name, r in HELD_OUT.items()}
+    table, root = HELD_OUT_ROUNDS[options.round]
+    output = options.output or root
+    if options.algorithms:  # the named ones of each setting's
+        _, named = check_grid([], options.algorithms)
+        table = {name: replace(r, algorithms=tuple(a for a in r.algorithms if a in named)) for name, r in table.items()}
     settings = list(options.settings) if options.settings else None
-    specs = reading_specs(table, settings, _block_seeds(options.seeds), options.output, "held-out setting", options.set)
-    return _study(specs, options, options.output)
+    specs = reading_specs(table, settings, _block_seeds(options.seeds), output, "held-out setting", options.set)
+    return _study(specs, options, output)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -14,6 +14,7 @@ from pathlib import Path
 __all__ = [
     "CONSTANTS",
     "SECOND_ROUND",
+    "THIRD_ROUND",
     "TUNED",
     "TUNED_FILE",
     "TUNED_TD3_BASE",
@@ -57,15 +58,20 @@ SECOND_ROUND: dict[str, dict[str, object]] = on_td3_base(_ROUNDS.get("second", {
 """The second round's best (issue 30): TD3's learning rates and noise, and ATRTD3's constants searched
 on them, once each search is complete (until then a run of it refuses, naming ``replicate tune``)."""
 
+THIRD_ROUND: dict[str, dict[str, object]] = dict(_ROUNDS.get("third", {}))
+"""The third round's best (issue 42), each algorithm's own: ATRTD3 searched its learning rates and
+noise with its constants, so nothing is laid over TD3's. Empty until each search is complete."""
+
 CONSTANTS: dict[str, dict[str, dict[str, object]]] = {
     "defaults": {},
     "tuned": TUNED,
     "tuned_td3_base": TUNED_TD3_BASE,
     "second_round": SECOND_ROUND,
+    "third_round": THIRD_ROUND,
 }
 """Named sets of per-algorithm constants (``--constants``): the configuration's own defaults, the
-tuning's best, the tuning's best with ATRTD3 on TD3's tuned learning rates and noise, or the second
-round's best (ATRTD3 on its round's TD3)."""
+tuning's best, the tuning's best with ATRTD3 on TD3's tuned learning rates and noise, the second
+round's best (ATRTD3 on its round's TD3), or the third round's (each its own, on the deciding base)."""
 
 
 def constant_overrides(constants: str, algorithm: str) -> dict[str, object]:
@@ -74,7 +80,7 @@ def constant_overrides(constants: str, algorithm: str) -> dict[str, object]:
         raise ValueError(f"unknown constants {constants!r}; expected one of {list(CONSTANTS)}")
     chosen = CONSTANTS[constants]
     if constants != "defaults" and algorithm not in chosen:
-        rounds = " --round second" if constants == "second_round" else ""
+        rounds = {"second_round": " --round second", "third_round": " --round third"}.get(constants, "")
         raise ValueError(
             f"no {constants} constants for {algorithm!r} yet (tuned: {sorted(chosen)}); run: replicate tune "
             f"--algorithm {algorithm}{rounds}, then replicate tune --export"

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from replication.common.files import tracked_by_git
 from replication.experiments.profiles import override_words, resolve_config
-from replication.experiments.readings import HELD_OUT, PILOT_SETTINGS, READINGS, reading_specs
+from replication.experiments.readings import HELD_OUT, PILOT_SETTINGS, READINGS, THIRD_HELD_OUT, reading_specs
 from replication.experiments.runs import RUN_FILES, RunInTheWay, RunSpec, config_hash
 from replication.experiments.store import config_differences, run_state
 
@@ -96,10 +96,11 @@ def _candidates(spec: RunSpec) -> Iterable[tuple[list[str], list[RunSpec]]]:
         yield [*words, *sets, "--output", str(spec.output)], [replace(spec, config=config, study="")]
         return
     root, seed = str(Path(spec.output).parent), str(spec.group)
-    if spec.study in HELD_OUT:
-        table = {spec.study: replace(HELD_OUT[spec.study], algorithms=(spec.algorithm,))}
-        words = ["held-out", "--settings", spec.study, "--seeds", seed, "--algorithms", spec.algorithm]
-        yield [*words, "--output", root], reading_specs(table, None, [spec.group], root)
+    for rounds, held_out in ((["--round", "third"], THIRD_HELD_OUT), ([], HELD_OUT)):
+        if spec.study in held_out:
+            table = {spec.study: replace(held_out[spec.study], algorithms=(spec.algorithm,))}
+            words = ["held-out", *rounds, "--settings", spec.study, "--seeds", seed, "--algorithms", spec.algorithm]
+            yield [*words, "--output", root], reading_specs(table, None, [spec.group], root)
     for command, option, table in (("study", "--readings", READINGS), ("pilot", "--settings", PILOT_SETTINGS)):
         if spec.study in table:
             words = [command, option, spec.study, "--seeds", seed, "--output", root]

@@ -19,6 +19,7 @@ from replication.experiments.seeds import SEED_BLOCKS, check_grid
 __all__ = [
     "BASES",
     "BASE_PILOT_SEEDS",
+    "DECIDING_BASE",
     "HELD_OUT",
     "HELD_OUT_SEEDS",
     "PAPER_LIKE",
@@ -35,6 +36,8 @@ __all__ = [
     "SENSITIVITY_GROUPS",
     "SENSITIVITY_KERNELS",
     "STUDY_PROFILE",
+    "THIRD_HELD_OUT",
+    "THIRD_HELD_OUT_SEEDS",
     "TRAINED_READINGS",
     "TUNING_SETTING",
     "USED_ONLY_BY",
@@ -318,6 +321,32 @@ HELD_OUT: dict[str, Reading] = {
 """The held-out comparison (issue 19): each algorithm at its tuned constants and at its defaults, on
 seeds no trial saw, in the setting the trials trained in (``replicate held-out``). Exploratory: it
 sizes the confirmatory study and says what tuning bought each algorithm."""
+
+DECIDING_BASE = "td3_256_scaled"
+"""The base the base pilot accepted (issue 42: the first of :data:`BASES` that its rule accepts), on
+which the third tuning round and the deciding study train."""
+
+THIRD_HELD_OUT_SEEDS = tuple(SEED_BLOCKS["pilot"][44:50])
+"""The third round's held-out seeds (145–150): six, in the pilot's block, apart from every seed the
+base pilot, the calibration, the held-out comparison or a tuning used. Ours."""
+
+
+def _third_held_out(constants: str, doc: str) -> Reading:
+    base = BASES[DECIDING_BASE]
+    return Reading(
+        base.overrides, doc, len(THIRD_HELD_OUT_SEEDS), ("td3", "atrtd3"), THIRD_HELD_OUT_SEEDS[0], constants
+    )
+
+
+THIRD_HELD_OUT: dict[str, Reading] = {
+    "third_tuned": _third_held_out("third_round", "TD3 and ATRTD3 at their third-round best, on the deciding base"),
+    "third_defaults": _third_held_out("defaults", "TD3 and ATRTD3 at their defaults, on the deciding base"),
+}
+"""The third round's winners re-evaluated (issue 42 item 2), declared before its searches end: TD3
+and ATRTD3 at their third-round best and at their defaults (each search's trial 0; TD3's are the
+reference's), on seeds no trial saw (``replicate held-out --round third``). The shrinkage is each
+winner's search value against its mean here; where an algorithm's defaults score higher here than its
+best, the deciding study keeps its defaults, and says so. Ours."""
 
 PEER = "sb3_td3"
 """The peer's name, in place of an algorithm's in its run files."""

@@ -27,7 +27,14 @@ from replication.common.names import ALGORITHM_NAMES
 from replication.domain.metrics import LATE_FRACTION
 from replication.experiments.constants import TUNED, TUNED_FILE
 from replication.experiments.profiles import resolve_config
-from replication.experiments.readings import PILOT_SETTINGS, STUDY_PROFILE, TUNING_SETTING, Reading, reading_specs
+from replication.experiments.readings import (
+    DECIDING_BASE,
+    PILOT_SETTINGS,
+    STUDY_PROFILE,
+    TUNING_SETTING,
+    Reading,
+    reading_specs,
+)
 from replication.experiments.runs import RunSpec, read_log
 from replication.experiments.seeds import SEED_BLOCKS, check_grid
 
@@ -240,7 +247,7 @@ THIRD = Round(
     {"td3": dict(_AROUND_REFERENCE), "atrtd3": {**_CONSTANTS, **_AROUND_REFERENCE}},
     {"td3": dict(_REFERENCE), "atrtd3": {**_DEFAULT_CONSTANTS, **_REFERENCE}},
     objective=LESS_COLLAPSES,
-    setting="td3_256_scaled",
+    setting=DECIDING_BASE,
 )
 """The deciding study's tuning (issue 42). Neither search builds on the other: ATRTD3 searches its
 learning rates and noise with its constants, which no earlier round did, so both are tuned from the

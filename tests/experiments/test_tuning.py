@@ -350,3 +350,40 @@ def test_the_export_reads_a_round_declared_on_its_own_base_in_that_base(monkeypa
     assert rounds["third"] == {a: {"setting": "td3_256_scaled"} for a in tuning.THIRD.spaces}
     assert rounds["second"] == {a: {"setting": tuning.TUNING_SETTING} for a in tuning.SECOND.spaces}
     assert {setting for name, setting in asked if name == "third"} == {"td3_256_scaled"}
+
+
+def test_the_third_rounds_winners_are_re_evaluated_on_seeds_nothing_else_used(monkeypatch, tmp_path):
+    """Issue 42 item 2, declared before the searches end: TD3 and ATRTD3 at their third-round best and
+    at their defaults on 145–150, on the deciding base; refused, naming the commands, until exported."""
+    from replication import cli
+    from replication.experiments import commands, constants
+    from replication.experiments.calibration import CALIBRATION_SEEDS
+    from replication.experiments.readings import (
+        BASE_PILOT_SEEDS,
+        DECIDING_BASE,
+        HELD_OUT_SEEDS,
+        THIRD_HELD_OUT,
+        THIRD_HELD_OUT_SEEDS,
+    )
+    from replication.experiments.seeds import SEED_BLOCKS
+    from replication.experiments.tuning import ROUNDS, THIRD
+
+    assert THIRD.setting == DECIDING_BASE and THIRD_HELD_OUT_SEEDS == tuple(range(145, 151))
+    used = {*BASE_PILOT_SEEDS, *HELD_OUT_SEEDS, *CALIBRATION_SEEDS, *(s for r in ROUNDS.values() for s in r.seeds)}
+    assert set(THIRD_HELD_OUT_SEEDS) <= set(SEED_BLOCKS["pilot"]) and not used & set(THIRD_HELD_OUT_SEEDS)
+    assert {r.constants for r in THIRD_HELD_OUT.values()} == {"third_round", "defaults"}
+    argv = ["held-out", "--round", "third", "--output", str(tmp_path)]
+    assert cli.main(argv) == 2  # no third-round constants yet
+    seen = []
+    monkeypatch.setattr(commands, "_study", lambda specs, options, output: seen.append((specs, output)) or 0)
+    best = {"td3": {"agent.actor_lr": 0.0007}, "atrtd3": {"agent.actor_lr": 0.0002, "agent.tetanic_kappa": 0.3}}
+    monkeypatch.setitem(constants.CONSTANTS, "third_round", best)
+    assert cli.main(["held-out", "--round", "third", "--jobs", "1"]) == 0
+    (specs, output) = seen[-1]
+    assert output == "data/held_out_third" and {s.study for s in specs} == {"third_tuned", "third_defaults"}
+    assert sorted({s.group for s in specs}) == list(THIRD_HELD_OUT_SEEDS) and len(specs) == 2 * 2 * 6
+    tuned = {s.algorithm: s.config.agent for s in specs if s.study == "third_tuned"}
+    assert tuned["td3"].actor_lr == 0.0007 and tuned["atrtd3"].tetanic_kappa == 0.3
+    assert all(s.config.agent.normalize_critic_actions and s.config.agent.hidden_sizes == (256, 256) for s in specs)
+    assert cli.main(["held-out", "--round", "third", "--algorithms", "td3", "--jobs", "1"]) == 0
+    assert {s.algorithm for s in seen[-1][0]} == {"td3"}
