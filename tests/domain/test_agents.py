@@ -603,3 +603,13 @@ def test_atrtd3_forgets_before_it_acts():
     action = agent.act(obs)[0]
     np.testing.assert_array_equal(action, explored(forgetful))
     assert np.abs(action - explored(unchanged)).max() > 1e-3
+
+
+def test_the_greedy_policy_takes_observations_of_any_float_width_and_answers_in_float32():
+    """policy() casts the observations to the networks' float32: float64 ones (numpy's default, a
+    user's array) give the same actions as float32 ones, not a dtype error."""
+    agent = _agent("td3")
+    obs = np.linspace(-1, 1, 2 * 3 * 9).reshape(2, 3, 9)
+    single = agent.policy(obs.astype(np.float32))
+    double = agent.policy(obs)
+    assert double.dtype == np.float32 and np.array_equal(single, double)
