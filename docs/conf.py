@@ -39,7 +39,8 @@ suppress_warnings = ["myst.header", "misc.highlighting_failure"]
 # numpy's, pandas', torch's and the rest, named here by their roots.
 nitpicky = True
 _EXTERNAL = (
-    "builtins", "collections", "typing", "pathlib", "Path", "types", "concurrent", "multiprocessing", "threading",
+    "builtins", "argparse", "dataclasses", "collections", "typing", "pathlib", "Path", "types", "concurrent",
+    "multiprocessing", "threading",
     "numpy", "np", "pandas", "pd", "torch", "scipy", "matplotlib", "plt", "sympy", "optuna", "gymnasium", "yaml",
     "ArrayLike", "NDArray", "Generator", "sp", "Axes", "VectorEnv", "AutoresetMode", "ObsType", "DataclassInstance",
     "action_space", "np_random_seed",  # gymnasium's, in the docstrings our environments inherit

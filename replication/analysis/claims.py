@@ -12,7 +12,12 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["CLAIMS_CSV", "claimed", "claims_table"]
+__all__ = ["CLAIMS_CSV", "PAPER_LATE_CLAIM", "claimed", "claims_table"]
+
+PAPER_LATE_CLAIM = "joint_stability_improvement"
+"""The paper's smaller late-stage claim (Fig. 11: stability "improved by more than 15.90%"), read as a
+relative gain in the late-window share over TD3's level: the smallest effect the paper's own numbers
+stand for on this base. Our reading."""
 
 CLAIMS_CSV = Path(__file__).resolve().parents[2] / "data" / "paper" / "claims.csv"
 

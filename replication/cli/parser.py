@@ -100,7 +100,7 @@ def _version() -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The ``replicate`` parser: every command of :data:`COMMANDS`."""
+    """The ``replicate`` parser: every command of :data:`~replication.cli.parser.COMMANDS`."""
     parser = argparse.ArgumentParser(
         prog="replicate", description="Train and regenerate the ATRTD3 replication's artefacts."
     )

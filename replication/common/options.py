@@ -60,17 +60,17 @@ def positive(name: str, value: int | None) -> None:
         raise ValueError(f"{name} must be at least 1, got {value}")
 
 
-OptionsT = TypeVar("OptionsT")
+_OptionsT = TypeVar("_OptionsT")
 
 
 @dataclass(frozen=True)
-class Command(Generic[OptionsT]):
+class Command(Generic[_OptionsT]):
     """One ``replicate`` command: its ``name``, its options' dataclass, the function that runs it (the
     typed options → the exit status), the one-line ``help`` of ``replicate --help`` and the
     ``description`` of its own ``--help``."""
 
     name: str
-    options: type[OptionsT]
-    run: Callable[[OptionsT], int]
+    options: type[_OptionsT]
+    run: Callable[[_OptionsT], int]
     help: str
     description: str

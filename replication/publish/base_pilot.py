@@ -82,8 +82,7 @@ class BaseReading:
 
 def base_reading(endpoints: pd.DataFrame, medians: pd.Series, setting: str = "td3_256") -> BaseReading:
     """The reading of one candidate base, ``setting``, from its per-seed endpoints and its window medians."""
-    from replication.analysis.claims import claimed
-    from replication.publish.second_study import PAPER_LATE_CLAIM
+    from replication.analysis.claims import PAPER_LATE_CLAIM, claimed
 
     horizon, levelled = levelling_horizon(medians)
     columns = list(CANDIDATE_ENDPOINTS)

@@ -16,15 +16,19 @@ import re
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pandas as pd
 
+from replication.analysis.claims import PAPER_LATE_CLAIM
 from replication.analysis.confirmatory import endpoint_label
 from replication.experiments.preregistration import Preregistration
-from replication.publish.base_pilot import BaseReading
 from replication.publish.rows import ATRTD3, NOUNS, TD3, Test
 from replication.publish.study_words import CONSTANTS_SAID
 from replication.publish.templates import render
+
+if TYPE_CHECKING:
+    from replication.publish.base_pilot import BaseReading
 
 __all__ = [
     "ATRTD3",
@@ -42,11 +46,6 @@ __all__ = [
     "second_study_of",
     "two_studies_answer",
 ]
-
-PAPER_LATE_CLAIM = "joint_stability_improvement"
-"""The paper's smaller late-stage claim (Fig. 11: stability "improved by more than 15.90%"), read as a
-relative gain in the late-window share over TD3's level: the smallest effect the paper's own numbers
-stand for on this base. Our reading."""
 
 
 def _tests(table: pd.DataFrame) -> dict[tuple[str, str, str, str], Test]:
