@@ -9,7 +9,6 @@ the candidate endpoints (:func:`base_pilot_endpoints`). All of it is ours.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +21,6 @@ from replication.analysis.evidence import load_complete_runs
 from replication.analysis.pilot import LEARNED
 from replication.domain.metrics import COLLAPSE_WINDOW
 from replication.experiments.readings import BASE_PILOT_SEEDS, BASES, reading_specs
-from replication.experiments.runs import RunSpec
 
 __all__ = [
     "CANDIDATES",
@@ -68,15 +66,10 @@ def complete_candidates(root: str | Path = "data/pilot") -> list[str]:
     """The candidates of :data:`CANDIDATES`, in their order, whose every seed of
     :data:`~replication.experiments.readings.BASE_PILOT_SEEDS` has a complete run under ``root``: a
     base is read only whole."""
-
-    def complete(spec: RunSpec) -> bool:
-        manifest = spec.path(".manifest.json")
-        return bool(manifest.exists() and json.loads(manifest.read_text()).get("status") == "complete")
-
     return [
         setting
         for setting in CANDIDATES
-        if all(complete(s) for s in reading_specs(BASES, [setting], list(BASE_PILOT_SEEDS), root, "base"))
+        if all(s.recorded_complete for s in reading_specs(BASES, [setting], list(BASE_PILOT_SEEDS), root, "base"))
     ]
 
 

@@ -146,21 +146,15 @@ class Configured(Forced):
         return [RunSpec(self.profile, g, a, configs[a], Path(self.output)) for g in groups for a in algorithms]
 
 
-def _run_all(
-    specs: Sequence[RunSpec], options: Workers, force: bool, replace_committed: bool, output: str | Path | None
-) -> int:
-    """Train ``specs`` in parallel (complete runs skipped unless ``force``) and say what was done."""
+def _study(specs: Sequence[RunSpec], options: Runs | Grid, output: str | Path | None) -> int:
+    """Train ``specs`` in parallel (complete runs skipped unless --force) and say what was done."""
     if output is not None:
         check_writable(Path(output))
     start = time.perf_counter()
     with executor(options.executor, options.address, options.jobs) as on:
-        results = train_all(specs, options.jobs, force, options.batch_size, on, replace_committed)
+        results = train_all(specs, options.jobs, options.force, options.batch_size, on, options.replace_committed)
     print(summary_line(results, time.perf_counter() - start))
     return 0
-
-
-def _study(specs: Sequence[RunSpec], options: Runs, output: str | Path) -> int:
-    return _run_all(specs, options, options.force, options.replace_committed, output)
 
 
 def _seeds(seeds: tuple[int, ...] | None) -> list[int] | None:
@@ -222,7 +216,7 @@ class Grid(Seeds, Configured, Workers):
 
 def grid(options: Grid) -> int:
     specs = options.specs(options.seed_list(), options.algorithms)
-    return _run_all(specs, options, options.force, options.replace_committed, None)
+    return _study(specs, options, None)
 
 
 @dataclass(frozen=True, kw_only=True)

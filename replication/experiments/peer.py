@@ -67,10 +67,7 @@ def _model(spec: RunSpec, env: ReachEnv) -> Any:
 
 def peer_state(spec: RunSpec) -> str:
     """ "complete" if the peer run's manifest says so, else "missing" (the peer does not resume)."""
-    manifest_path = spec.path(".manifest.json")
-    if manifest_path.exists() and json.loads(manifest_path.read_text()).get("status") == "complete":
-        return "complete"
-    return "missing"
+    return "complete" if spec.recorded_complete else "missing"
 
 
 def train_peer(spec: RunSpec, force: bool = False) -> str:

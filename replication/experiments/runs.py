@@ -203,6 +203,13 @@ class RunSpec:
         return self.directory / (f".{name}.replaced" if replaced else name)
 
     @property
+    def recorded_complete(self) -> bool:
+        """Whether the run's manifest says it is complete (its status only: no config check, no torch;
+        :func:`~replication.experiments.store.run_state` checks the rest)."""
+        manifest = self.path(".manifest.json")
+        return manifest.exists() and json.loads(manifest.read_text()).get("status") == "complete"
+
+    @property
     def name(self) -> str:
         run = f"{self.profile}/group{self.group}/{self.algorithm}"
         return f"{self.study}/{run}" if self.study else run

@@ -120,6 +120,7 @@ def base_text(readings: Sequence[BaseReading]) -> str:
 def base_readings(endpoints: pd.DataFrame, windows: pd.DataFrame) -> list[BaseReading]:
     """Each candidate's reading, in the order tried, from notebook 11's exports: per-seed endpoints
     and window medians, each with a ``setting`` column."""
+    read = set(endpoints["setting"])
     return [
         base_reading(
             endpoints[endpoints["setting"] == c].drop(columns="setting"),
@@ -127,7 +128,7 @@ def base_readings(endpoints: pd.DataFrame, windows: pd.DataFrame) -> list[BaseRe
             c,
         )
         for c in CANDIDATES
-        if c in set(endpoints["setting"])
+        if c in read
     ]
 
 

@@ -268,8 +268,7 @@ def _second_result(path: Path) -> str:
             specs = confirmatory_specs(replace(plan, runs_dir=plan_path.parent))
         except ValueError as err:  # a constant it names is not tuned yet
             return confirmatory_text(plan.planned_runs, 0, None, {}, (), "The study", command, str(err)) + "\n"
-        manifests = [s.path(".manifest.json") for s in specs]
-        complete = sum(m.exists() and json.loads(m.read_text()).get("status") == "complete" for m in manifests)
+        complete = sum(s.recorded_complete for s in specs)
         return confirmatory_text(len(specs), complete, None, {}, (), "The study", command) + "\n"
     tests = pd.read_csv(path)
     runs = load_confirmatory_runs(plan, plan_path, plan_path.parent)
