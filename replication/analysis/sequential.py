@@ -20,7 +20,23 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import optimize, stats
 
-__all__ = ["DesignPower", "boundaries", "design_power", "nominal_alphas", "obrien_fleming_spending"]
+__all__ = [
+    "DECISIONS",
+    "EQUIVALENT",
+    "INFERIOR",
+    "OPEN",
+    "SUPERIOR",
+    "DesignPower",
+    "PrimariesDesign",
+    "SequentialOutcome",
+    "boundaries",
+    "design_power",
+    "look_decisions",
+    "nominal_alphas",
+    "obrien_fleming_spending",
+    "primaries_design_power",
+    "sequential_decisions",
+]
 
 
 def obrien_fleming_spending(t: float | np.ndarray, alpha: float = 0.025) -> np.ndarray:
@@ -76,6 +92,80 @@ def nominal_alphas(fractions: Sequence[float], alpha: float = 0.025) -> np.ndarr
     return stats.norm.sf(boundaries(fractions, alpha))
 
 
+OPEN, SUPERIOR, EQUIVALENT, INFERIOR = 0, 1, 2, 3
+"""A primary's state at a look (:func:`look_decisions`): not yet decided, or decided better than the
+reference, within ± its margin of it, or worse."""
+
+DECISIONS = {OPEN: "open", SUPERIOR: "superior", EQUIVALENT: "equivalent", INFERIOR: "inferior"}
+
+
+def look_decisions(differences: ArrayLike, margin: float, threshold: float, decimals: int | None = None) -> np.ndarray:
+    """Each row's decision at one look, from its paired differences (better direction positive):
+    superior when the one-sided signed-rank test of d > 0 has p ≤ ``threshold``; inferior when that of
+    d < 0 has; else equivalent when both one-sided signed-rank tests against ± ``margin`` (TOST) have;
+    else open. ``decimals`` rounds the differences first, so that differences equal in exact arithmetic
+    tie. One function for the plan's simulated studies and for the study's own look."""
+    d = np.atleast_2d(np.asarray(differences, dtype=np.float64))
+
+    def rounded(x: np.ndarray) -> np.ndarray:
+        return x if decimals is None else np.round(x, decimals)
+
+    better, worse = _signed_rank(rounded(d), "greater") <= threshold, _signed_rank(rounded(d), "less") <= threshold
+    within = np.maximum(_signed_rank(rounded(d + margin), "greater"), _signed_rank(rounded(d - margin), "less"))
+    decided = np.full(len(d), OPEN)
+    decided[within <= threshold] = EQUIVALENT
+    decided[worse] = INFERIOR
+    decided[better] = SUPERIOR
+    return decided
+
+
+@dataclass(frozen=True)
+class SequentialOutcome:
+    """What a group-sequential study of one or more primaries decides: each primary's decision (rows:
+    studies, columns: primaries; :data:`DECISIONS`), and the look at which each study stopped."""
+
+    decisions: np.ndarray
+    stopped: np.ndarray
+
+
+def sequential_decisions(
+    differences: ArrayLike, margins: Sequence[float], looks: Sequence[int], alpha: float, decimals: int | None = None
+) -> SequentialOutcome:
+    """The group-sequential rule on paired differences ``differences`` (studies × seeds × primaries,
+    each primary's better direction positive; seeds in training order): at each look (seeds per arm)
+    each primary still open is decided by :func:`look_decisions` at that look's :func:`nominal_alphas`
+    of ``alpha``; a decided primary stays decided; a study stops at the first look at which every
+    primary is decided, or at the last, where an undecided one stays open (inconclusive)."""
+    d = np.asarray(differences, dtype=np.float64)
+    if d.ndim != 3 or d.shape[2] != len(margins):
+        raise ValueError(f"differences are studies × seeds × primaries ({len(margins)}), got shape {d.shape}")
+    n = _check_looks(looks)
+    if d.shape[1] < n[-1]:
+        raise ValueError(f"the last look needs {n[-1]} seeds, got {d.shape[1]}")
+    if not all(m > 0 for m in margins):
+        raise ValueError(f"an equivalence margin is positive, got {list(margins)}")
+    nominal = nominal_alphas(n / n[-1], alpha)
+    decisions = np.full(d.shape[::2], OPEN)
+    stopped = np.full(len(d), len(n) - 1)
+    running = np.ones(len(d), dtype=bool)
+    for k, (seeds, threshold) in enumerate(zip(n, nominal, strict=True)):
+        for j, margin in enumerate(margins):
+            undecided = running & (decisions[:, j] == OPEN)
+            if undecided.any():
+                decisions[undecided, j] = look_decisions(d[undecided, :seeds, j], margin, threshold, decimals)
+        done = running & (decisions != OPEN).all(axis=1)
+        stopped[done] = k
+        running &= ~done
+    return SequentialOutcome(decisions, stopped)
+
+
+def _check_looks(looks: Sequence[int]) -> np.ndarray:
+    n = np.asarray(looks, dtype=int)
+    if n.ndim != 1 or len(n) == 0 or n[0] < 2 or np.any(np.diff(n) <= 0):
+        raise ValueError(f"looks are increasing seed counts of at least 2, got {list(looks)}")
+    return n
+
+
 @dataclass(frozen=True)
 class DesignPower:
     """What a group-sequential study does, by simulation (:func:`design_power`): the share of
@@ -86,6 +176,25 @@ class DesignPower:
     equivalence: float
     expected_seeds: float
     stopped_at: tuple[float, ...]
+
+
+def _resampled(values: np.ndarray, effects: np.ndarray, n_simulations: int, seeds: int, seed: int) -> np.ndarray:
+    """Simulated paired differences (studies × seeds × endpoints): each arm's seeds drawn with
+    replacement from the pilot's per-seed rows ``values`` (seeds × endpoints, each a seed's endpoints
+    together, so that they keep their correlation), the two arms independently, the first shifted by
+    ``effects``."""
+    rng = np.random.default_rng(seed)
+    x = values[rng.integers(0, len(values), size=(n_simulations, seeds))] + effects
+    y = values[rng.integers(0, len(values), size=(n_simulations, seeds))]
+    return x - y
+
+
+def _pilot_values(base: ArrayLike) -> np.ndarray:
+    values = np.asarray(base, dtype=np.float64)
+    values = values[:, None] if values.ndim == 1 else values
+    if values.ndim != 2 or len(values) < 2 or not np.isfinite(values).all():
+        raise ValueError(f"the base needs at least 2 finite per-seed values, got shape {values.shape}")
+    return values
 
 
 def design_power(
@@ -101,41 +210,76 @@ def design_power(
     per-seed values ``base`` of the reference arm: each simulated study draws each arm's seeds with
     replacement from ``base``, independently (the pilot has one arm, so the pairs' correlation is
     taken as none, which widens the differences), the other arm shifted by ``effect``. At each look
-    (seeds per arm, increasing) the paired differences are tested by the one-sided signed-rank test
-    for superiority and by its two one-sided tests against ±``margin`` for equivalence, each held to
-    the look's :func:`nominal_alphas` (O'Brien–Fleming spending of ``alpha`` over the looks); the
-    study stops at the first look where either is declared. A look can stop the study only if its
+    (seeds per arm, increasing) the paired differences are decided by :func:`sequential_decisions`
+    (the one-sided signed-rank tests for superiority and inferiority, and TOST against ±``margin``,
+    each held to the look's :func:`nominal_alphas`, O'Brien–Fleming spending of ``alpha`` over the
+    looks); the study stops at the first look that decides. A look can stop the study only if its
     seeds can reach its threshold: the exact test's smallest one-sided p is 2⁻ⁿ at n seeds, so an
     early look's few seeds must be chosen against its small nominal alpha."""
-    values = np.asarray(base, dtype=np.float64)
-    if values.ndim != 1 or len(values) < 2 or not np.isfinite(values).all():
-        raise ValueError(f"the base needs at least 2 finite per-seed values, got shape {values.shape}")
-    n = np.asarray(looks, dtype=int)
-    if n.ndim != 1 or len(n) == 0 or n[0] < 2 or np.any(np.diff(n) <= 0):
-        raise ValueError(f"looks are increasing seed counts of at least 2, got {list(looks)}")
-    if not margin > 0:
-        raise ValueError(f"an equivalence margin is positive, got {margin}")
-    nominal = nominal_alphas(n / n[-1], alpha)
-    rng = np.random.default_rng(seed)
-    x = values[rng.integers(0, len(values), size=(n_simulations, n[-1]))] + effect
-    y = values[rng.integers(0, len(values), size=(n_simulations, n[-1]))]
-    d = x - y
-    open_ = np.ones(n_simulations, dtype=bool)
-    superior = np.zeros(n_simulations, dtype=bool)
-    equivalent = np.zeros(n_simulations, dtype=bool)
-    stop = np.full(n_simulations, len(n) - 1)
-    for k, (seeds, threshold) in enumerate(zip(n, nominal, strict=True)):
-        first = d[:, :seeds]
-        p_better = _signed_rank(first, "greater")
-        p_tost = np.maximum(_signed_rank(first + margin, "greater"), _signed_rank(first - margin, "less"))
-        better_here, same_here = open_ & (p_better <= threshold), open_ & (p_tost <= threshold)
-        superior |= better_here
-        equivalent |= same_here & ~better_here
-        stopping = better_here | same_here
-        stop[stopping] = k
-        open_ &= ~stopping
-    stopped_at = tuple(float(np.mean(stop == k)) for k in range(len(n)))
-    return DesignPower(float(superior.mean()), float(equivalent.mean()), float(n[stop].mean()), stopped_at)
+    values, n = _pilot_values(base), _check_looks(looks)
+    if values.shape[1] != 1:
+        raise ValueError(
+            f"design_power reads one endpoint; got {values.shape[1]} (primaries_design_power reads several)"
+        )
+    d = _resampled(values, np.array([effect]), n_simulations, n[-1], seed)
+    outcome = sequential_decisions(d, [margin], n, alpha)
+    decided = outcome.decisions[:, 0]
+    stopped_at = tuple(float(np.mean(outcome.stopped == k)) for k in range(len(n)))
+    return DesignPower(
+        float(np.mean(decided == SUPERIOR)),
+        float(np.mean(decided == EQUIVALENT)),
+        float(n[outcome.stopped].mean()),
+        stopped_at,
+    )
+
+
+@dataclass(frozen=True)
+class PrimariesDesign:
+    """A group-sequential study of several primaries at one true effect, by simulation
+    (:func:`primaries_design_power`): per primary, the share of simulated studies that declared it
+    superior, equivalent and inferior; the share that declared every primary superior (equivalent);
+    the mean seeds per arm trained; the share stopping at each look."""
+
+    superiority: tuple[float, ...]
+    equivalence: tuple[float, ...]
+    inferiority: tuple[float, ...]
+    all_superior: float
+    all_equivalent: float
+    expected_seeds: float
+    stopped_at: tuple[float, ...]
+
+
+def primaries_design_power(
+    base: ArrayLike,
+    effects: Sequence[float],
+    margins: Sequence[float],
+    looks: Sequence[int],
+    alpha: float,
+    n_simulations: int = 20_000,
+    seed: int = 0,
+    decimals: int | None = None,
+) -> PrimariesDesign:
+    """:func:`design_power` for several primaries (``base``: the pilot's seeds × primaries, each in
+    its better direction, so that higher is better): seeds drawn jointly, each primary shifted by its
+    ``effects`` entry and held to ``alpha`` (the caller divides a family's alpha among the primaries),
+    the study stopping once every primary is decided (:func:`sequential_decisions`)."""
+    values, n = _pilot_values(base), _check_looks(looks)
+    if not len(effects) == len(margins) == values.shape[1]:
+        raise ValueError(
+            f"one effect and one margin per primary ({values.shape[1]}), got {len(effects)} and {len(margins)}"
+        )
+    d = _resampled(values, np.asarray(effects, dtype=np.float64), n_simulations, n[-1], seed)
+    outcome = sequential_decisions(d, margins, n, alpha, decimals)
+    shares = [
+        tuple(float(x) for x in np.mean(outcome.decisions == code, axis=0)) for code in (SUPERIOR, EQUIVALENT, INFERIOR)
+    ]
+    return PrimariesDesign(
+        *shares,
+        all_superior=float(np.mean((outcome.decisions == SUPERIOR).all(axis=1))),
+        all_equivalent=float(np.mean((outcome.decisions == EQUIVALENT).all(axis=1))),
+        expected_seeds=float(n[outcome.stopped].mean()),
+        stopped_at=tuple(float(np.mean(outcome.stopped == k)) for k in range(len(n))),
+    )
 
 
 def _signed_rank(differences: np.ndarray, alternative: str) -> np.ndarray:

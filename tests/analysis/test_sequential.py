@@ -84,3 +84,65 @@ def test_the_looks_keep_both_errors_within_alpha_and_stop_early_on_a_large_effec
             design_power(BASE, 0.0, 0.1, bad)
     with pytest.raises(ValueError, match="margin is positive"):
         design_power(BASE, 0.0, 0.0, looks)
+
+
+def test_a_look_decides_superior_inferior_equivalent_or_open_by_the_signed_rank_tests():
+    from replication.analysis.sequential import EQUIVALENT, INFERIOR, OPEN, SUPERIOR, look_decisions
+
+    rng = np.random.default_rng(0)
+    small = rng.normal(0.0, 0.01, size=20)  # within ±0.1 of nothing, by much
+    rows = np.stack([0.3 + small, -0.3 + small, small, rng.normal(0.0, 0.3, size=20)])
+    assert list(look_decisions(rows, 0.1, 0.025)) == [SUPERIOR, INFERIOR, EQUIVALENT, OPEN]
+    # the same rows one at a time, and the TOST's two sides by scipy directly
+    assert [look_decisions(r, 0.1, 0.025)[0] for r in rows] == [SUPERIOR, INFERIOR, EQUIVALENT, OPEN]
+    upper = stats.wilcoxon(rows[2] - 0.1, alternative="less", method="exact").pvalue
+    lower = stats.wilcoxon(rows[2] + 0.1, alternative="greater", method="exact").pvalue
+    assert max(upper, lower) <= 0.025
+    # at 4 seeds the exact test's smallest one-sided p is 1/16: nothing is decided at 0.025
+    assert look_decisions(rows[:, :4], 0.1, 0.025).tolist() == [OPEN] * 4
+
+
+def test_a_decided_primary_stays_decided_and_a_study_stops_when_every_primary_is():
+    from replication.analysis.sequential import EQUIVALENT, OPEN, SUPERIOR, sequential_decisions
+
+    rng = np.random.default_rng(1)
+    n = 30
+    first = np.full(n, 0.5) + rng.normal(0, 0.01, n)
+    first[15:] = -0.5  # superior by the first look's 15 seeds; the rest would undo it
+    noisy = rng.normal(0.0, 0.5, n)  # never decided
+    both = np.stack([first, noisy], axis=1)[None]
+    outcome = sequential_decisions(both, [0.1, 0.1], (15, 30), 0.025)
+    assert outcome.decisions.tolist() == [[SUPERIOR, OPEN]] and outcome.stopped.tolist() == [1]
+    alone = sequential_decisions(both[:, :, :1], [0.1], (15, 30), 0.025)
+    assert alone.decisions.tolist() == [[SUPERIOR]] and alone.stopped.tolist() == [0]
+    tiny = rng.normal(0.0, 0.001, (1, n, 2))
+    assert sequential_decisions(tiny, [0.1, 0.1], (15, 30), 0.025).decisions.tolist() == [[EQUIVALENT] * 2]
+    with pytest.raises(ValueError, match="studies × seeds × primaries"):
+        sequential_decisions(both, [0.1], (15, 30), 0.025)
+    with pytest.raises(ValueError, match="the last look needs 40 seeds"):
+        sequential_decisions(both, [0.1, 0.1], (15, 40), 0.025)
+
+
+PAIRS = np.stack([BASE, BASE[::-1] * 0.5], axis=1)  # two endpoints per seed, negatively correlated
+
+
+def test_several_primaries_keep_each_error_within_its_alpha_and_one_primary_is_design_power():
+    from replication.analysis.sequential import design_power, primaries_design_power
+
+    looks = (10, 15, 20)
+    one = primaries_design_power(BASE, [0.05], [0.1], looks, 0.025, n_simulations=3000, seed=5)
+    same = design_power(BASE, 0.05, 0.1, looks, n_simulations=3000, seed=5)
+    assert (one.superiority[0], one.equivalence[0], one.expected_seeds) == (
+        same.superiority,
+        same.equivalence,
+        same.expected_seeds,
+    )
+    null = primaries_design_power(PAIRS, [0.0, 0.0], [0.1, 0.05], looks, 0.0125, n_simulations=20_000)
+    se = np.sqrt(0.0125 * 0.9875 / 20_000)
+    assert max(null.superiority) <= 0.0125 + 3 * se and max(null.inferiority) <= 0.0125 + 3 * se
+    assert null.all_equivalent <= min(null.equivalence)
+    at_margins = primaries_design_power(PAIRS, [0.1, 0.05], [0.1, 0.05], looks, 0.0125, n_simulations=20_000)
+    assert max(at_margins.equivalence) <= 0.0125 + 3 * se  # as large as the margins: equivalence rarely
+    assert at_margins.all_superior <= min(at_margins.superiority) and sum(at_margins.stopped_at) == pytest.approx(1)
+    with pytest.raises(ValueError, match="one effect and one margin per primary"):
+        primaries_design_power(PAIRS, [0.1], [0.1, 0.05], looks, 0.0125)
