@@ -222,7 +222,7 @@ def design_power(
             f"design_power reads one endpoint; got {values.shape[1]} (primaries_design_power reads several)"
         )
     d = _resampled(values, np.array([effect]), n_simulations, n[-1], seed)
-    outcome = sequential_decisions(d, [margin], n, alpha)
+    outcome = sequential_decisions(d, [margin], looks, alpha)
     decided = outcome.decisions[:, 0]
     stopped_at = tuple(float(np.mean(outcome.stopped == k)) for k in range(len(n)))
     return DesignPower(
@@ -269,12 +269,14 @@ def primaries_design_power(
             f"one effect and one margin per primary ({values.shape[1]}), got {len(effects)} and {len(margins)}"
         )
     d = _resampled(values, np.asarray(effects, dtype=np.float64), n_simulations, n[-1], seed)
-    outcome = sequential_decisions(d, margins, n, alpha, decimals)
-    shares = [
+    outcome = sequential_decisions(d, margins, looks, alpha, decimals)
+    superior, equivalent, inferior = (
         tuple(float(x) for x in np.mean(outcome.decisions == code, axis=0)) for code in (SUPERIOR, EQUIVALENT, INFERIOR)
-    ]
+    )
     return PrimariesDesign(
-        *shares,
+        superior,
+        equivalent,
+        inferior,
         all_superior=float(np.mean((outcome.decisions == SUPERIOR).all(axis=1))),
         all_equivalent=float(np.mean((outcome.decisions == EQUIVALENT).all(axis=1))),
         expected_seeds=float(n[outcome.stopped].mean()),
