@@ -25,7 +25,6 @@ from replication.experiments.readings import BASE_PILOT_SEEDS, BASES, reading_sp
 __all__ = [
     "CANDIDATES",
     "CANDIDATE_ENDPOINTS",
-    "EARLY_FRACTION",
     "LEVEL_RISE",
     "LEVEL_STEP",
     "MAX_COLLAPSES",
@@ -57,11 +56,6 @@ LEVEL_RISE = 0.02
 """TD3's curve has levelled off at a horizon H when the median over seeds of its Case-1 share in the
 500-episode window ending at H is less than this above the window ending 1,000 episodes before."""
 
-EARLY_FRACTION = 0.5
-"""The candidate speed endpoint beside the time to a rolling 50% share: the mean Case-1 share over
-the first half of training (a run that learns sooner scores higher; no censoring)."""
-
-
 def complete_candidates(root: str | Path = "data/pilot") -> list[str]:
     """The candidates of :data:`CANDIDATES`, in their order, whose every seed of
     :data:`~replication.experiments.readings.BASE_PILOT_SEEDS` has a complete run under ``root``: a
@@ -87,10 +81,6 @@ def load_base_pilot(root: str | Path = "data/pilot", setting: str = "td3_256") -
     return load_complete_runs(specs, "setting", f"no complete base-pilot run under {root}; train: replicate pilot")
 
 
-def _early_share(success: np.ndarray, fraction: float = EARLY_FRACTION) -> float:
-    return float(success[: round(fraction * len(success))].mean())
-
-
 def base_pilot_endpoints(logs: pd.DataFrame, evaluations: pd.DataFrame) -> pd.DataFrame:
     """One row per seed (index group): each candidate endpoint (the late-window share, the greedy late
     share, the episodes to a rolling 50% share and their log, the early share), whether it collapsed,
@@ -105,7 +95,7 @@ def base_pilot_endpoints(logs: pd.DataFrame, evaluations: pd.DataFrame) -> pd.Da
             "greedy_success": greedy_value(evaluated[group], len(success)),
             "episodes_to_50": time,
             "log_episodes_to_50": float(np.log(time)),
-            "early_success": _early_share(success),
+            "early_success": endpoint_value("early_success", success),
             "collapsed": bool(endpoint_value("collapsed", success)),
         }
         row["learned"] = row["late_success"] >= LEARNED and row["greedy_success"] >= LEARNED

@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike
 from scipy import stats
 
 from replication.analysis.evidence import MEASURES, episodes_to_share
-from replication.domain.metrics import LATE_FRACTION, late_window
+from replication.domain.metrics import EARLY_FRACTION, LATE_FRACTION, late_window
 from replication.experiments.preregistration import ENDPOINTS, TIE_DECIMALS, TIES, Endpoint, Preregistration
 
 if TYPE_CHECKING:
@@ -83,11 +83,13 @@ __all__ = [
 
 def endpoint_value(name: str, success: Any, fraction: float = LATE_FRACTION) -> float:
     """Endpoint ``name`` (:data:`~replication.experiments.preregistration.ENDPOINTS`) of one run from
-    its per-episode Case-1 outcomes (``success``, in order): the late-window share, or the restricted
-    episodes to a rolling share (the horizon, the run's length, where the share is never reached)."""
+    its per-episode Case-1 outcomes (``success``, in order): the late-window share, the first half's
+    share, or the restricted episodes to a rolling share (the horizon, the run's length, where the share is never reached)."""
     success = np.asarray(success, dtype=np.float64)
     if name == "late_success":
         return float(late_window(success, fraction).mean())
+    if name == "early_success":
+        return float(success[: max(1, round(EARLY_FRACTION * len(success)))].mean())
     if name in ENDPOINTS and name.startswith("restricted_episodes_to_"):
         share = int(name.rsplit("_", 1)[1]) / 100
         return float(min(episodes_to_share(success, share), len(success)))
@@ -109,6 +111,8 @@ def endpoint_label(name: str) -> str:
         return MEASURES["late_success"].label
     if name in ENDPOINTS and name.startswith("restricted_episodes_to_"):
         return f"{MEASURES[name.removeprefix('restricted_')].label} (the horizon where never)"
+    if name == "early_success":
+        return f"Case-1 share over the first {EARLY_FRACTION:.0%} of training"
     if name == "greedy_success":
         return "late greedy-evaluation Case-1 share (held-out targets, no noise)"
     if name == "collapsed":

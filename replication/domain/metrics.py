@@ -18,6 +18,7 @@ if TYPE_CHECKING:
 __all__ = [
     "COLLAPSE_DROP",
     "COLLAPSE_WINDOW",
+    "EARLY_FRACTION",
     "JOINTS",
     "LATE_FRACTION",
     "Collapse",
@@ -94,6 +95,11 @@ LATE_FRACTION = 0.1
 """The late window's share of a run's episodes (its last 10%): the paper's "local magnification" of
 Figs. 7–8, the primary endpoint of the confirmatory study and the tuning's objective. Ours (the paper
 shows the window but gives no size)."""
+
+EARLY_FRACTION = 0.5
+"""The early window's share of a run's episodes (its first half): the mean Case-1 share over it is a
+speed endpoint that needs no censoring (a run that learns sooner scores higher). Ours: the deciding
+study's base pilot measured it beside the time to a rolling 50% share (issue 42)."""
 
 
 def _late_width(n_episodes: ArrayLike, fraction: float) -> Any:

@@ -16,6 +16,9 @@ Endpoints (:data:`ENDPOINTS`) are per-seed measures of a run, computed by
 - ``collapsed``: 1 if the run ends more than 0.2 below its best 500-episode window (a late collapse,
   :func:`replication.domain.metrics.collapse`), else 0, lower is better; its mean difference is
   a difference of collapse rates, and its signed-rank test a sign test of the discordant seeds;
+- ``early_success``: the Case-1 share over the first half of training
+  (:data:`~replication.domain.metrics.EARLY_FRACTION`), higher is better: a speed that needs no
+  censoring (the deciding study's, issue 42);
 - ``greedy_success``: the greedy policy's Case-1 share over the evaluation episodes (held-out targets,
   no exploration noise, no amnesia) of the evaluations run in the late window, higher is better.
 
@@ -63,6 +66,7 @@ ENDPOINTS = {
     "restricted_episodes_to_90": False,
     "collapsed": False,
     "greedy_success": True,
+    "early_success": True,
 }
 """The endpoints a pre-registration may name, each with whether higher is better."""
 

@@ -94,6 +94,9 @@ def test_the_endpoints_are_the_late_share_and_the_restricted_times_to_a_rolling_
     assert endpoint_value("restricted_episodes_to_90", success) == 590  # 90 of the last 100 at episode 590
     assert endpoint_value("restricted_episodes_to_50", success) == 550
     assert endpoint_value("restricted_episodes_to_90", np.zeros(1000)) == 1000  # never: the horizon
+    # the first half's share: 500 of 1,000 episodes, a fifth of them reached and stopped
+    assert endpoint_value("early_success", np.r_[np.tile([1, 0, 0, 0, 0], 100), np.ones(500)]) == 0.2
+    assert endpoint_value("early_success", success) == 0.0
     with pytest.raises(ValueError, match="unknown endpoint"):
         endpoint_value("auc", success)
     with pytest.raises(ValueError, match="unknown endpoint"):
