@@ -84,7 +84,8 @@ __all__ = [
 def endpoint_value(name: str, success: Any, fraction: float = LATE_FRACTION) -> float:
     """Endpoint ``name`` (:data:`~replication.experiments.preregistration.ENDPOINTS`) of one run from
     its per-episode Case-1 outcomes (``success``, in order): the late-window share, the first half's
-    share, or the restricted episodes to a rolling share (the horizon, the run's length, where the share is never reached)."""
+    share, or the restricted episodes to a rolling share (the horizon, the run's length, where the
+    share is never reached)."""
     success = np.asarray(success, dtype=np.float64)
     if name == "late_success":
         return float(late_window(success, fraction).mean())

@@ -26,14 +26,22 @@ A plan may add a one-sided ``superiority`` test of its primaries (toward each en
 direction, powered at the smallest effect of interest), beside the two-sided test and TOST, and say
 how ties are handled (:data:`TIES`).
 
+A plan may be group-sequential (:class:`Looks`, the deciding study's, issue 42): it names the seeds
+per arm at each look, the last its seed count, and the one-sided alpha each primary spends over them
+(O'Brien–Fleming type, Lan–DeMets: :mod:`replication.analysis.sequential`); its power table then
+gives, per primary, the power to declare superiority at an effect the size of the margin and
+equivalence at none.
+
 The study's arms (:func:`confirmatory_readings`): ``comparison``, the algorithms compared, paired by
 seed; ``positive_control``, one algorithm with a handicap of known direction on the same seeds;
 ``negative_control``, the same algorithm and configuration as in the comparison on the next seeds,
-so that any difference it shows is the test's false alarm.
+so that any difference it shows is the test's false alarm. A plan may drop the negative control,
+saying why (``negative_control: {dropped: …}``).
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,10 +58,12 @@ __all__ = [
     "ARMS",
     "CORRECTIONS",
     "ENDPOINTS",
+    "SPENDING",
     "TIES",
     "TIE_DECIMALS",
     "Control",
     "Endpoint",
+    "Looks",
     "Preregistration",
     "confirmatory_readings",
     "confirmatory_specs",
@@ -80,6 +90,9 @@ TIE_DECIMALS = 9
 an integer, far coarser; floating-point noise is near 1e-16)."""
 
 CORRECTIONS = ("holm", "benjamini-hochberg")
+
+SPENDING = ("lan-demets-obrien-fleming",)
+"""The alpha-spending rules a group-sequential plan may name (:mod:`replication.analysis.sequential`)."""
 
 ARMS = ("comparison", "positive_control", "negative_control")
 """The study's arms, each trained into ``<runs_dir>/<arm>/``."""
@@ -110,6 +123,18 @@ class Control:
 
 
 @dataclass(frozen=True)
+class Looks:
+    """A group-sequential plan's looks: the seeds per arm at each (increasing, the last the plan's
+    seed count), the spending rule (:data:`SPENDING`) and the one-sided alpha each primary spends
+    over them (a family's alpha divided among the primaries: each primary is decided superior,
+    inferior or equivalent at a look's nominal alpha)."""
+
+    seeds: tuple[int, ...]
+    spending: str
+    alpha_per_primary: float
+
+
+@dataclass(frozen=True)
 class Preregistration:
     """What the confirmatory study trains and how it judges it (the file's fields, checked)."""
 
@@ -136,6 +161,10 @@ class Preregistration:
     "better" when it rejects, "worse" only when the two-sided test does."""
     ties: str = "floating-point"
     """How the differences meet the signed-rank test (:data:`TIES`)."""
+    looks: Looks | None = None
+    """A group-sequential plan's looks; None for a plan that reads its seeds once."""
+    dropped: dict[str, str] | None = None
+    """Controls the plan drops, each with why (only the negative control may be)."""
 
     @property
     def planned_runs(self) -> int:
@@ -168,22 +197,64 @@ def _endpoints(raw: dict, path: Path, field: str) -> list[Endpoint]:
     return endpoints
 
 
-def _powers(raw: object, endpoints: list[Endpoint], path: Path) -> float | dict[str, float]:
+SEQUENTIAL_POWERS = ("superiority", "equivalence")
+"""What a group-sequential plan's power row gives per primary: the power to declare it superior at an
+effect the size of its margin, and equivalent at none."""
+
+Powers = float | dict[str, float] | dict[str, dict[str, float]]
+
+
+def _powers(raw: object, endpoints: list[Endpoint], path: Path, sequential: bool) -> Powers:
     """One row of a power table: one power (one primary), or one per primary endpoint (several, tested
-    under Holm), and optionally ``all``, the power of every one rejecting together."""
+    under Holm), and optionally ``all``, the power of every one rejecting together; in a
+    group-sequential plan, per primary its :data:`SEQUENTIAL_POWERS` (and optionally ``all``)."""
     if not isinstance(raw, dict):
+        if sequential:
+            raise ValueError(f"{path}: a sequential plan's power row gives each primary's {list(SEQUENTIAL_POWERS)}")
         return float(raw)  # type: ignore[arg-type]
     names = [e.name for e in endpoints]
     if sorted(set(raw) - {"all"}) != sorted(names):
         raise ValueError(f"{path}: a power table's row names the primaries {names} (and all), got {sorted(raw)}")
-    return {str(name): float(value) for name, value in raw.items()}
+    if not sequential:
+        return {str(name): float(value) for name, value in raw.items()}
+    row = {}
+    for name, value in raw.items():
+        if not isinstance(value, dict) or sorted(value) != sorted(SEQUENTIAL_POWERS):
+            raise ValueError(
+                f"{path}: a sequential plan's power row gives {name}'s {list(SEQUENTIAL_POWERS)}, got {value!r}"
+            )
+        row[str(name)] = {str(k): float(v) for k, v in value.items()}
+    return row
 
 
-def _reaches(powers: float | dict[str, float], target: float) -> bool:
-    """Whether a row's power reaches ``target``: every primary's (``all`` is not the criterion)."""
-    if isinstance(powers, dict):
-        return all(p >= target for name, p in powers.items() if name != "all")
-    return powers >= target
+def _reaches(powers: Powers, target: float) -> bool:
+    """Whether a row's power reaches ``target``: every primary's (``all`` is not the criterion), each
+    of a sequential plan's powers."""
+    if not isinstance(powers, dict):
+        return powers >= target
+    for name, value in powers.items():
+        if name == "all":
+            continue
+        if any(p < target for p in (value.values() if isinstance(value, dict) else [value])):
+            return False
+    return True
+
+
+def _looks(raw: object, n_seeds: int, path: Path) -> Looks:
+    """A group-sequential plan's ``looks``, checked against its seed count (whether each look's seeds
+    can reach its nominal alpha is the analysis's check, :func:`replication.analysis.deciding.check_looks`)."""
+    if not isinstance(raw, dict):
+        raise ValueError(f"{path}: looks maps seeds, spending and alpha_per_primary, got {raw!r}")
+    seeds = tuple(int(n) for n in _require(raw, "seeds", path))
+    if not seeds or seeds[0] < 2 or any(b <= a for a, b in itertools.pairwise(seeds)) or seeds[-1] != n_seeds:
+        raise ValueError(f"{path}: looks.seeds {list(seeds)} must increase from at least 2 to seeds.count {n_seeds}")
+    spending = _require(raw, "spending", path)
+    if spending not in SPENDING:
+        raise ValueError(f"{path}: looks.spending {spending!r}; expected one of {list(SPENDING)}")
+    alpha = float(_require(raw, "alpha_per_primary", path))
+    if not 0 < alpha < 0.5:
+        raise ValueError(f"{path}: looks.alpha_per_primary must lie in (0, 0.5), got {alpha}")
+    return Looks(seeds, str(spending), alpha)
 
 
 def _handicap(raw: object, where: str) -> dict[str, object]:
@@ -195,9 +266,22 @@ def _handicap(raw: object, where: str) -> dict[str, object]:
     raise ValueError(f"{where} must map fields to values (or list FIELD=VALUE texts), got {raw!r}")
 
 
+def _dropped(raw: dict, path: Path) -> dict[str, str]:
+    """The controls a plan drops, each with why: only the negative control may be."""
+    spec = raw.get("negative_control")
+    if isinstance(spec, dict) and set(spec) == {"dropped"}:
+        return {"negative_control": str(spec["dropped"])}
+    if isinstance(raw.get("positive_control"), dict) and set(raw["positive_control"]) == {"dropped"}:
+        raise ValueError(f"{path}: the positive control cannot be dropped: it vouches for the test's sensitivity")
+    return {}
+
+
 def _controls(raw: dict, algorithms: tuple[str, ...], n_seeds: int, path: Path) -> dict[str, Control]:
     controls = {}
+    dropped = _dropped(raw, path)
     for arm in ("positive_control", "negative_control"):
+        if arm in dropped:
+            continue
         spec = _require(raw, arm, path)
         algorithm = spec.get("algorithm")
         if algorithm not in algorithms:
@@ -211,6 +295,8 @@ def _controls(raw: dict, algorithms: tuple[str, ...], n_seeds: int, path: Path) 
         controls[arm] = Control(algorithm, handicap, offset, sign, str(_require(spec, "why", path)))
     if controls["positive_control"].expected_sign == 0 or not controls["positive_control"].overrides:
         raise ValueError(f"{path}: the positive control needs a handicap (set) and the sign it expects (-1 or 1)")
+    if "negative_control" not in controls:
+        return controls
     if controls["negative_control"].expected_sign != 0 or controls["negative_control"].overrides:
         raise ValueError(f"{path}: the negative control is the compared configuration itself (no set, sign 0)")
     if controls["negative_control"].seed_offset == 0:
@@ -269,8 +355,11 @@ def load_preregistration(path: str | Path) -> Preregistration:
             raise ValueError(f"{path}: corrections.{key} {corrections.get(key)!r}; expected one of {list(CORRECTIONS)}")
     seeds_raw = _require(raw, "seeds", path)
     seeds = tuple(range(int(seeds_raw["first"]), int(seeds_raw["first"]) + int(seeds_raw["count"])))
+    looks = _looks(raw["looks"], len(seeds), path) if "looks" in raw else None
     power = dict(_require(raw, "power", path))
-    table = {int(n): _powers(p, endpoints, path) for n, p in dict(_require(power, "table", path)).items()}
+    table = {
+        int(n): _powers(p, endpoints, path, looks is not None) for n, p in dict(_require(power, "table", path)).items()
+    }
     target = float(_require(power, "target", path))
     enough = [n for n, p in sorted(table.items()) if _reaches(p, target)]
     if not enough or enough[0] != len(seeds):
@@ -305,6 +394,8 @@ def load_preregistration(path: str | Path) -> Preregistration:
         decisions={str(k): str(v) for k, v in dict(_require(raw, "decisions", path)).items()},
         superiority=superiority == "one-sided",
         ties=ties,
+        looks=looks,
+        dropped=_dropped(_require(raw, "controls", path), path) or None,
     )
     block = SEED_BLOCKS["confirmatory"]
     outside = [s for s in plan.all_seeds if s not in block]
