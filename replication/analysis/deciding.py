@@ -1,0 +1,185 @@
+"""The deciding study's design (issue 42 item 3): its margins, its speed endpoint and its size, from
+the base pilot's per-seed spread, before its pre-registration is written.
+
+- The late share's margin is the paper's smaller late-stage claim, ATRTD3 at least 15.90% above TD3
+  (:data:`LATE_CLAIM`), of TD3's mean late share in the base pilot.
+- The speed endpoint is the candidate less noisy against a 25% improvement (:data:`SPEED_MARGIN`, ours):
+  the first half's Case-1 share (25% of TD3's, over its SD), or the time to a rolling 50% share (a
+  25% shorter time, log(1/0.75), over its log SD) (:func:`speed_noise`).
+- The study is group-sequential (:data:`LOOK_FRACTIONS`), each primary spending
+  :data:`FAMILY_ALPHA` / 2, one-sided (Bonferroni over the two), by O'Brien–Fleming-type spending
+  (:mod:`replication.analysis.sequential`); :func:`design_table` simulates it on the pilot's seeds at
+  each candidate size, with a true effect of each margin (superiority) and of none (equivalence), and
+  :func:`planned_seeds` takes the smallest size that reaches :data:`POWER_TARGET` on every primary,
+  both ways.
+
+The pilot has one arm (TD3), so both simulated arms resample its seeds independently: the pairing
+of the study (a seed shares targets, initial weights and warm-up data across its algorithms) can
+only narrow the differences, so the power is, if anything, understated. Every number here is ours
+unless it is the paper's 15.90%.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from replication.analysis.sequential import nominal_alphas, primaries_design_power
+
+__all__ = [
+    "CANDIDATE_SEEDS",
+    "FAMILY_ALPHA",
+    "LATE_CLAIM",
+    "LOOK_FRACTIONS",
+    "POWER_TARGET",
+    "SIMULATIONS",
+    "SPEED_CANDIDATES",
+    "SPEED_MARGIN",
+    "check_looks",
+    "design_table",
+    "looks_for",
+    "margins",
+    "planned_seeds",
+    "speed_endpoint",
+    "speed_noise",
+]
+
+LATE_CLAIM = 0.1590
+"""The paper's smaller late-stage claim: ATRTD3 improves stability by more than 15.90% (§4.5, Fig. 11).
+The late share's margin is this share of TD3's mean late share on the deciding base."""
+
+SPEED_MARGIN = 0.25
+"""The speed margin, relative: 25% of TD3's first-half share, or a 25% shorter time to 50%. Ours (the
+paper claims faster convergence but gives no number for it)."""
+
+SPEED_CANDIDATES = ("early_success", "restricted_episodes_to_50")
+"""The speed endpoints the base pilot measured (the first half's share; the time to a rolling 50%)."""
+
+FAMILY_ALPHA = 0.025
+"""One-sided alpha of the primaries' family, divided equally between the two (0.0125 each): each
+primary's superiority, inferiority and each side of its equivalence test are held to it."""
+
+LOOK_FRACTIONS = (0.5, 0.75, 1.0)
+"""The looks, as fractions of the largest seed count: three, the first at half. Ours."""
+
+CANDIDATE_SEEDS = tuple(range(24, 41, 4))
+"""The largest seed counts per arm simulated (multiples of 4, so that every look is whole), from the
+smallest whose first look can decide (at 20, the first look's 10 seeds give at best p = 2⁻¹⁰ = 0.001,
+above its nominal 0.0004: :func:`check_looks`)."""
+
+POWER_TARGET = 0.8
+"""The power each primary must reach both ways: superiority at its margin, equivalence at none."""
+
+SIMULATIONS = 20_000
+"""Simulated studies per size and true effect (the issue asks at least 20,000)."""
+
+
+def margins(endpoints: pd.DataFrame, speed: str = "early_success") -> dict[str, float]:
+    """Each primary's margin on the deciding base, from TD3's per-seed base-pilot endpoints
+    (:func:`~replication.analysis.base_pilot.base_pilot_endpoints`): the late share's
+    :data:`LATE_CLAIM` of its mean, and the early share's :data:`SPEED_MARGIN` of its mean."""
+    if speed != "early_success":
+        raise ValueError(
+            f"the deciding study's design reads the first half's share as its speed; {speed!r} would need "
+            "a log-time endpoint that no plan has (speed_noise says which is less noisy)"
+        )
+    return {
+        "late_success": LATE_CLAIM * float(endpoints["late_success"].mean()),
+        "early_success": SPEED_MARGIN * float(endpoints["early_success"].mean()),
+    }
+
+
+def speed_noise(endpoints: pd.DataFrame) -> dict[str, float]:
+    """Each speed candidate's SD over seeds in units of a :data:`SPEED_MARGIN` improvement (lower is
+    less noisy): the first half's share's SD over 25% of its mean; the log time to 50%'s SD over
+    log(1/0.75)."""
+    early = endpoints["early_success"]
+    log_time = np.log(endpoints["episodes_to_50"].astype(np.float64))
+    return {
+        "early_success": float(early.std(ddof=1) / (SPEED_MARGIN * early.mean())),
+        "restricted_episodes_to_50": float(log_time.std(ddof=1) / -math.log(1 - SPEED_MARGIN)),
+    }
+
+
+def speed_endpoint(endpoints: pd.DataFrame) -> str:
+    """The speed candidate that :func:`speed_noise` finds less noisy (the first listed of two equal)."""
+    noise = speed_noise(endpoints)
+    return min(SPEED_CANDIDATES, key=lambda name: noise[name])
+
+
+def looks_for(seeds: int, fractions: Sequence[float] = LOOK_FRACTIONS) -> tuple[int, ...]:
+    """The seeds per arm at each look of a study of ``seeds`` at most: each fraction's share, rounded."""
+    looks = tuple(round(f * seeds) for f in fractions)
+    if looks[-1] != seeds or any(b <= a for a, b in itertools.pairwise(looks)):
+        raise ValueError(f"the looks {looks} of {seeds} seeds at {list(fractions)} must increase to {seeds}")
+    return looks
+
+
+def check_looks(looks: Sequence[int], alpha: float) -> None:
+    """ValueError unless every look can decide: the exact signed-rank test's smallest one-sided p at n
+    seeds is 2⁻ⁿ, which must reach the look's nominal alpha
+    (:func:`~replication.analysis.sequential.nominal_alphas`)."""
+    nominal = nominal_alphas([n / looks[-1] for n in looks], alpha)
+    for n, threshold in zip(looks, nominal, strict=True):
+        if 2.0**-n > threshold:
+            raise ValueError(
+                f"the look at {n} seeds can never decide: the exact signed-rank test's smallest p there "
+                f"is 2^-{n} = {2.0**-n:.2g}, above its nominal alpha {threshold:.2g}"
+            )
+
+
+def design_table(
+    endpoints: pd.DataFrame,
+    margin: dict[str, float],
+    seeds: Sequence[int] = CANDIDATE_SEEDS,
+    simulations: int = SIMULATIONS,
+    seed: int = 0,
+    decimals: int | None = 9,
+) -> pd.DataFrame:
+    """The group-sequential design at each largest seed count of ``seeds`` (one row each): its looks,
+    each primary's power to be declared superior with a true effect of its margin and equivalent with
+    none, both primaries together, and the mean seeds per arm trained under each. Primaries are the
+    keys of ``margin`` (columns of ``endpoints``, higher better), resampled jointly; the same
+    simulation seed at every size, the equivalence scenario on the next."""
+    names = list(margin)
+    base = endpoints[names].to_numpy(dtype=np.float64)
+    alpha = FAMILY_ALPHA / len(names)
+    rows = []
+    for n in seeds:
+        looks = looks_for(n)
+        check_looks(looks, alpha)
+        effect = primaries_design_power(
+            base, list(margin.values()), list(margin.values()), looks, alpha, simulations, seed, decimals
+        )
+        none = primaries_design_power(
+            base, [0.0] * len(names), list(margin.values()), looks, alpha, simulations, seed + 1, decimals
+        )
+        row: dict[str, object] = {"seeds": n, "looks": looks}
+        for j, name in enumerate(names):
+            row[f"{name}_superiority"] = effect.superiority[j]
+            row[f"{name}_equivalence"] = none.equivalence[j]
+        row |= {
+            "all_superiority": effect.all_superior,
+            "all_equivalence": none.all_equivalent,
+            "expected_seeds_at_margin": effect.expected_seeds,
+            "expected_seeds_at_none": none.expected_seeds,
+        }
+        rows.append(row)
+    return pd.DataFrame(rows).set_index("seeds")
+
+
+def planned_seeds(table: pd.DataFrame, target: float = POWER_TARGET) -> int:
+    """The smallest seed count of ``table`` (:func:`design_table`) at which every primary's
+    superiority and equivalence power reach ``target`` (both primaries together is reported, not the
+    criterion); ValueError when none does."""
+    powers = table[
+        [c for c in table.columns if c.endswith(("_superiority", "_equivalence")) and not c.startswith("all_")]
+    ]
+    enough = powers.index[(powers >= target).all(axis=1)]
+    if len(enough) == 0:
+        raise ValueError(f"no seed count of {list(table.index)} reaches power {target} on every primary, both ways")
+    return int(enough[0])

@@ -1,0 +1,88 @@
+"""The deciding study's design (issue 42 item 3): margins from the paper's claim and the pilot's
+means, the less noisy speed endpoint, looks that can decide, and the size that reaches the power
+target both ways."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from replication.analysis import deciding
+from replication.analysis.sequential import nominal_alphas
+
+
+def _pilot(n=16, early_sd=0.05, time_log_sd=0.5, seed=0):
+    rng = np.random.default_rng(seed)
+    return pd.DataFrame(
+        {
+            "late_success": np.clip(rng.normal(0.8, 0.1, n), 0, 1),
+            "early_success": np.clip(rng.normal(0.4, early_sd, n), 0, 1),
+            "episodes_to_50": np.exp(rng.normal(math.log(1400), time_log_sd, n)),
+        }
+    )
+
+
+def test_the_margins_are_the_papers_late_claim_and_a_quarter_of_the_early_share_of_td3s_means():
+    pilot = _pilot()
+    m = deciding.margins(pilot)
+    assert m == {
+        "late_success": pytest.approx(0.1590 * pilot["late_success"].mean()),
+        "early_success": pytest.approx(0.25 * pilot["early_success"].mean()),
+    }
+    with pytest.raises(ValueError, match="log-time endpoint"):
+        deciding.margins(pilot, "restricted_episodes_to_50")
+
+
+def test_the_speed_endpoint_is_the_candidate_less_noisy_against_a_25_percent_improvement():
+    quiet_share = _pilot(early_sd=0.02, time_log_sd=0.6)
+    noise = deciding.speed_noise(quiet_share)
+    early = quiet_share["early_success"]
+    assert noise["early_success"] == pytest.approx(early.std(ddof=1) / (0.25 * early.mean()))
+    assert noise["restricted_episodes_to_50"] == pytest.approx(
+        np.log(quiet_share["episodes_to_50"]).std(ddof=1) / math.log(4 / 3)
+    )
+    assert deciding.speed_endpoint(quiet_share) == "early_success"
+    assert deciding.speed_endpoint(_pilot(early_sd=0.2, time_log_sd=0.05)) == "restricted_episodes_to_50"
+
+
+def test_the_looks_are_whole_fractions_and_a_look_too_small_to_reach_its_alpha_is_refused():
+    assert deciding.looks_for(28) == (14, 21, 28)
+    with pytest.raises(ValueError, match="must increase"):
+        deciding.looks_for(2)  # 1, 2, 2
+    first = nominal_alphas([0.5, 0.75, 1.0], 0.0125)[0]
+    assert 2.0**-10 > first > 2.0**-12  # so 20 seeds (a first look of 10) cannot decide, 24 (12) can
+    with pytest.raises(ValueError, match="the look at 10 seeds can never decide"):
+        deciding.check_looks(deciding.looks_for(20), 0.0125)
+    deciding.check_looks(deciding.looks_for(24), 0.0125)
+    assert deciding.looks_for(deciding.CANDIDATE_SEEDS[0]) == (12, 18, 24)
+
+
+def test_the_design_grows_its_power_with_its_seeds_and_plans_the_smallest_size_that_reaches_the_target():
+    pilot = _pilot(n=16)
+    table = deciding.design_table(pilot, deciding.margins(pilot), seeds=(24, 40), simulations=1500)
+    assert list(table.index) == [24, 40] and table.loc[40, "looks"] == (20, 30, 40)
+    for column in ("late_success_superiority", "early_success_equivalence", "all_superiority"):
+        assert table.loc[40, column] > table.loc[24, column]
+    assert (
+        table["all_equivalence"] <= table[["late_success_equivalence", "early_success_equivalence"]].min(axis=1)
+    ).all()
+    assert (table["expected_seeds_at_margin"] <= 40).all() and (table["expected_seeds_at_none"] >= 12).all()
+
+
+def test_the_planned_size_is_the_smallest_where_every_primary_reaches_the_target_both_ways():
+    table = pd.DataFrame(
+        {
+            "late_success_superiority": [0.85, 0.91, 0.95],
+            "late_success_equivalence": [0.72, 0.83, 0.90],  # reaches 0.8 at 28
+            "early_success_superiority": [0.88, 0.93, 0.96],
+            "early_success_equivalence": [0.75, 0.85, 0.92],
+            "all_superiority": [0.79, 0.87, 0.92],
+            "all_equivalence": [0.58, 0.74, 0.85],  # together: not the criterion
+        },
+        index=pd.Index([24, 28, 32], name="seeds"),
+    )
+    assert deciding.planned_seeds(table) == 28
+    assert deciding.planned_seeds(table, 0.9) == 32
+    with pytest.raises(ValueError, match=r"no seed count of \[24, 28, 32\] reaches power 0.99"):
+        deciding.planned_seeds(table, 0.99)
