@@ -56,6 +56,7 @@ LEVEL_RISE = 0.02
 """TD3's curve has levelled off at a horizon H when the median over seeds of its Case-1 share in the
 500-episode window ending at H is less than this above the window ending 1,000 episodes before."""
 
+
 def complete_candidates(root: str | Path = "data/pilot") -> list[str]:
     """The candidates of :data:`CANDIDATES`, in their order, whose every seed of
     :data:`~replication.experiments.readings.BASE_PILOT_SEEDS` has a complete run under ``root``: a

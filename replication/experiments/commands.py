@@ -19,7 +19,7 @@ from typing import Any
 from replication.common.files import check_writable
 from replication.common.names import ALGORITHM_NAMES
 from replication.common.options import Command, Overrides, option, positive
-from replication.experiments.constants import CONSTANTS, TUNED_FILE, constant_overrides
+from replication.experiments.constants import CONSTANTS, DECIDING_FILE, TUNED_FILE, constant_overrides
 from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
 from replication.experiments.launch import (
     check_block_seeds,
@@ -293,11 +293,27 @@ class HeldOut(Runs):
     set: Overrides = option(
         {}, metavar="FIELD=VALUE", help="override a field of every run, after the constants (e.g. log_format=compact)"
     )
+    export: str | None = option(
+        None,
+        const=str(DECIDING_FILE),
+        metavar="FILE",
+        help="train nothing: with --round third, write the constants the deciding study keeps (each algorithm's "
+        "third-round best, or its defaults where they score higher on the held-out runs) to FILE "
+        f"(default: {DECIDING_FILE.name} beside replication.experiments.constants, which --constants deciding "
+        "reads; made by this command)",
+    )
 
 
 def held_out(options: HeldOut) -> int:
     table, root = HELD_OUT_ROUNDS[options.round]
     output = options.output or root
+    if options.export is not None:
+        if options.round != "third":
+            raise ValueError(f"--export writes the third round's choice; got --round {options.round}")
+        from replication.experiments.tuning import write_held_out_choice
+
+        print(f"wrote {write_held_out_choice(output, Path(options.export))}")
+        return 0
     if options.algorithms:  # the named ones of each setting's
         _, named = check_grid([], options.algorithms)
         table = {name: replace(r, algorithms=tuple(a for a in r.algorithms if a in named)) for name, r in table.items()}

@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 __all__ = [
     "CONSTANTS",
+    "DECIDING",
+    "DECIDING_FILE",
     "SECOND_ROUND",
     "THIRD_ROUND",
     "TUNED",
@@ -62,16 +65,34 @@ THIRD_ROUND: dict[str, dict[str, object]] = dict(_ROUNDS.get("third", {}))
 """The third round's best (issue 42), each algorithm's own: ATRTD3 searched its learning rates and
 noise with its constants, so nothing is laid over TD3's. Empty until each search is complete."""
 
+DECIDING_FILE = Path(__file__).with_name("deciding.json")
+"""The deciding study's constants, generated from the third round's held-out runs
+(``replicate held-out --round third --export``, :func:`~replication.experiments.tuning.held_out_choice`)."""
+
+
+def _deciding(path: Path = DECIDING_FILE) -> dict[str, dict[str, object]]:
+    if not path.exists():
+        return {}
+    choice: dict[str, dict[str, Any]] = json.loads(path.read_text())
+    return {algorithm: dict(entry["constants"]) for algorithm, entry in choice.items()}
+
+
+DECIDING: dict[str, dict[str, object]] = _deciding()
+"""The constants the deciding study trains (issue 42): per algorithm, its third-round best, or its
+defaults where they scored higher on the held-out seeds. Empty until the held-out runs are in."""
+
 CONSTANTS: dict[str, dict[str, dict[str, object]]] = {
     "defaults": {},
     "tuned": TUNED,
     "tuned_td3_base": TUNED_TD3_BASE,
     "second_round": SECOND_ROUND,
     "third_round": THIRD_ROUND,
+    "deciding": DECIDING,
 }
 """Named sets of per-algorithm constants (``--constants``): the configuration's own defaults, the
 tuning's best, the tuning's best with ATRTD3 on TD3's tuned learning rates and noise, the second
-round's best (ATRTD3 on its round's TD3), or the third round's (each its own, on the deciding base)."""
+round's best (ATRTD3 on its round's TD3), the third round's (each its own, on the deciding base), or
+the deciding study's (the third round's, each kept or not by its held-out runs)."""
 
 
 def constant_overrides(constants: str, algorithm: str) -> dict[str, object]:
@@ -80,6 +101,11 @@ def constant_overrides(constants: str, algorithm: str) -> dict[str, object]:
         raise ValueError(f"unknown constants {constants!r}; expected one of {list(CONSTANTS)}")
     chosen = CONSTANTS[constants]
     if constants != "defaults" and algorithm not in chosen:
+        if constants == "deciding":
+            raise ValueError(
+                f"no deciding constants for {algorithm!r} yet; run: replicate held-out --round third, "
+                "then replicate held-out --round third --export"
+            )
         rounds = {"second_round": " --round second", "third_round": " --round third"}.get(constants, "")
         raise ValueError(
             f"no {constants} constants for {algorithm!r} yet (tuned: {sorted(chosen)}); run: replicate tune "

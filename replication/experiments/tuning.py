@@ -25,12 +25,13 @@ from typing import TYPE_CHECKING, Any
 from replication.common.files import atomic_write_text
 from replication.common.names import ALGORITHM_NAMES
 from replication.domain.metrics import LATE_FRACTION
-from replication.experiments.constants import TUNED, TUNED_FILE
+from replication.experiments.constants import CONSTANTS, DECIDING_FILE, TUNED, TUNED_FILE
 from replication.experiments.profiles import resolve_config
 from replication.experiments.readings import (
     DECIDING_BASE,
     PILOT_SETTINGS,
     STUDY_PROFILE,
+    THIRD_HELD_OUT,
     TUNING_SETTING,
     Reading,
     reading_specs,
@@ -542,6 +543,40 @@ def tuned_constants(storage: Path, setting: str = TUNING_SETTING) -> dict[str, d
 def write_tuned_constants(storage: Path, path: Path = TUNED_FILE, setting: str = TUNING_SETTING) -> Path:
     """Write :func:`tuned_constants` of ``storage`` to ``path`` (``replicate tune --export``)."""
     atomic_write_text(path, json.dumps(tuned_constants(storage, setting), indent=2) + "\n")
+    return Path(path)
+
+
+def held_out_choice(root: str | Path = "data/held_out_third") -> dict[str, dict[str, object]]:
+    """The third round's rule applied (:data:`~replication.experiments.readings.THIRD_HELD_OUT`): per
+    algorithm, :data:`THIRD`'s objective on the held-out seeds at its third-round best and at its
+    defaults, and which the deciding study keeps: its best, unless its defaults score higher there.
+    ValueError, naming the command, until every held-out run under ``root`` is complete."""
+    choice: dict[str, dict[str, object]] = {}
+    for algorithm in THIRD_HELD_OUT["third_tuned"].algorithms:
+        scores = {}
+        for name, reading in THIRD_HELD_OUT.items():
+            specs = [
+                s
+                for s in reading_specs(THIRD_HELD_OUT, [name], None, root, "held-out setting")
+                if s.algorithm == algorithm
+            ]
+            missing = [s.name for s in specs if not s.recorded_complete]
+            if missing:
+                raise ValueError(
+                    f"the third round's held-out comparison is not complete under {root} ({len(missing)} of "
+                    f"{len(specs)} {algorithm} runs of {name} missing, {missing[0]} first); "
+                    "train them with: replicate held-out --round third"
+                )
+            scores[reading.constants] = objective_value(specs, objective=THIRD.objective)
+        kept = "defaults" if scores["defaults"] > scores["third_round"] else "third_round"
+        choice[algorithm] = {"scores": scores, "kept": kept, "constants": CONSTANTS[kept].get(algorithm, {})}
+    return choice
+
+
+def write_held_out_choice(root: str | Path = "data/held_out_third", path: Path = DECIDING_FILE) -> Path:
+    """Write :func:`held_out_choice` to ``path`` (``replicate held-out --round third --export``): the
+    constants :data:`~replication.experiments.constants.CONSTANTS` names ``deciding``."""
+    atomic_write_text(path, json.dumps(held_out_choice(root), indent=2) + "\n")
     return Path(path)
 
 

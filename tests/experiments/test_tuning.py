@@ -387,3 +387,34 @@ def test_the_third_rounds_winners_are_re_evaluated_on_seeds_nothing_else_used(mo
     assert all(s.config.agent.normalize_critic_actions and s.config.agent.hidden_sizes == (256, 256) for s in specs)
     assert cli.main(["held-out", "--round", "third", "--algorithms", "td3", "--jobs", "1"]) == 0
     assert {s.algorithm for s in seen[-1][0]} == {"td3"}
+
+
+def test_the_deciding_study_keeps_each_best_unless_its_defaults_score_higher_on_the_held_out_seeds(
+    monkeypatch, tmp_path
+):
+    """Issue 42 item 2's rule: TD3 and ATRTD3 each keep their third-round best, unless their defaults
+    score higher on the held-out seeds (a tie keeps the best); refused until every run is complete."""
+    import json
+
+    from replication import cli
+    from replication.experiments import constants, tuning
+    from replication.experiments.readings import THIRD_HELD_OUT, reading_specs
+
+    best = {"td3": {"agent.actor_lr": 0.0007}, "atrtd3": {"agent.actor_lr": 0.0002, "agent.tetanic_kappa": 0.3}}
+    monkeypatch.setitem(constants.CONSTANTS, "third_round", best)
+    specs = reading_specs(THIRD_HELD_OUT, None, None, tmp_path, "held-out setting")
+    with pytest.raises(ValueError, match=r"not complete under .*6 of 6 td3 runs of third_tuned missing"):
+        tuning.held_out_choice(tmp_path)
+    for spec in specs:
+        spec.directory.mkdir(parents=True, exist_ok=True)
+        spec.path(".manifest.json").write_text(json.dumps({"status": "complete"}))
+    scores = {("third_tuned", "td3"): 0.80, ("third_defaults", "td3"): 0.85, ("third_tuned", "atrtd3"): 0.7}
+    scores[("third_defaults", "atrtd3")] = 0.7  # a tie keeps the best
+    monkeypatch.setattr(tuning, "objective_value", lambda runs, objective: scores[(runs[0].study, runs[0].algorithm)])
+    choice = tuning.held_out_choice(tmp_path)
+    assert choice["td3"] == {"scores": {"third_round": 0.80, "defaults": 0.85}, "kept": "defaults", "constants": {}}
+    assert choice["atrtd3"]["kept"] == "third_round" and choice["atrtd3"]["constants"] == best["atrtd3"]
+    written = tmp_path / "deciding.json"
+    assert cli.main(["held-out", "--round", "third", "--output", str(tmp_path), "--export", str(written)]) == 0
+    assert constants._deciding(written) == {"td3": {}, "atrtd3": best["atrtd3"]}
+    assert cli.main(["held-out", "--export", str(written)]) == 2  # the first round has no such choice
