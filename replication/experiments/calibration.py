@@ -11,6 +11,11 @@ constants, :func:`~replication.experiments.tuning.round_best`) and at each of :d
 :data:`CALIBRATION_SEEDS`, seeds no other study uses; the plan then takes the handicap whose measured
 mean effect lies nearest the smallest effect of interest (exploratory, its own seeds: the study
 measures the control again on its own).
+
+The deciding study's calibration (issue 42) plants its control on the deciding base: TD3 at the
+constants that study keeps (``--constants deciding``) with both learning rates multiplied by each of
+:data:`DECIDING_FACTORS` (:func:`scaled_rates`), on the third round's held-out seeds, where TD3's
+held-out runs at those constants are its base (the same configuration and seeds: the same runs).
 """
 
 from __future__ import annotations
@@ -20,17 +25,31 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from replication.domain.agents.config import AgentConfig
-from replication.experiments.readings import PILOT, TUNING_SETTING, Reading, reading_specs
+from replication.experiments.readings import (
+    BASES,
+    DECIDING_BASE,
+    PILOT,
+    THIRD_HELD_OUT_SEEDS,
+    TUNING_SETTING,
+    Reading,
+    reading_specs,
+)
 from replication.experiments.runs import RunSpec
 from replication.experiments.seeds import SEED_BLOCKS
 
 __all__ = [
     "CALIBRATION_SEEDS",
+    "DECIDING_CALIBRATION_SEEDS",
+    "DECIDING_FACTORS",
     "FRACTIONS",
     "RATES",
     "calibration_settings",
     "calibration_specs",
+    "deciding_calibration_settings",
+    "deciding_calibration_specs",
+    "deciding_setting_name",
     "handicapped_rates",
+    "scaled_rates",
     "setting_name",
 ]
 
@@ -94,3 +113,51 @@ def calibration_settings(base: Mapping[str, object]) -> dict[str, Reading]:
 def calibration_specs(base: Mapping[str, object], output: str | Path = "data/calibration") -> list[RunSpec]:
     """Every run of the calibration (:func:`calibration_settings`), under ``<output>/<setting>/``."""
     return reading_specs(calibration_settings(base), output=output, kind="calibration setting")
+
+
+DECIDING_FACTORS = (0.7, 0.5, 0.25)
+"""The deciding study's handicaps: TD3's two learning rates multiplied by each factor. Ours: on a
+curve still rising at 5,000 episodes a slower learner ends lower; three factors from mild to strong,
+so that one lies near the smallest effect of interest (a late share 0.126 lower)."""
+
+DECIDING_CALIBRATION_SEEDS = THIRD_HELD_OUT_SEEDS
+"""The deciding calibration's seeds (145–150): the third round's held-out seeds, whose TD3 runs at the
+deciding constants are the handicaps' base; no study trains on them. Ours: six seeds place an effect
+of about 0.13 to within about ±0.07, enough to choose among three handicaps, not to test one."""
+
+
+def scaled_rates(constants: Mapping[str, object], factor: float) -> dict[str, float]:
+    """TD3's learning rates of ``constants`` (the configuration's defaults where it gives none)
+    multiplied by ``factor`` ∈ (0, 1]."""
+    if not 0 < factor <= 1:
+        raise ValueError(f"a handicap's factor must lie in (0, 1], got {factor!r}")
+    defaults = AgentConfig()
+    rates = {name: _float(constants.get(name, getattr(defaults, name.split(".", 1)[1]))) for name in RATES}
+    return {name: factor * rate for name, rate in rates.items()}
+
+
+def deciding_setting_name(factor: float) -> str:
+    """A deciding calibration setting's name: ``td3_lr_x50`` for half the learning rates."""
+    return f"td3_lr_x{round(100 * factor):02d}"
+
+
+def deciding_calibration_settings(base: Mapping[str, object]) -> dict[str, Reading]:
+    """The handicaps of :data:`DECIDING_FACTORS` on the deciding base, each TD3 at ``base`` (the
+    deciding constants, by field) with its learning rates scaled, on :data:`DECIDING_CALIBRATION_SEEDS`."""
+    setting = BASES[DECIDING_BASE]
+    table = {}
+    for factor in DECIDING_FACTORS:
+        constants = {**base, **scaled_rates(base, factor)}
+        overrides = {**setting.overrides, **dict(sorted(constants.items()))}
+        doc = f"TD3 at the deciding constants, its learning rates × {factor}"
+        seeds = DECIDING_CALIBRATION_SEEDS
+        table[deciding_setting_name(factor)] = Reading(overrides, doc, len(seeds), ("td3",), seeds[0])
+    return table
+
+
+def deciding_calibration_specs(
+    base: Mapping[str, object], output: str | Path = "data/calibration_third"
+) -> list[RunSpec]:
+    """Every run of the deciding calibration (:func:`deciding_calibration_settings`), under
+    ``<output>/<setting>/``."""
+    return reading_specs(deciding_calibration_settings(base), output=output, kind="calibration setting")

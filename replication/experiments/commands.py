@@ -370,17 +370,31 @@ def diagnose(options: Diagnose) -> int:
 
 @dataclass(frozen=True, kw_only=True)
 class Calibrate(Runs):
+    round: str = option(
+        "second",
+        choices=("second", "third"),
+        help="whose positive control: second (TD3 at its second-round best, 64-64, seeds 131-138) or third "
+        f"(TD3 at the deciding constants on {DECIDING_BASE}, its learning rates scaled, seeds "
+        f"{THIRD_HELD_OUT_SEEDS[0]}-{THIRD_HELD_OUT_SEEDS[-1]}) (default: second)",
+    )
     tuning: str = option("data/tuning", help="the tuning's root (default: data/tuning)")
-    output: str = option("data/calibration", help="root of the runs (default: data/calibration)")
+    output: str | None = option(
+        None, help="root of the runs (default: data/calibration; with --round third, data/calibration_third)"
+    )
 
 
 def calibrate(options: Calibrate) -> int:
-    from replication.experiments.calibration import calibration_specs
+    from replication.experiments.calibration import calibration_specs, deciding_calibration_specs
     from replication.experiments.tuning import SECOND, round_best
 
+    if options.round == "third":
+        output = options.output or "data/calibration_third"
+        specs = deciding_calibration_specs(constant_overrides("deciding", "td3"), output)
+        return _study(with_overrides(specs, options.set), options, output)
+    output = options.output or "data/calibration"
     why = "the calibration trains on TD3's best"
     base = round_best(Path(options.tuning) / "tuning.sqlite3", "td3", TUNING_SETTING, SECOND, why)
-    return _study(with_overrides(calibration_specs(base, options.output), options.set), options, options.output)
+    return _study(with_overrides(calibration_specs(base, output), options.set), options, output)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -57,3 +57,37 @@ def test_replicate_calibrate_waits_for_td3s_second_round_and_says_the_command(tm
     error = capsys.readouterr().err
     assert "(the calibration trains on TD3's best); run first: replicate tune --algorithm td3 --round second" in error
     assert not (tmp_path / "out").exists()
+
+
+def test_the_deciding_calibration_scales_the_deciding_constants_rates_on_the_deciding_base(monkeypatch, tmp_path):
+    """Issue 42: TD3 at the constants the deciding study keeps, its learning rates × 0.7, 0.5 and 0.25,
+    its noise as kept, on the deciding base and the third round's held-out seeds (their base runs)."""
+    from replication import cli
+    from replication.experiments import commands, constants
+    from replication.experiments.calibration import DECIDING_FACTORS, deciding_calibration_specs, scaled_rates
+    from replication.experiments.readings import THIRD_HELD_OUT_SEEDS
+
+    defaults = AgentConfig()
+    assert scaled_rates({}, 0.5) == pytest.approx({"agent.actor_lr": 1.5e-4, "agent.critic_lr": 1.5e-4})
+    assert scaled_rates(TUNED, 1.0) == pytest.approx({"agent.actor_lr": 2.6e-3, "agent.critic_lr": 7.7e-4})
+    for bad in (0.0, 1.2):
+        with pytest.raises(ValueError, match="factor must lie in"):
+            scaled_rates(TUNED, bad)
+    specs = deciding_calibration_specs({"agent.exploration_noise": 0.15}, tmp_path)
+    assert sorted({s.study for s in specs}) == ["td3_lr_x25", "td3_lr_x50", "td3_lr_x70"]
+    assert len(specs) == 3 * 6 and sorted({s.group for s in specs}) == list(THIRD_HELD_OUT_SEEDS)
+    for spec in specs:
+        factor = {"td3_lr_x25": 0.25, "td3_lr_x50": 0.5, "td3_lr_x70": 0.7}[spec.study]
+        agent = spec.config.agent
+        assert agent.actor_lr == pytest.approx(factor * defaults.actor_lr) and agent.exploration_noise == 0.15
+        assert agent.hidden_sizes == (256, 256) and agent.normalize_critic_actions
+    assert DECIDING_FACTORS == (0.7, 0.5, 0.25)
+    assert cli.main(["calibrate", "--round", "third", "--output", str(tmp_path)]) == 2  # no deciding constants yet
+    seen = []
+    monkeypatch.setattr(commands, "_study", lambda specs, options, output: seen.append((specs, output)) or 0)
+    monkeypatch.setitem(constants.CONSTANTS, "deciding", {"td3": {"agent.actor_lr": 4e-4}})
+    assert cli.main(["calibrate", "--round", "third", "--jobs", "1"]) == 0
+    trained, output = seen[-1]
+    assert output == "data/calibration_third" and len(trained) == 18
+    assert {round(s.config.agent.actor_lr, 12) for s in trained} == {2.8e-4, 2e-4, 1e-4}
+    assert sorted({s.config.agent.critic_lr for s in trained}) == pytest.approx([0.25 * 3e-4, 0.5 * 3e-4, 0.7 * 3e-4])
