@@ -7,6 +7,11 @@ the second study's primary endpoints. The plan takes the handicap whose mean eff
 share lies nearest the smallest effect of interest (declared in the calibration's module before its
 runs), and states the power with which the study's seeds would detect it, resampling the
 calibration's per-seed differences as they are (eight seeds: a rough figure, not a test).
+
+The deciding study's calibration (issue 42) is read the same way on its two primaries
+(:func:`load_deciding_calibration`, :func:`deciding_calibration_table`): its plan plants the handicap
+whose mean effect on the late share lies nearest the smallest effect of interest, the late share's
+margin (:func:`chosen_factor`).
 """
 
 from __future__ import annotations
@@ -18,10 +23,27 @@ import pandas as pd
 
 from replication.analysis.confirmatory import paired_differences, per_seed_endpoints, power, power_error
 from replication.analysis.evidence import load_complete_runs
-from replication.experiments.calibration import FRACTIONS, calibration_specs, setting_name
-from replication.experiments.constants import CONSTANTS
+from replication.experiments.calibration import (
+    DECIDING_FACTORS,
+    FRACTIONS,
+    calibration_specs,
+    deciding_calibration_specs,
+    deciding_setting_name,
+    setting_name,
+)
+from replication.experiments.constants import CONSTANTS, DECIDING_KEPT
+from replication.experiments.readings import THIRD_HELD_OUT, reading_specs
 
-__all__ = ["CALIBRATION_ENDPOINTS", "calibration_table", "chosen_handicap", "load_calibration"]
+__all__ = [
+    "CALIBRATION_ENDPOINTS",
+    "DECIDING_ENDPOINTS",
+    "calibration_table",
+    "chosen_factor",
+    "chosen_handicap",
+    "deciding_calibration_table",
+    "load_calibration",
+    "load_deciding_calibration",
+]
 
 CALIBRATION_ENDPOINTS = ("late_success", "restricted_episodes_to_50")
 """The endpoints a handicap is measured on: the second study's primaries."""
@@ -76,3 +98,58 @@ def chosen_handicap(table: pd.DataFrame, smallest_effect: float) -> float:
     late = table[table["endpoint"] == "late_success"]
     distance = (late["mean_difference"] + smallest_effect).abs()
     return float(late.loc[distance.sort_values(kind="stable").index[0], "fraction"])
+
+
+DECIDING_ENDPOINTS = ("late_success", "early_success")
+"""The deciding study's primaries, on which its handicaps are measured."""
+
+
+def load_deciding_calibration(
+    root: str | Path = "data/calibration_third", held_out: str | Path = "data/held_out_third"
+) -> pd.DataFrame:
+    """The deciding calibration's per-seed primaries (index setting, algorithm, group): each handicap's
+    complete runs under ``root``, and its base, ``td3_base``: TD3's held-out runs under ``held_out`` at
+    the constants the deciding study kept (the same configuration on the same seeds)."""
+    if "td3" not in DECIDING_KEPT:
+        raise ValueError(
+            "the deciding constants are not chosen yet; run: replicate held-out --round third, then "
+            "replicate held-out --round third --export"
+        )
+    kept = next(name for name, r in THIRD_HELD_OUT.items() if r.constants == DECIDING_KEPT["td3"])
+    base = [
+        s for s in reading_specs(THIRD_HELD_OUT, [kept], None, held_out, "held-out setting") if s.algorithm == "td3"
+    ]
+    handicaps = deciding_calibration_specs(CONSTANTS["deciding"]["td3"], root)
+    missing = f"no complete deciding-calibration run under {root}; train them with: replicate calibrate --round third"
+    logs, _ = load_complete_runs(handicaps, "setting", missing)
+    base_logs, _ = load_complete_runs(base, "setting", f"no complete held-out TD3 run under {held_out}")
+    logs = pd.concat([logs, base_logs.assign(setting="td3_base")], ignore_index=True)
+    return per_seed_endpoints(logs, DECIDING_ENDPOINTS, ["setting", "algorithm", "group"])
+
+
+def deciding_calibration_table(values: pd.DataFrame) -> pd.DataFrame:
+    """Per handicap (its learning-rate ``factor``) and primary: the mean paired difference handicap −
+    base, its SD, and how many seeds did worse (of those both have)."""
+    rows = []
+    for factor in DECIDING_FACTORS:
+        for endpoint in DECIDING_ENDPOINTS:
+            d = paired_differences(values[endpoint], (deciding_setting_name(factor), "td3"), ("td3_base", "td3"))
+            rows.append(
+                {
+                    "factor": factor,
+                    "endpoint": endpoint,
+                    "seeds": len(d),
+                    "mean_difference": float(d.mean()),
+                    "sd": float(np.std(d, ddof=1)),
+                    "seeds_worse": int((d < 0).sum()),
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def chosen_factor(table: pd.DataFrame, smallest_effect: float) -> float:
+    """The handicap (:func:`deciding_calibration_table`) whose mean effect on the late share lies
+    nearest −``smallest_effect``; the milder of two equally near."""
+    late = table[table["endpoint"] == "late_success"].sort_values("factor", ascending=False, kind="stable")
+    distance = (late["mean_difference"] + smallest_effect).abs()
+    return float(late.loc[distance.sort_values(kind="stable").index[0], "factor"])

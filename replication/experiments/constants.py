@@ -16,6 +16,7 @@ __all__ = [
     "CONSTANTS",
     "DECIDING",
     "DECIDING_FILE",
+    "DECIDING_KEPT",
     "SECOND_ROUND",
     "THIRD_ROUND",
     "TUNED",
@@ -70,16 +71,19 @@ DECIDING_FILE = Path(__file__).with_name("deciding.json")
 (``replicate held-out --round third --export``, :func:`~replication.experiments.tuning.held_out_choice`)."""
 
 
-def _deciding(path: Path = DECIDING_FILE) -> dict[str, dict[str, object]]:
+def _deciding(path: Path = DECIDING_FILE, field: str = "constants") -> dict[str, Any]:
     if not path.exists():
         return {}
     choice: dict[str, dict[str, Any]] = json.loads(path.read_text())
-    return {algorithm: dict(entry["constants"]) for algorithm, entry in choice.items()}
+    return {algorithm: entry[field] for algorithm, entry in choice.items()}
 
 
 DECIDING: dict[str, dict[str, object]] = _deciding()
 """The constants the deciding study trains (issue 42): per algorithm, its third-round best, or its
 defaults where they scored higher on the held-out seeds. Empty until the held-out runs are in."""
+
+DECIDING_KEPT: dict[str, str] = _deciding(field="kept")
+"""Per algorithm, which constants the deciding study kept: ``third_round`` or ``defaults``."""
 
 CONSTANTS: dict[str, dict[str, dict[str, object]]] = {
     "defaults": {},

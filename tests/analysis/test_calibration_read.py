@@ -42,3 +42,28 @@ def test_each_handicap_is_read_against_the_base_seed_by_seed_and_the_nearest_to_
     assert slow.loc[0.75, "seeds_worse"] == 8  # more episodes to 50% is worse
     assert chosen_handicap(table, 0.15) == 0.5
     assert chosen_handicap(table, 0.3) == 0.75 and chosen_handicap(table, 0.0) == 0.25
+
+
+def test_the_deciding_calibration_reads_each_lr_factor_against_the_held_out_base_and_plants_the_nearest():
+    from replication.analysis.calibration import chosen_factor, deciding_calibration_table
+    from replication.experiments.calibration import DECIDING_FACTORS, deciding_setting_name
+
+    rng = np.random.default_rng(1)
+    late, early = rng.uniform(0.6, 0.9, 6), rng.uniform(0.3, 0.45, 6)
+    effects = {0.7: -0.04, 0.5: -0.11, 0.25: -0.3}
+    rows = [{"setting": "td3_base", "algorithm": "td3", "group": 145 + i, "late_success": late[i],
+             "early_success": early[i]} for i in range(6)]  # fmt: skip
+    for factor in DECIDING_FACTORS:
+        rows += [{"setting": deciding_setting_name(factor), "algorithm": "td3", "group": 145 + i,
+                  "late_success": late[i] + effects[factor] + rng.normal(0, 0.01),
+                  "early_success": early[i] + effects[factor] / 2} for i in range(6)]  # fmt: skip
+    values = pd.DataFrame(rows).set_index(["setting", "algorithm", "group"]).sort_index()
+    table = deciding_calibration_table(values)
+    assert list(table["factor"]) == [0.7, 0.7, 0.5, 0.5, 0.25, 0.25]
+    by = table.set_index(["factor", "endpoint"])
+    assert by.loc[(0.5, "early_success"), "mean_difference"] == pytest.approx(-0.055)
+    assert by.loc[(0.25, "late_success"), "seeds_worse"] == 6 and by.loc[(0.7, "late_success"), "seeds"] == 6
+    assert chosen_factor(table, 0.126) == 0.5  # -0.11 is nearest -0.126
+    assert chosen_factor(table, 0.04) == 0.7
+    tie = table.assign(mean_difference=[-0.1, 0, -0.2, 0, -0.5, 0])  # 0.7 and 0.5 equally near -0.15
+    assert chosen_factor(tie, 0.15) == 0.7  # the milder

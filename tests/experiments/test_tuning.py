@@ -417,4 +417,5 @@ def test_the_deciding_study_keeps_each_best_unless_its_defaults_score_higher_on_
     written = tmp_path / "deciding.json"
     assert cli.main(["held-out", "--round", "third", "--output", str(tmp_path), "--export", str(written)]) == 0
     assert constants._deciding(written) == {"td3": {}, "atrtd3": best["atrtd3"]}
+    assert constants._deciding(written, "kept") == {"td3": "defaults", "atrtd3": "third_round"}
     assert cli.main(["held-out", "--export", str(written)]) == 2  # the first round has no such choice
