@@ -1,8 +1,8 @@
 """The deciding study's design (issue 42 item 3): its margins, its speed endpoint and its size, from
 the base pilot's per-seed spread, before its pre-registration is written.
 
-- The late share's margin is the paper's smaller late-stage claim, ATRTD3 at least 15.90% above TD3
-  (:data:`LATE_CLAIM`), of TD3's mean late share in the base pilot.
+- The late share's margin is the paper's smaller late-stage claim (:data:`LATE_CLAIM`, 15.90%) of
+  TD3's mean late share in the base pilot.
 - The speed endpoint is the candidate less noisy against a 25% improvement (:data:`SPEED_MARGIN`, ours):
   the first half's Case-1 share (25% of TD3's, over its SD), or the time to a rolling 50% share (a
   25% shorter time, log(1/0.75), over its log SD) (:func:`speed_noise`).
@@ -28,6 +28,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from replication.analysis.claims import PAPER_LATE_CLAIM, claimed
 from replication.analysis.sequential import nominal_alphas, primaries_design_power
 
 __all__ = [
@@ -48,9 +49,10 @@ __all__ = [
     "speed_noise",
 ]
 
-LATE_CLAIM = 0.1590
-"""The paper's smaller late-stage claim: ATRTD3 improves stability by more than 15.90% (§4.5, Fig. 11).
-The late share's margin is this share of TD3's mean late share on the deciding base."""
+LATE_CLAIM = claimed(PAPER_LATE_CLAIM) / 100
+"""The paper's smaller late-stage claim, as a fraction (:data:`~replication.analysis.claims.PAPER_LATE_CLAIM`,
+Fig. 11: stability improved by more than 15.90%). The late share's margin is this share of TD3's mean
+late share on the deciding base."""
 
 SPEED_MARGIN = 0.25
 """The speed margin, relative: 25% of TD3's first-half share, or a 25% shorter time to 50%. Ours (the
