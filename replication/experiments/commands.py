@@ -335,6 +335,9 @@ class Confirm(Runs):
         False,
         help="train from uncommitted code or pre-registration anyway (a deviation: the manifests say git_dirty)",
     )
+    look: int | None = option(
+        None, metavar="K", help="a group-sequential plan's look to train (1, 2, ...: its seeds up to that look)"
+    )
 
 
 def confirm(options: Confirm) -> int:
@@ -342,7 +345,7 @@ def confirm(options: Confirm) -> int:
 
     plan = load_preregistration(Path(options.preregistration))
     arms = list(options.arms) if options.arms else None
-    specs = confirmatory_specs(plan, arms, {"log_format": "compact", **options.set})
+    specs = confirmatory_specs(plan, arms, {"log_format": "compact", **options.set}, options.look)
     check_committed(Path(options.preregistration), options.allow_dirty)
     return _study(specs, options, plan.runs_dir)
 

@@ -268,11 +268,11 @@ def _handicap(raw: object, where: str) -> dict[str, object]:
 
 def _dropped(raw: dict, path: Path) -> dict[str, str]:
     """The controls a plan drops, each with why: only the negative control may be."""
+    if isinstance(raw.get("positive_control"), dict) and "dropped" in raw["positive_control"]:
+        raise ValueError(f"{path}: the positive control cannot be dropped: it vouches for the test's sensitivity")
     spec = raw.get("negative_control")
     if isinstance(spec, dict) and set(spec) == {"dropped"}:
         return {"negative_control": str(spec["dropped"])}
-    if isinstance(raw.get("positive_control"), dict) and set(raw["positive_control"]) == {"dropped"}:
-        raise ValueError(f"{path}: the positive control cannot be dropped: it vouches for the test's sensitivity")
     return {}
 
 
@@ -407,11 +407,29 @@ def load_preregistration(path: str | Path) -> Preregistration:
     return plan
 
 
-def confirmatory_readings(plan: Preregistration) -> dict[str, Reading]:
+def _look_seeds(plan: Preregistration, look: int | None) -> int:
+    """How many of the plan's seeds (per arm) a training trains: all of them, or a sequential plan's
+    look ``look`` (1, 2, …), which it must name."""
+    if plan.looks is None:
+        if look is not None:
+            raise ValueError(f"look {look}: this plan reads its {len(plan.seeds)} seeds once (it has no looks)")
+        return len(plan.seeds)
+    counts = plan.looks.seeds
+    if look is None or not 1 <= look <= len(counts):
+        named = ", ".join(f"{k} ({n} seeds per arm)" for k, n in enumerate(counts, 1))
+        raise ValueError(
+            f"this plan is group-sequential: name the look to train, one of {named}, got {look}; train a "
+            "later look only where the reading of the earlier says the study goes on"
+        )
+    return counts[look - 1]
+
+
+def confirmatory_readings(plan: Preregistration, look: int | None = None) -> dict[str, Reading]:
     """The study's arms (:data:`ARMS`) as readings of the pre-registered setting and constants (a
-    control's handicap is not among them: :func:`confirmatory_specs` applies it after the constants)."""
+    control's handicap is not among them: :func:`confirmatory_specs` applies it after the constants),
+    on every seed, or on a sequential plan's seeds up to look ``look``."""
     setting = PILOT_SETTINGS[plan.setting].overrides
-    n, first = len(plan.seeds), plan.seeds[0]
+    n, first = _look_seeds(plan, look), plan.seeds[0]
     arms = {"comparison": Reading(setting, plan.question, n, plan.algorithms, first, plan.constants)}
     for arm, control in plan.controls.items():
         arms[arm] = Reading(setting, control.why, n, (control.algorithm,), first + control.seed_offset, plan.constants)
@@ -419,15 +437,16 @@ def confirmatory_readings(plan: Preregistration) -> dict[str, Reading]:
 
 
 def confirmatory_specs(
-    plan: Preregistration, arms: Iterable[str] | None = None, extra: Overrides = NO_OVERRIDES
+    plan: Preregistration, arms: Iterable[str] | None = None, extra: Overrides = NO_OVERRIDES, look: int | None = None
 ) -> list[RunSpec]:
     """The runs of the named arms (default: all), under ``<runs_dir>/<arm>/``: the setting, then the
-    constants, then a control's handicap, then ``extra`` (``--set``, e.g. ``{"log_format": "compact"}``)."""
-    readings = confirmatory_readings(plan)
-    names = list(ARMS) if arms is None else list(arms)
+    constants, then a control's handicap, then ``extra`` (``--set``, e.g. ``{"log_format": "compact"}``);
+    a sequential plan's up to look ``look``."""
+    readings = confirmatory_readings(plan, look)
+    names = [a for a in ARMS if a in readings] if arms is None else list(arms)
     unknown = [a for a in names if a not in readings]
     if unknown:
-        raise ValueError(f"unknown arm(s) {unknown}; expected some of {list(ARMS)}")
+        raise ValueError(f"unknown arm(s) {unknown}; expected some of {list(readings)}")
     specs = []
     for arm in names:
         handicap = plan.controls[arm].overrides if arm in plan.controls else {}
