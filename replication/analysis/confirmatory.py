@@ -704,11 +704,11 @@ def load_confirmatory_runs(plan: Preregistration, preregistration: Path, root: P
 
     import pandas as pd
 
-    from replication.experiments.preregistration import confirmatory_specs
+    from replication.experiments.preregistration import confirmatory_specs, last_look
     from replication.experiments.runs import read_log
 
     try:
-        specs = confirmatory_specs(replace(plan, runs_dir=root) if root is not None else plan)
+        specs = confirmatory_specs(replace(plan, runs_dir=root) if root is not None else plan, look=last_look(plan))
     except ValueError as err:  # a constant it names is not tuned yet: no run can exist
         empty = pd.DataFrame(columns=["arm", "algorithm", "group", "success"])
         return StudyRuns(empty, plan.planned_runs, 0, (), None, str(err))

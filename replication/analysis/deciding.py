@@ -13,6 +13,8 @@ the base pilot's per-seed spread, before its pre-registration is written.
   :func:`planned_seeds` takes the smallest size that reaches :data:`POWER_TARGET` on every primary,
   both ways.
 
+:func:`sequential_reading` reads the study at its complete looks by the same rule.
+
 The pilot has one arm (TD3), so both simulated arms resample its seeds independently: the pairing
 of the study (a seed shares targets, initial weights and warm-up data across its algorithms) can
 only narrow the differences, so the power is, if anything, understated. Every number here is ours
@@ -24,12 +26,21 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from replication.analysis.claims import PAPER_LATE_CLAIM, claimed
-from replication.analysis.sequential import nominal_alphas, primaries_design_power
+from replication.analysis.confirmatory import paired_differences
+from replication.analysis.sequential import (
+    DECISIONS,
+    OPEN,
+    nominal_alphas,
+    primaries_design_power,
+    sequential_decisions,
+)
+from replication.experiments.preregistration import TIE_DECIMALS, Preregistration
 
 __all__ = [
     "CANDIDATE_SEEDS",
@@ -40,11 +51,14 @@ __all__ = [
     "SIMULATIONS",
     "SPEED_CANDIDATES",
     "SPEED_MARGIN",
+    "SequentialReading",
     "check_looks",
+    "complete_looks",
     "design_table",
     "looks_for",
     "margins",
     "planned_seeds",
+    "sequential_reading",
     "speed_endpoint",
     "speed_noise",
 ]
@@ -185,3 +199,83 @@ def planned_seeds(table: pd.DataFrame, target: float = POWER_TARGET) -> int:
     if len(enough) == 0:
         raise ValueError(f"no seed count of {list(table.index)} reaches power {target} on every primary, both ways")
     return int(enough[0])
+
+
+@dataclass(frozen=True)
+class SequentialReading:
+    """A group-sequential study read at its looks so far (:func:`sequential_reading`): how many looks
+    are complete and how many seeds per arm they hold; per primary, the comparison's decision
+    (:data:`~replication.analysis.sequential.DECISIONS`) and the look that made it (None while open);
+    the positive control's decision per primary (the compared algorithm against its handicapped self:
+    "superior" is the control detected); and whether the study has stopped (every primary decided, or
+    its last look read)."""
+
+    looks_read: int
+    seeds: int
+    decisions: dict[str, str]
+    decided_at: dict[str, int | None]
+    control: dict[str, str]
+    stopped: bool
+
+
+def complete_looks(plan: Preregistration, values: pd.DataFrame) -> int:
+    """How many of a sequential plan's looks have every arm's runs in ``values`` (index arm,
+    algorithm, group), each look's seeds being the plan's first ones."""
+    if plan.looks is None:
+        raise ValueError("the plan has no looks: it reads its seeds once (confirmatory_tests)")
+    arms = {("comparison", a) for a in plan.algorithms} | {(arm, c.algorithm) for arm, c in plan.controls.items()}
+    offsets = {"comparison": 0} | {arm: c.seed_offset for arm, c in plan.controls.items()}
+    present = set(values.index)
+    read = 0
+    for n in plan.looks.seeds:
+        needed = {(arm, a, s + offsets[arm]) for arm, a in arms for s in plan.seeds[:n]}
+        if not needed <= present:
+            break
+        read += 1
+    return read
+
+
+def _oriented(plan: Preregistration, values: pd.DataFrame, x: tuple, y: tuple, n: int) -> np.ndarray:
+    """Seeds × primaries of x − y over the first ``n`` seeds, each primary's better direction positive."""
+    columns = []
+    for endpoint in plan.endpoints:
+        d = paired_differences(values[endpoint.name], x, y)[:n]
+        columns.append(d if endpoint.higher_is_better else -d)
+    return np.stack(columns, axis=1)
+
+
+def sequential_reading(plan: Preregistration, values: pd.DataFrame) -> SequentialReading:
+    """The plan's group-sequential rule (:func:`~replication.analysis.sequential.sequential_decisions`)
+    on its complete looks: the comparison's primaries (x − y of the plan's primary pair), and the
+    positive control's (the compared algorithm against its handicap, on the same seeds), each at the
+    plan's per-look thresholds, ties as the plan says. ValueError before the first look is complete."""
+    read = complete_looks(plan, values)
+    looks = plan.looks
+    assert looks is not None  # complete_looks refuses a plan without
+    if read == 0:
+        raise ValueError(f"no look is complete yet: the first needs {looks.seeds[0]} seeds of every arm")
+    n = looks.seeds[read - 1]
+    margins = [e.margin for e in plan.endpoints]
+    decimals = TIE_DECIMALS if plan.ties == "rounded" else None
+    names = [e.name for e in plan.endpoints]
+    x, y = plan.primary
+    control = plan.controls["positive_control"]
+    pairs = {
+        "comparison": (("comparison", x), ("comparison", y)),
+        "control": (("comparison", control.algorithm), ("positive_control", control.algorithm)),
+    }
+    outcomes = {
+        name: sequential_decisions(
+            _oriented(plan, values, a, b, n)[None], margins, looks.seeds, looks.alpha_per_primary, decimals, read
+        )
+        for name, (a, b) in pairs.items()
+    }
+    comparison = outcomes["comparison"]
+    return SequentialReading(
+        read,
+        n,
+        {name: DECISIONS[int(c)] for name, c in zip(names, comparison.decisions[0], strict=True)},
+        {name: (int(k) + 1 if k >= 0 else None) for name, k in zip(names, comparison.decided_at[0], strict=True)},
+        {name: DECISIONS[int(c)] for name, c in zip(names, outcomes["control"].decisions[0], strict=True)},
+        bool((comparison.decisions[0] != OPEN).all()) or read == len(looks.seeds),
+    )

@@ -122,30 +122,44 @@ def look_decisions(differences: ArrayLike, margin: float, threshold: float, deci
 @dataclass(frozen=True)
 class SequentialOutcome:
     """What a group-sequential study of one or more primaries decides: each primary's decision (rows:
-    studies, columns: primaries; :data:`DECISIONS`), and the look at which each study stopped."""
+    studies, columns: primaries; :data:`DECISIONS`) and the look that decided it (0, 1, …; −1 while
+    open), and the look at which each study stopped."""
 
     decisions: np.ndarray
     stopped: np.ndarray
+    decided_at: np.ndarray
 
 
 def sequential_decisions(
-    differences: ArrayLike, margins: Sequence[float], looks: Sequence[int], alpha: float, decimals: int | None = None
+    differences: ArrayLike,
+    margins: Sequence[float],
+    looks: Sequence[int],
+    alpha: float,
+    decimals: int | None = None,
+    read: int | None = None,
 ) -> SequentialOutcome:
     """The group-sequential rule on paired differences ``differences`` (studies × seeds × primaries,
     each primary's better direction positive; seeds in training order): at each look (seeds per arm)
     each primary still open is decided by :func:`look_decisions` at that look's :func:`nominal_alphas`
     of ``alpha``; a decided primary stays decided; a study stops at the first look at which every
-    primary is decided, or at the last, where an undecided one stays open (inconclusive)."""
+    primary is decided, or at the last, where an undecided one stays open (inconclusive). ``read``
+    reads only the first looks of the plan (a study under way: its thresholds stay the plan's); a
+    study still running after them is reported as stopped at the last look read."""
     d = np.asarray(differences, dtype=np.float64)
     if d.ndim != 3 or d.shape[2] != len(margins):
         raise ValueError(f"differences are studies × seeds × primaries ({len(margins)}), got shape {d.shape}")
-    n = _check_looks(looks)
+    planned = _check_looks(looks)
+    read = len(planned) if read is None else read
+    if not 1 <= read <= len(planned):
+        raise ValueError(f"read 1 to {len(planned)} looks of {list(looks)}, got {read}")
+    nominal = nominal_alphas(planned / planned[-1], alpha)[:read]
+    n = planned[:read]
     if d.shape[1] < n[-1]:
         raise ValueError(f"the last look needs {n[-1]} seeds, got {d.shape[1]}")
     if not all(m > 0 for m in margins):
         raise ValueError(f"an equivalence margin is positive, got {list(margins)}")
-    nominal = nominal_alphas(n / n[-1], alpha)
     decisions = np.full(d.shape[::2], OPEN)
+    decided_at = np.full(d.shape[::2], -1)
     stopped = np.full(len(d), len(n) - 1)
     running = np.ones(len(d), dtype=bool)
     for k, (seeds, threshold) in enumerate(zip(n, nominal, strict=True)):
@@ -153,10 +167,11 @@ def sequential_decisions(
             undecided = running & (decisions[:, j] == OPEN)
             if undecided.any():
                 decisions[undecided, j] = look_decisions(d[undecided, :seeds, j], margin, threshold, decimals)
+                decided_at[undecided & (decisions[:, j] != OPEN), j] = k
         done = running & (decisions != OPEN).all(axis=1)
         stopped[done] = k
         running &= ~done
-    return SequentialOutcome(decisions, stopped)
+    return SequentialOutcome(decisions, stopped, decided_at)
 
 
 def _check_looks(looks: Sequence[int]) -> np.ndarray:

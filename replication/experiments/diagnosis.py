@@ -17,7 +17,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from replication.experiments.preregistration import confirmatory_specs, load_preregistration
+from replication.experiments.preregistration import confirmatory_specs, last_look, load_preregistration
 from replication.experiments.runs import RunSpec
 
 __all__ = [
@@ -63,7 +63,7 @@ def diagnosis_specs(
     if unknown:
         raise ValueError(f"unknown diagnosis arm(s) {unknown}; expected some of {list(DIAGNOSIS_ARMS)}")
     plan = load_preregistration(preregistration)
-    runs = confirmatory_specs(plan, ["comparison"], {"log_format": "compact"})
+    runs = confirmatory_specs(plan, ["comparison"], {"log_format": "compact"}, last_look(plan))
     committed = {s.group: s for s in runs if s.algorithm == "atrtd3"}
     missing = [g for g in seeds if g not in committed]
     if missing:

@@ -67,6 +67,7 @@ __all__ = [
     "Preregistration",
     "confirmatory_readings",
     "confirmatory_specs",
+    "last_look",
     "load_preregistration",
 ]
 
@@ -422,6 +423,12 @@ def _look_seeds(plan: Preregistration, look: int | None) -> int:
             "later look only where the reading of the earlier says the study goes on"
         )
     return counts[look - 1]
+
+
+def last_look(plan: Preregistration) -> int | None:
+    """The look that holds every seed of a sequential plan (None for a plan without looks): what a
+    reading of the study, which takes the runs there are, names."""
+    return len(plan.looks.seeds) if plan.looks is not None else None
 
 
 def confirmatory_readings(plan: Preregistration, look: int | None = None) -> dict[str, Reading]:

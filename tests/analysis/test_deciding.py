@@ -86,3 +86,60 @@ def test_the_planned_size_is_the_smallest_where_every_primary_reaches_the_target
     assert deciding.planned_seeds(table, 0.9) == 32
     with pytest.raises(ValueError, match=r"no seed count of \[24, 28, 32\] reaches power 0.99"):
         deciding.planned_seeds(table, 0.99)
+
+
+def _study(seeds, effect, control_effect, rng, noise=0.05):
+    """Per-seed primaries of a sequential study's arms on its first ``seeds`` seeds (437 on): TD3
+    drawn, ATRTD3 TD3 plus ``effect``, the positive control TD3 less ``control_effect``."""
+    rows = []
+    for i in range(seeds):
+        late, early = rng.uniform(0.6, 0.9), rng.uniform(0.3, 0.45)
+        arms = {
+            ("comparison", "td3"): 0.0,
+            ("comparison", "atrtd3"): effect,
+            ("positive_control", "td3"): -control_effect,
+        }
+        for (arm, algorithm), shift in arms.items():
+            jitter = 0.0 if arm == "comparison" and algorithm == "td3" else rng.normal(0, noise)
+            values = {"late_success": late + shift + jitter, "early_success": early + shift / 2 + jitter}
+            rows.append({"arm": arm, "algorithm": algorithm, "group": 437 + i, **values})
+    return pd.DataFrame(rows).set_index(["arm", "algorithm", "group"]).sort_index()
+
+
+def test_the_study_is_read_at_its_complete_looks_by_the_plans_thresholds(sequential_plan):
+    from replication.analysis.sequential import sequential_decisions
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(sequential_plan())
+    rng = np.random.default_rng(0)
+    clear = _study(14, 0.3, 0.3, rng)
+    reading = deciding.sequential_reading(plan, clear)
+    assert (reading.looks_read, reading.seeds, reading.stopped) == (1, 14, True)
+    assert reading.decisions == {"late_success": "superior", "early_success": "superior"}
+    assert reading.decided_at == {"late_success": 1, "early_success": 1}
+    assert reading.control == {"late_success": "superior", "early_success": "superior"}  # detected
+    # nothing to tell at 21 seeds: open, the study goes on; the thresholds are the plan's three looks'
+    noisy = _study(21, 0.0, 0.0, rng, noise=0.4)
+    reading = deciding.sequential_reading(plan, noisy)
+    assert reading.looks_read == 2 and not reading.stopped and set(reading.decided_at.values()) == {None}
+    d = np.stack([noisy.loc[("comparison", "atrtd3"), c] - noisy.loc[("comparison", "td3"), c] for c in
+                  ("late_success", "early_success")], axis=1)  # fmt: skip
+    alone = sequential_decisions(d[None], [0.1255, 0.0914], (14, 21, 28), 0.0125, 9, read=2)
+    assert [reading.decisions[n] for n in ("late_success", "early_success")] == [
+        {0: "open", 1: "superior", 2: "equivalent", 3: "inferior"}[int(c)] for c in alone.decisions[0]
+    ]
+    # a look is read only when every arm has all its seeds
+    with pytest.raises(ValueError, match="no look is complete yet: the first needs 14 seeds"):
+        deciding.sequential_reading(plan, clear.drop(index=("positive_control", "td3", 450)))
+    assert deciding.complete_looks(plan, _study(20, 0.0, 0.0, rng)) == 1
+
+
+def test_a_sequential_studys_runs_are_loaded_over_every_look(sequential_plan, tmp_path):
+    from replication.analysis.confirmatory import load_confirmatory_runs
+    from replication.experiments.preregistration import last_look, load_preregistration
+
+    path = sequential_plan()
+    plan = load_preregistration(path)
+    assert last_look(plan) == 3
+    runs = load_confirmatory_runs(plan, path, tmp_path / "runs")
+    assert (runs.planned, runs.complete, runs.waiting) == (3 * 28, 0, "")

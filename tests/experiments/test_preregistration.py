@@ -191,38 +191,8 @@ def test_the_second_plan_trains_the_second_rounds_constants_or_waits_for_them():
     assert by["negative_control", "td3", 395] == td3
 
 
-SEQUENTIAL = {
-    **yaml.safe_load(SECOND.read_text()),
-    "setting": "td3_256_scaled",
-    "constants": "defaults",
-    "seeds": {"first": 437, "count": 28},
-    "runs_dir": "data/confirmatory_third",
-    "endpoints": {
-        "late_success": {"smallest_effect": 0.1255, "margin": 0.1255},
-        "early_success": {"smallest_effect": 0.0914, "margin": 0.0914},
-    },
-    "looks": {"seeds": [14, 21, 28], "spending": "lan-demets-obrien-fleming", "alpha_per_primary": 0.0125},
-    "power": {
-        "target": 0.8,
-        "table": {
-            24: {"late_success": {"superiority": 0.85, "equivalence": 0.72},
-                 "early_success": {"superiority": 0.88, "equivalence": 0.75}},
-            28: {"late_success": {"superiority": 0.91, "equivalence": 0.83},
-                 "early_success": {"superiority": 0.93, "equivalence": 0.85},
-                 "all": {"superiority": 0.87, "equivalence": 0.74}},
-        },
-    },
-}  # fmt: skip
-SEQUENTIAL["controls"] = {
-    "positive_control": {**SEQUENTIAL["controls"]["positive_control"], "set": {"agent.actor_lr": 1.5e-4}},
-    "negative_control": {"dropped": "it passed in both earlier studies"},
-}
-
-
-def test_a_sequential_plan_reads_its_looks_a_power_row_both_ways_and_a_dropped_negative_control(tmp_path):
-    path = tmp_path / "preregistration.yaml"
-    path.write_text(yaml.safe_dump(SEQUENTIAL, sort_keys=False))
-    plan = load_preregistration(path)
+def test_a_sequential_plan_reads_its_looks_a_power_row_both_ways_and_a_dropped_negative_control(sequential_plan):
+    plan = load_preregistration(sequential_plan())
     assert plan.looks is not None and plan.looks.seeds == (14, 21, 28) and plan.looks.alpha_per_primary == 0.0125
     assert plan.dropped == {"negative_control": "it passed in both earlier studies"}
     assert set(plan.controls) == {"positive_control"} and plan.planned_runs == 3 * 28
@@ -243,23 +213,21 @@ def test_a_sequential_plan_reads_its_looks_a_power_row_both_ways_and_a_dropped_n
 @pytest.mark.parametrize(
     "changes, message",
     [
-        ({"looks": {**SEQUENTIAL["looks"], "seeds": [14, 21, 27]}}, "must increase from at least 2 to seeds.count 28"),
-        ({"looks": {**SEQUENTIAL["looks"], "spending": "pocock"}}, "looks.spending 'pocock'"),
-        ({"looks": {**SEQUENTIAL["looks"], "alpha_per_primary": 0.6}}, r"alpha_per_primary must lie in \(0, 0.5\)"),
-        ({"looks": {"seeds": [14, 28], "spending": "lan-demets-obrien-fleming"}}, "leaves 'alpha_per_primary' open"),
+        (lambda p: {"looks": {**p["looks"], "seeds": [14, 21, 27]}}, "must increase from at least 2 to seeds.count 28"),
+        (lambda p: {"looks": {**p["looks"], "spending": "pocock"}}, "looks.spending 'pocock'"),
+        (lambda p: {"looks": {**p["looks"], "alpha_per_primary": 0.6}}, r"alpha_per_primary must lie in \(0, 0.5\)"),
+        (lambda p: {"looks": {"seeds": [14, 28], "spending": "lan-demets-obrien-fleming"}}, "'alpha_per_primary' open"),
         (
-            {"power": {"target": 0.8, "table": {28: {"late_success": 0.9, "early_success": 0.9}}}},
+            lambda p: {"power": {"target": 0.8, "table": {28: {"late_success": 0.9, "early_success": 0.9}}}},
             "gives late_success's",
         ),
-        ({"power": {**SEQUENTIAL["power"], "target": 0.9}}, "not the smallest seed count whose power reaches 0.9"),
+        (lambda p: {"power": {**p["power"], "target": 0.9}}, "not the smallest seed count whose power reaches 0.9"),
         (
-            {"controls": {**SEQUENTIAL["controls"], "positive_control": {"dropped": "why not"}}},
+            lambda p: {"controls": {**p["controls"], "positive_control": {"dropped": "why not"}}},
             "the positive control cannot be dropped",
         ),
     ],
 )
-def test_a_sequential_plan_that_leaves_a_look_or_a_power_open_is_refused(tmp_path, changes, message):
-    path = tmp_path / "preregistration.yaml"
-    path.write_text(yaml.safe_dump({**SEQUENTIAL, **changes}, sort_keys=False))
+def test_a_sequential_plan_that_leaves_a_look_or_a_power_open_is_refused(sequential_plan, changes, message):
     with pytest.raises(ValueError, match=message):
-        load_preregistration(path)
+        load_preregistration(sequential_plan(changes))
