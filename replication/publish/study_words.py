@@ -240,6 +240,7 @@ CONSTANTS_SAID = {
     "tuned_td3_base": "both on TD3's tuned learning rates and noise",
     "second_round": "both on TD3's retuned learning rates and noise, ATRTD3's constants searched on them",
     "third_round": "each at its own third-round best, on the deciding base",
+    "deciding": "each at its third-round best, or its defaults where they scored higher on held-out seeds",
 }
 """How the answer names each set of constants (:data:`~replication.experiments.constants.CONSTANTS`) that the
 pre-registration may name."""
