@@ -135,6 +135,42 @@ def _base_pilot(path: Path) -> str:
     return read_base_pilot(path)
 
 
+def _deciding_design(path: Path) -> str:
+    """The deciding study's design as declared before its plan (:mod:`replication.analysis.deciding`),
+    on the accepted base's pilot endpoints (notebook 11's export)."""
+    from fractions import Fraction
+
+    from replication.analysis import deciding
+    from replication.analysis.sequential import nominal_alphas
+    from replication.experiments.calibration import DECIDING_CALIBRATION_SEEDS, DECIDING_FACTORS
+    from replication.experiments.readings import DECIDING_BASE
+
+    endpoints = pd.read_csv(path)
+    pilot = endpoints[endpoints["setting"] == DECIDING_BASE]
+    alpha = deciding.FAMILY_ALPHA / 2
+    return _block(
+        "deciding_design",
+        seeds=len(pilot),
+        base=DECIDING_BASE,
+        margins=deciding.margins(pilot),
+        means=pilot[["late_success", "early_success"]].mean().to_dict(),
+        noise=deciding.speed_noise(pilot),
+        late_claim=100 * deciding.LATE_CLAIM,
+        speed_margin=100 * deciding.SPEED_MARGIN,
+        looks=deciding.LOOK_FRACTIONS,
+        fractions=", ".join(str(Fraction(f).limit_denominator(8)) for f in deciding.LOOK_FRACTIONS),
+        alpha=alpha,
+        family_alpha=deciding.FAMILY_ALPHA,
+        nominal=", ".join(f"{a:.2g}" for a in nominal_alphas(deciding.LOOK_FRACTIONS, alpha)),
+        candidates=", ".join(str(n) for n in deciding.CANDIDATE_SEEDS),
+        candidates_first=deciding.CANDIDATE_SEEDS[0],
+        target=deciding.POWER_TARGET,
+        simulations=deciding.SIMULATIONS,
+        factors=", ".join(f"{f:g}" for f in DECIDING_FACTORS),
+        calibration_seeds=f"{DECIDING_CALIBRATION_SEEDS[0]}–{DECIDING_CALIBRATION_SEEDS[-1]}",
+    )
+
+
 def _pilot_words(path: Path) -> str:
     """The pilot's answer in words (notebook 11's), from its exported tables."""
     contrasts = path.with_name("pilot_contrasts.csv")
@@ -484,6 +520,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "pilot": ("data/tables/pilot_summary.csv", _pilot),
     "pilot-words": ("data/tables/pilot_summary.csv", _pilot_words),
     "base-pilot": ("data/tables/base_pilot_endpoints.csv", _base_pilot),
+    "deciding-design": ("data/tables/base_pilot_endpoints.csv", _deciding_design),
     "tuning": ("data/tables/tuning_budget.csv", _tuning),
     "tuning-second": ("data/tuning", _tuning_second),
     "tuning-third": ("data/tuning", _tuning_third),

@@ -94,3 +94,28 @@ def test_when_every_candidate_fails_the_words_say_the_study_has_no_base():
     text = base_text(failed)
     assert text.rstrip().endswith("the deciding study has no base on which TD3 learns by the declared rule.")
     assert text.count("is not accepted**") == 3 and "next candidate" not in text
+
+
+def test_the_deciding_design_block_gives_the_margins_and_the_speed_choice_of_the_committed_pilot():
+    """The declared design on the committed base-pilot export: margins, the two candidates' noise
+    and the looks' thresholds, each recomputed here from the CSV with pandas and scipy."""
+    from pathlib import Path
+
+    from scipy import stats
+
+    from replication.analysis.claims import claimed
+    from replication.publish.readme import TABLES
+
+    export = Path(__file__).resolve().parents[2] / "data" / "tables" / "base_pilot_endpoints.csv"
+    source, write = TABLES["deciding-design"]
+    assert export.as_posix().endswith(source)
+    text = write(export)
+    pilot = pd.read_csv(export).query("setting == 'td3_256_scaled'")
+    late = claimed("joint_stability_improvement") / 100 * pilot["late_success"].mean()
+    assert f"margin of {late:+.3f}" in text and f"margin of {0.25 * pilot['early_success'].mean():+.3f}" in text
+    early_noise = pilot["early_success"].std() / (0.25 * pilot["early_success"].mean())
+    time_noise = np.log(pilot["episodes_to_50"]).std() / np.log(4 / 3)
+    assert f"is {early_noise:.2f} such improvements, the log time's {time_noise:.2f}" in text
+    assert early_noise < time_noise  # so speed is the first half's share
+    first = 2 - 2 * stats.norm.cdf(stats.norm.ppf(1 - 0.0125 / 2) / np.sqrt(0.5))  # Lan-DeMets O'Brien-Fleming
+    assert f"thresholds {first:.2g}, " in text and "seeds 145–150" in text
