@@ -155,24 +155,27 @@ def design_table(
     simulations: int = SIMULATIONS,
     seed: int = 0,
     decimals: int | None = 9,
+    other: pd.DataFrame | None = None,
 ) -> pd.DataFrame:
     """The group-sequential design at each largest seed count of ``seeds`` (one row each): its looks,
     each primary's power to be declared superior with a true effect of its margin and equivalent with
     none, both primaries together, and the mean seeds per arm trained under each. Primaries are the
     keys of ``margin`` (columns of ``endpoints``, higher better), resampled jointly; the same
-    simulation seed at every size, the equivalence scenario on the next."""
+    simulation seed at every size, the equivalence scenario on the next. ``other``: the compared
+    arm's own per-seed endpoints, where its spread may differ from TD3's (a sensitivity)."""
     names = list(margin)
     base = endpoints[names].to_numpy(dtype=np.float64)
+    spread = None if other is None else other[names].to_numpy(dtype=np.float64)
     alpha = FAMILY_ALPHA / len(names)
     rows = []
     for n in seeds:
         looks = looks_for(n)
         check_looks(looks, alpha)
         effect = primaries_design_power(
-            base, list(margin.values()), list(margin.values()), looks, alpha, simulations, seed, decimals
+            base, list(margin.values()), list(margin.values()), looks, alpha, simulations, seed, decimals, spread
         )
         none = primaries_design_power(
-            base, [0.0] * len(names), list(margin.values()), looks, alpha, simulations, seed + 1, decimals
+            base, [0.0] * len(names), list(margin.values()), looks, alpha, simulations, seed + 1, decimals, spread
         )
         row: dict[str, object] = {"seeds": n, "looks": looks}
         for j, name in enumerate(names):

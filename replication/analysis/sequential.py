@@ -193,13 +193,22 @@ class DesignPower:
     stopped_at: tuple[float, ...]
 
 
-def _resampled(values: np.ndarray, effects: np.ndarray, n_simulations: int, seeds: int, seed: int) -> np.ndarray:
+def _resampled(
+    values: np.ndarray,
+    effects: np.ndarray,
+    n_simulations: int,
+    seeds: int,
+    seed: int,
+    other: np.ndarray | None = None,
+) -> np.ndarray:
     """Simulated paired differences (studies × seeds × endpoints): each arm's seeds drawn with
     replacement from the pilot's per-seed rows ``values`` (seeds × endpoints, each a seed's endpoints
     together, so that they keep their correlation), the two arms independently, the first shifted by
-    ``effects``."""
+    ``effects``. ``other``: the first arm's own rows instead (another algorithm's spread), moved to the
+    pilot's means first, so that ``effects`` stays the true difference."""
     rng = np.random.default_rng(seed)
-    x = values[rng.integers(0, len(values), size=(n_simulations, seeds))] + effects
+    first = values if other is None else other - other.mean(axis=0) + values.mean(axis=0)
+    x = first[rng.integers(0, len(first), size=(n_simulations, seeds))] + effects
     y = values[rng.integers(0, len(values), size=(n_simulations, seeds))]
     return x - y
 
@@ -273,17 +282,22 @@ def primaries_design_power(
     n_simulations: int = 20_000,
     seed: int = 0,
     decimals: int | None = None,
+    other: ArrayLike | None = None,
 ) -> PrimariesDesign:
     """:func:`design_power` for several primaries (``base``: the pilot's seeds × primaries, each in
     its better direction, so that higher is better): seeds drawn jointly, each primary shifted by its
     ``effects`` entry and held to ``alpha`` (the caller divides a family's alpha among the primaries),
-    the study stopping once every primary is decided (:func:`sequential_decisions`)."""
+    the study stopping once every primary is decided (:func:`sequential_decisions`). ``other``: the
+    compared arm's own per-seed rows, where its spread may differ from the pilot's (a sensitivity)."""
     values, n = _pilot_values(base), _check_looks(looks)
+    spread = None if other is None else _pilot_values(other)
+    if spread is not None and spread.shape[1] != values.shape[1]:
+        raise ValueError(f"the other arm's rows have {spread.shape[1]} primaries, the base {values.shape[1]}")
     if not len(effects) == len(margins) == values.shape[1]:
         raise ValueError(
             f"one effect and one margin per primary ({values.shape[1]}), got {len(effects)} and {len(margins)}"
         )
-    d = _resampled(values, np.asarray(effects, dtype=np.float64), n_simulations, n[-1], seed)
+    d = _resampled(values, np.asarray(effects, dtype=np.float64), n_simulations, n[-1], seed, spread)
     outcome = sequential_decisions(d, margins, looks, alpha, decimals)
     superior, equivalent, inferior = (
         tuple(float(x) for x in np.mean(outcome.decisions == code, axis=0)) for code in (SUPERIOR, EQUIVALENT, INFERIOR)

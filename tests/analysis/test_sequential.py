@@ -146,3 +146,17 @@ def test_several_primaries_keep_each_error_within_its_alpha_and_one_primary_is_d
     assert at_margins.all_superior <= min(at_margins.superiority) and sum(at_margins.stopped_at) == pytest.approx(1)
     with pytest.raises(ValueError, match="one effect and one margin per primary"):
         primaries_design_power(PAIRS, [0.1], [0.1, 0.05], looks, 0.0125)
+
+
+def test_a_wider_compared_arm_costs_power_and_the_pilots_own_spread_changes_nothing():
+    from replication.analysis.sequential import primaries_design_power
+
+    looks = (10, 15, 20)
+    same = primaries_design_power(PAIRS, [0.0, 0.0], [0.1, 0.05], looks, 0.0125, 3000, 2, decimals=9)
+    again = primaries_design_power(PAIRS, [0.0, 0.0], [0.1, 0.05], looks, 0.0125, 3000, 2, 9, other=PAIRS + 5.0)
+    assert again == same  # moved to the pilot's means (up to rounding): only the spread counts
+    wider = PAIRS.mean(axis=0) + 2.0 * (PAIRS - PAIRS.mean(axis=0))
+    less = primaries_design_power(PAIRS, [0.0, 0.0], [0.1, 0.05], looks, 0.0125, 3000, 2, 9, other=wider)
+    assert less.equivalence[0] < same.equivalence[0] and less.equivalence[1] < same.equivalence[1]
+    with pytest.raises(ValueError, match="the other arm's rows have 1 primaries"):
+        primaries_design_power(PAIRS, [0.0, 0.0], [0.1, 0.05], looks, 0.0125, 100, other=BASE)
