@@ -46,6 +46,7 @@ __all__ = [
     "ERRATUM_MORE",
     "ERRATUM_OWN",
     "ERRATUM_STATED",
+    "LOG_ENDPOINTS",
     "STABILITY_STREAMS",
     "Equivalence",
     "StudyRuns",
@@ -62,6 +63,7 @@ __all__ = [
     "holm",
     "holm_rejections",
     "load_confirmatory_runs",
+    "log_endpoint_value",
     "paired_differences",
     "paired_interval",
     "paired_test",
@@ -79,6 +81,15 @@ __all__ = [
     "study_endpoints",
     "verdict_words",
 ]
+
+
+LOG_ENDPOINTS = {
+    "late_score": ("average_score", "mean"),
+    "late_final_distance": ("final_distance", "mean"),
+    "late_distance_variance": ("final_distance", "variance"),
+}
+"""The endpoints read from a run's log beyond its Case-1 outcomes: the column and the late window's
+statistic (the variance with ddof 0, as Fig. 9's, :func:`replication.analysis.paper.late_summary`)."""
 
 
 def endpoint_value(name: str, success: Any, fraction: float = LATE_FRACTION) -> float:
@@ -102,7 +113,19 @@ def endpoint_value(name: str, success: Any, fraction: float = LATE_FRACTION) -> 
         raise ValueError(
             "greedy_success reads a run's evaluation log: greedy_value, or per_seed_endpoints(evaluations=)"
         )
+    if name in LOG_ENDPOINTS:
+        raise ValueError(f"{name} reads the run's {LOG_ENDPOINTS[name][0]} column: log_endpoint_value")
     raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
+
+
+def log_endpoint_value(name: str, log: pd.DataFrame, fraction: float = LATE_FRACTION) -> float:
+    """Endpoint ``name`` of one run from its episode log (in episode order): one of
+    :data:`LOG_ENDPOINTS` from its column, any other from its ``success`` column (:func:`endpoint_value`)."""
+    if name not in LOG_ENDPOINTS:
+        return endpoint_value(name, log["success"].to_numpy(), fraction)
+    column, statistic = LOG_ENDPOINTS[name]
+    late = late_window(log[column].to_numpy(dtype=np.float64), fraction)
+    return float(np.mean(late) if statistic == "mean" else np.var(late))
 
 
 def endpoint_label(name: str) -> str:
@@ -118,6 +141,9 @@ def endpoint_label(name: str) -> str:
         return "late greedy-evaluation Case-1 share (held-out targets, no noise)"
     if name == "collapsed":
         return "collapse rate (runs ending > 0.2 below their best 500-episode window)"
+    if name in LOG_ENDPOINTS:
+        column, statistic = LOG_ENDPOINTS[name]
+        return f"late-window {statistic} of the {column.replace('_', ' ')}"
     raise ValueError(f"unknown endpoint {name!r}; expected one of {list(ENDPOINTS)}")
 
 
@@ -147,7 +173,7 @@ def per_seed_endpoints(
 
     def value(endpoint: str, key: tuple, log: pd.DataFrame) -> float:
         if endpoint != "greedy_success":
-            return endpoint_value(endpoint, log["success"].to_numpy())
+            return log_endpoint_value(endpoint, log)
         if key not in greedy:
             raise ValueError(f"run {key} has no evaluation log")
         return greedy_value(greedy[key], len(log))

@@ -27,11 +27,13 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
+from numpy.typing import ArrayLike
 
-from replication.analysis.claims import PAPER_LATE_CLAIM, claimed
+from replication.analysis.claims import PAPER_LATE_CLAIM, claimed, claims_table
 from replication.analysis.confirmatory import paired_differences
 from replication.analysis.sequential import (
     DECISIONS,
@@ -40,19 +42,24 @@ from replication.analysis.sequential import (
     primaries_design_power,
     sequential_decisions,
 )
+from replication.analysis.stats import bootstrap_interval, verdict
+from replication.domain.metrics import improvement
 from replication.experiments.preregistration import TIE_DECIMALS, Preregistration
 
 __all__ = [
     "CANDIDATE_SEEDS",
     "FAMILY_ALPHA",
+    "FIG9_CLAIMS",
     "LATE_CLAIM",
     "LOOK_FRACTIONS",
     "POWER_TARGET",
     "SIMULATIONS",
     "SPEED_CANDIDATES",
     "SPEED_MARGIN",
+    "ClaimReading",
     "SequentialReading",
     "check_looks",
+    "claim_reading",
     "complete_looks",
     "design_table",
     "looks_for",
@@ -282,3 +289,47 @@ def sequential_reading(plan: Preregistration, values: pd.DataFrame) -> Sequentia
         {name: DECISIONS[int(c)] for name, c in zip(names, outcomes["control"].decisions[0], strict=True)},
         bool((comparison.decisions[0] != OPEN).all()) or read == len(looks.seeds),
     )
+
+
+FIG9_CLAIMS = {"late_score": "score_improvement", "late_distance_variance": "stability_improvement"}
+"""The paper's Fig. 9 claims the deciding study tests as secondaries: the endpoint each is read on
+(its "stability" as the variance of the final distance, our reading 1) and its claim's id."""
+
+
+@dataclass(frozen=True)
+class ClaimReading:
+    """A paper's relative claim read on paired seeds: ATRTD3's mean per-seed improvement over TD3 (%),
+    its 95% bootstrap interval over seeds, the claimed value and the verdict
+    (:func:`~replication.analysis.stats.verdict`); inconclusive where TD3's values cross zero, where
+    a relative change is undefined."""
+
+    claim: str
+    claimed: float
+    value: float
+    low: float
+    high: float
+    verdict: str
+    ill_conditioned: bool
+
+
+def claim_reading(
+    x: ArrayLike, y: ArrayLike, claim: str, higher_is_better: bool, n_resamples: int = 10_000, seed: int = 0
+) -> ClaimReading:
+    """Claim ``claim`` (an id of the paper's claims registry) on per-seed values ``x`` (ATRTD3) and
+    ``y`` (TD3), paired by position: the mean over seeds of each seed's relative improvement
+    (:func:`~replication.domain.metrics.improvement`), and its percentile bootstrap interval
+    resampling seed pairs."""
+    a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if a.shape != b.shape or a.ndim != 1 or len(a) < 2:
+        raise ValueError(f"paired values need two equally long lists of at least 2 seeds, got {a.shape} and {b.shape}")
+
+    def mean_improvement(xs: np.ndarray, ys: np.ndarray, axis: int = -1) -> Any:
+        return np.mean(improvement(xs, ys, higher_is_better), axis=axis)
+
+    value = float(mean_improvement(a, b))
+    ill_conditioned = bool(b.min() <= 0 <= b.max())
+    low, high = bootstrap_interval([a, b], mean_improvement, n_resamples, seed=seed, vectorized=True)
+    table = claims_table()
+    kind, claimed_value = str(table.loc[claim, "kind"]), float(table.loc[claim, "value"])
+    said = "inconclusive" if ill_conditioned else verdict(kind, claimed_value, low, high)
+    return ClaimReading(claim, claimed_value, value, low, high, said, ill_conditioned)

@@ -19,6 +19,9 @@ Endpoints (:data:`ENDPOINTS`) are per-seed measures of a run, computed by
 - ``early_success``: the Case-1 share over the first half of training
   (:data:`~replication.domain.metrics.EARLY_FRACTION`), higher is better: a speed that needs no
   censoring (the deciding study's, issue 42);
+- ``late_score``, ``late_final_distance`` and ``late_distance_variance``: the late window's mean
+  average score (higher is better), mean final distance and variance of the final distance (lower is
+  better), per run: the indexes of the paper's Fig. 9 (its "stability" read as that variance);
 - ``greedy_success``: the greedy policy's Case-1 share over the evaluation episodes (held-out targets,
   no exploration noise, no amnesia) of the evaluations run in the late window, higher is better.
 
@@ -78,6 +81,9 @@ ENDPOINTS = {
     "collapsed": False,
     "greedy_success": True,
     "early_success": True,
+    "late_score": True,
+    "late_final_distance": False,
+    "late_distance_variance": False,
 }
 """The endpoints a pre-registration may name, each with whether higher is better."""
 

@@ -606,3 +606,32 @@ def test_the_second_plans_positive_control_is_the_calibrated_handicap_nearest_th
     assert plan.controls["positive_control"].overrides == handicapped_rates(SECOND_ROUND["td3"], fraction)
     row = table[(table["fraction"] == fraction) & (table["endpoint"] == "late_success")].iloc[0]
     assert row["mean_difference"] == pytest.approx(-0.096, abs=5e-4) and row["power"] == pytest.approx(0.64, abs=0.01)
+
+
+def test_the_fig9_endpoints_are_the_paper_modules_late_summary_of_each_run():
+    """late_score, late_final_distance and late_distance_variance per run, as Fig. 9's reproduction
+    (replication.analysis.paper.late_summary) computes them for the same log."""
+    import pandas as pd
+
+    from replication.analysis.confirmatory import log_endpoint_value
+    from replication.analysis.paper import late_summary
+
+    rng = np.random.default_rng(3)
+    n = 1000
+    log = pd.DataFrame(
+        {
+            "episode": np.arange(1, n + 1),
+            "average_score": rng.normal(0.01, 0.02, n),
+            "final_distance": rng.gamma(2.0, 0.01, n),
+            "success": rng.random(n) < 0.6,
+        }
+    )
+    summary = late_summary(log.assign(profile="study", group=1, algorithm="atrtd3")).iloc[0]
+    assert log_endpoint_value("late_score", log) == pytest.approx(summary["average_score"], rel=1e-12)
+    assert log_endpoint_value("late_final_distance", log) == pytest.approx(summary["final_distance"], rel=1e-12)
+    assert log_endpoint_value("late_distance_variance", log) == pytest.approx(
+        summary["final_distance_variance"], rel=1e-12
+    )
+    assert log_endpoint_value("late_success", log) == endpoint_value("late_success", log["success"].to_numpy())
+    with pytest.raises(ValueError, match="late_score reads the run's average_score column"):
+        endpoint_value("late_score", log["success"].to_numpy())

@@ -143,3 +143,23 @@ def test_a_sequential_studys_runs_are_loaded_over_every_look(sequential_plan, tm
     assert last_look(plan) == 3
     runs = load_confirmatory_runs(plan, path, tmp_path / "runs")
     assert (runs.planned, runs.complete, runs.waiting) == (3 * 28, 0, "")
+
+
+def test_a_fig9_claim_is_read_on_paired_seeds_against_the_papers_number():
+    from replication.analysis.claims import claimed
+
+    rng = np.random.default_rng(4)
+    td3 = rng.uniform(0.01, 0.02, 28)
+    reading = deciding.claim_reading(td3 * 2.0, td3, "score_improvement", higher_is_better=True, n_resamples=2000)
+    assert reading.value == pytest.approx(100.0) and reading.claimed == claimed("score_improvement") == 49.89
+    assert reading.low <= 100.0 <= reading.high and reading.verdict == "reproduced"  # +100% everywhere
+    same = deciding.claim_reading(td3 * rng.uniform(0.9, 1.1, 28), td3, "score_improvement", True, 2000)
+    assert same.verdict == "not reproduced" and same.high < 49.89  # about 0%: below the claim
+    variance = deciding.claim_reading(td3 * 0.5, td3, "stability_improvement", higher_is_better=False, n_resamples=500)
+    assert variance.value == pytest.approx(50.0) and variance.verdict == "not reproduced"  # 50% < 89.27%
+    crossing = deciding.claim_reading(td3, td3 - 0.015, "score_improvement", True, 500)
+    assert crossing.ill_conditioned and crossing.verdict == "inconclusive"
+    assert deciding.FIG9_CLAIMS == {
+        "late_score": "score_improvement",
+        "late_distance_variance": "stability_improvement",
+    }
