@@ -18,6 +18,7 @@ __all__ = [
     "bootstrap_interval",
     "episode_bootstrap",
     "iqm",
+    "mcnemar_exact",
     "probability_of_improvement",
     "verdict",
     "verdict_rule",
@@ -138,3 +139,14 @@ def verdict(kind: str, claimed: float, low: float, high: float) -> str:
     if not low <= claimed <= high:
         return "not reproduced"
     return "reproduced" if claimed - EQUALS_TOLERANCE <= low and high <= claimed + EQUALS_TOLERANCE else "inconclusive"
+
+
+def mcnemar_exact(only_x: int, only_y: int) -> float:
+    """McNemar's exact test of paired binary outcomes (a collapse, say): the two-sided binomial p of
+    the discordant pairs, ``only_x`` seeds where only x has the outcome against ``only_y`` where only y
+    has (scipy.stats.binomtest at 1/2); 1.0 with no discordant pair."""
+    from scipy.stats import binomtest
+
+    if only_x < 0 or only_y < 0:
+        raise ValueError(f"discordant pairs are counts, got {only_x} and {only_y}")
+    return float(binomtest(only_x, only_x + only_y).pvalue) if only_x + only_y else 1.0

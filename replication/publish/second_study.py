@@ -22,6 +22,7 @@ import pandas as pd
 
 from replication.analysis.claims import PAPER_LATE_CLAIM
 from replication.analysis.confirmatory import endpoint_label
+from replication.analysis.stats import mcnemar_exact
 from replication.experiments.preregistration import Preregistration
 from replication.publish.rows import ATRTD3, NOUNS, TD3, Test
 from replication.publish.study_words import CONSTANTS_SAID
@@ -288,12 +289,6 @@ def _tuning(data: Path, atrtd3_late: float, td3_late: float) -> TuningReading | 
     )
 
 
-def _sign_test(only_x: int, only_y: int) -> float:
-    from scipy.stats import binomtest
-
-    return float(binomtest(only_x, only_x + only_y).pvalue) if only_x + only_y else 1.0
-
-
 def second_study_of(
     plan: Preregistration, tests: pd.DataFrame, values: pd.DataFrame, tuning: TuningReading | None, first: FirstStudy
 ) -> SecondStudy:
@@ -327,7 +322,7 @@ def second_study_of(
         int(td3["collapsed"].sum()),
         int(atrtd3["collapsed"].sum()),
         only,
-        _sign_test(*only),
+        mcnemar_exact(*only),
         tuning,
         first,
     )

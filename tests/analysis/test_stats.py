@@ -144,3 +144,14 @@ def test_each_verdict_boundary_falls_on_the_side_its_rule_says():
     assert verdict("equals", 50.0, 50.0 - t, 50.0 + t) == "reproduced"  # exactly the tolerance, both sides
     assert verdict("equals", 50.0, 46.0, 50.0 + t + 1) == "inconclusive"  # too wide on one side is too wide
     assert verdict("equals", 50.0, 50.0 - t - 1, 54.0) == "inconclusive"
+
+
+def test_mcnemars_exact_test_is_the_binomial_of_the_discordant_pairs():
+    from replication.analysis.stats import mcnemar_exact
+
+    # 8 pairs where only x collapsed, 1 where only y did: 2 * P(X >= 8 | n=9, 1/2) = 2 * 10/512
+    assert mcnemar_exact(8, 1) == pytest.approx(20 / 512)
+    assert mcnemar_exact(1, 8) == mcnemar_exact(8, 1) and mcnemar_exact(0, 0) == 1.0
+    assert mcnemar_exact(3, 3) == 1.0
+    with pytest.raises(ValueError, match="discordant pairs are counts"):
+        mcnemar_exact(-1, 2)
