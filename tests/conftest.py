@@ -46,6 +46,8 @@ def _sequential_plan() -> dict:
             "early_success": {"smallest_effect": 0.0914, "margin": 0.0914},
         },
         "looks": {"seeds": [14, 21, 28], "spending": "lan-demets-obrien-fleming", "alpha_per_primary": 0.0125},
+        "alpha": 0.025,
+        "corrections": {"primary": "bonferroni", "secondary": "benjamini-hochberg"},
         "power": {
             "target": 0.8,
             "table": {

@@ -97,6 +97,8 @@ TIE_DECIMALS = 9
 an integer, far coarser; floating-point noise is near 1e-16)."""
 
 CORRECTIONS = ("holm", "benjamini-hochberg")
+"""How a family's p-values are corrected (a group-sequential plan's primaries: by ``bonferroni``, each
+spending ``alpha`` / their number over its looks)."""
 
 SPENDING = ("lan-demets-obrien-fleming",)
 """The alpha-spending rules a group-sequential plan may name (:mod:`replication.analysis.sequential`)."""
@@ -247,6 +249,22 @@ def _reaches(powers: Powers, target: float) -> bool:
     return True
 
 
+def _sequential(raw: dict, n_seeds: int, alpha: float, primaries: int, path: Path) -> Looks | None:
+    """A plan's looks (None for a plan that reads its seeds once): a sequential plan splits its alpha
+    among its primaries by Bonferroni, each spending its share over the looks."""
+    if "looks" not in raw:
+        return None
+    looks = _looks(raw["looks"], n_seeds, path)
+    correction = raw["corrections"].get("primary")
+    if correction != "bonferroni" or abs(looks.alpha_per_primary * primaries - alpha) > 1e-12:
+        raise ValueError(
+            f"{path}: a sequential plan splits alpha {alpha} among its {primaries} primaries by Bonferroni: "
+            f"corrections.primary bonferroni and looks.alpha_per_primary {alpha / primaries:g}, got "
+            f"{correction} and {looks.alpha_per_primary:g}"
+        )
+    return looks
+
+
 def _looks(raw: object, n_seeds: int, path: Path) -> Looks:
     """A group-sequential plan's ``looks``, checked against its seed count (whether each look's seeds
     can reach its nominal alpha is the analysis's check, :func:`replication.analysis.deciding.check_looks`)."""
@@ -358,11 +376,12 @@ def load_preregistration(path: str | Path) -> Preregistration:
         raise ValueError(f"{path}: alpha must lie in (0, 1), got {alpha}")
     corrections = _require(raw, "corrections", path)
     for key in ("primary", "secondary"):
-        if corrections.get(key) not in CORRECTIONS:
-            raise ValueError(f"{path}: corrections.{key} {corrections.get(key)!r}; expected one of {list(CORRECTIONS)}")
+        allowed = (*CORRECTIONS, "bonferroni") if key == "primary" and "looks" in raw else CORRECTIONS
+        if corrections.get(key) not in allowed:
+            raise ValueError(f"{path}: corrections.{key} {corrections.get(key)!r}; expected one of {list(allowed)}")
     seeds_raw = _require(raw, "seeds", path)
     seeds = tuple(range(int(seeds_raw["first"]), int(seeds_raw["first"]) + int(seeds_raw["count"])))
-    looks = _looks(raw["looks"], len(seeds), path) if "looks" in raw else None
+    looks = _sequential(raw, len(seeds), alpha, len(endpoints), path)
     power = dict(_require(raw, "power", path))
     table = {
         int(n): _powers(p, endpoints, path, looks is not None) for n, p in dict(_require(power, "table", path)).items()

@@ -216,6 +216,8 @@ def test_a_sequential_plan_reads_its_looks_a_power_row_both_ways_and_a_dropped_n
         (lambda p: {"looks": {**p["looks"], "seeds": [14, 21, 27]}}, "must increase from at least 2 to seeds.count 28"),
         (lambda p: {"looks": {**p["looks"], "spending": "pocock"}}, "looks.spending 'pocock'"),
         (lambda p: {"looks": {**p["looks"], "alpha_per_primary": 0.6}}, r"alpha_per_primary must lie in \(0, 0.5\)"),
+        (lambda p: {"looks": {**p["looks"], "alpha_per_primary": 0.025}}, "splits alpha 0.025 among its 2 primaries"),
+        (lambda p: {"corrections": {**p["corrections"], "primary": "holm"}}, "corrections.primary bonferroni"),
         (lambda p: {"looks": {"seeds": [14, 28], "spending": "lan-demets-obrien-fleming"}}, "'alpha_per_primary' open"),
         (
             lambda p: {"power": {"target": 0.8, "table": {28: {"late_success": 0.9, "early_success": 0.9}}}},
