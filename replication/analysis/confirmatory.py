@@ -53,6 +53,7 @@ __all__ = [
     "Test",
     "basis_differences",
     "benjamini_hochberg",
+    "bonferroni",
     "confirmatory_tests",
     "control_detections",
     "control_outcomes",
@@ -286,6 +287,13 @@ def holm(p_values: Sequence[float]) -> list[float]:
     out = np.empty_like(p)
     out[order] = np.minimum(adjusted, 1.0)
     return out.tolist()
+
+
+def bonferroni(p_values: Sequence[float]) -> list[float]:
+    """Bonferroni's adjusted p-values, each times the family's size, at most 1 (a sequential plan's
+    primaries, each of which spends its share of alpha)."""
+    p = np.asarray(p_values, dtype=np.float64)
+    return np.minimum(len(p) * p, 1.0).tolist()
 
 
 def benjamini_hochberg(p_values: Sequence[float]) -> list[float]:
@@ -630,7 +638,7 @@ def confirmatory_tests(plan: Preregistration, values: pd.DataFrame, streams: int
     for family, correct in (("primary", plan.primary_correction), ("secondary", plan.secondary_correction)):
         where = table["family"] == family
         if where.any():
-            adjust = holm if correct == "holm" else benjamini_hochberg
+            adjust = {"holm": holm, "bonferroni": bonferroni, "benjamini-hochberg": benjamini_hochberg}[correct]
             table.loc[where, "p_adjusted"] = adjust(table.loc[where, "p"].tolist())
     if plan.superiority:  # Holm over the primaries' one-sided tests; the other families have none
         primary = table["family"] == "primary"

@@ -635,3 +635,31 @@ def test_the_fig9_endpoints_are_the_paper_modules_late_summary_of_each_run():
     assert log_endpoint_value("late_success", log) == endpoint_value("late_success", log["success"].to_numpy())
     with pytest.raises(ValueError, match="late_score reads the run's average_score column"):
         endpoint_value("late_score", log["success"].to_numpy())
+
+
+def test_a_sequential_plans_fixed_sample_tests_run_with_bonferroni_and_no_negative_control(sequential_plan):
+    """At its stopping look the deciding study's fixed-sample tests describe the seeds read: its primaries
+    Bonferroni-adjusted, the dropped negative control absent."""
+    from dataclasses import replace
+
+    from replication.analysis.confirmatory import bonferroni
+
+    plan = load_preregistration(sequential_plan())
+    assert bonferroni([0.01, 0.3, 0.6]) == pytest.approx([0.03, 0.9, 1.0])
+    rng = np.random.default_rng(5)
+    rows = []
+    for arm, algorithm, shift in (
+        ("comparison", "td3", 0.0),
+        ("comparison", "atrtd3", 0.2),
+        ("positive_control", "td3", -0.2),
+    ):
+        for i, group in enumerate(range(437, 465)):
+            base = {name: 0.5 + 0.1 * np.sin(i) for name in ("late_success", "early_success", "greedy_success")}
+            rows.append({"arm": arm, "algorithm": algorithm, "group": group, "collapsed": float(i % 7 == 0),
+                         **{k: v + shift + rng.normal(0, 0.02) for k, v in base.items()}})  # fmt: skip
+    values = pd.DataFrame(rows).set_index(["arm", "algorithm", "group"]).sort_index()
+    plan = replace(plan, secondary_endpoints=tuple(e for e in plan.secondary_endpoints if e.name in values))
+    table = confirmatory_tests(plan, values, streams=0)
+    primary = table[table["family"] == "primary"]
+    assert list(primary["p_adjusted"]) == pytest.approx(bonferroni(primary["p"].tolist()))
+    assert not table["x"].str.startswith("negative_control").any()
