@@ -97,6 +97,7 @@ OPEN, SUPERIOR, EQUIVALENT, INFERIOR = 0, 1, 2, 3
 reference, within ± its margin of it, or worse."""
 
 DECISIONS = {OPEN: "open", SUPERIOR: "superior", EQUIVALENT: "equivalent", INFERIOR: "inferior"}
+"""Each state's name, as the readings write it."""
 
 
 def look_decisions(differences: ArrayLike, margin: float, threshold: float, decimals: int | None = None) -> np.ndarray:

@@ -63,6 +63,7 @@ __all__ = [
     "budget_table",
     "check_tuning_seeds",
     "constants_table",
+    "held_out_choice",
     "load_study",
     "objective_value",
     "open_study",
@@ -73,6 +74,7 @@ __all__ = [
     "trials_table",
     "tune",
     "tuned_constants",
+    "write_held_out_choice",
     "write_tuned_constants",
 ]
 
