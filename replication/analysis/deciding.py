@@ -216,16 +216,25 @@ class SequentialReading:
     """A group-sequential study read at its looks so far (:func:`sequential_reading`): how many looks
     are complete and how many seeds per arm they hold; per primary, the comparison's decision
     (:data:`~replication.analysis.sequential.DECISIONS`) and the look that made it (None while open);
-    the positive control's decision per primary (the compared algorithm against its handicapped self:
-    "superior" is the control detected); and whether the study has stopped (every primary decided, or
-    its last look read)."""
+    the positive control's decision per primary at the same looks (the compared algorithm against its
+    handicapped self: "superior" is the control detected); and the look at which the study stopped
+    (every primary decided, or its last look read), None while it goes on."""
 
     looks_read: int
     seeds: int
     decisions: dict[str, str]
     decided_at: dict[str, int | None]
     control: dict[str, str]
-    stopped: bool
+    stopped_at: int | None
+
+    @property
+    def stopped(self) -> bool:
+        return self.stopped_at is not None
+
+    @property
+    def beyond_stop(self) -> int:
+        """Looks trained after the one the study stopped at (a deviation: the plan trains none)."""
+        return self.looks_read - self.stopped_at if self.stopped_at is not None else 0
 
 
 def complete_looks(plan: Preregistration, values: pd.DataFrame) -> int:
@@ -269,25 +278,32 @@ def sequential_reading(plan: Preregistration, values: pd.DataFrame) -> Sequentia
     decimals = TIE_DECIMALS if plan.ties == "rounded" else None
     names = [e.name for e in plan.endpoints]
     x, y = plan.primary
-    control = plan.controls["positive_control"]
-    pairs = {
-        "comparison": (("comparison", x), ("comparison", y)),
-        "control": (("comparison", control.algorithm), ("positive_control", control.algorithm)),
-    }
-    outcomes = {
-        name: sequential_decisions(
-            _oriented(plan, values, a, b, n)[None], margins, looks.seeds, looks.alpha_per_primary, decimals, read
-        )
-        for name, (a, b) in pairs.items()
-    }
-    comparison = outcomes["comparison"]
+    handicapped = plan.controls["positive_control"].algorithm
+    comparison = sequential_decisions(
+        _oriented(plan, values, ("comparison", x), ("comparison", y), n)[None],
+        margins,
+        looks.seeds,
+        looks.alpha_per_primary,
+        decimals,
+        read,
+    )
+    decided = bool((comparison.decisions[0] != OPEN).all())
+    stopped_at = int(comparison.stopped[0]) + 1 if decided else (read if read == len(looks.seeds) else None)
+    control = sequential_decisions(  # at the looks the comparison read, up to its stop
+        _oriented(plan, values, ("comparison", handicapped), ("positive_control", handicapped), n)[None],
+        margins,
+        looks.seeds,
+        looks.alpha_per_primary,
+        decimals,
+        stopped_at or read,
+    )
     return SequentialReading(
         read,
         n,
         {name: DECISIONS[int(c)] for name, c in zip(names, comparison.decisions[0], strict=True)},
         {name: (int(k) + 1 if k >= 0 else None) for name, k in zip(names, comparison.decided_at[0], strict=True)},
-        {name: DECISIONS[int(c)] for name, c in zip(names, outcomes["control"].decisions[0], strict=True)},
-        bool((comparison.decisions[0] != OPEN).all()) or read == len(looks.seeds),
+        {name: DECISIONS[int(c)] for name, c in zip(names, control.decisions[0], strict=True)},
+        stopped_at,
     )
 
 

@@ -118,10 +118,15 @@ def test_the_study_is_read_at_its_complete_looks_by_the_plans_thresholds(sequent
     assert reading.decisions == {"late_success": "superior", "early_success": "superior"}
     assert reading.decided_at == {"late_success": 1, "early_success": 1}
     assert reading.control == {"late_success": "superior", "early_success": "superior"}  # detected
+    assert reading.stopped_at == 1 and reading.beyond_stop == 0
+    trained_on = _study(21, 0.3, 0.3, np.random.default_rng(0))  # a look past the stop: a deviation
+    late = deciding.sequential_reading(plan, trained_on)
+    assert (late.looks_read, late.stopped_at, late.beyond_stop) == (2, 1, 1) and late.decided_at["late_success"] == 1
     # nothing to tell at 21 seeds: open, the study goes on; the thresholds are the plan's three looks'
     noisy = _study(21, 0.0, 0.0, rng, noise=0.4)
     reading = deciding.sequential_reading(plan, noisy)
-    assert reading.looks_read == 2 and not reading.stopped and set(reading.decided_at.values()) == {None}
+    assert reading.looks_read == 2 and not reading.stopped and reading.stopped_at is None
+    assert set(reading.decided_at.values()) == {None}
     d = np.stack([noisy.loc[("comparison", "atrtd3"), c] - noisy.loc[("comparison", "td3"), c] for c in
                   ("late_success", "early_success")], axis=1)  # fmt: skip
     alone = sequential_decisions(d[None], [0.1255, 0.0914], (14, 21, 28), 0.0125, 9, read=2)
