@@ -171,6 +171,14 @@ def _deciding_design(path: Path) -> str:
     )
 
 
+def _third_result(path: Path) -> str:
+    """The deciding study as far as it has gone (:mod:`replication.publish.third_study`), from its plan
+    and notebook 13's export ``path`` of its per-seed endpoints."""
+    from replication.publish.third_study import read_third_study, third_text
+
+    return third_text(read_third_study(path.parents[1], path)) + "\n"
+
+
 def _pilot_words(path: Path) -> str:
     """The pilot's answer in words (notebook 11's), from its exported tables."""
     contrasts = path.with_name("pilot_contrasts.csv")
@@ -521,6 +529,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "pilot-words": ("data/tables/pilot_summary.csv", _pilot_words),
     "base-pilot": ("data/tables/base_pilot_endpoints.csv", _base_pilot),
     "deciding-design": ("data/tables/base_pilot_endpoints.csv", _deciding_design),
+    "third-result": ("data/tables/confirmatory_third_endpoints.csv", _third_result),
     "tuning": ("data/tables/tuning_budget.csv", _tuning),
     "tuning-second": ("data/tuning", _tuning_second),
     "tuning-third": ("data/tuning", _tuning_third),

@@ -159,7 +159,7 @@ def test_no_sentence_of_a_results_block_or_a_notebooks_words_is_built_in_an_f_st
     import replication.publish as publish
 
     root = Path(publish.__file__).parent
-    modules = ("readme", "study_words", "second_study", "words", "base_pilot", "rows", "templates")
+    modules = ("readme", "study_words", "second_study", "third_study", "words", "base_pilot", "rows", "templates")
     found = []
     for name in modules:
         tree = ast.parse((root / f"{name}.py").read_text())

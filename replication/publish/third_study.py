@@ -1,0 +1,123 @@
+"""The deciding (third) study read from its committed plan and its per-seed endpoints (notebook 13's
+export): a typed result (:class:`ThirdStudy`) and its block on the deciding study's page, from the
+template ``third_result.md.j2``.
+
+The words are written before the study's runs (issue 42): each decision the plan's rule can reach
+(:data:`~replication.analysis.sequential.DECISIONS`) has its sentence, the positive control's
+detection qualifies them, and a study still under way says which look it waits for. Nothing here
+decides: :func:`~replication.analysis.deciding.sequential_reading` does."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import pandas as pd
+
+from replication.analysis.confirmatory import endpoint_label, paired_by_position, paired_interval
+from replication.analysis.deciding import SequentialReading, sequential_reading
+from replication.experiments.preregistration import Preregistration, confirmatory_specs, load_preregistration
+from replication.publish.study_words import CONSTANTS_SAID
+from replication.publish.templates import render
+
+__all__ = ["THIRD_PLAN", "Estimate", "ThirdStudy", "read_third_study", "third_text"]
+
+THIRD_PLAN = Path("confirmatory_third") / "preregistration.yaml"
+"""Where the deciding study's plan lies, under ``data/``."""
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One primary's paired mean difference x − y over the seeds read, with its 95% BCa interval
+    (descriptive: an interval after a sequential stop is not adjusted for it), and its margin."""
+
+    endpoint: str
+    label: str
+    mean: float
+    low: float
+    high: float
+    margin: float
+
+
+@dataclass(frozen=True)
+class ThirdStudy:
+    """The deciding study as far as it has gone: its plan, the runs of the look it waits for (complete
+    of planned), and, once a look is complete, the sequential reading with the estimates of the
+    comparison and of the positive control at the seeds read."""
+
+    plan: Preregistration
+    plan_path: str
+    """The plan's path, which ``replicate confirm --preregistration`` trains."""
+    complete: int
+    planned: int
+    waiting_look: int | None
+    reading: SequentialReading | None
+    comparison: tuple[Estimate, ...] = ()
+    control: tuple[Estimate, ...] = ()
+
+    @property
+    def control_detected(self) -> bool:
+        """The positive control was detected on the late share (the endpoint its handicap was
+        calibrated on): TD3 decided superior to its handicapped self there."""
+        return self.reading is not None and self.reading.control.get("late_success") == "superior"
+
+
+def _estimates(plan: Preregistration, values: pd.DataFrame, x: tuple, y: tuple, seeds: int) -> tuple[Estimate, ...]:
+    rows = []
+    for endpoint in plan.endpoints:
+        a, b = paired_by_position(values[endpoint.name], x, y)
+        mean, low, high = paired_interval(a[:seeds], b[:seeds], n_resamples=plan.resamples)
+        rows.append(Estimate(endpoint.name, endpoint_label(endpoint.name), mean, low, high, endpoint.margin))
+    return tuple(rows)
+
+
+def _look_runs(plan: Preregistration, look: int, runs_dir: Path) -> tuple[int, int]:
+    """(complete, planned) runs of every arm up to ``look``, from their manifests."""
+    specs = confirmatory_specs(replace(plan, runs_dir=runs_dir), look=look)
+    return sum(s.recorded_complete for s in specs), len(specs)
+
+
+def read_third_study(data: Path, endpoints: Path) -> ThirdStudy | None:
+    """The deciding study from its plan under ``data`` (:data:`THIRD_PLAN`) and its exported per-seed
+    endpoints ``endpoints`` (index arm, algorithm, group); None while there is no plan."""
+    path = Path(data) / THIRD_PLAN
+    if not path.exists():
+        return None
+    plan = load_preregistration(path)
+    if plan.looks is None:
+        raise ValueError(f"{path}: the deciding study's plan must have looks; this one reads its seeds once")
+    plan_path = (Path("data") / THIRD_PLAN).as_posix()
+    values = (
+        pd.read_csv(endpoints).set_index(["arm", "algorithm", "group"]).sort_index() if endpoints.exists() else None
+    )
+    try:
+        reading = sequential_reading(plan, values) if values is not None else None
+    except ValueError:  # no look complete yet
+        reading = None
+    waiting = None if reading is not None and reading.stopped else (reading.looks_read + 1 if reading else 1)
+    complete, planned = _look_runs(plan, waiting or len(plan.looks.seeds), path.parent)
+    if reading is None or values is None:
+        return ThirdStudy(plan, plan_path, complete, planned, waiting, None)
+    x, y = plan.primary
+    handicapped = plan.controls["positive_control"].algorithm
+    seeds = plan.looks.seeds[(reading.stopped_at or reading.looks_read) - 1]
+    comparison = _estimates(plan, values, ("comparison", x), ("comparison", y), seeds)
+    control = _estimates(plan, values, ("comparison", handicapped), ("positive_control", handicapped), seeds)
+    return ThirdStudy(plan, plan_path, complete, planned, waiting, reading, comparison, control)
+
+
+def third_text(study: ThirdStudy | None) -> str:
+    """The deciding study's block (``third_result.md.j2``): that it has no plan yet; the runs of the
+    look it waits for; or, look by look, what the plan's rule decided, with the estimates and the
+    positive control."""
+    if study is None:
+        return render("third_result", study=None).rstrip("\n")
+    return render(
+        "third_result",
+        study=study,
+        plan=study.plan,
+        reading=study.reading,
+        constants=CONSTANTS_SAID[study.plan.constants],
+        looks=study.plan.looks.seeds if study.plan.looks else (),
+        labels={e.name: endpoint_label(e.name) for e in study.plan.endpoints},
+    ).rstrip("\n")

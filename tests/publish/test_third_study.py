@@ -1,0 +1,77 @@
+"""The deciding study's words, written before its runs (issue 42 item 5): no plan, a look waited
+for, and each decision of the plan's rule, from a plan like the deciding one and per-seed endpoints."""
+
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from replication.publish.third_study import read_third_study, third_text
+
+
+def _endpoints(seeds, effect, control_effect, noise, seed=0):
+    rng = np.random.default_rng(seed)
+    rows = []
+    for i in range(seeds):
+        late, early = rng.uniform(0.6, 0.9), rng.uniform(0.3, 0.45)
+        for arm, algorithm, shift in (
+            ("comparison", "td3", 0.0),
+            ("comparison", "atrtd3", effect),
+            ("positive_control", "td3", -control_effect),
+        ):
+            jitter = rng.normal(0, noise) if shift or arm != "comparison" or algorithm != "td3" else 0.0
+            values = {"late_success": late + shift + jitter, "early_success": early + shift / 2 + jitter}
+            rows.append({"arm": arm, "algorithm": algorithm, "group": 437 + i, **values})
+    return pd.DataFrame(rows)
+
+
+@pytest.fixture
+def data(tmp_path, sequential_plan):
+    root = tmp_path / "data"
+    (root / "confirmatory_third").mkdir(parents=True)
+    (root / "tables").mkdir()
+    return root, lambda: shutil.copy(sequential_plan(), root / "confirmatory_third" / "preregistration.yaml")
+
+
+def test_before_its_plan_and_before_its_first_look_the_study_says_what_it_waits_for(data):
+    root, write_plan = data
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    assert "has no plan yet" in third_text(read_third_study(root, export))
+    write_plan()
+    text = third_text(read_third_study(root, export))
+    assert "3 looks at 14, 21, 28 seeds per arm" in text and "0 of its 42 runs complete" in text
+    assert "--look 1`" in text
+    _endpoints(13, 0.3, 0.3, 0.05).to_csv(export, index=False)  # 13 of the first look's 14 seeds
+    assert "0 of its 42 runs complete" in third_text(read_third_study(root, export))
+
+
+def test_a_clear_effect_stops_at_the_first_look_and_says_better_with_the_control_detected(data):
+    root, write_plan = data
+    write_plan()
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    _endpoints(14, 0.3, 0.3, 0.05).to_csv(export, index=False)
+    study = read_third_study(root, export)
+    assert study.reading.stopped_at == 1 and study.control_detected
+    text = third_text(study)
+    assert "read at look 1 of 3 (14 seeds per arm), and it stopped at look 1" in text
+    assert text.count("**ATRTD3 is better** by the plan's rule (decided at look 1)") == 2
+    late = next(e for e in study.comparison if e.endpoint == "late_success")
+    assert late.low < 0.3 < late.high and f"ATRTD3 − TD3 {late.mean:+.3g}" in text
+    assert "detected on the late share, as it must be" in text and "Deviation" not in text
+
+
+def test_no_effect_is_said_as_what_the_rule_decided_and_a_missed_control_qualifies_it(data):
+    root, write_plan = data
+    write_plan()
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    _endpoints(28, 0.0, 0.0, 0.001).to_csv(export, index=False)  # the same runs, nearly: equivalent
+    study = read_third_study(root, export)
+    text = third_text(study)
+    assert study.reading.decisions == {"late_success": "equivalent", "early_success": "equivalent"}
+    assert "- Late-window Case-1 share: **no difference as large as the margin**: equivalent within ±0.126" in text
+    assert "**not detected** on the late share" in text  # the control planted nothing here
+    assert "Deviation: 2 looks trained after the study stopped" in text  # it stopped at look 1
+    _endpoints(21, 0.0, 0.0, 0.6, seed=1).to_csv(export, index=False)
+    going = third_text(read_third_study(root, export))
+    assert "and it goes on: look 3 has 0 of its 84 runs complete" in going and "not decided yet" in going
