@@ -47,6 +47,7 @@ from replication.experiments.readings import (
     SENSITIVITY_GROUPS,
     THIRD_HELD_OUT,
     THIRD_HELD_OUT_SEEDS,
+    distinct_runs,
     reading_specs,
     sensitivity_specs,
     study_specs,
@@ -319,7 +320,7 @@ def held_out(options: HeldOut) -> int:
         table = {name: replace(r, algorithms=tuple(a for a in r.algorithms if a in named)) for name, r in table.items()}
     settings = list(options.settings) if options.settings else None
     specs = reading_specs(table, settings, _block_seeds(options.seeds), output, "held-out setting", options.set)
-    return _study(specs, options, output)
+    return _study(distinct_runs(specs), options, output)  # a best that is its defaults trains once
 
 
 @dataclass(frozen=True, kw_only=True)

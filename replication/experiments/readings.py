@@ -13,7 +13,7 @@ from pathlib import Path
 from replication.common.names import ALGORITHM_NAMES
 from replication.experiments.constants import constant_overrides
 from replication.experiments.profiles import Overrides, override_words, resolve_config
-from replication.experiments.runs import RunSpec
+from replication.experiments.runs import RunSpec, config_hash
 from replication.experiments.seeds import SEED_BLOCKS, check_grid
 
 __all__ = [
@@ -42,9 +42,11 @@ __all__ = [
     "TUNING_SETTING",
     "USED_ONLY_BY",
     "Reading",
+    "distinct_runs",
     "peer_specs",
     "reading_specs",
     "sensitivity_specs",
+    "stand_in",
     "study_specs",
 ]
 
@@ -347,6 +349,28 @@ and ATRTD3 at their third-round best and at their defaults (each search's trial 
 reference's), on seeds no trial saw (``replicate held-out --round third``). The shrinkage is each
 winner's search value against its mean here; where an algorithm's defaults score higher here than its
 best, the deciding study keeps its defaults, and says so. Ours."""
+
+
+def distinct_runs(specs: Iterable[RunSpec]) -> list[RunSpec]:
+    """``specs`` less every run whose configuration, algorithm and seed an earlier one has: the same
+    run under another name (an algorithm whose best is its defaults trains once in
+    :data:`THIRD_HELD_OUT`); :func:`stand_in` finds it again."""
+    seen: set[tuple[str, str, int]] = set()
+    kept = []
+    for spec in specs:
+        key = (config_hash(spec.config), spec.algorithm, spec.group)
+        if key not in seen:
+            seen.add(key)
+            kept.append(spec)
+    return kept
+
+
+def stand_in(spec: RunSpec, specs: Iterable[RunSpec]) -> RunSpec:
+    """The run of ``specs`` that trains in ``spec``'s place (:func:`distinct_runs`): the first with its
+    configuration, algorithm and seed (itself where it is the first)."""
+    key = (config_hash(spec.config), spec.algorithm, spec.group)
+    return next(s for s in specs if (config_hash(s.config), s.algorithm, s.group) == key)
+
 
 PEER = "sb3_td3"
 """The peer's name, in place of an algorithm's in its run files."""

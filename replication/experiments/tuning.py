@@ -35,6 +35,7 @@ from replication.experiments.readings import (
     TUNING_SETTING,
     Reading,
     reading_specs,
+    stand_in,
 )
 from replication.experiments.runs import RunSpec, read_log
 from replication.experiments.seeds import SEED_BLOCKS, check_grid
@@ -551,17 +552,17 @@ def write_tuned_constants(storage: Path, path: Path = TUNED_FILE, setting: str =
 def held_out_choice(root: str | Path = "data/held_out_third") -> dict[str, dict[str, object]]:
     """The third round's rule applied (:data:`~replication.experiments.readings.THIRD_HELD_OUT`): per
     algorithm, :data:`THIRD`'s objective on the held-out seeds at its third-round best and at its
-    defaults, and which the deciding study keeps: its best, unless its defaults score higher there.
+    defaults, and which the deciding study keeps: its best, unless its defaults score higher there
+    (where its best is its defaults, one set of runs stands for both:
+    :func:`~replication.experiments.readings.stand_in`).
     ValueError, naming the command, until every held-out run under ``root`` is complete."""
     choice: dict[str, dict[str, object]] = {}
     for algorithm in THIRD_HELD_OUT["third_tuned"].algorithms:
         scores = {}
+        every = reading_specs(THIRD_HELD_OUT, None, None, root, "held-out setting")
         for name, reading in THIRD_HELD_OUT.items():
-            specs = [
-                s
-                for s in reading_specs(THIRD_HELD_OUT, [name], None, root, "held-out setting")
-                if s.algorithm == algorithm
-            ]
+            own = [s for s in every if s.study == name and s.algorithm == algorithm]
+            specs = [stand_in(s, every) for s in own]  # the same run, where the best is the defaults
             missing = [s.name for s in specs if not s.recorded_complete]
             if missing:
                 raise ValueError(

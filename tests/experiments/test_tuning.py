@@ -419,3 +419,35 @@ def test_the_deciding_study_keeps_each_best_unless_its_defaults_score_higher_on_
     assert constants._deciding(written) == {"td3": {}, "atrtd3": best["atrtd3"]}
     assert constants._deciding(written, "kept") == {"td3": "defaults", "atrtd3": "third_round"}
     assert cli.main(["held-out", "--export", str(written)]) == 2  # the first round has no such choice
+
+
+def test_a_best_that_is_its_defaults_trains_once_and_stands_for_both_in_the_held_out_rule(monkeypatch, tmp_path):
+    """TD3's third-round best may be its trial 0, the reference values, which are its defaults: the
+    held-out comparison then trains its six runs once, and the rule reads them for both."""
+    import json
+
+    from replication import cli
+    from replication.experiments import commands, constants, tuning
+    from replication.experiments.readings import THIRD_HELD_OUT, distinct_runs, reading_specs, stand_in
+
+    reference = {"agent.actor_lr": 3e-4, "agent.critic_lr": 3e-4, "agent.exploration_noise": 0.1}
+    best = {"td3": reference, "atrtd3": {"agent.tetanic_kappa": 0.3}}
+    monkeypatch.setitem(constants.CONSTANTS, "third_round", best)
+    every = reading_specs(THIRD_HELD_OUT, None, None, tmp_path, "held-out setting")
+    kept = distinct_runs(every)
+    assert len(every) == 24 and len(kept) == 18  # TD3's third_tuned runs are its third_defaults runs
+    assert {s.study for s in kept if s.algorithm == "td3"} == {"third_tuned"}
+    twin = next(s for s in every if s.study == "third_defaults" and s.algorithm == "td3")
+    assert stand_in(twin, every).study == "third_tuned" and stand_in(twin, every).group == twin.group
+    seen = []
+    monkeypatch.setattr(commands, "_study", lambda specs, options, output: seen.append(specs) or 0)
+    assert cli.main(["held-out", "--round", "third", "--output", str(tmp_path), "--jobs", "1"]) == 0
+    assert len(seen[-1]) == 18
+    for spec in kept:
+        spec.directory.mkdir(parents=True, exist_ok=True)
+        spec.path(".manifest.json").write_text(json.dumps({"status": "complete"}))
+    read = []
+    monkeypatch.setattr(tuning, "objective_value", lambda runs, objective: read.append(runs) or 0.8)
+    choice = tuning.held_out_choice(tmp_path)
+    assert choice["td3"]["kept"] == "third_round" and choice["td3"]["constants"] == reference
+    assert [{s.study for s in runs} for runs in read[:2]] == [{"third_tuned"}, {"third_tuned"}]
