@@ -34,7 +34,6 @@ import pandas as pd
 from numpy.typing import ArrayLike
 
 from replication.analysis.claims import PAPER_LATE_CLAIM, claimed, claims_table
-from replication.analysis.confirmatory import paired_differences
 from replication.analysis.sequential import (
     DECISIONS,
     OPEN,
@@ -62,6 +61,7 @@ __all__ = [
     "claim_reading",
     "complete_looks",
     "design_table",
+    "look_pairs",
     "looks_for",
     "margins",
     "planned_seeds",
@@ -254,12 +254,30 @@ def complete_looks(plan: Preregistration, values: pd.DataFrame) -> int:
     return read
 
 
+def look_pairs(
+    plan: Preregistration, values: pd.Series, x: tuple[str, str], y: tuple[str, str], seeds: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """One endpoint's values of sides ``x`` and ``y`` ((arm, algorithm), index arm, algorithm, group)
+    on the plan's first ``seeds`` seeds of each (an arm's own seed offset applied), paired by
+    position; runs of later seeds are left out, so that an arm ahead of another pairs all the same."""
+    offsets = {"comparison": 0} | {arm: c.seed_offset for arm, c in plan.controls.items()}
+
+    def side(key: tuple[str, str]) -> np.ndarray:
+        wanted = [s + offsets[key[0]] for s in plan.seeds[:seeds]]
+        chosen = values.loc[key].reindex(wanted)
+        if chosen.isna().any():
+            raise ValueError(f"{'/'.join(key)} lacks seeds {[int(g) for g in chosen.index[chosen.isna()]]}")
+        return chosen.to_numpy(dtype=np.float64)
+
+    return side(x), side(y)
+
+
 def _oriented(plan: Preregistration, values: pd.DataFrame, x: tuple, y: tuple, n: int) -> np.ndarray:
     """Seeds × primaries of x − y over the first ``n`` seeds, each primary's better direction positive."""
     columns = []
     for endpoint in plan.endpoints:
-        d = paired_differences(values[endpoint.name], x, y)[:n]
-        columns.append(d if endpoint.higher_is_better else -d)
+        a, b = look_pairs(plan, values[endpoint.name], x, y, n)
+        columns.append(a - b if endpoint.higher_is_better else b - a)
     return np.stack(columns, axis=1)
 
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from replication.analysis.confirmatory import endpoint_label, paired_by_position, paired_interval
-from replication.analysis.deciding import SequentialReading, sequential_reading
+from replication.analysis.confirmatory import endpoint_label, paired_interval
+from replication.analysis.deciding import SequentialReading, look_pairs, sequential_reading
 from replication.experiments.preregistration import Preregistration, confirmatory_specs, load_preregistration
 from replication.publish.study_words import CONSTANTS_SAID
 from replication.publish.templates import render
@@ -65,8 +65,8 @@ class ThirdStudy:
 def _estimates(plan: Preregistration, values: pd.DataFrame, x: tuple, y: tuple, seeds: int) -> tuple[Estimate, ...]:
     rows = []
     for endpoint in plan.endpoints:
-        a, b = paired_by_position(values[endpoint.name], x, y)
-        mean, low, high = paired_interval(a[:seeds], b[:seeds], n_resamples=plan.resamples)
+        a, b = look_pairs(plan, values[endpoint.name], x, y, seeds)
+        mean, low, high = paired_interval(a, b, n_resamples=plan.resamples)
         rows.append(Estimate(endpoint.name, endpoint_label(endpoint.name), mean, low, high, endpoint.margin))
     return tuple(rows)
 

@@ -168,3 +168,17 @@ def test_a_fig9_claim_is_read_on_paired_seeds_against_the_papers_number():
         "late_score": "score_improvement",
         "late_distance_variance": "stability_improvement",
     }
+
+
+def test_an_arm_ahead_of_the_others_is_read_at_the_look_they_all_have(sequential_plan):
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(sequential_plan())
+    ahead = _study(21, 0.3, 0.3, np.random.default_rng(2))
+    behind = ahead.drop(index=[("positive_control", "td3", g) for g in range(451, 458)])  # the control at 14
+    reading = deciding.sequential_reading(plan, behind)
+    assert (reading.looks_read, reading.seeds) == (1, 14)
+    a, b = deciding.look_pairs(plan, behind["late_success"], ("comparison", "atrtd3"), ("comparison", "td3"), 14)
+    assert len(a) == len(b) == 14
+    with pytest.raises(ValueError, match=r"positive_control/td3 lacks seeds \[451, 452"):
+        deciding.look_pairs(plan, behind["late_success"], ("comparison", "td3"), ("positive_control", "td3"), 21)
