@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_label, paired_interval
-from replication.analysis.deciding import SequentialReading, look_pairs, sequential_reading
+from replication.analysis.deciding import SequentialReading, complete_looks, look_pairs, sequential_reading
 from replication.experiments.preregistration import Preregistration, confirmatory_specs, load_preregistration
 from replication.publish.study_words import CONSTANTS_SAID
 from replication.publish.templates import render
@@ -90,10 +90,8 @@ def read_third_study(data: Path, endpoints: Path) -> ThirdStudy | None:
     values = (
         pd.read_csv(endpoints).set_index(["arm", "algorithm", "group"]).sort_index() if endpoints.exists() else None
     )
-    try:
-        reading = sequential_reading(plan, values) if values is not None else None
-    except ValueError:  # no look complete yet
-        reading = None
+    read = values is not None and complete_looks(plan, values) > 0
+    reading = sequential_reading(plan, values) if values is not None and read else None
     waiting = None if reading is not None and reading.stopped else (reading.looks_read + 1 if reading else 1)
     complete, planned = _look_runs(plan, waiting or len(plan.looks.seeds), path.parent)
     if reading is None or values is None:
