@@ -16,8 +16,9 @@ the base pilot's per-seed spread, before its pre-registration is written.
 :func:`sequential_reading` reads the study at its complete looks by the same rule.
 
 The pilot has one arm (TD3), so both simulated arms resample its seeds independently: the pairing
-of the study (a seed shares targets, initial weights and warm-up data across its algorithms) can
-only narrow the differences, so the power is, if anything, understated. Every number here is ours
+of the study (a seed shares targets, initial weights and warm-up data across its algorithms) should
+narrow the differences (unless the two arms' results are negatively correlated over seeds), so the
+power is, if anything, understated. Every number here is ours
 unless it is the paper's 15.90%.
 """
 
@@ -91,8 +92,10 @@ LOOK_FRACTIONS = (0.5, 0.75, 1.0)
 
 CANDIDATE_SEEDS = tuple(range(24, 41, 4))
 """The largest seed counts per arm simulated (multiples of 4, so that every look is whole), from the
-smallest whose first look can decide (at 20, the first look's 10 seeds give at best p = 2⁻¹⁰ = 0.001,
-above its nominal 0.0004: :func:`check_looks`)."""
+smallest whose first look can decide at all (at 20, the first look's 10 seeds give at best
+p = 2⁻¹⁰ = 0.001, above its nominal 0.0004: :func:`check_looks`). Can, not will: at 24 the first look
+decides only when all 12 differences share a sign; :func:`design_table` gives the share of simulated
+studies that stop at each look."""
 
 POWER_TARGET = 0.8
 """The power each primary must reach both ways: superiority at its margin, equivalence at none."""
@@ -193,6 +196,8 @@ def design_table(
             "all_equivalence": none.all_equivalent,
             "expected_seeds_at_margin": effect.expected_seeds,
             "expected_seeds_at_none": none.expected_seeds,
+            "stopped_at_margin": effect.stopped_at,
+            "stopped_at_none": none.stopped_at,
         }
         rows.append(row)
     return pd.DataFrame(rows).set_index("seeds")
@@ -208,7 +213,7 @@ def planned_seeds(table: pd.DataFrame, target: float = POWER_TARGET) -> int:
     enough = powers.index[(powers >= target).all(axis=1)]
     if len(enough) == 0:
         raise ValueError(f"no seed count of {list(table.index)} reaches power {target} on every primary, both ways")
-    return int(enough[0])
+    return int(min(enough))
 
 
 @dataclass(frozen=True)
@@ -239,12 +244,12 @@ class SequentialReading:
 
 def complete_looks(plan: Preregistration, values: pd.DataFrame) -> int:
     """How many of a sequential plan's looks have every arm's runs in ``values`` (index arm,
-    algorithm, group), each look's seeds being the plan's first ones."""
+    algorithm, group) with a value for every primary, each look's seeds being the plan's first ones."""
     if plan.looks is None:
         raise ValueError("the plan has no looks: it reads its seeds once (confirmatory_tests)")
     arms = {("comparison", a) for a in plan.algorithms} | {(arm, c.algorithm) for arm, c in plan.controls.items()}
     offsets = {"comparison": 0} | {arm: c.seed_offset for arm, c in plan.controls.items()}
-    present = set(values.index)
+    present = set(values.dropna(subset=[e.name for e in plan.endpoints]).index)
     read = 0
     for n in plan.looks.seeds:
         needed = {(arm, a, s + offsets[arm]) for arm, a in arms for s in plan.seeds[:n]}
@@ -266,7 +271,8 @@ def look_pairs(
         wanted = [s + offsets[key[0]] for s in plan.seeds[:seeds]]
         chosen = values.loc[key].reindex(wanted)
         if chosen.isna().any():
-            raise ValueError(f"{'/'.join(key)} lacks seeds {[int(g) for g in chosen.index[chosen.isna()]]}")
+            missing = [int(g) for g in chosen.index[chosen.isna()]]
+            raise ValueError(f"{'/'.join(key)} has no value of {values.name} for seeds {missing}")
         return chosen.to_numpy(dtype=np.float64)
 
     return side(x), side(y)
@@ -289,6 +295,9 @@ def sequential_reading(plan: Preregistration, values: pd.DataFrame) -> Sequentia
     read = complete_looks(plan, values)
     looks = plan.looks
     assert looks is not None  # complete_looks refuses a plan without
+    check_looks(looks.seeds, looks.alpha_per_primary)
+    if plan.controls["positive_control"].expected_sign != -1:
+        raise ValueError("the reading takes the positive control to lower its algorithm's primaries (expected_sign -1)")
     if read == 0:
         raise ValueError(f"no look is complete yet: the first needs {looks.seeds[0]} seeds of every arm")
     n = looks.seeds[read - 1]
@@ -332,7 +341,7 @@ FIG9_CLAIMS = {"late_score": "score_improvement", "late_distance_variance": "sta
 
 @dataclass(frozen=True)
 class ClaimReading:
-    """A paper's relative claim read on paired seeds: ATRTD3's mean per-seed improvement over TD3 (%),
+    """A paper's relative claim read on paired seeds: ATRTD3's improvement of its mean over TD3's (%),
     its 95% bootstrap interval over seeds, the claimed value and the verdict
     (:func:`~replication.analysis.stats.verdict`); inconclusive where TD3's values cross zero, where
     a relative change is undefined."""
@@ -350,19 +359,21 @@ def claim_reading(
     x: ArrayLike, y: ArrayLike, claim: str, higher_is_better: bool, n_resamples: int = 10_000, seed: int = 0
 ) -> ClaimReading:
     """Claim ``claim`` (an id of the paper's claims registry) on per-seed values ``x`` (ATRTD3) and
-    ``y`` (TD3), paired by position: the mean over seeds of each seed's relative improvement
-    (:func:`~replication.domain.metrics.improvement`), and its percentile bootstrap interval
-    resampling seed pairs."""
+    ``y`` (TD3), paired by position: ATRTD3's relative improvement of its mean over seeds on TD3's
+    (:func:`~replication.domain.metrics.improvement` of the two means, as
+    :func:`replication.analysis.evidence.compare` reads a study's seeds; a mean of per-seed ratios
+    would let one seed with a small TD3 value dominate), and its percentile bootstrap interval
+    resampling seed pairs. Our reading of a claim the paper makes per group."""
     a, b = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
     if a.shape != b.shape or a.ndim != 1 or len(a) < 2:
         raise ValueError(f"paired values need two equally long lists of at least 2 seeds, got {a.shape} and {b.shape}")
 
-    def mean_improvement(xs: np.ndarray, ys: np.ndarray, axis: int = -1) -> Any:
-        return np.mean(improvement(xs, ys, higher_is_better), axis=axis)
+    def of_means(xs: np.ndarray, ys: np.ndarray, axis: int = -1) -> Any:
+        return improvement(np.mean(xs, axis=axis), np.mean(ys, axis=axis), higher_is_better)
 
-    value = float(mean_improvement(a, b))
+    value = float(of_means(a, b))
     ill_conditioned = bool(b.min() <= 0 <= b.max())
-    low, high = bootstrap_interval([a, b], mean_improvement, n_resamples, seed=seed, vectorized=True)
+    low, high = bootstrap_interval([a, b], of_means, n_resamples, seed=seed, vectorized=True)
     table = claims_table()
     kind, claimed_value = str(table.loc[claim, "kind"]), float(table.loc[claim, "value"])
     said = "inconclusive" if ill_conditioned else verdict(kind, claimed_value, low, high)

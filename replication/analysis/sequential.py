@@ -316,7 +316,8 @@ def primaries_design_power(
 
 def _signed_rank(differences: np.ndarray, alternative: str) -> np.ndarray:
     """The one-sided Wilcoxon signed-rank p of each row (the exact law up to 50 seeds, as the plans'
-    power simulations; a row of zeros rejects nothing)."""
+    power simulations; a row of zeros rejects nothing). Zero differences are dropped; scipy's exact
+    law ignores ties among the others (rounded shares tie often), so its p is approximate there."""
     method = "exact" if differences.shape[1] <= 50 else "asymptotic"
     with np.errstate(invalid="ignore"):
         p = stats.wilcoxon(differences, alternative=alternative, axis=1, method=method).pvalue

@@ -50,6 +50,7 @@ from replication.experiments.readings import (
     distinct_runs,
     reading_specs,
     sensitivity_specs,
+    stand_in,
     study_specs,
 )
 from replication.experiments.runs import RunSpec
@@ -319,8 +320,11 @@ def held_out(options: HeldOut) -> int:
         _, named = check_grid([], options.algorithms)
         table = {name: replace(r, algorithms=tuple(a for a in r.algorithms if a in named)) for name, r in table.items()}
     settings = list(options.settings) if options.settings else None
-    specs = reading_specs(table, settings, _block_seeds(options.seeds), output, "held-out setting", options.set)
-    return _study(distinct_runs(specs), options, output)  # a best that is its defaults trains once
+    seeds = _block_seeds(options.seeds)
+    specs = reading_specs(table, settings, seeds, output, "held-out setting", options.set)
+    every = reading_specs(table, None, seeds, output, "held-out setting", options.set)
+    # a best that is its defaults trains once, under the name the whole table trains it by
+    return _study(distinct_runs(stand_in(s, every) for s in specs), options, output)
 
 
 @dataclass(frozen=True, kw_only=True)

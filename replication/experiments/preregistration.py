@@ -296,7 +296,7 @@ def _dropped(raw: dict, path: Path) -> dict[str, str]:
     if isinstance(raw.get("positive_control"), dict) and "dropped" in raw["positive_control"]:
         raise ValueError(f"{path}: the positive control cannot be dropped: it vouches for the test's sensitivity")
     spec = raw.get("negative_control")
-    if isinstance(spec, dict) and set(spec) == {"dropped"}:
+    if isinstance(spec, dict) and "dropped" in spec:
         return {"negative_control": str(spec["dropped"])}
     return {}
 

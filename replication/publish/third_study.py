@@ -58,7 +58,8 @@ class ThirdStudy:
     @property
     def control_detected(self) -> bool:
         """The positive control was detected on the late share (the endpoint its handicap was
-        calibrated on): TD3 decided superior to its handicapped self there."""
+        calibrated on): TD3 decided superior to its handicapped self there (once decided otherwise, it
+        can no longer be: a decision stays)."""
         return self.reading is not None and self.reading.control.get("late_success") == "superior"
 
 
@@ -86,6 +87,11 @@ def read_third_study(data: Path, endpoints: Path) -> ThirdStudy | None:
     plan = load_preregistration(path)
     if plan.looks is None:
         raise ValueError(f"{path}: the deciding study's plan must have looks; this one reads its seeds once")
+    if plan.primary != ("atrtd3", "td3") or [e.name for e in plan.endpoints] != ["late_success", "early_success"]:
+        raise ValueError(
+            f"{path}: the deciding study's words read ATRTD3 − TD3 on the late and the first half's shares, "
+            f"got {list(plan.primary)} on {[e.name for e in plan.endpoints]}"
+        )
     plan_path = (Path("data") / THIRD_PLAN).as_posix()
     values = (
         pd.read_csv(endpoints).set_index(["arm", "algorithm", "group"]).sort_index() if endpoints.exists() else None

@@ -137,6 +137,9 @@ def test_the_study_is_read_at_its_complete_looks_by_the_plans_thresholds(sequent
     with pytest.raises(ValueError, match="no look is complete yet: the first needs 14 seeds"):
         deciding.sequential_reading(plan, clear.drop(index=("positive_control", "td3", 450)))
     assert deciding.complete_looks(plan, _study(20, 0.0, 0.0, rng)) == 1
+    gap = clear.copy()
+    gap.loc[("comparison", "atrtd3", 440), "early_success"] = np.nan  # a run without a value: not in
+    assert deciding.complete_looks(plan, gap) == 0
 
 
 def test_a_sequential_studys_runs_are_loaded_over_every_look(sequential_plan, tmp_path):
@@ -180,5 +183,20 @@ def test_an_arm_ahead_of_the_others_is_read_at_the_look_they_all_have(sequential
     assert (reading.looks_read, reading.seeds) == (1, 14)
     a, b = deciding.look_pairs(plan, behind["late_success"], ("comparison", "atrtd3"), ("comparison", "td3"), 14)
     assert len(a) == len(b) == 14
-    with pytest.raises(ValueError, match=r"positive_control/td3 lacks seeds \[451, 452"):
+    with pytest.raises(ValueError, match=r"positive_control/td3 has no value of late_success for seeds \[451, 452"):
         deciding.look_pairs(plan, behind["late_success"], ("comparison", "td3"), ("positive_control", "td3"), 21)
+
+
+def test_a_reading_refuses_looks_that_cannot_decide_and_a_control_planted_the_other_way(sequential_plan):
+    from dataclasses import replace
+
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(sequential_plan())
+    clear = _study(14, 0.3, 0.3, np.random.default_rng(0))
+    too_early = replace(plan, looks=replace(plan.looks, seeds=(8, 21, 28)))
+    with pytest.raises(ValueError, match="the look at 8 seeds can never decide"):
+        deciding.sequential_reading(too_early, clear)
+    raising = replace(plan.controls["positive_control"], expected_sign=1)
+    with pytest.raises(ValueError, match="expected_sign -1"):
+        deciding.sequential_reading(replace(plan, controls={"positive_control": raising}), clear)

@@ -443,6 +443,19 @@ def test_a_best_that_is_its_defaults_trains_once_and_stands_for_both_in_the_held
     monkeypatch.setattr(commands, "_study", lambda specs, options, output: seen.append(specs) or 0)
     assert cli.main(["held-out", "--round", "third", "--output", str(tmp_path), "--jobs", "1"]) == 0
     assert len(seen[-1]) == 18
+    narrowed = [
+        "held-out",
+        "--round",
+        "third",
+        "--settings",
+        "third_defaults",
+        "--output",
+        str(tmp_path),
+        "--jobs",
+        "1",
+    ]
+    assert cli.main(narrowed) == 0  # TD3's defaults train under the name the whole table gives them
+    assert {(s.study, s.algorithm) for s in seen[-1]} == {("third_tuned", "td3"), ("third_defaults", "atrtd3")}
     for spec in kept:
         spec.directory.mkdir(parents=True, exist_ok=True)
         spec.path(".manifest.json").write_text(json.dumps({"status": "complete"}))

@@ -74,4 +74,17 @@ def test_no_effect_is_said_as_what_the_rule_decided_and_a_missed_control_qualifi
     assert "Deviation: 2 looks trained after the study stopped" in text  # it stopped at look 1
     _endpoints(21, 0.0, 0.0, 0.6, seed=1).to_csv(export, index=False)
     going = third_text(read_third_study(root, export))
-    assert "and it goes on: look 3 has 0 of its 84 runs complete" in going and "not decided yet" in going
+    assert "and it goes on: of the runs up to look 3, 0 of 84 are complete" in going and "not decided yet" in going
+
+
+def test_a_handicap_that_does_not_lower_td3_is_said_to_leave_the_study_unvouched(data):
+    root, write_plan = data
+    write_plan()
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    _endpoints(14, 0.3, -0.3, 0.05).to_csv(export, index=False)  # the "handicap" beats TD3
+    study = read_third_study(root, export)
+    assert study.reading.control["late_success"] == "inferior" and not study.control_detected
+    text = third_text(study)
+    assert (
+        "**worse than its handicap** on the late share" in text and "On the first half's share it is inferior" in text
+    )
