@@ -74,16 +74,12 @@ def calibration_table(
     for fraction in FRACTIONS:
         for endpoint in CALIBRATION_ENDPOINTS:
             d = paired_differences(values[endpoint], (setting_name(fraction), "td3"), (setting_name(0.0), "td3"))
-            worse = d < 0 if endpoint == "late_success" else d > 0
             detected = power(d, float(d.mean()), seeds, alpha, n_simulations, seed)
             rows.append(
                 {
                     "fraction": fraction,
                     "endpoint": endpoint,
-                    "seeds": len(d),
-                    "mean_difference": float(d.mean()),
-                    "sd": float(np.std(d, ddof=1)),
-                    "seeds_worse": int(worse.sum()),
+                    **_effect(d, higher_is_better=endpoint == "late_success"),
                     "power_at": seeds,
                     "power": detected,
                     "mc_error": power_error(detected, n_simulations),
@@ -92,12 +88,30 @@ def calibration_table(
     return pd.DataFrame(rows)
 
 
+def _effect(d: np.ndarray, higher_is_better: bool) -> dict[str, float | int]:
+    """A handicap's paired differences handicap − base in a table's columns: how many seeds, their
+    mean and SD, and how many seeds did worse."""
+    worse = d < 0 if higher_is_better else d > 0
+    return {
+        "seeds": len(d),
+        "mean_difference": float(d.mean()),
+        "sd": float(np.std(d, ddof=1)),
+        "seeds_worse": int(worse.sum()),
+    }
+
+
+def _nearest(table: pd.DataFrame, column: str, smallest_effect: float) -> float:
+    """The ``column`` value of the row (in ``table``'s order) whose mean effect on the late share lies
+    nearest −``smallest_effect``; the first of two equally near."""
+    late = table[table["endpoint"] == "late_success"]
+    distance = (late["mean_difference"] + smallest_effect).abs()
+    return float(late.loc[distance.sort_values(kind="stable").index[0], column])
+
+
 def chosen_handicap(table: pd.DataFrame, smallest_effect: float) -> float:
     """The fraction whose mean effect on the late share lies nearest −``smallest_effect`` (a handicap
     the size of the effect the study must detect); the smaller fraction of two equally near."""
-    late = table[table["endpoint"] == "late_success"]
-    distance = (late["mean_difference"] + smallest_effect).abs()
-    return float(late.loc[distance.sort_values(kind="stable").index[0], "fraction"])
+    return _nearest(table.sort_values("fraction", kind="stable"), "fraction", smallest_effect)
 
 
 DECIDING_ENDPOINTS = ("late_success", "early_success")
@@ -134,22 +148,11 @@ def deciding_calibration_table(values: pd.DataFrame) -> pd.DataFrame:
     for factor in DECIDING_FACTORS:
         for endpoint in DECIDING_ENDPOINTS:
             d = paired_differences(values[endpoint], (deciding_setting_name(factor), "td3"), ("td3_base", "td3"))
-            rows.append(
-                {
-                    "factor": factor,
-                    "endpoint": endpoint,
-                    "seeds": len(d),
-                    "mean_difference": float(d.mean()),
-                    "sd": float(np.std(d, ddof=1)),
-                    "seeds_worse": int((d < 0).sum()),
-                }
-            )
+            rows.append({"factor": factor, "endpoint": endpoint, **_effect(d, higher_is_better=True)})
     return pd.DataFrame(rows)
 
 
 def chosen_factor(table: pd.DataFrame, smallest_effect: float) -> float:
     """The handicap (:func:`deciding_calibration_table`) whose mean effect on the late share lies
     nearest −``smallest_effect``; the milder of two equally near."""
-    late = table[table["endpoint"] == "late_success"].sort_values("factor", ascending=False, kind="stable")
-    distance = (late["mean_difference"] + smallest_effect).abs()
-    return float(late.loc[distance.sort_values(kind="stable").index[0], "factor"])
+    return _nearest(table.sort_values("factor", ascending=False, kind="stable"), "factor", smallest_effect)

@@ -557,9 +557,9 @@ def held_out_choice(root: str | Path = "data/held_out_third") -> dict[str, dict[
     :func:`~replication.experiments.readings.stand_in`).
     ValueError, naming the command, until every held-out run under ``root`` is complete."""
     choice: dict[str, dict[str, object]] = {}
+    every = reading_specs(THIRD_HELD_OUT, None, None, root, "held-out setting")
     for algorithm in THIRD_HELD_OUT["third_tuned"].algorithms:
         scores = {}
-        every = reading_specs(THIRD_HELD_OUT, None, None, root, "held-out setting")
         for name, reading in THIRD_HELD_OUT.items():
             own = [s for s in every if s.study == name and s.algorithm == algorithm]
             specs = [stand_in(s, every) for s in own]  # the same run, where the best is the defaults
