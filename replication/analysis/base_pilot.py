@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from replication.analysis.confirmatory import endpoint_value, greedy_value
+from replication.analysis.confirmatory import LOG_ENDPOINTS, endpoint_value, greedy_value, log_endpoint_value
 from replication.analysis.evidence import load_complete_runs
 from replication.analysis.pilot import LEARNED
 from replication.domain.metrics import COLLAPSE_WINDOW
@@ -85,7 +85,9 @@ def load_base_pilot(root: str | Path = "data/pilot", setting: str = "td3_256") -
 def base_pilot_endpoints(logs: pd.DataFrame, evaluations: pd.DataFrame) -> pd.DataFrame:
     """One row per seed (index group): each candidate endpoint (the late-window share, the greedy late
     share, the episodes to a rolling 50% share and their log, the early share), whether it collapsed,
-    and whether it learned (late and greedy shares both at least 0.8)."""
+    whether it learned (late and greedy shares both at least 0.8), and the late window's
+    :data:`~replication.analysis.confirmatory.LOG_ENDPOINTS` (score, final distance and its variance:
+    the deciding study's secondaries)."""
     rows = {}
     evaluated = dict(iter(evaluations.groupby("group")))
     for group, log in logs.groupby("group"):
@@ -100,6 +102,7 @@ def base_pilot_endpoints(logs: pd.DataFrame, evaluations: pd.DataFrame) -> pd.Da
             "collapsed": bool(endpoint_value("collapsed", success)),
         }
         row["learned"] = row["late_success"] >= LEARNED and row["greedy_success"] >= LEARNED
+        row |= {name: log_endpoint_value(name, log) for name in LOG_ENDPOINTS}
         rows[group] = row
     return pd.DataFrame.from_dict(rows, orient="index").rename_axis("group")
 

@@ -35,6 +35,14 @@ import pandas as pd
 from numpy.typing import ArrayLike
 
 from replication.analysis.claims import PAPER_LATE_CLAIM, claimed, claims_table
+from replication.analysis.confirmatory import (
+    benjamini_hochberg,
+    endpoint_label,
+    equivalence,
+    paired_interval,
+    paired_test,
+    verdict_words,
+)
 from replication.analysis.sequential import (
     DECISIONS,
     OPEN,
@@ -42,17 +50,19 @@ from replication.analysis.sequential import (
     primaries_design_power,
     sequential_decisions,
 )
-from replication.analysis.stats import bootstrap_interval, verdict
+from replication.analysis.stats import bootstrap_interval, mcnemar_exact, verdict
 from replication.domain.metrics import improvement
 from replication.experiments.preregistration import TIE_DECIMALS, Preregistration
 
 __all__ = [
     "CANDIDATE_SEEDS",
+    "COLLAPSE_MARGIN",
     "FAMILY_ALPHA",
     "FIG9_CLAIMS",
     "LATE_CLAIM",
     "LOOK_FRACTIONS",
     "POWER_TARGET",
+    "SECONDARY_CLAIMS",
     "SIMULATIONS",
     "SPEED_CANDIDATES",
     "SPEED_MARGIN",
@@ -62,10 +72,13 @@ __all__ = [
     "claim_reading",
     "complete_looks",
     "design_table",
+    "fig9_readings",
     "look_pairs",
     "looks_for",
     "margins",
     "planned_seeds",
+    "secondary_margins",
+    "secondary_tests",
     "sequential_reading",
     "speed_endpoint",
     "speed_noise",
@@ -117,6 +130,33 @@ def margins(endpoints: pd.DataFrame, speed: str = "early_success") -> dict[str, 
         "late_success": LATE_CLAIM * float(endpoints["late_success"].mean()),
         "early_success": SPEED_MARGIN * float(endpoints["early_success"].mean()),
     }
+
+
+COLLAPSE_MARGIN = 0.2
+"""The collapse rate's margin: a fifth of the seeds, as in both earlier plans. Ours."""
+
+SECONDARY_CLAIMS = {
+    "greedy_success": PAPER_LATE_CLAIM,
+    "late_final_distance": PAPER_LATE_CLAIM,
+    "late_score": "score_improvement",
+    "late_distance_variance": "stability_improvement",
+}
+"""The claim whose percentage of TD3's base-pilot mean sets each continuous secondary's margin: the
+paper's Fig. 9 claims for the two endpoints they are read on (:data:`FIG9_CLAIMS`: average score
++49.89%, stability +89.27%), so that equivalence there says "no improvement as large as the paper's";
+the smaller late-stage claim (15.90%), as for the late share, for the two the paper gives no number for.
+Ours."""
+
+
+def secondary_margins(endpoints: pd.DataFrame) -> dict[str, float]:
+    """Each secondary's margin on the deciding base, from TD3's per-seed base-pilot endpoints
+    (:func:`~replication.analysis.base_pilot.base_pilot_endpoints`): its :data:`SECONDARY_CLAIMS`
+    claim's percentage of TD3's mean there (of its magnitude: a mean score may be negative), and
+    :data:`COLLAPSE_MARGIN` for the collapse rate."""
+    relative = {
+        name: claimed(claim) / 100 * abs(float(endpoints[name].mean())) for name, claim in SECONDARY_CLAIMS.items()
+    }
+    return relative | {"collapsed": COLLAPSE_MARGIN}
 
 
 def speed_noise(endpoints: pd.DataFrame) -> dict[str, float]:
@@ -378,3 +418,50 @@ def claim_reading(
     kind, claimed_value = str(table.loc[claim, "kind"]), float(table.loc[claim, "value"])
     said = "inconclusive" if ill_conditioned else verdict(kind, claimed_value, low, high)
     return ClaimReading(claim, claimed_value, value, low, high, said, ill_conditioned)
+
+
+def secondary_tests(plan: Preregistration, values: pd.DataFrame, seeds: int) -> pd.DataFrame:
+    """The plan's secondaries of ATRTD3 − TD3 (its primary pair), read once on its first ``seeds``
+    seeds (the look the study stopped at), each as a fixed-sample test: one row per secondary
+    endpoint with its label, the mean paired difference and its BCa interval, the two-sided p
+    (Wilcoxon's signed-rank test; for the collapse rate, McNemar's exact test of the seeds where only
+    one of the two collapsed, which it also counts), Benjamini–Hochberg over the secondaries, each
+    decided at the plan's alpha (two-sided: stricter than the primaries' one-sided family), TOST's p
+    against the margin, and the verdict (:func:`~replication.analysis.confirmatory.verdict_words`).
+    Not adjusted for the sequential stop, which the primaries alone choose: the secondaries describe
+    the seeds the study trained."""
+    x, y = (("comparison", a) for a in plan.primary)
+    rows = []
+    for endpoint in plan.secondary_endpoints:
+        a, b = look_pairs(plan, values[endpoint.name], x, y, seeds)
+        mean, low, high = paired_interval(a, b, n_resamples=plan.resamples)
+        row: dict[str, object] = {"endpoint": endpoint.name, "label": endpoint_label(endpoint.name), "seeds": seeds}
+        if endpoint.name == "collapsed":
+            only_x, only_y = int(((a == 1) & (b == 0)).sum()), int(((a == 0) & (b == 1)).sum())
+            row |= {"only_atrtd3": only_x, "only_td3": only_y, "p": mcnemar_exact(only_x, only_y)}
+        else:
+            row["p"] = paired_test(a, b, ties=plan.ties)
+        row |= {"mean_difference": mean, "low": low, "high": high}
+        rows.append(row | {"margin": endpoint.margin, "tost_p": equivalence(a, b, endpoint.margin).p})
+    table = pd.DataFrame(rows)
+    if table.empty:
+        return table
+    table["p_adjusted"] = benjamini_hochberg(table["p"].tolist())
+    table["verdict"] = [
+        verdict_words(endpoint, row.mean_difference, row.p_adjusted, row.tost_p, plan.alpha)
+        for endpoint, row in zip(plan.secondary_endpoints, table.itertuples(), strict=True)
+    ]
+    return table.set_index("endpoint")
+
+
+def fig9_readings(plan: Preregistration, values: pd.DataFrame, seeds: int) -> list[ClaimReading]:
+    """The paper's Fig. 9 claims (:data:`FIG9_CLAIMS`) on the plan's first ``seeds`` seeds of ATRTD3
+    and TD3 (:func:`claim_reading`), each where the plan names its endpoint as a secondary."""
+    x, y = (("comparison", a) for a in plan.primary)
+    direction = {e.name: e.higher_is_better for e in plan.secondary_endpoints}
+    readings = []
+    for name, claim in FIG9_CLAIMS.items():
+        if name in direction:
+            a, b = look_pairs(plan, values[name], x, y, seeds)
+            readings.append(claim_reading(a, b, claim, direction[name], plan.resamples))
+    return readings

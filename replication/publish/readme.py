@@ -141,6 +141,7 @@ def _deciding_design(path: Path) -> str:
     from fractions import Fraction
 
     from replication.analysis import deciding
+    from replication.analysis.claims import claimed
     from replication.analysis.sequential import nominal_alphas
     from replication.experiments.calibration import DECIDING_CALIBRATION_SEEDS, DECIDING_FACTORS
     from replication.experiments.readings import DECIDING_BASE
@@ -153,7 +154,9 @@ def _deciding_design(path: Path) -> str:
         seeds=len(pilot),
         base=DECIDING_BASE,
         margins=deciding.margins(pilot),
-        means=pilot[["late_success", "early_success"]].mean().to_dict(),
+        means=pilot[["late_success", "early_success", *deciding.SECONDARY_CLAIMS]].mean().to_dict(),
+        secondary=deciding.secondary_margins(pilot),
+        secondary_claims={name: claimed(claim) for name, claim in deciding.SECONDARY_CLAIMS.items()},
         noise=deciding.speed_noise(pilot),
         late_claim=100 * deciding.LATE_CLAIM,
         speed_margin=100 * deciding.SPEED_MARGIN,

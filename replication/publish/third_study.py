@@ -15,12 +15,20 @@ from pathlib import Path
 import pandas as pd
 
 from replication.analysis.confirmatory import endpoint_label, paired_interval
-from replication.analysis.deciding import SequentialReading, complete_looks, look_pairs, sequential_reading
+from replication.analysis.deciding import (
+    ClaimReading,
+    SequentialReading,
+    complete_looks,
+    fig9_readings,
+    look_pairs,
+    secondary_tests,
+    sequential_reading,
+)
 from replication.experiments.preregistration import Preregistration, confirmatory_specs, load_preregistration
 from replication.publish.study_words import CONSTANTS_SAID
 from replication.publish.templates import render
 
-__all__ = ["THIRD_PLAN", "Estimate", "ThirdStudy", "read_third_study", "third_text"]
+__all__ = ["THIRD_PLAN", "Estimate", "Secondary", "ThirdStudy", "read_third_study", "third_text"]
 
 THIRD_PLAN = Path("confirmatory_third") / "preregistration.yaml"
 """Where the deciding study's plan lies, under ``data/``."""
@@ -40,6 +48,17 @@ class Estimate:
 
 
 @dataclass(frozen=True)
+class Secondary(Estimate):
+    """One secondary of ATRTD3 − TD3 at the stopping look (:func:`~replication.analysis.deciding.secondary_tests`):
+    its estimate, its Benjamini–Hochberg-adjusted p, its verdict and, for the collapse rate, the seeds
+    where only ATRTD3 and only TD3 collapsed."""
+
+    p_adjusted: float
+    verdict: str
+    discordant: tuple[int, int] | None = None
+
+
+@dataclass(frozen=True)
 class ThirdStudy:
     """The deciding study as far as it has gone: its plan, the runs of the look it waits for (complete
     of planned), and, once a look is complete, the sequential reading with the estimates of the
@@ -54,6 +73,10 @@ class ThirdStudy:
     reading: SequentialReading | None
     comparison: tuple[Estimate, ...] = ()
     control: tuple[Estimate, ...] = ()
+    secondaries: tuple[Secondary, ...] = ()
+    """Read once the study has stopped, on the stopping look's seeds."""
+    claims: tuple[ClaimReading, ...] = ()
+    """The paper's Fig. 9 claims, read with the secondaries."""
 
     @property
     def control_detected(self) -> bool:
@@ -70,6 +93,24 @@ def _estimates(plan: Preregistration, values: pd.DataFrame, x: tuple, y: tuple, 
         mean, low, high = paired_interval(a, b, n_resamples=plan.resamples)
         rows.append(Estimate(endpoint.name, endpoint_label(endpoint.name), mean, low, high, endpoint.margin))
     return tuple(rows)
+
+
+def _secondaries(plan: Preregistration, values: pd.DataFrame, seeds: int) -> tuple[Secondary, ...]:
+    table = secondary_tests(plan, values, seeds)
+    return tuple(
+        Secondary(
+            str(name),
+            str(row["label"]),
+            float(row["mean_difference"]),
+            float(row["low"]),
+            float(row["high"]),
+            float(row["margin"]),
+            float(row["p_adjusted"]),
+            str(row["verdict"]),
+            (int(row["only_atrtd3"]), int(row["only_td3"])) if name == "collapsed" else None,
+        )
+        for name, row in table.iterrows()
+    )
 
 
 def _look_runs(plan: Preregistration, look: int, runs_dir: Path) -> tuple[int, int]:
@@ -107,7 +148,11 @@ def read_third_study(data: Path, endpoints: Path) -> ThirdStudy | None:
     seeds = plan.looks.seeds[(reading.stopped_at or reading.looks_read) - 1]
     comparison = _estimates(plan, values, ("comparison", x), ("comparison", y), seeds)
     control = _estimates(plan, values, ("comparison", handicapped), ("positive_control", handicapped), seeds)
-    return ThirdStudy(plan, plan_path, complete, planned, waiting, reading, comparison, control)
+    if not reading.stopped:
+        return ThirdStudy(plan, plan_path, complete, planned, waiting, reading, comparison, control)
+    secondaries = _secondaries(plan, values, seeds)
+    claims = tuple(fig9_readings(plan, values, seeds))
+    return ThirdStudy(plan, plan_path, complete, planned, waiting, reading, comparison, control, secondaries, claims)
 
 
 def third_text(study: ThirdStudy | None) -> str:

@@ -17,7 +17,16 @@ from replication.experiments.seeds import SEED_BLOCKS
 
 def _logs(successes: dict[int, np.ndarray]) -> tuple[pd.DataFrame, pd.DataFrame]:
     logs = pd.concat(
-        pd.DataFrame({"group": g, "episode": np.arange(1, len(s) + 1), "success": s}) for g, s in successes.items()
+        pd.DataFrame(
+            {
+                "group": g,
+                "episode": np.arange(1, len(s) + 1),
+                "success": s,
+                "average_score": s - 0.5,
+                "final_distance": 0.01 * (1 - s) + 0.001 * (np.arange(len(s)) % 2),  # alternating 0, 1 mm
+            }
+        )
+        for g, s in successes.items()
     )
     evaluations = pd.concat(
         pd.DataFrame({"group": g, "episodes": np.arange(50, len(s) + 1, 50), "success": s[49::50]})
@@ -43,6 +52,10 @@ def test_each_seeds_endpoints_follow_their_definitions():
     assert table.loc[1, "early_success"] == pytest.approx(1500 / 2500) and table.loc[2, "early_success"] == 1.0
     assert list(table["collapsed"]) == [False, True] and list(table["learned"]) == [True, False]
     assert table.loc[1, "greedy_success"] == 1.0
+    # the late window (last 500 episodes): seed 1 all reached (score 0.5, distance 0), seed 2 none
+    assert table.loc[1, "late_score"] == 0.5 and table.loc[2, "late_score"] == -0.5
+    assert table.loc[2, "late_final_distance"] == pytest.approx(0.0105)
+    assert table["late_distance_variance"].to_numpy() == pytest.approx([0.0005**2] * 2)  # ±0.5 mm about the mean
     spread = endpoint_spread(table)
     assert spread["late_success"] == pytest.approx(np.std([1.0, 0.0], ddof=1))
 

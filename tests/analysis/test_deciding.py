@@ -34,6 +34,25 @@ def test_the_margins_are_the_papers_late_claim_and_a_quarter_of_the_early_share_
         deciding.margins(pilot, "restricted_episodes_to_50")
 
 
+def test_the_secondaries_margins_are_the_papers_claims_of_td3s_means_and_a_fifth_of_the_seeds_for_collapse():
+    pilot = pd.DataFrame(
+        {
+            "greedy_success": [0.8, 0.9],
+            "late_final_distance": [0.01, 0.02],
+            "late_score": [-0.002, -0.004],  # a negative mean: the margin is of its magnitude
+            "late_distance_variance": [1e-5, 3e-5],
+        }
+    )
+    assert deciding.secondary_margins(pilot) == {
+        "greedy_success": pytest.approx(0.1590 * 0.85),  # the smaller late-stage claim, as the late share's
+        "late_final_distance": pytest.approx(0.1590 * 0.015),
+        "late_score": pytest.approx(0.4989 * 0.003),  # Fig. 9: average score +49.89%
+        "late_distance_variance": pytest.approx(0.8927 * 2e-5),  # Fig. 9: stability +89.27%
+        "collapsed": 0.2,
+    }
+    assert set(deciding.FIG9_CLAIMS) <= set(deciding.SECONDARY_CLAIMS)
+
+
 def test_the_speed_endpoint_is_the_candidate_less_noisy_against_a_25_percent_improvement():
     quiet_share = _pilot(early_sd=0.02, time_log_sd=0.6)
     noise = deciding.speed_noise(quiet_share)
@@ -200,3 +219,46 @@ def test_a_reading_refuses_looks_that_cannot_decide_and_a_control_planted_the_ot
     raising = replace(plan.controls["positive_control"], expected_sign=1)
     with pytest.raises(ValueError, match="expected_sign -1"):
         deciding.sequential_reading(replace(plan, controls={"positive_control": raising}), clear)
+
+
+SECONDARIES = {
+    "greedy_success": {"smallest_effect": 0.13, "margin": 0.13},
+    "collapsed": {"smallest_effect": 0.2, "margin": 0.2},
+    "late_final_distance": {"smallest_effect": 0.0018, "margin": 0.0018},
+    "late_score": {"smallest_effect": 0.0018, "margin": 0.0018},
+    "late_distance_variance": {"smallest_effect": 3.4e-5, "margin": 3.4e-5},
+}
+
+
+def test_the_secondaries_are_read_once_at_the_stop_collapse_by_mcnemars_exact_test(sequential_plan):
+    from replication.analysis.confirmatory import benjamini_hochberg
+    from replication.analysis.stats import mcnemar_exact
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(sequential_plan(lambda plan: {"secondary_endpoints": SECONDARIES}))
+    rng = np.random.default_rng(7)
+    values = _study(21, 0.3, 0.3, rng)
+    n = 14  # the stopping look's seeds: the 7 after them must not count
+    values["greedy_success"] = values["late_success"]  # ATRTD3 better by about 0.3
+    values["late_score"] = rng.normal(0.004, 1e-4, len(values))  # the same everywhere: equivalent
+    values["late_final_distance"] = rng.normal(0.011, 3e-3, len(values))  # noisy: inconclusive
+    values["late_distance_variance"] = 4e-5
+    collapsed = pd.Series(0.0, index=values.index)
+    for g in range(437, 445):  # eight seeds where only TD3 collapses, one (past the stop) where only ATRTD3
+        collapsed[("comparison", "td3", g)] = 1.0
+    collapsed[("comparison", "atrtd3", 455)] = 1.0
+    values["collapsed"] = collapsed
+    table = deciding.secondary_tests(plan, values, n)
+    assert list(table.index) == list(SECONDARIES) and set(table["seeds"]) == {n}
+    row = table.loc["collapsed"]
+    assert (row["only_atrtd3"], row["only_td3"]) == (0, 8) and row["p"] == pytest.approx(mcnemar_exact(0, 8)) == 2 / 256
+    assert row["mean_difference"] == pytest.approx(-8 / 14)
+    assert table["p_adjusted"].tolist() == pytest.approx(benjamini_hochberg(table["p"].tolist()))
+    assert table.loc["greedy_success", "verdict"] == "better"
+    assert table.loc["collapsed", "verdict"] == "better"  # fewer collapses (lower is better), BH at the plan's 0.025
+    assert table.loc["late_score", "verdict"] == "equivalent within ±0.0018"
+    assert table.loc["late_distance_variance", "verdict"].startswith("equivalent")  # no difference at all
+    assert table.loc["late_final_distance", "verdict"] == "inconclusive"
+    claims = deciding.fig9_readings(plan, values, n)
+    assert [c.claim for c in claims] == ["score_improvement", "stability_improvement"]
+    assert claims[0].verdict == "not reproduced" and claims[1].value == 0.0  # no improvement, against +49.89%, +89.27%

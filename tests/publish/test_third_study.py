@@ -22,6 +22,10 @@ def _endpoints(seeds, effect, control_effect, noise, seed=0):
         ):
             jitter = rng.normal(0, noise) if shift or arm != "comparison" or algorithm != "td3" else 0.0
             values = {"late_success": late + shift + jitter, "early_success": early + shift / 2 + jitter}
+            values |= {  # the plan's secondaries (the second plan's): greedy success and the collapse rate
+                "greedy_success": min(1.0, values["late_success"] + 0.05),
+                "collapsed": float(values["late_success"] < 0.65),
+            }
             rows.append({"arm": arm, "algorithm": algorithm, "group": 437 + i, **values})
     return pd.DataFrame(rows)
 
@@ -59,6 +63,14 @@ def test_a_clear_effect_stops_at_the_first_look_and_says_better_with_the_control
     late = next(e for e in study.comparison if e.endpoint == "late_success")
     assert late.low < 0.3 < late.high and f"ATRTD3 − TD3 {late.mean:+.3g}" in text
     assert "detected on the late share, as it must be" in text and "Deviation" not in text
+    # the secondaries, once it stopped, on the stopping look's 14 seeds; the plan names no Fig. 9 endpoint
+    assert [s.endpoint for s in study.secondaries] == ["greedy_success", "collapsed"] and study.claims == ()
+    assert "- Secondaries, read once on the stopping look's 14 seeds per arm" in text
+    greedy = study.secondaries[0]
+    said = f"no noise): **ATRTD3 better** (adjusted p {greedy.p_adjusted:.2g})"
+    assert greedy.verdict == "better" and f"  - Late greedy-evaluation Case-1 share (held-out targets, {said}" in text
+    only = study.secondaries[1].discordant
+    assert only[0] == 0 and f"only ATRTD3 collapsed on 0 seeds, only TD3 on {only[1]} (McNemar's exact test)" in text
 
 
 def test_no_effect_is_said_as_what_the_rule_decided_and_a_missed_control_qualifies_it(data):
@@ -72,8 +84,11 @@ def test_no_effect_is_said_as_what_the_rule_decided_and_a_missed_control_qualifi
     assert "- Late-window Case-1 share: **no difference as large as the margin**: equivalent within ±0.126" in text
     assert "**not detected** on the late share" in text  # the control planted nothing here
     assert "Deviation: 2 looks trained after the study stopped" in text  # it stopped at look 1
+    assert "- Secondaries" in text and "no difference as large as ±0.15 (adjusted p" in text  # greedy: the same
     _endpoints(21, 0.0, 0.0, 0.6, seed=1).to_csv(export, index=False)
-    going = third_text(read_third_study(root, export))
+    study = read_third_study(root, export)
+    assert study.secondaries == () and study.claims == ()  # not read while the study goes on
+    going = third_text(study)
     assert "and it goes on: of the runs up to look 3, 0 of 84 are complete" in going and "not decided yet" in going
 
 
@@ -88,3 +103,22 @@ def test_a_handicap_that_does_not_lower_td3_is_said_to_leave_the_study_unvouched
     assert (
         "**worse than its handicap** on the late share" in text and "On the first half's share it is inferior" in text
     )
+
+
+def test_a_stopped_study_reads_the_papers_fig9_claim_where_the_plan_names_its_endpoint(tmp_path, sequential_plan):
+    root = tmp_path / "data"
+    (root / "confirmatory_third").mkdir(parents=True)
+    score = {"late_score": {"smallest_effect": 0.0018, "margin": 0.0018}}
+    plan = sequential_plan(lambda plan: {"secondary_endpoints": plan["secondary_endpoints"] | score})
+    shutil.copy(plan, root / "confirmatory_third" / "preregistration.yaml")
+    export = tmp_path / "endpoints.csv"
+    values = _endpoints(14, 0.3, 0.3, 0.05)
+    values["late_score"] = values["late_success"] / 100  # ATRTD3 about +40% over TD3's mean
+    values.to_csv(export, index=False)
+    study = read_third_study(root, export)
+    (claim,) = study.claims
+    assert claim.claim == "score_improvement" and claim.high < 49.89 and claim.verdict == "not reproduced"
+    assert (
+        f"- The paper's Fig. 9 claim `score_improvement` (at least +49.89%): ATRTD3's mean improves on TD3's by "
+        f"{claim.value:+.1f}% [{claim.low:+.1f}%, {claim.high:+.1f}%], **not reproduced**."
+    ) in third_text(study)
