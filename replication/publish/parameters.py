@@ -54,6 +54,7 @@ def committed_parameters() -> dict[str, Any]:
         "held_out_dir": "../data/held_out",
         "confirmatory_dir": "../data/confirmatory",
         "confirmatory_second_dir": "../data/confirmatory_second",
+        "confirmatory_third_dir": "../data/confirmatory_third",
         "formats": ["pdf", "svg", "png"],
     }
 
@@ -140,6 +141,7 @@ _RULES: dict[str, tuple[Callable[[Any], bool], Callable[[], str] | str]] = {
     "held_out_dir": _FOLDER,
     "confirmatory_dir": _FOLDER,
     "confirmatory_second_dir": _FOLDER,
+    "confirmatory_third_dir": _FOLDER,
     "planned_trials": _COUNT,
 }
 
