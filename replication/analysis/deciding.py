@@ -13,7 +13,12 @@ the base pilot's per-seed spread, before its pre-registration is written.
   :func:`planned_seeds` takes the smallest size that reaches :data:`POWER_TARGET` on every primary,
   both ways.
 
-:func:`sequential_reading` reads the study at its complete looks by the same rule.
+The positive control is part of the rule: the study stops only once its late share is decided too,
+read at the comparison's thresholds (:func:`~replication.analysis.sequential.stop_with_control`).
+Read only up to the comparison's own stop, a control planted at the margin would be detected in about
+72% of studies where ATRTD3's effect is the margin (the comparison stopping early), against 92%
+read until decided, at about two more seeds per arm expected (our simulation on the base pilot, 28
+seeds). :func:`sequential_reading` reads the study at its complete looks by the same rule.
 
 The pilot has one arm (TD3), so both simulated arms resample its seeds independently: the pairing
 of the study (a seed shares targets, initial weights and warm-up data across its algorithms) should
@@ -49,6 +54,7 @@ from replication.analysis.sequential import (
     nominal_alphas,
     primaries_design_power,
     sequential_decisions,
+    stop_with_control,
 )
 from replication.analysis.stats import bootstrap_interval, mcnemar_exact, verdict
 from replication.domain.metrics import improvement
@@ -209,23 +215,27 @@ def design_table(
 ) -> pd.DataFrame:
     """The group-sequential design at each largest seed count of ``seeds`` (one row each): its looks,
     each primary's power to be declared superior with a true effect of its margin and equivalent with
-    none, both primaries together, and the mean seeds per arm trained under each. Primaries are the
-    keys of ``margin`` (columns of ``endpoints``, higher better), resampled jointly; the same
-    simulation seed at every size, the equivalence scenario on the next. ``other``: the compared
-    arm's own per-seed endpoints, where its spread may differ from TD3's (a sensitivity)."""
+    none, both primaries together, the positive control's power to be detected when planted at the
+    first primary's margin (the smallest effect of interest), and the mean seeds per arm trained and
+    the share stopping at each look under each, the control being part of the stopping rule
+    (:func:`~replication.analysis.sequential.stop_with_control`). Primaries are the keys of
+    ``margin`` (columns of ``endpoints``, higher better), resampled jointly; the same simulation seed
+    at every size, the equivalence scenario on the next. ``other``: the compared arm's own per-seed
+    endpoints, where its spread may differ from TD3's (a sensitivity)."""
     names = list(margin)
     base = endpoints[names].to_numpy(dtype=np.float64)
     spread = None if other is None else other[names].to_numpy(dtype=np.float64)
     alpha = FAMILY_ALPHA / len(names)
+    margins_, planted = list(margin.values()), margin[names[0]]
     rows = []
     for n in seeds:
         looks = looks_for(n)
         check_looks(looks, alpha)
         effect = primaries_design_power(
-            base, list(margin.values()), list(margin.values()), looks, alpha, simulations, seed, decimals, spread
+            base, margins_, margins_, looks, alpha, simulations, seed, decimals, spread, control=planted
         )
         none = primaries_design_power(
-            base, [0.0] * len(names), list(margin.values()), looks, alpha, simulations, seed + 1, decimals, spread
+            base, [0.0] * len(names), margins_, looks, alpha, simulations, seed + 1, decimals, spread, control=planted
         )
         row: dict[str, object] = {"seeds": n, "looks": looks}
         for j, name in enumerate(names):
@@ -234,6 +244,8 @@ def design_table(
         row |= {
             "all_superiority": effect.all_superior,
             "all_equivalence": none.all_equivalent,
+            "control_at_margin": effect.control_detected,
+            "control_at_none": none.control_detected,
             "expected_seeds_at_margin": effect.expected_seeds,
             "expected_seeds_at_none": none.expected_seeds,
             "stopped_at_margin": effect.stopped_at,
@@ -331,7 +343,10 @@ def sequential_reading(plan: Preregistration, values: pd.DataFrame) -> Sequentia
     """The plan's group-sequential rule (:func:`~replication.analysis.sequential.sequential_decisions`)
     on its complete looks: the comparison's primaries (x − y of the plan's primary pair), and the
     positive control's (the compared algorithm against its handicap, on the same seeds), each at the
-    plan's per-look thresholds, ties as the plan says. ValueError before the first look is complete."""
+    plan's per-look thresholds, ties as the plan says. The study stops at the first look at which
+    every primary of the comparison and the control's first primary (the late share, the one its
+    handicap was calibrated on) are decided (:func:`~replication.analysis.sequential.stop_with_control`),
+    or at its last look. ValueError before the first look is complete."""
     read = complete_looks(plan, values)
     looks = plan.looks
     assert looks is not None  # complete_looks refuses a plan without
@@ -346,24 +361,17 @@ def sequential_reading(plan: Preregistration, values: pd.DataFrame) -> Sequentia
     names = [e.name for e in plan.endpoints]
     x, y = plan.primary
     handicapped = plan.controls["positive_control"].algorithm
-    comparison = sequential_decisions(
-        _oriented(plan, values, ("comparison", x), ("comparison", y), n)[None],
-        margins,
-        looks.seeds,
-        looks.alpha_per_primary,
-        decimals,
-        read,
-    )
-    decided = bool((comparison.decisions[0] != OPEN).all())
-    stopped_at = int(comparison.stopped[0]) + 1 if decided else (read if read == len(looks.seeds) else None)
-    control = sequential_decisions(  # at the looks the comparison read, up to its stop
-        _oriented(plan, values, ("comparison", handicapped), ("positive_control", handicapped), n)[None],
-        margins,
-        looks.seeds,
-        looks.alpha_per_primary,
-        decimals,
-        stopped_at or read,
-    )
+    compared = _oriented(plan, values, ("comparison", x), ("comparison", y), n)[None]
+    planted = _oriented(plan, values, ("comparison", handicapped), ("positive_control", handicapped), n)[None]
+
+    def rule(differences: np.ndarray, looks_read: int) -> Any:
+        return sequential_decisions(differences, margins, looks.seeds, looks.alpha_per_primary, decimals, looks_read)
+
+    comparison, control = rule(compared, read), rule(planted, read)
+    decided = bool((comparison.decisions[0] != OPEN).all()) and control.decided_at[0, 0] >= 0
+    last = read == len(looks.seeds)
+    stopped_at = int(stop_with_control(comparison, control.decided_at[:, 0], read)[0]) + 1 if decided or last else None
+    control = rule(planted, stopped_at or read)  # the control as read up to the stop
     return SequentialReading(
         read,
         n,

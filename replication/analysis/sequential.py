@@ -36,6 +36,7 @@ __all__ = [
     "obrien_fleming_spending",
     "primaries_design_power",
     "sequential_decisions",
+    "stop_with_control",
 ]
 
 
@@ -194,6 +195,26 @@ class DesignPower:
     stopped_at: tuple[float, ...]
 
 
+def _draws(
+    values: np.ndarray,
+    effects: np.ndarray,
+    n_simulations: int,
+    seeds: int,
+    seed: int,
+    other: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Both arms of simulated paired studies (studies × seeds × endpoints each): each arm's seeds
+    drawn with replacement from the pilot's per-seed rows ``values`` (seeds × endpoints, each a seed's
+    endpoints together, so that they keep their correlation), the two arms independently, the first
+    shifted by ``effects``. ``other``: the first arm's own rows instead (another algorithm's spread),
+    moved to the pilot's means first, so that ``effects`` stays the true difference."""
+    rng = np.random.default_rng(seed)
+    first = values if other is None else other - other.mean(axis=0) + values.mean(axis=0)
+    x = first[rng.integers(0, len(first), size=(n_simulations, seeds))] + effects
+    y = values[rng.integers(0, len(values), size=(n_simulations, seeds))]
+    return x, y
+
+
 def _resampled(
     values: np.ndarray,
     effects: np.ndarray,
@@ -202,15 +223,8 @@ def _resampled(
     seed: int,
     other: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Simulated paired differences (studies × seeds × endpoints): each arm's seeds drawn with
-    replacement from the pilot's per-seed rows ``values`` (seeds × endpoints, each a seed's endpoints
-    together, so that they keep their correlation), the two arms independently, the first shifted by
-    ``effects``. ``other``: the first arm's own rows instead (another algorithm's spread), moved to the
-    pilot's means first, so that ``effects`` stays the true difference."""
-    rng = np.random.default_rng(seed)
-    first = values if other is None else other - other.mean(axis=0) + values.mean(axis=0)
-    x = first[rng.integers(0, len(first), size=(n_simulations, seeds))] + effects
-    y = values[rng.integers(0, len(values), size=(n_simulations, seeds))]
+    """Simulated paired differences x − y (studies × seeds × endpoints) of :func:`_draws`."""
+    x, y = _draws(values, effects, n_simulations, seeds, seed, other)
     return x - y
 
 
@@ -272,6 +286,9 @@ class PrimariesDesign:
     all_equivalent: float
     expected_seeds: float
     stopped_at: tuple[float, ...]
+    control_detected: float | None = None
+    """With a positive control: the share of simulated studies that detected it (declared the
+    compared arm superior to its handicapped self on the control's primary)."""
 
 
 def primaries_design_power(
@@ -284,12 +301,19 @@ def primaries_design_power(
     seed: int = 0,
     decimals: int | None = None,
     other: ArrayLike | None = None,
+    control: float | None = None,
+    control_primary: int = 0,
 ) -> PrimariesDesign:
     """:func:`design_power` for several primaries (``base``: the pilot's seeds × primaries, each in
     its better direction, so that higher is better): seeds drawn jointly, each primary shifted by its
     ``effects`` entry and held to ``alpha`` (the caller divides a family's alpha among the primaries),
     the study stopping once every primary is decided (:func:`sequential_decisions`). ``other``: the
-    compared arm's own per-seed rows, where its spread may differ from the pilot's (a sensitivity)."""
+    compared arm's own per-seed rows, where its spread may differ from the pilot's (a sensitivity).
+
+    ``control``: a positive control planted at this effect on primary ``control_primary`` (the
+    compared arm's own seeds against a handicapped copy drawn from the pilot's rows, on the same
+    simulated seeds), read by the same rule; the study then stops only once that primary of the
+    control is decided too (:func:`stop_with_control`)."""
     values, n = _pilot_values(base), _check_looks(looks)
     spread = None if other is None else _pilot_values(other)
     if spread is not None and spread.shape[1] != values.shape[1]:
@@ -298,10 +322,18 @@ def primaries_design_power(
         raise ValueError(
             f"one effect and one margin per primary ({values.shape[1]}), got {len(effects)} and {len(margins)}"
         )
-    d = _resampled(values, np.asarray(effects, dtype=np.float64), n_simulations, n[-1], seed, spread)
-    outcome = sequential_decisions(d, margins, looks, alpha, decimals)
+    x, y = _draws(values, np.asarray(effects, dtype=np.float64), n_simulations, n[-1], seed, spread)
+    outcome = sequential_decisions(x - y, margins, looks, alpha, decimals)
+    stopped, detected = outcome.stopped, None
+    if control is not None:
+        j = control_primary
+        handicapped = values[np.random.default_rng([seed, 1]).integers(0, len(values), size=(n_simulations, n[-1]))]
+        planted = (y[..., j] - (handicapped[..., j] - control))[..., None]  # compared arm over its handicap
+        checked = sequential_decisions(planted, [margins[j]], looks, alpha, decimals)
+        stopped = stop_with_control(outcome, checked.decided_at[:, 0], len(n))
+        detected = float(np.mean(checked.decisions[:, 0] == SUPERIOR))
     superior, equivalent, inferior = (
-        tuple(float(x) for x in np.mean(outcome.decisions == code, axis=0)) for code in (SUPERIOR, EQUIVALENT, INFERIOR)
+        tuple(float(v) for v in np.mean(outcome.decisions == code, axis=0)) for code in (SUPERIOR, EQUIVALENT, INFERIOR)
     )
     return PrimariesDesign(
         superior,
@@ -309,9 +341,22 @@ def primaries_design_power(
         inferior,
         all_superior=float(np.mean((outcome.decisions == SUPERIOR).all(axis=1))),
         all_equivalent=float(np.mean((outcome.decisions == EQUIVALENT).all(axis=1))),
-        expected_seeds=float(n[outcome.stopped].mean()),
-        stopped_at=tuple(float(np.mean(outcome.stopped == k)) for k in range(len(n))),
+        expected_seeds=float(n[stopped].mean()),
+        stopped_at=tuple(float(np.mean(stopped == k)) for k in range(len(n))),
+        control_detected=detected,
     )
+
+
+def stop_with_control(outcome: SequentialOutcome, control_decided_at: ArrayLike, looks: int) -> np.ndarray:
+    """The look (0-based) at which each study stops when its positive control is part of the rule:
+    the later of the comparison's stop with every primary decided and the look that decided the
+    control's primary (``control_decided_at``, −1 while open), the last look where either stays open.
+    The control must be read at the thresholds the comparison is, until it is decided, so that a
+    comparison that decides early cannot leave its control unread."""
+    decided = (outcome.decisions != OPEN).all(axis=1)
+    control = np.asarray(control_decided_at)
+    last = looks - 1
+    return np.where(decided & (control >= 0), np.maximum(outcome.stopped, control), last)
 
 
 def _signed_rank(differences: np.ndarray, alternative: str) -> np.ndarray:

@@ -141,6 +141,15 @@ def test_the_study_is_read_at_its_complete_looks_by_the_plans_thresholds(sequent
     trained_on = _study(21, 0.3, 0.3, np.random.default_rng(0))  # a look past the stop: a deviation
     late = deciding.sequential_reading(plan, trained_on)
     assert (late.looks_read, late.stopped_at, late.beyond_stop) == (2, 1, 1) and late.decided_at["late_success"] == 1
+    # a comparison decided at look 1 waits for its control: half its seeds 0.15 above TD3, half below
+    unread = clear.copy()
+    swing = np.where(np.arange(14) % 2 == 0, 0.15, -0.15)
+    unread.loc["positive_control", "late_success"] = (
+        unread.loc[("comparison", "td3"), "late_success"].to_numpy() - swing
+    )
+    waiting = deciding.sequential_reading(plan, unread)
+    assert waiting.decided_at == {"late_success": 1, "early_success": 1} and waiting.control["late_success"] == "open"
+    assert not waiting.stopped and waiting.stopped_at is None
     # nothing to tell at 21 seeds: open, the study goes on; the thresholds are the plan's three looks'
     noisy = _study(21, 0.0, 0.0, rng, noise=0.4)
     reading = deciding.sequential_reading(plan, noisy)

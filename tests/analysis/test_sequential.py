@@ -160,3 +160,31 @@ def test_a_wider_compared_arm_costs_power_and_the_pilots_own_spread_changes_noth
     assert less.equivalence[0] < same.equivalence[0] and less.equivalence[1] < same.equivalence[1]
     with pytest.raises(ValueError, match="the other arm's rows have 1 primaries"):
         primaries_design_power(PAIRS, [0.0, 0.0], [0.1, 0.05], looks, 0.0125, 100, other=BASE)
+
+
+def test_a_planted_control_in_the_rule_is_read_until_decided_and_only_delays_the_stop():
+    from replication.analysis.sequential import (
+        OPEN,
+        SUPERIOR,
+        SequentialOutcome,
+        primaries_design_power,
+        stop_with_control,
+    )
+
+    # per study: the comparison's stop (look index) and whether it decided every primary; the control's look
+    outcome = SequentialOutcome(
+        decisions=np.array([[SUPERIOR], [SUPERIOR], [SUPERIOR], [OPEN]]),
+        stopped=np.array([0, 1, 0, 2]),
+        decided_at=np.array([[0], [1], [0], [-1]]),
+    )
+    assert stop_with_control(outcome, [1, 0, -1, 0], looks=3).tolist() == [1, 1, 2, 2]
+    looks = (10, 15, 20)
+    plain = primaries_design_power(PAIRS, [0.1, 0.05], [0.1, 0.05], looks, 0.0125, 4000, seed=3)
+    checked = primaries_design_power(PAIRS, [0.1, 0.05], [0.1, 0.05], looks, 0.0125, 4000, seed=3, control=0.1)
+    assert plain.control_detected is None and 0.5 < checked.control_detected < 1  # planted at the margin
+    assert (checked.superiority, checked.equivalence) == (plain.superiority, plain.equivalence)  # the same draws
+    assert checked.expected_seeds > plain.expected_seeds  # a comparison decided first waits for its control
+    big = primaries_design_power(PAIRS, [0.1, 0.05], [0.1, 0.05], looks, 0.0125, 4000, seed=3, control=0.3)
+    assert big.control_detected > checked.control_detected
+    # detection at the margin matches the comparison's own power there: the same rule on the same spread
+    assert checked.control_detected == pytest.approx(plain.superiority[0], abs=0.05)

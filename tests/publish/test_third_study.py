@@ -92,6 +92,23 @@ def test_no_effect_is_said_as_what_the_rule_decided_and_a_missed_control_qualifi
     assert "and it goes on: of the runs up to look 3, 0 of 84 are complete" in going and "not decided yet" in going
 
 
+def test_a_study_whose_primaries_are_decided_says_that_it_waits_for_its_control(data):
+    root, write_plan = data
+    write_plan()
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    values = _endpoints(14, 0.3, 0.0, 0.05)
+    control = values["arm"] == "positive_control"
+    td3 = values.loc[(values["arm"] == "comparison") & (values["algorithm"] == "td3"), "late_success"].to_numpy()
+    values.loc[control, "late_success"] = td3 + np.where(np.arange(14) % 2 == 0, 0.15, -0.15)  # neither way
+    values.to_csv(export, index=False)
+    text = third_text(read_third_study(root, export))
+    assert (
+        "and it goes on until its positive control is decided, as the plan's rule says: of the runs up to look 2"
+        in text
+    )
+    assert text.count("(decided at look 1)") == 2 and "not detected yet on the late share" in text
+
+
 def test_a_handicap_that_does_not_lower_td3_is_said_to_leave_the_study_unvouched(data):
     root, write_plan = data
     write_plan()
