@@ -257,12 +257,15 @@ def design_table(
 
 def planned_seeds(table: pd.DataFrame, target: float = POWER_TARGET) -> int:
     """The smallest seed count of ``table`` (:func:`design_table`) at which every primary's
-    superiority and equivalence power reach ``target`` (both primaries together is reported, not the
+    superiority and equivalence power reach ``target``, and the positive control's power to be
+    detected under both (where the table has it; both primaries together is reported, not the
     criterion); ValueError when none does."""
-    powers = table[
-        [c for c in table.columns if c.endswith(("_superiority", "_equivalence")) and not c.startswith("all_")]
+    criteria = [
+        c
+        for c in table.columns
+        if (c.endswith(("_superiority", "_equivalence")) and not c.startswith("all_")) or c.startswith("control_at_")
     ]
-    enough = powers.index[(powers >= target).all(axis=1)]
+    enough = table.index[(table[criteria] >= target).all(axis=1)]
     if len(enough) == 0:
         raise ValueError(f"no seed count of {list(table.index)} reaches power {target} on every primary, both ways")
     return int(min(enough))

@@ -59,6 +59,7 @@ from replication.experiments.seeds import SEED_BLOCKS
 
 __all__ = [
     "ARMS",
+    "CONTROL_POWERS",
     "CORRECTIONS",
     "ENDPOINTS",
     "SPENDING",
@@ -210,25 +211,38 @@ SEQUENTIAL_POWERS = ("superiority", "equivalence")
 """What a group-sequential plan's power row gives per primary: the power to declare it superior at an
 effect the size of its margin, and equivalent at none."""
 
+CONTROL_POWERS = ("at_margin", "at_none")
+"""What a group-sequential plan's power row may give for its positive control, part of its stopping
+rule: the power to detect it (planted at the first primary's margin) when the comparison's true effect
+is the margins, and when it is none."""
+
 Powers = float | dict[str, float] | dict[str, dict[str, float]]
 
 
 def _powers(raw: object, endpoints: list[Endpoint], path: Path, sequential: bool) -> Powers:
     """One row of a power table: one power (one primary), or one per primary endpoint (several, tested
     under Holm), and optionally ``all``, the power of every one rejecting together; in a
-    group-sequential plan, per primary its :data:`SEQUENTIAL_POWERS` (and optionally ``all``)."""
+    group-sequential plan, per primary its :data:`SEQUENTIAL_POWERS` (and optionally ``all``), and
+    optionally ``positive_control``, its :data:`CONTROL_POWERS`."""
     if not isinstance(raw, dict):
         if sequential:
             raise ValueError(f"{path}: a sequential plan's power row gives each primary's {list(SEQUENTIAL_POWERS)}")
         return float(raw)  # type: ignore[arg-type]
     names = [e.name for e in endpoints]
-    if sorted(set(raw) - {"all"}) != sorted(names):
-        raise ValueError(f"{path}: a power table's row names the primaries {names} (and all), got {sorted(raw)}")
+    optional = {"all", "positive_control"} if sequential else {"all"}
+    if sorted(set(raw) - optional) != sorted(names):
+        raise ValueError(
+            f"{path}: a power table's row names the primaries {names} (and {' and '.join(sorted(optional))}), "
+            f"got {sorted(raw)}"
+        )
     if not sequential:
         return {str(name): float(value) for name, value in raw.items()}
     row = {}
     for name, value in raw.items():
-        if not isinstance(value, dict) or sorted(value) != sorted(SEQUENTIAL_POWERS):
+        if name == "positive_control":
+            if not isinstance(value, dict) or sorted(value) != sorted(CONTROL_POWERS):
+                raise ValueError(f"{path}: a power row's positive_control gives {list(CONTROL_POWERS)}, got {value!r}")
+        elif not isinstance(value, dict) or sorted(value) != sorted(SEQUENTIAL_POWERS):
             raise ValueError(
                 f"{path}: a sequential plan's power row gives {name}'s {list(SEQUENTIAL_POWERS)}, got {value!r}"
             )
@@ -238,7 +252,7 @@ def _powers(raw: object, endpoints: list[Endpoint], path: Path, sequential: bool
 
 def _reaches(powers: Powers, target: float) -> bool:
     """Whether a row's power reaches ``target``: every primary's (``all`` is not the criterion), each
-    of a sequential plan's powers."""
+    of a sequential plan's powers, its positive control's too where the row gives them."""
     if not isinstance(powers, dict):
         return powers >= target
     for name, value in powers.items():

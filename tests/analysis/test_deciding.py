@@ -87,6 +87,9 @@ def test_the_design_grows_its_power_with_its_seeds_and_plans_the_smallest_size_t
         table["all_equivalence"] <= table[["late_success_equivalence", "early_success_equivalence"]].min(axis=1)
     ).all()
     assert (table["expected_seeds_at_margin"] <= 40).all() and (table["expected_seeds_at_none"] >= 12).all()
+    # the control, planted at the late share's margin, is detected about as often as that primary's effect
+    assert table.loc[40, "control_at_margin"] == pytest.approx(table.loc[40, "late_success_superiority"], abs=0.05)
+    assert table.loc[40, "control_at_none"] > table.loc[24, "control_at_none"]
 
 
 def test_the_planned_size_is_the_smallest_where_every_primary_reaches_the_target_both_ways():
@@ -105,6 +108,9 @@ def test_the_planned_size_is_the_smallest_where_every_primary_reaches_the_target
     assert deciding.planned_seeds(table, 0.9) == 32
     with pytest.raises(ValueError, match=r"no seed count of \[24, 28, 32\] reaches power 0.99"):
         deciding.planned_seeds(table, 0.99)
+    # the positive control's detection is a criterion too, under both true effects
+    controlled = table.assign(control_at_margin=[0.9, 0.78, 0.9], control_at_none=[0.9, 0.9, 0.9])
+    assert deciding.planned_seeds(controlled) == 32
 
 
 def _study(seeds, effect, control_effect, rng, noise=0.05):

@@ -210,6 +210,18 @@ def test_a_sequential_plan_reads_its_looks_a_power_row_both_ways_and_a_dropped_n
         confirmatory_specs(load_preregistration(COMMITTED), look=1)
 
 
+def _with_control(plan: dict, powers: dict, key: str = "positive_control") -> dict:
+    """The plan's power table with ``powers`` as the positive control's at 28 seeds."""
+    table = {n: dict(row) for n, row in plan["power"]["table"].items()}
+    table[28][key] = powers
+    return {"power": {**plan["power"], "table": table}}
+
+
+def test_a_sequential_plans_power_row_may_give_its_positive_controls_both_ways(sequential_plan):
+    plan = load_preregistration(sequential_plan(lambda p: _with_control(p, {"at_margin": 0.92, "at_none": 0.91})))
+    assert plan.power["table"][28]["positive_control"] == {"at_margin": 0.92, "at_none": 0.91}
+
+
 @pytest.mark.parametrize(
     "changes, message",
     [
@@ -224,6 +236,12 @@ def test_a_sequential_plan_reads_its_looks_a_power_row_both_ways_and_a_dropped_n
             "gives late_success's",
         ),
         (lambda p: {"power": {**p["power"], "target": 0.9}}, "not the smallest seed count whose power reaches 0.9"),
+        (lambda p: _with_control(p, {"at_margin": 0.9}), r"positive_control gives \['at_margin', 'at_none'\]"),
+        (  # the control's power is a criterion too: under 0.8 at 28, no row reaches the target
+            lambda p: _with_control(p, {"at_margin": 0.7, "at_none": 0.9}),
+            "not the smallest seed count whose power reaches 0.8",
+        ),
+        (lambda p: _with_control(p, {"at_margin": 0.9, "at_none": 0.9}, "control"), r"names the primaries .* got"),
         (
             lambda p: {"controls": {**p["controls"], "positive_control": {"dropped": "why not"}}},
             "the positive control cannot be dropped",
