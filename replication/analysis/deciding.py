@@ -83,6 +83,7 @@ __all__ = [
     "looks_for",
     "margins",
     "planned_seeds",
+    "power_rows",
     "secondary_margins",
     "secondary_tests",
     "sequential_reading",
@@ -269,6 +270,22 @@ def planned_seeds(table: pd.DataFrame, target: float = POWER_TARGET) -> int:
     if len(enough) == 0:
         raise ValueError(f"no seed count of {list(table.index)} reaches power {target} on every primary, both ways")
     return int(min(enough))
+
+
+def power_rows(table: pd.DataFrame, seeds: Sequence[int] | None = None) -> dict[int, dict[str, dict[str, float]]]:
+    """The rows of :func:`design_table` (``seeds`` of them, default all) as a sequential plan's power
+    table states them: per primary its superiority and equivalence, ``all`` (every primary together),
+    and ``positive_control`` (its detection at the margins and at none)."""
+    primaries = [c.removesuffix("_superiority") for c in table.columns if c.endswith("_superiority")]
+    rows = {}
+    for n in table.index if seeds is None else seeds:
+        row = table.loc[n]
+        control = {"at_margin": float(row["control_at_margin"]), "at_none": float(row["control_at_none"])}
+        rows[int(n)] = {
+            name: {"superiority": float(row[f"{name}_superiority"]), "equivalence": float(row[f"{name}_equivalence"])}
+            for name in primaries
+        } | {"positive_control": control}
+    return rows
 
 
 @dataclass(frozen=True)

@@ -90,6 +90,13 @@ def test_the_design_grows_its_power_with_its_seeds_and_plans_the_smallest_size_t
     # the control, planted at the late share's margin, is detected about as often as that primary's effect
     assert table.loc[40, "control_at_margin"] == pytest.approx(table.loc[40, "late_success_superiority"], abs=0.05)
     assert table.loc[40, "control_at_none"] > table.loc[24, "control_at_none"]
+    rows = deciding.power_rows(table, [40])  # as a plan states them
+    assert list(rows) == [40] and set(rows[40]) == {"late_success", "early_success", "all", "positive_control"}
+    assert rows[40]["all"] == {
+        "superiority": table.loc[40, "all_superiority"],
+        "equivalence": table.loc[40, "all_equivalence"],
+    }
+    assert rows[40]["positive_control"]["at_none"] == table.loc[40, "control_at_none"]
 
 
 def test_the_planned_size_is_the_smallest_where_every_primary_reaches_the_target_both_ways():
