@@ -11,14 +11,14 @@ the base pilot's per-seed spread, before its pre-registration is written.
   (:mod:`replication.analysis.sequential`); :func:`design_table` simulates it on the pilot's seeds at
   each candidate size, with a true effect of each margin (superiority) and of none (equivalence), and
   :func:`planned_seeds` takes the smallest size that reaches :data:`POWER_TARGET` on every primary,
-  both ways.
+  both ways, and on the positive control's detection under both true effects.
 
 The positive control is part of the rule: the study stops only once its late share is decided too,
 read at the comparison's thresholds (:func:`~replication.analysis.sequential.stop_with_control`).
 Read only up to the comparison's own stop, a control planted at the margin would be detected in about
 72% of studies where ATRTD3's effect is the margin (the comparison stopping early), against 92%
-read until decided, at about two more seeds per arm expected (our simulation on the base pilot, 28
-seeds). :func:`sequential_reading` reads the study at its complete looks by the same rule.
+read until decided, at about two more seeds per arm expected (our simulation of a 28-seed study on
+the base pilot's 16 seeds). :func:`sequential_reading` reads the study at its complete looks by the same rule.
 
 The pilot has one arm (TD3), so both simulated arms resample its seeds independently: the pairing
 of the study (a seed shares targets, initial weights and warm-up data across its algorithms) should
@@ -56,7 +56,7 @@ from replication.analysis.sequential import (
     sequential_decisions,
     stop_with_control,
 )
-from replication.analysis.stats import bootstrap_interval, mcnemar_exact, verdict
+from replication.analysis.stats import bootstrap_interval, discordance_equivalence, mcnemar_exact, verdict
 from replication.domain.metrics import improvement
 from replication.experiments.preregistration import TIE_DECIMALS, Preregistration
 
@@ -268,7 +268,10 @@ def planned_seeds(table: pd.DataFrame, target: float = POWER_TARGET) -> int:
     ]
     enough = table.index[(table[criteria] >= target).all(axis=1)]
     if len(enough) == 0:
-        raise ValueError(f"no seed count of {list(table.index)} reaches power {target} on every primary, both ways")
+        raise ValueError(
+            f"no seed count of {list(table.index)} reaches power {target} on every primary, both ways, and on "
+            "the positive control"
+        )
     return int(min(enough))
 
 
@@ -295,7 +298,8 @@ class SequentialReading:
     (:data:`~replication.analysis.sequential.DECISIONS`) and the look that made it (None while open);
     the positive control's decision per primary at the same looks (the compared algorithm against its
     handicapped self: "superior" is the control detected); and the look at which the study stopped
-    (every primary decided, or its last look read), None while it goes on."""
+    (every primary and the control's late share decided, or the plan's last look read), None while it
+    goes on."""
 
     looks_read: int
     seeds: int
@@ -362,7 +366,7 @@ def _oriented(plan: Preregistration, values: pd.DataFrame, x: tuple, y: tuple, n
 def sequential_reading(plan: Preregistration, values: pd.DataFrame) -> SequentialReading:
     """The plan's group-sequential rule (:func:`~replication.analysis.sequential.sequential_decisions`)
     on its complete looks: the comparison's primaries (x − y of the plan's primary pair), and the
-    positive control's (the compared algorithm against its handicap, on the same seeds), each at the
+    positive control's (the compared algorithm against its handicap, paired by position), each at the
     plan's per-look thresholds, ties as the plan says. The study stops at the first look at which
     every primary of the comparison and the control's first primary (the late share, the one its
     handicap was calibrated on) are decided (:func:`~replication.analysis.sequential.stop_with_control`),
@@ -454,11 +458,16 @@ def secondary_tests(plan: Preregistration, values: pd.DataFrame, seeds: int) -> 
     endpoint with its label, the mean paired difference and its BCa interval, the two-sided p
     (Wilcoxon's signed-rank test; for the collapse rate, McNemar's exact test of the seeds where only
     one of the two collapsed, which it also counts), Benjamini–Hochberg over the secondaries, each
-    decided at the plan's alpha (two-sided: stricter than the primaries' one-sided family), TOST's p
-    against the margin, and the verdict (:func:`~replication.analysis.confirmatory.verdict_words`).
-    Not adjusted for the sequential stop, which the primaries alone choose: the secondaries describe
+    decided at the plan's alpha (two-sided: stricter than the primaries' one-sided family), the
+    equivalence p against the margin (TOST; for the collapse rate the exact bound of its discordant
+    seeds, :func:`~replication.analysis.stats.discordance_equivalence`), and the verdict
+    (:func:`~replication.analysis.confirmatory.verdict_words`).
+    Not adjusted for the sequential stop, which the primaries and the control choose: they describe
     the seeds the study trained."""
     x, y = (("comparison", a) for a in plan.primary)
+    missing = [e.name for e in plan.secondary_endpoints if e.name not in values.columns]
+    if missing:
+        raise ValueError(f"the per-seed endpoints have no column for the plan's secondaries {missing}")
     rows = []
     for endpoint in plan.secondary_endpoints:
         a, b = look_pairs(plan, values[endpoint.name], x, y, seeds)
@@ -466,11 +475,13 @@ def secondary_tests(plan: Preregistration, values: pd.DataFrame, seeds: int) -> 
         row: dict[str, object] = {"endpoint": endpoint.name, "label": endpoint_label(endpoint.name), "seeds": seeds}
         if endpoint.name == "collapsed":
             only_x, only_y = int(((a == 1) & (b == 0)).sum()), int(((a == 0) & (b == 1)).sum())
+            within = discordance_equivalence(only_x + only_y, seeds, endpoint.margin)
             row |= {"only_atrtd3": only_x, "only_td3": only_y, "p": mcnemar_exact(only_x, only_y)}
         else:
             row["p"] = paired_test(a, b, ties=plan.ties)
+            within = equivalence(a, b, endpoint.margin).p
         row |= {"mean_difference": mean, "low": low, "high": high}
-        rows.append(row | {"margin": endpoint.margin, "tost_p": equivalence(a, b, endpoint.margin).p})
+        rows.append(row | {"margin": endpoint.margin, "tost_p": within})
     table = pd.DataFrame(rows)
     if table.empty:
         return table

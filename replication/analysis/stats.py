@@ -16,6 +16,7 @@ __all__ = [
     "CLAIM_KINDS",
     "EQUALS_TOLERANCE",
     "bootstrap_interval",
+    "discordance_equivalence",
     "episode_bootstrap",
     "iqm",
     "mcnemar_exact",
@@ -139,6 +140,21 @@ def verdict(kind: str, claimed: float, low: float, high: float) -> str:
     if not low <= claimed <= high:
         return "not reproduced"
     return "reproduced" if claimed - EQUALS_TOLERANCE <= low and high <= claimed + EQUALS_TOLERANCE else "inconclusive"
+
+
+def discordance_equivalence(discordant: int, pairs: int, margin: float) -> float:
+    """An exact, conservative equivalence p for paired binary outcomes (a collapse, say): the
+    one-sided binomial p of H0 "the discordance rate is at least ``margin``", from ``discordant`` of
+    ``pairs`` seeds where exactly one side has the outcome (scipy.stats.binomtest). The difference of
+    the two rates is at most the discordance rate, so rejecting H0 bounds it within ±``margin``; a
+    t-test of the 0/1 differences would call no discordant pair "equivalent" at any size."""
+    from scipy.stats import binomtest
+
+    if not 0 <= discordant <= pairs or pairs < 1 or not 0 < margin < 1:
+        raise ValueError(
+            f"need 0 <= discordant <= pairs, pairs >= 1, margin in (0, 1); got {discordant}, {pairs}, {margin}"
+        )
+    return float(binomtest(discordant, pairs, margin, alternative="less").pvalue)
 
 
 def mcnemar_exact(only_x: int, only_y: int) -> float:

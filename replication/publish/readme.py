@@ -156,6 +156,7 @@ def _deciding_design(path: Path) -> str:
         margins=deciding.margins(pilot),
         means=pilot[["late_success", "early_success", *deciding.SECONDARY_CLAIMS]].mean().to_dict(),
         secondary=deciding.secondary_margins(pilot),
+        score_range=(float(pilot["late_score"].min()), float(pilot["late_score"].max())),
         secondary_claims={name: claimed(claim) for name, claim in deciding.SECONDARY_CLAIMS.items()},
         noise=deciding.speed_noise(pilot),
         late_claim=100 * deciding.LATE_CLAIM,

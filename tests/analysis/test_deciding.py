@@ -163,6 +163,16 @@ def test_the_study_is_read_at_its_complete_looks_by_the_plans_thresholds(sequent
     waiting = deciding.sequential_reading(plan, unread)
     assert waiting.decided_at == {"late_success": 1, "early_success": 1} and waiting.control["late_success"] == "open"
     assert not waiting.stopped and waiting.stopped_at is None
+    # ... and stops at the look that decides its control: open at 14 seeds, superior by 21; 3 looks read
+    late_control = _study(28, 0.3, 0.3, np.random.default_rng(2))
+    td3 = late_control.loc[("comparison", "td3"), "late_success"].to_numpy()
+    lowered = np.r_[np.tile([0.15, 0.15, -0.15], 5)[:14], np.full(14, 0.5)]  # TD3 − control, seed by seed
+    late_control.loc["positive_control", "late_success"] = td3 - lowered
+    later = deciding.sequential_reading(plan, late_control)
+    assert later.decided_at == {"late_success": 1, "early_success": 1} and later.control["late_success"] == "superior"
+    assert (later.looks_read, later.stopped_at, later.beyond_stop) == (3, 2, 1)
+    two = deciding.sequential_reading(plan, late_control.drop(index=range(458, 465), level="group"))
+    assert (two.looks_read, two.stopped_at, two.beyond_stop) == (2, 2, 0)
     # nothing to tell at 21 seeds: open, the study goes on; the thresholds are the plan's three looks'
     noisy = _study(21, 0.0, 0.0, rng, noise=0.4)
     reading = deciding.sequential_reading(plan, noisy)
@@ -281,6 +291,12 @@ def test_the_secondaries_are_read_once_at_the_stop_collapse_by_mcnemars_exact_te
     assert table.loc["late_score", "verdict"] == "equivalent within ±0.0018"
     assert table.loc["late_distance_variance", "verdict"].startswith("equivalent")  # no difference at all
     assert table.loc["late_final_distance", "verdict"] == "inconclusive"
+    # no discordant seed at all on 14 seeds is not yet equivalence within ±0.2 (0.8^14 = 0.044)
+    calm = values.assign(collapsed=0.0)
+    row = deciding.secondary_tests(plan, calm, n).loc["collapsed"]
+    assert row["tost_p"] == pytest.approx(0.8**14) and row["verdict"] == "inconclusive"
+    with pytest.raises(ValueError, match=r"no column for the plan's secondaries \['late_score'\]"):
+        deciding.secondary_tests(plan, values.drop(columns="late_score"), n)
     claims = deciding.fig9_readings(plan, values, n)
     assert [c.claim for c in claims] == ["score_improvement", "stability_improvement"]
     assert claims[0].verdict == "not reproduced" and claims[1].value == 0.0  # no improvement, against +49.89%, +89.27%

@@ -155,3 +155,15 @@ def test_mcnemars_exact_test_is_the_binomial_of_the_discordant_pairs():
     assert mcnemar_exact(3, 3) == 1.0
     with pytest.raises(ValueError, match="discordant pairs are counts"):
         mcnemar_exact(-1, 2)
+
+
+def test_the_collapse_rates_equivalence_bounds_the_discordant_seeds_exactly():
+    from replication.analysis.stats import discordance_equivalence
+
+    # no seed where only one arm collapsed: P(0 discordant | 14 seeds, rate 0.2) = 0.8^14, above 0.025
+    assert discordance_equivalence(0, 14, 0.2) == pytest.approx(0.8**14) and 0.8**14 > 0.025
+    assert discordance_equivalence(0, 28, 0.2) == pytest.approx(0.8**28)  # 28 seeds: equivalent
+    # 2 of 28: P(X <= 2) = 0.8^28 + 28 0.2 0.8^27 + 378 0.2^2 0.8^26
+    assert discordance_equivalence(2, 28, 0.2) == pytest.approx(0.8**28 + 28 * 0.2 * 0.8**27 + 378 * 0.04 * 0.8**26)
+    with pytest.raises(ValueError, match="need 0 <= discordant <= pairs"):
+        discordance_equivalence(15, 14, 0.2)

@@ -139,3 +139,16 @@ def test_a_stopped_study_reads_the_papers_fig9_claim_where_the_plan_names_its_en
         f"- The paper's Fig. 9 claim `score_improvement` (at least +49.89%): ATRTD3's mean improves on TD3's by "
         f"{claim.value:+.1f}% [{claim.low:+.1f}%, {claim.high:+.1f}%], **not reproduced**."
     ) in third_text(study)
+
+
+def test_a_study_that_ends_at_its_last_look_undecided_says_inconclusive_and_control_not_detected(data):
+    root, write_plan = data
+    write_plan()
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    _endpoints(28, 0.0, 0.0, 0.6, seed=1).to_csv(export, index=False)
+    study = read_third_study(root, export)
+    assert study.reading.stopped_at == 3 and study.reading.control["late_success"] == "open"
+    text = third_text(study)
+    assert "and it stopped at look 3" in text and "**inconclusive** at 28 seeds" in text
+    assert "**not detected** on the late share: the study did not show that it could see an effect" in text
+    assert "- Secondaries, read once on the stopping look's 28 seeds per arm" in text
