@@ -233,6 +233,42 @@ def _tuning_third(root: Path) -> str:
     return _tuning_round(root, "third", "defaults")
 
 
+def _held_out_third(root: Path) -> str:
+    """The third round's winners on held-out seeds (:data:`~replication.experiments.readings.THIRD_HELD_OUT`),
+    from its runs under ``root`` and the tuning database beside: per algorithm, its search's value at its
+    best and at its defaults (trial 0), its objective on the held-out seeds at each, the shrinkage, and
+    what the deciding study keeps (:func:`~replication.experiments.tuning.held_out_choice`); while runs
+    are missing, how many are complete."""
+    from replication.experiments.readings import THIRD_HELD_OUT, THIRD_HELD_OUT_SEEDS, distinct_runs, reading_specs
+    from replication.experiments.tuning import THIRD, held_out_choice, open_study, setting_of
+
+    runs = distinct_runs(reading_specs(THIRD_HELD_OUT, None, None, root, "held-out setting"))
+    complete = sum(spec.recorded_complete for spec in runs)
+    seeds = f"{THIRD_HELD_OUT_SEEDS[0]}–{THIRD_HELD_OUT_SEEDS[-1]}"
+    if complete < len(runs):
+        return _block("held_out_third", complete=complete, planned=len(runs), seeds=seeds, rows=None)
+    rows = []
+    for algorithm, chosen in held_out_choice(root).items():
+        study = open_study(root.parent / "tuning" / "tuning.sqlite3", algorithm, setting_of(THIRD), THIRD)
+        done = [t for t in study.trials if t.state.name == "COMPLETE"]
+        best = max(done, key=lambda t: (t.value, -t.number))
+        zero = next(t for t in done if t.number == 0)
+        scores = chosen["scores"]
+        assert isinstance(scores, dict)
+        rows.append(
+            {
+                "algorithm": algorithm,
+                "best_trial": best.number,
+                "search_best": best.value,
+                "search_defaults": zero.value,
+                "held_best": scores["third_round"],
+                "held_defaults": scores["defaults"],
+                "kept": chosen["kept"],
+            }
+        )
+    return _block("held_out_third", complete=complete, planned=len(runs), seeds=seeds, rows=rows)
+
+
 def _held_out_words(path: Path) -> str:
     """The held-out comparison in words (notebook 12's), from its exported tables."""
     constants = pd.read_csv(path.with_name("tuning_constants.csv")).set_index(["algorithm", "setting"])
@@ -538,6 +574,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "tuning-second": ("data/tuning", _tuning_second),
     "tuning-third": ("data/tuning", _tuning_third),
     "held-out-words": ("data/tables/held_out_summary.csv", _held_out_words),
+    "held-out-third": ("data/held_out_third", _held_out_third),
 }
 """Each README table: its source (relative to the repository) and how it is written."""
 
