@@ -373,6 +373,7 @@ def test_the_third_rounds_winners_are_re_evaluated_on_seeds_nothing_else_used(mo
     assert set(THIRD_HELD_OUT_SEEDS) <= set(SEED_BLOCKS["pilot"]) and not used & set(THIRD_HELD_OUT_SEEDS)
     assert {r.constants for r in THIRD_HELD_OUT.values()} == {"third_round", "defaults"}
     argv = ["held-out", "--round", "third", "--output", str(tmp_path)]
+    monkeypatch.setitem(constants.CONSTANTS, "third_round", {})  # before the round's export
     assert cli.main(argv) == 2  # no third-round constants yet
     seen = []
     monkeypatch.setattr(commands, "_study", lambda specs, options, output: seen.append((specs, output)) or 0)
