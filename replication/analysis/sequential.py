@@ -215,19 +215,6 @@ def _draws(
     return x, y
 
 
-def _resampled(
-    values: np.ndarray,
-    effects: np.ndarray,
-    n_simulations: int,
-    seeds: int,
-    seed: int,
-    other: np.ndarray | None = None,
-) -> np.ndarray:
-    """Simulated paired differences x − y (studies × seeds × endpoints) of :func:`_draws`."""
-    x, y = _draws(values, effects, n_simulations, seeds, seed, other)
-    return x - y
-
-
 def _pilot_values(base: ArrayLike) -> np.ndarray:
     values = np.asarray(base, dtype=np.float64)
     values = values[:, None] if values.ndim == 1 else values
@@ -260,8 +247,8 @@ def design_power(
         raise ValueError(
             f"design_power reads one endpoint; got {values.shape[1]} (primaries_design_power reads several)"
         )
-    d = _resampled(values, np.array([effect]), n_simulations, n[-1], seed)
-    outcome = sequential_decisions(d, [margin], looks, alpha)
+    x, y = _draws(values, np.array([effect]), n_simulations, n[-1], seed)
+    outcome = sequential_decisions(x - y, [margin], looks, alpha)
     decided = outcome.decisions[:, 0]
     stopped_at = tuple(float(np.mean(outcome.stopped == k)) for k in range(len(n)))
     return DesignPower(
