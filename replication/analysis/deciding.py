@@ -14,11 +14,11 @@ the base pilot's per-seed spread, before its pre-registration is written.
   both ways, and on the positive control's detection under both true effects.
 
 The positive control is part of the rule: the study stops only once its late share is decided too,
-read at the comparison's thresholds (:func:`~replication.analysis.sequential.stop_with_control`).
-Read only up to the comparison's own stop, a control planted at the margin would be detected in about
-72% of studies where ATRTD3's effect is the margin (the comparison stopping early), against 92%
-read until decided, at about two more seeds per arm expected (our simulation of a 28-seed study on
-the base pilot's 16 seeds). :func:`sequential_reading` reads the study at its complete looks by the same rule.
+read at the comparison's thresholds (:func:`~replication.analysis.sequential.stop_with_control`), so
+that a comparison decided early, as a true effect of the margins makes likely, cannot leave its
+control read on too few seeds; :func:`design_table` gives its power (``control_at_margin``,
+``control_at_none``) and the seeds it costs. :func:`sequential_reading` reads the study at its
+complete looks by the same rule.
 
 The pilot has one arm (TD3), so both simulated arms resample its seeds independently: the pairing
 of the study (a seed shares targets, initial weights and warm-up data across its algorithms) should
