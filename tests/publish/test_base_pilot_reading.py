@@ -119,3 +119,5 @@ def test_the_deciding_design_block_gives_the_margins_and_the_speed_choice_of_the
     assert early_noise < time_noise  # so speed is the first half's share
     first = 2 - 2 * stats.norm.cdf(stats.norm.ppf(1 - 0.0125 / 2) / np.sqrt(0.5))  # Lan-DeMets O'Brien-Fleming
     assert f"thresholds {first:.2g}, " in text and "seeds 145–150" in text
+    bullets = [line.split("**")[1] for line in text.splitlines() if line.startswith("- **")]
+    assert bullets == ["Two primaries.", "Looks.", "Size.", "Positive control.", "Secondaries", "Negative control."]
