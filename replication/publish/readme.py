@@ -269,6 +269,59 @@ def _held_out_third(root: Path) -> str:
     return _block("held_out_third", complete=complete, planned=len(runs), seeds=seeds, rows=rows)
 
 
+def _calibration_third(root: Path) -> str:
+    """The deciding study's positive control calibrated (exploratory): per handicap of
+    :data:`~replication.experiments.calibration.DECIDING_FACTORS`, its effect on both primaries against
+    TD3's held-out runs at the deciding constants, and the factor the plan plants
+    (:func:`~replication.analysis.calibration.chosen_factor`, nearest the late share's margin, from the
+    base pilot's export beside ``root``); while the constants or runs are missing, how far it is."""
+    from replication.analysis import deciding
+    from replication.analysis.calibration import load_deciding_calibration
+    from replication.experiments.calibration import deciding_calibration_specs
+    from replication.experiments.constants import CONSTANTS
+    from replication.experiments.readings import DECIDING_BASE
+
+    endpoints = pd.read_csv(root.parent / "tables" / "base_pilot_endpoints.csv")
+    pilot = endpoints[endpoints["setting"] == DECIDING_BASE]
+    margin = deciding.margins(pilot)["late_success"]
+    if "td3" not in CONSTANTS["deciding"]:
+        return calibration_third_text(None, margin, complete=0, planned=0)
+    specs = deciding_calibration_specs(CONSTANTS["deciding"]["td3"], root)
+    complete = sum(spec.recorded_complete for spec in specs)
+    if complete < len(specs):
+        return calibration_third_text(None, margin, complete=complete, planned=len(specs))
+    values = load_deciding_calibration(root, root.parent / "held_out_third")
+    return calibration_third_text(values, margin, complete=complete, planned=len(specs))
+
+
+def calibration_third_text(values: pd.DataFrame | None, margin: float, complete: int, planned: int) -> str:
+    """The deciding calibration's block from its per-seed primaries ``values``
+    (:func:`~replication.analysis.calibration.load_deciding_calibration`; None while runs are missing:
+    ``complete`` of ``planned``, no plan of runs while the deciding constants are not chosen), and the
+    late share's margin, the smallest effect of interest that the planted handicap should match."""
+    from scipy import stats
+
+    from replication.analysis.calibration import chosen_factor, deciding_calibration_table
+    from replication.experiments.calibration import DECIDING_CALIBRATION_SEEDS, DECIDING_FACTORS
+
+    seeds = f"{DECIDING_CALIBRATION_SEEDS[0]}–{DECIDING_CALIBRATION_SEEDS[-1]}"
+    context: dict[str, object] = {"seeds": seeds, "factors": DECIDING_FACTORS, "margin": margin}
+    if values is None:
+        return _block("calibration_third", rows=None, complete=complete, planned=planned, **context)
+    table = deciding_calibration_table(values)
+    chosen = chosen_factor(table, margin)
+    late = table.query("endpoint == 'late_success' and factor == @chosen").iloc[0]
+    half_width = stats.t.ppf(0.975, late["seeds"] - 1) * late["sd"] / math.sqrt(late["seeds"])
+    return _block(
+        "calibration_third",
+        rows=table.to_dict("records"),
+        chosen=chosen,
+        effect=float(late["mean_difference"]),
+        half_width=float(half_width),
+        **context,
+    )
+
+
 def _held_out_words(path: Path) -> str:
     """The held-out comparison in words (notebook 12's), from its exported tables."""
     constants = pd.read_csv(path.with_name("tuning_constants.csv")).set_index(["algorithm", "setting"])
@@ -575,6 +628,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "tuning-third": ("data/tuning", _tuning_third),
     "held-out-words": ("data/tables/held_out_summary.csv", _held_out_words),
     "held-out-third": ("data/held_out_third", _held_out_third),
+    "calibration-third": ("data/calibration_third", _calibration_third),
 }
 """Each README table: its source (relative to the repository) and how it is written."""
 
