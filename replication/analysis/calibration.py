@@ -33,6 +33,7 @@ from replication.experiments.calibration import (
 )
 from replication.experiments.constants import CONSTANTS, DECIDING_KEPT
 from replication.experiments.readings import THIRD_HELD_OUT, reading_specs
+from replication.experiments.runs import RunSpec
 
 __all__ = [
     "CALIBRATION_ENDPOINTS",
@@ -41,8 +42,10 @@ __all__ = [
     "chosen_factor",
     "chosen_handicap",
     "deciding_calibration_table",
+    "held_out_kept_specs",
     "load_calibration",
     "load_deciding_calibration",
+    "load_held_out_kept",
 ]
 
 CALIBRATION_ENDPOINTS = ("late_success", "restricted_episodes_to_50")
@@ -118,21 +121,37 @@ DECIDING_ENDPOINTS = ("late_success", "early_success")
 """The deciding study's primaries, on which its handicaps are measured."""
 
 
+def held_out_kept_specs(algorithm: str, held_out: str | Path = "data/held_out_third") -> list[RunSpec]:
+    """``algorithm``'s held-out runs under ``held_out`` at the constants the deciding study kept
+    (:data:`~replication.experiments.constants.DECIDING_KEPT`): the deciding study's own configuration
+    on the held-out seeds. ValueError, naming the commands, while the constants are not chosen."""
+    if algorithm not in DECIDING_KEPT:
+        raise ValueError(
+            f"the deciding constants of {algorithm!r} are not chosen yet; run: replicate held-out --round third, "
+            "then replicate held-out --round third --export"
+        )
+    kept = next(name for name, r in THIRD_HELD_OUT.items() if r.constants == DECIDING_KEPT[algorithm])
+    specs = reading_specs(THIRD_HELD_OUT, [kept], None, held_out, "held-out setting")
+    return [s for s in specs if s.algorithm == algorithm]
+
+
+def load_held_out_kept(algorithm: str, held_out: str | Path = "data/held_out_third") -> pd.DataFrame:
+    """The deciding primaries (:data:`DECIDING_ENDPOINTS`) per seed (index group) of ``algorithm``'s
+    complete held-out runs at its kept constants (:func:`held_out_kept_specs`): its spread at the
+    deciding study's configuration, the design's sensitivity (``deciding.design_table(other=)``)."""
+    logs, _ = load_complete_runs(
+        held_out_kept_specs(algorithm, held_out), "setting", f"no complete held-out {algorithm} run under {held_out}"
+    )
+    return per_seed_endpoints(logs, DECIDING_ENDPOINTS, ["group"])
+
+
 def load_deciding_calibration(
     root: str | Path = "data/calibration_third", held_out: str | Path = "data/held_out_third"
 ) -> pd.DataFrame:
     """The deciding calibration's per-seed primaries (index setting, algorithm, group): each handicap's
     complete runs under ``root``, and its base, ``td3_base``: TD3's held-out runs under ``held_out`` at
     the constants the deciding study kept (the same configuration on the same seeds)."""
-    if "td3" not in DECIDING_KEPT:
-        raise ValueError(
-            "the deciding constants are not chosen yet; run: replicate held-out --round third, then "
-            "replicate held-out --round third --export"
-        )
-    kept = next(name for name, r in THIRD_HELD_OUT.items() if r.constants == DECIDING_KEPT["td3"])
-    base = [
-        s for s in reading_specs(THIRD_HELD_OUT, [kept], None, held_out, "held-out setting") if s.algorithm == "td3"
-    ]
+    base = held_out_kept_specs("td3", held_out)
     handicaps = deciding_calibration_specs(CONSTANTS["deciding"]["td3"], root)
     missing = f"no complete deciding-calibration run under {root}; train them with: replicate calibrate --round third"
     logs, _ = load_complete_runs(handicaps, "setting", missing)

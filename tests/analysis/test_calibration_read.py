@@ -67,3 +67,29 @@ def test_the_deciding_calibration_reads_each_lr_factor_against_the_held_out_base
     assert chosen_factor(table, 0.04) == 0.7
     tie = table.assign(mean_difference=[-0.1, 0, -0.2, 0, -0.5, 0])  # 0.7 and 0.5 equally near -0.15
     assert chosen_factor(tie, 0.15) == 0.7  # the milder
+
+
+@pytest.mark.parametrize("kept", ["third_round", "defaults"])
+def test_the_held_out_runs_at_the_kept_constants_are_the_deciding_configuration_on_seeds_145_to_150(
+    monkeypatch, tmp_path, kept
+):
+    from replication.analysis.calibration import held_out_kept_specs
+    from replication.experiments import constants
+
+    monkeypatch.setitem(constants.CONSTANTS, "third_round", {"atrtd3": {"agent.tetanic_kappa": 0.3}, "td3": {}})
+    monkeypatch.setitem(constants.DECIDING_KEPT, "atrtd3", kept)
+    specs = held_out_kept_specs("atrtd3", tmp_path)
+    assert [s.group for s in specs] == list(range(145, 151)) and {s.algorithm for s in specs} == {"atrtd3"}
+    assert {s.study for s in specs} == {"third_tuned" if kept == "third_round" else "third_defaults"}
+    kappa = {s.config.agent.tetanic_kappa for s in specs}
+    assert kappa == ({0.3} if kept == "third_round" else {0.5})  # 0.5: the configuration's default
+    assert all(s.directory.is_relative_to(tmp_path) for s in specs)
+
+
+def test_the_held_out_runs_at_the_kept_constants_refuse_until_they_are_chosen(monkeypatch):
+    from replication.analysis.calibration import held_out_kept_specs
+    from replication.experiments import constants
+
+    monkeypatch.delitem(constants.DECIDING_KEPT, "atrtd3", raising=False)
+    with pytest.raises(ValueError, match="deciding constants of 'atrtd3' are not chosen yet; run: replicate held-out"):
+        held_out_kept_specs("atrtd3")
