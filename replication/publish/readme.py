@@ -346,12 +346,20 @@ def _erratum(table: Path) -> pd.DataFrame | None:
 
 
 def _answer(path: Path) -> str:
-    """The answer, from both confirmatory studies', the second deciding
-    (:func:`~replication.publish.second_study.two_studies_answer`), from notebook 13's exports of
-    their tests (the second's exists only when every planned run is in)."""
+    """The answer from the confirmatory studies, from notebook 13's exports: once the deciding study
+    has stopped, from all three, the deciding one first
+    (:func:`~replication.publish.third_study.three_studies_answer`); until then from the first two,
+    the second deciding (:func:`~replication.publish.second_study.two_studies_answer`; its tests are
+    exported only when every planned run is in)."""
+    from replication.publish.third_study import read_third_study, three_studies_answer
+
     if not path.with_name("confirmatory_second_tests.csv").exists():
         raise FileNotFoundError(0, "the second study's tests are not exported", str(path))
-    return two_studies_answer(read_studies(path.parents[1]), _deciding_base(path.with_name("base_pilot_endpoints.csv")))
+    studies, base = read_studies(path.parents[1]), _deciding_base(path.with_name("base_pilot_endpoints.csv"))
+    third = read_third_study(path.parents[1], path.with_name("confirmatory_third_endpoints.csv"))
+    if third is not None and third.reading is not None and third.reading.stopped and base is not None:
+        return three_studies_answer(third, studies, base)
+    return two_studies_answer(studies, base)
 
 
 def _deciding_base(path: Path) -> BaseReading | None:

@@ -17,7 +17,7 @@ __all__ = ["ATRTD3", "NOUNS", "TD3", "Test", "side_label"]
 ATRTD3, TD3 = "comparison/atrtd3", "comparison/td3"
 """The two sides of the comparison in a tests table."""
 
-NOUNS = {"restricted_episodes_to_50": "speed", "late_success": "the late share"}
+NOUNS = {"restricted_episodes_to_50": "speed", "late_success": "the late share", "early_success": "speed"}
 """The primaries' short names in the answer."""
 
 

@@ -25,10 +25,22 @@ from replication.analysis.deciding import (
     sequential_reading,
 )
 from replication.experiments.preregistration import Preregistration, confirmatory_specs, load_preregistration
+from replication.publish.base_pilot import BaseReading
+from replication.publish.rows import NOUNS
+from replication.publish.second_study import SecondStudy, claim_headline
 from replication.publish.study_words import CONSTANTS_SAID
 from replication.publish.templates import render
 
-__all__ = ["THIRD_PLAN", "Estimate", "Secondary", "ThirdStudy", "read_third_study", "third_text"]
+__all__ = [
+    "DECISION_WORDS",
+    "THIRD_PLAN",
+    "Estimate",
+    "Secondary",
+    "ThirdStudy",
+    "read_third_study",
+    "third_text",
+    "three_studies_answer",
+]
 
 THIRD_PLAN = Path("confirmatory_third") / "preregistration.yaml"
 """Where the deciding study's plan lies, under ``data/``."""
@@ -170,3 +182,37 @@ def third_text(study: ThirdStudy | None) -> str:
         looks=study.plan.looks.seeds if study.plan.looks else (),
         labels={e.name: endpoint_label(e.name) for e in study.plan.endpoints},
     ).rstrip("\n")
+
+
+DECISION_WORDS = {"superior": "better", "inferior": "worse", "equivalent": "equivalent", "open": "inconclusive"}
+"""A sequential decision (:data:`~replication.analysis.sequential.DECISIONS`) as the answer's verdict word."""
+
+
+def three_studies_answer(study: ThirdStudy, earlier: SecondStudy, base: BaseReading) -> str:
+    """The answer once the deciding study has stopped (``answer_three.md.j2``): the headline from its two
+    primaries' decisions (an equivalence counting only where its positive control was detected), three
+    plain sentences without p-values, the table of ATRTD3 − TD3 in all three studies with each
+    pre-registered verdict, and what the two earlier studies (``earlier``, the second with its first)
+    were beside this one, on the base the base pilot accepted (``base``). ValueError before it stopped."""
+    reading = study.reading
+    if reading is None or not reading.stopped:
+        raise ValueError("the deciding study has not stopped yet: the answer waits for its stopping look")
+    words = {e.endpoint: DECISION_WORDS[reading.decisions[e.endpoint]] for e in study.comparison}
+    headline = claim_headline(words, dict.fromkeys(words, study.control_detected))
+    said = {
+        e.endpoint: f"equivalent within ±{e.margin:.3g}" if words[e.endpoint] == "equivalent" else words[e.endpoint]
+        for e in study.comparison
+    }
+    by = {w: [NOUNS[e] for e in words if words[e] == w] for w in DECISION_WORDS.values()}
+    return render(
+        "answer_three",
+        t=study,
+        s=earlier,
+        first=earlier.first,
+        base=base,
+        headline=headline,
+        said=said,
+        decided=by["better"] + by["worse"],
+        equivalent=by["equivalent"],
+        open_=by["inconclusive"],
+    )

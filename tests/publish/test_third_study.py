@@ -152,3 +152,81 @@ def test_a_study_that_ends_at_its_last_look_undecided_says_inconclusive_and_cont
     assert "and it stopped at look 3" in text and "**inconclusive** at 28 seeds" in text
     assert "**not detected** on the late share: the study did not show that it could see an effect" in text
     assert "- Secondaries, read once on the stopping look's 28 seeds per arm" in text
+
+
+def _answer_of(data, values):
+    """The three studies' answer with the deciding study read from planted ``values`` (its plan like the
+    deciding one), the two earlier studies and the accepted base from the committed tables."""
+    from pathlib import Path
+
+    from replication.publish.base_pilot import read_readings
+    from replication.publish.second_study import read_studies
+    from replication.publish.third_study import three_studies_answer
+
+    committed = Path(__file__).resolve().parents[2] / "data"
+    root, write_plan = data
+    write_plan()
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    values.to_csv(export, index=False)
+    study = read_third_study(root, export)
+    base = next(r for r in read_readings(committed / "tables" / "base_pilot_endpoints.csv") if r.verdict.accepted)
+    return study, three_studies_answer(study, read_studies(committed), base)
+
+
+def _plain(answer):
+    """The headline and the plain sentences under it."""
+    return answer.split("\n\n")[0]
+
+
+def test_the_three_studies_answer_leads_with_the_deciding_study_in_plain_words_without_p_values(data):
+    import re
+
+    study, text = _answer_of(data, _endpoints(14, 0.3, 0.3, 0.05))
+    late, early = study.comparison
+    plain = _plain(text)
+    assert plain.startswith(
+        "**ATRTD3 beat TD3.** In the deciding study, on a base where TD3 learns, both trained on the same 14 seeds;"
+    )
+    assert f"succeeded in {100 * late.mean:.0f} points more of its late episodes ({100 * late.low:+.0f} to" in plain
+    assert f"and in {100 * early.mean:.0f} points more over the first half of training" in plain
+    assert plain.endswith(
+        "By the pre-registered rule the difference in the late share and speed is clear of chance, and a handicap of "
+        "the smallest effect of interest planted in TD3 was detected, so the study could see an effect that large."
+    )
+    assert len(re.findall(r"\.(\s|$)", plain.split("** ", 1)[1])) == 3 and not re.search(r"\bp\b|TOST", plain)
+    rows = [line for line in text.splitlines() if line.startswith("| deciding, ")]
+    shown = f"{late.mean:+.3g} [{late.low:+.3g}, {late.high:+.3g}]"
+    assert rows[0] == f"| deciding, primary | late-window Case-1 share | {shown} | better |"
+    assert [r.split(" | ")[0] for r in rows] == ["| deciding, primary"] * 2 + ["| deciding, secondary"] * 2
+    assert "| second, primary | episodes to a rolling Case-1 share of 50%" in text and "| first, primary |" in text
+    assert "not adjusted for its stop at look 1 of 3" in text and "TD3 collapsing on 0 of 16 pilot seeds" in text
+    assert "TD3 itself collapsed on 17 of its 42 seeds" in text and "The first pre-registered study (26 seeds" in text
+
+
+def test_the_three_studies_answer_counts_equivalence_only_where_the_control_was_detected(data):
+    study, text = _answer_of(data, _endpoints(28, 0.0, 0.0, 0.001))  # equivalent; the control planted nothing
+    assert not study.control_detected
+    assert _plain(text).startswith("**ATRTD3 was not shown to beat TD3.**")
+    assert "By the pre-registered rule both differences are smaller than their margins, and a handicap" in text
+    assert "was not detected, which qualifies every verdict." in text
+    assert "| deciding, primary | late-window Case-1 share |" in text and "| equivalent within ±0.126 |" in text
+
+
+def test_the_three_studies_answer_says_inconclusive_at_the_last_look_and_waits_while_the_study_goes_on(data):
+    from pathlib import Path
+
+    from replication.publish.base_pilot import read_readings
+    from replication.publish.second_study import read_studies
+    from replication.publish.third_study import three_studies_answer
+
+    study, text = _answer_of(data, _endpoints(28, 0.0, 0.0, 0.6, seed=1))
+    assert study.reading.stopped_at == 3
+    assert "neither difference is clear of chance nor shown smaller than their margins at 28 seeds" in text
+    root, _ = data
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    _endpoints(21, 0.0, 0.0, 0.6, seed=1).to_csv(export, index=False)
+    going = read_third_study(root, export)
+    committed = Path(__file__).resolve().parents[2] / "data"
+    base = next(r for r in read_readings(committed / "tables" / "base_pilot_endpoints.csv") if r.verdict.accepted)
+    with pytest.raises(ValueError, match="has not stopped yet"):
+        three_studies_answer(going, read_studies(committed), base)
