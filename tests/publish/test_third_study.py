@@ -230,3 +230,31 @@ def test_the_three_studies_answer_says_inconclusive_at_the_last_look_and_waits_w
     base = next(r for r in read_readings(committed / "tables" / "base_pilot_endpoints.csv") if r.verdict.accepted)
     with pytest.raises(ValueError, match="has not stopped yet"):
         three_studies_answer(going, read_studies(committed), base)
+
+
+def test_the_readme_answers_from_the_second_study_until_the_deciding_one_stops_then_from_all_three(data):
+    """``replicate readme``'s answer block on a copy of the committed tables: the second study's
+    answer while the deciding study has no plan or goes on, the three studies' once it stopped."""
+    from pathlib import Path
+
+    from replication.publish.readme import TABLES
+
+    committed = Path(__file__).resolve().parents[2] / "data"
+    root, write_plan = data
+    shutil.copytree(committed / "tables", root / "tables", dirs_exist_ok=True)
+    (root / "tables" / "confirmatory_third_endpoints.csv").unlink(missing_ok=True)
+    for name in ("confirmatory", "confirmatory_second"):
+        (root / name).mkdir(exist_ok=True)
+        shutil.copy(committed / name / "preregistration.yaml", root / name / "preregistration.yaml")
+    source, answer = TABLES["answer"]
+    table = root / Path(source).relative_to("data")
+    second = answer(table)
+    assert "Until it reports, the answer above is the second study's." in second
+    write_plan()
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    _endpoints(21, 0.0, 0.0, 0.6, seed=1).to_csv(export, index=False)  # it goes on after look 2
+    assert answer(table) == second
+    _endpoints(14, 0.3, 0.3, 0.05).to_csv(export, index=False)  # it stops at look 1
+    three = answer(table)
+    assert three.startswith("**ATRTD3 beat TD3.** In the deciding study, on a base where TD3 learns")
+    assert "| deciding, primary |" in three and "| second, primary |" in three and "Until it reports" not in three
