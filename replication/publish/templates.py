@@ -15,8 +15,9 @@ __all__ = ["endpoint_value", "number", "render", "signed", "signed_number"]
 
 def number(value: float, digits: int = 0, sign: bool = False) -> str:
     """``value`` at ``digits`` decimals with thousands separated ("1,504", "+0.05"); "+" before a
-    positive value where ``sign``. A negative value keeps its minus sign (ASCII "-", as the tables)."""
-    return f"{value:{'+' if sign else ''},.{digits}f}"
+    positive value where ``sign``. A negative value keeps its minus sign (ASCII "-", as the tables); one
+    that rounds to zero loses it ("0", "+0")."""
+    return f"{value:{'+' if sign else ''}z,.{digits}f}"
 
 
 def signed_number(value: float, digits: int = 0) -> str:

@@ -190,7 +190,7 @@ def test_the_three_studies_answer_leads_with_the_deciding_study_in_plain_words_w
     assert f"succeeded in {100 * late.mean:.0f} points more of its late episodes ({100 * late.low:+.0f} to" in plain
     assert f"and in {100 * early.mean:.0f} points more over the first half of training" in plain
     assert plain.endswith(
-        "By the pre-registered rule the difference in the late share and speed is clear of chance, and a handicap of "
+        "By the pre-registered rule the differences in the late share and speed are clear of chance, and a handicap of "
         "the smallest effect of interest planted in TD3 was detected, so the study could see an effect that large."
     )
     assert len(re.findall(r"\.(\s|$)", plain.split("** ", 1)[1])) == 3 and not re.search(r"\bp\b|TOST", plain)
@@ -210,6 +210,9 @@ def test_the_three_studies_answer_counts_equivalence_only_where_the_control_was_
     assert "By the pre-registered rule both differences are smaller than their margins, and a handicap" in text
     assert "was not detected, which qualifies every verdict." in text
     assert "| deciding, primary | late-window Case-1 share |" in text and "| equivalent within ±0.126 |" in text
+    assert "ATRTD3 succeeded in 0 points more of its late episodes (-0 " not in text  # no minus zero
+    _, one = _answer_of(data, _endpoints(28, 0.01, 0.3, 0.001))  # a point more, a point in words
+    assert "ATRTD3 succeeded in 1 point more of its late episodes" in one
 
 
 def test_the_three_studies_answer_says_inconclusive_at_the_last_look_and_waits_while_the_study_goes_on(data):

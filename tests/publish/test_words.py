@@ -170,3 +170,10 @@ def test_no_sentence_of_a_results_block_or_a_notebooks_words_is_built_in_an_f_st
                 if len(re.findall(r"[A-Za-z']{2,}", text)) >= 4:
                     found.append(f"{name}.py:{node.lineno}: {text!r}")
     assert not found, found
+
+
+def test_a_number_that_rounds_to_zero_is_written_without_a_minus_sign():
+    from replication.publish.templates import number
+
+    assert [number(-0.4), number(-0.4, sign=True), number(-1.6), number(-0.004, 2)] == ["0", "+0", "-2", "0.00"]
+    assert number(1504.2) == "1,504" and number(0.049, 2, sign=True) == "+0.05"
