@@ -199,10 +199,6 @@ def three_studies_answer(study: ThirdStudy, earlier: SecondStudy, base: BaseRead
         raise ValueError("the deciding study has not stopped yet: the answer waits for its stopping look")
     words = {e.endpoint: DECISION_WORDS[reading.decisions[e.endpoint]] for e in study.comparison}
     headline = claim_headline(words, dict.fromkeys(words, study.control_detected))
-    said = {
-        e.endpoint: f"equivalent within ±{e.margin:.3g}" if words[e.endpoint] == "equivalent" else words[e.endpoint]
-        for e in study.comparison
-    }
     by = {w: [NOUNS[e] for e in words if words[e] == w] for w in DECISION_WORDS.values()}
     return render(
         "answer_three",
@@ -211,7 +207,7 @@ def three_studies_answer(study: ThirdStudy, earlier: SecondStudy, base: BaseRead
         first=earlier.first,
         base=base,
         headline=headline,
-        said=said,
+        words=words,
         decided=by["better"] + by["worse"],
         equivalent=by["equivalent"],
         open_=by["inconclusive"],
