@@ -14,6 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from replication.analysis.claims import PAPER_LATE_CLAIM, claimed
 from replication.analysis.confirmatory import endpoint_label, paired_interval
 from replication.analysis.deciding import (
     ClaimReading,
@@ -89,6 +90,25 @@ class ThirdStudy:
     """Read once the study has stopped, on the stopping look's seeds."""
     claims: tuple[ClaimReading, ...] = ()
     """The paper's Fig. 9 claims, read with the secondaries."""
+    td3_late_mean: float | None = None
+    """TD3's mean late share over the seeds read (None before a look is read)."""
+
+    @property
+    def seeds_read(self) -> int:
+        """Seeds per arm of the estimates: the stopping look's (a look trained past the stop changes
+        nothing), else the last complete look's; 0 before a look is read."""
+        if self.reading is None or self.plan.looks is None:
+            return 0
+        return self.plan.looks.seeds[(self.reading.stopped_at or self.reading.looks_read) - 1]
+
+    @property
+    def late_gain_reachable(self) -> bool:
+        """Whether a late-share gain of the margin could happen at all: TD3's mean late share plus the
+        margin stays below 1, the share's ceiling. Where not, an equivalence on the late share says in
+        effect only that ATRTD3 is not worse by more than the margin, its upper bound met by the
+        ceiling, not by the test (as the second study's speed margin, which TD3's own time bounded)."""
+        late = next(e for e in self.plan.endpoints if e.name == "late_success")
+        return self.td3_late_mean is None or self.td3_late_mean + late.margin < 1
 
     @property
     def control_detected(self) -> bool:
@@ -153,18 +173,24 @@ def read_third_study(data: Path, endpoints: Path) -> ThirdStudy | None:
     reading = sequential_reading(plan, values) if values is not None and read else None
     waiting = None if reading is not None and reading.stopped else (reading.looks_read + 1 if reading else 1)
     complete, planned = _look_runs(plan, waiting or len(plan.looks.seeds), path.parent)
+    study = ThirdStudy(plan, plan_path, complete, planned, waiting, reading)
     if reading is None or values is None:
-        return ThirdStudy(plan, plan_path, complete, planned, waiting, None)
+        return study
     x, y = plan.primary
     handicapped = plan.controls["positive_control"].algorithm
-    seeds = plan.looks.seeds[(reading.stopped_at or reading.looks_read) - 1]
-    comparison = _estimates(plan, values, ("comparison", x), ("comparison", y), seeds)
-    control = _estimates(plan, values, ("comparison", handicapped), ("positive_control", handicapped), seeds)
+    seeds = study.seeds_read
+    _, td3_late = look_pairs(plan, values["late_success"], ("comparison", x), ("comparison", y), seeds)
+    study = replace(
+        study,
+        comparison=_estimates(plan, values, ("comparison", x), ("comparison", y), seeds),
+        control=_estimates(plan, values, ("comparison", handicapped), ("positive_control", handicapped), seeds),
+        td3_late_mean=float(td3_late.mean()),
+    )
     if not reading.stopped:
-        return ThirdStudy(plan, plan_path, complete, planned, waiting, reading, comparison, control)
-    secondaries = _secondaries(plan, values, seeds)
-    claims = tuple(fig9_readings(plan, values, seeds))
-    return ThirdStudy(plan, plan_path, complete, planned, waiting, reading, comparison, control, secondaries, claims)
+        return study
+    return replace(
+        study, secondaries=_secondaries(plan, values, seeds), claims=tuple(fig9_readings(plan, values, seeds))
+    )
 
 
 def third_text(study: ThirdStudy | None) -> str:
@@ -190,7 +216,8 @@ DECISION_WORDS = {"superior": "better", "inferior": "worse", "equivalent": "equi
 
 def three_studies_answer(study: ThirdStudy, earlier: SecondStudy, base: BaseReading) -> str:
     """The answer once the deciding study has stopped (``answer_three.md.j2``): the headline from its two
-    primaries' decisions (an equivalence counting only where its positive control was detected), three
+    primaries' decisions (an equivalence counting only where its positive control was detected, and on
+    the late share only where a gain of its margin was within reach: :attr:`ThirdStudy.late_gain_reachable`), three
     plain sentences without p-values, the table of ATRTD3 − TD3 in all three studies with each
     pre-registered verdict, and what the two earlier studies (``earlier``, the second with its first)
     were beside this one, on the base the base pilot accepted (``base``). ValueError before it stopped."""
@@ -198,10 +225,13 @@ def three_studies_answer(study: ThirdStudy, earlier: SecondStudy, base: BaseRead
     if reading is None or not reading.stopped:
         raise ValueError("the deciding study has not stopped yet: the answer waits for its stopping look")
     words = {e.endpoint: DECISION_WORDS[reading.decisions[e.endpoint]] for e in study.comparison}
-    headline = claim_headline(words, dict.fromkeys(words, study.control_detected))
+    informative = dict.fromkeys(words, study.control_detected)
+    informative["late_success"] = study.control_detected and study.late_gain_reachable
+    headline = claim_headline(words, informative)
     by = {w: [NOUNS[e] for e in words if words[e] == w] for w in DECISION_WORDS.values()}
     return render(
         "answer_three",
+        late_claim=claimed(PAPER_LATE_CLAIM),
         t=study,
         s=earlier,
         first=earlier.first,

@@ -261,3 +261,22 @@ def test_the_readme_answers_from_the_second_study_until_the_deciding_one_stops_t
     three = answer(table)
     assert three.startswith("**ATRTD3 beat TD3.** In the deciding study, on a base where TD3 learns")
     assert "| deciding, primary |" in three and "| second, primary |" in three and "Until it reports" not in three
+
+
+def test_an_equivalence_on_the_late_share_that_the_ceiling_made_is_said_as_not_worse_only(data):
+    values = _endpoints(28, 0.0, 0.0, 0.001)  # equivalent, the control planted nothing
+    values["late_success"] = np.minimum(values["late_success"] + 0.14, 1.0)  # TD3 near 0.89: no room for +0.126
+    study, text = _answer_of(data, values)
+    assert study.reading.decisions["late_success"] == "equivalent" and not study.late_gain_reachable
+    td3 = values[(values["arm"] == "comparison") & (values["algorithm"] == "td3")]
+    read = td3[td3["group"] < 437 + study.seeds_read]
+    assert study.td3_late_mean == pytest.approx(read["late_success"].mean())  # over the seeds read
+    assert "| equivalent within ±0.126 † |" in text
+    assert (
+        f"† TD3's mean late share here, {study.td3_late_mean:.2f}, leaves less than the margin below the ceiling"
+        in text
+    )
+    assert "(nor of the paper's 15.90%)" in text
+    assert "- The late share's equivalence is one-sided in effect: TD3's mean late share" in third_text(study)
+    _, room = _answer_of(data, _endpoints(28, 0.0, 0.0, 0.001))  # TD3 near 0.75: a gain of the margin could happen
+    assert "†" not in room
