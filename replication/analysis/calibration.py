@@ -130,18 +130,29 @@ def held_out_kept_specs(algorithm: str, held_out: str | Path = "data/held_out_th
             f"the deciding constants of {algorithm!r} are not chosen yet; run: replicate held-out --round third, "
             "then replicate held-out --round third --export"
         )
-    kept = next(name for name, r in THIRD_HELD_OUT.items() if r.constants == DECIDING_KEPT[algorithm])
+    kept = next((name for name, r in THIRD_HELD_OUT.items() if r.constants == DECIDING_KEPT[algorithm]), None)
+    if kept is None:
+        raise ValueError(
+            f"the deciding constants of {algorithm!r} are {DECIDING_KEPT[algorithm]!r}, which no held-out setting "
+            f"trains; expected one of {[r.constants for r in THIRD_HELD_OUT.values()]}"
+        )
     specs = reading_specs(THIRD_HELD_OUT, [kept], None, held_out, "held-out setting")
     return [s for s in specs if s.algorithm == algorithm]
 
 
 def load_held_out_kept(algorithm: str, held_out: str | Path = "data/held_out_third") -> pd.DataFrame:
     """The deciding primaries (:data:`DECIDING_ENDPOINTS`) per seed (index group) of ``algorithm``'s
-    complete held-out runs at its kept constants (:func:`held_out_kept_specs`): its spread at the
-    deciding study's configuration, the design's sensitivity (``deciding.design_table(other=)``)."""
-    logs, _ = load_complete_runs(
-        held_out_kept_specs(algorithm, held_out), "setting", f"no complete held-out {algorithm} run under {held_out}"
-    )
+    held-out runs at its kept constants (:func:`held_out_kept_specs`), every one complete (ValueError
+    otherwise): its spread at the deciding study's configuration, on six seeds a rough one, for the
+    design's sensitivity (``deciding.design_table(other=)``)."""
+    specs = held_out_kept_specs(algorithm, held_out)
+    missing = [s.name for s in specs if not s.recorded_complete]
+    if missing:
+        raise ValueError(
+            f"{len(missing)} of the {len(specs)} held-out {algorithm} runs under {held_out} are not complete "
+            f"({missing[0]} first); train them with: replicate held-out --round third"
+        )
+    logs, _ = load_complete_runs(specs, "setting", f"no complete held-out {algorithm} run under {held_out}")
     return per_seed_endpoints(logs, DECIDING_ENDPOINTS, ["group"])
 
 

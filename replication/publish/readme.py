@@ -274,9 +274,10 @@ def _calibration_third(root: Path) -> str:
     :data:`~replication.experiments.calibration.DECIDING_FACTORS`, its effect on both primaries against
     TD3's held-out runs at the deciding constants, and the factor the plan plants
     (:func:`~replication.analysis.calibration.chosen_factor`, nearest the late share's margin, from the
-    base pilot's export beside ``root``); while the constants or runs are missing, how far it is."""
+    base pilot's export beside ``root``); while the constants or runs (the handicaps' and their base's,
+    TD3's held-out runs at the kept constants) are missing, how far it is."""
     from replication.analysis import deciding
-    from replication.analysis.calibration import load_deciding_calibration
+    from replication.analysis.calibration import held_out_kept_specs, load_deciding_calibration
     from replication.experiments.calibration import deciding_calibration_specs
     from replication.experiments.constants import CONSTANTS
     from replication.experiments.readings import DECIDING_BASE
@@ -287,6 +288,7 @@ def _calibration_third(root: Path) -> str:
     if "td3" not in CONSTANTS["deciding"]:
         return calibration_third_text(None, margin, complete=0, planned=0)
     specs = deciding_calibration_specs(CONSTANTS["deciding"]["td3"], root)
+    specs += held_out_kept_specs("td3", root.parent / "held_out_third")  # the base the handicaps pair with
     complete = sum(spec.recorded_complete for spec in specs)
     if complete < len(specs):
         return calibration_third_text(None, margin, complete=complete, planned=len(specs))
@@ -357,7 +359,11 @@ def _answer(path: Path) -> str:
         raise FileNotFoundError(0, "the second study's tests are not exported", str(path))
     studies, base = read_studies(path.parents[1]), _deciding_base(path.with_name("base_pilot_endpoints.csv"))
     third = read_third_study(path.parents[1], path.with_name("confirmatory_third_endpoints.csv"))
-    if third is not None and third.reading is not None and third.reading.stopped and base is not None:
+    if third is not None and third.reading is not None and third.reading.stopped:
+        if base is None:
+            raise ValueError(
+                "the deciding study has stopped, but no base of the base pilot is accepted: execute notebook 11"
+            )
         return three_studies_answer(third, studies, base)
     return two_studies_answer(studies, base)
 

@@ -103,10 +103,12 @@ class ThirdStudy:
 
     @property
     def late_gain_reachable(self) -> bool:
-        """Whether a late-share gain of the margin could happen at all: TD3's mean late share plus the
-        margin stays below 1, the share's ceiling. Where not, an equivalence on the late share says in
-        effect only that ATRTD3 is not worse by more than the margin, its upper bound met by the
-        ceiling, not by the test (as the second study's speed margin, which TD3's own time bounded)."""
+        """Whether a mean late-share gain of the margin could happen at all: TD3's mean late share over
+        the seeds read plus the margin stays below 1, the share's ceiling. Where not, an equivalence on
+        the late share says in effect only that ATRTD3 is not worse by more than the margin: its upper
+        side is bound mostly by the ceiling (a seed whose TD3 run is low may still gain more than the
+        margin, but the mean cannot), as the second study's speed margin was by TD3's own time. A sharp
+        cut of ours: near it, the upper side is already largely the ceiling's."""
         late = next(e for e in self.plan.endpoints if e.name == "late_success")
         return self.td3_late_mean is None or self.td3_late_mean + late.margin < 1
 
@@ -216,19 +218,19 @@ DECISION_WORDS = {"superior": "better", "inferior": "worse", "equivalent": "equi
 
 def three_studies_answer(study: ThirdStudy, earlier: SecondStudy, base: BaseReading) -> str:
     """The answer once the deciding study has stopped (``answer_three.md.j2``): the headline from its two
-    primaries' decisions (an equivalence counting only where its positive control was detected, and on
-    the late share only where a gain of its margin was within reach: :attr:`ThirdStudy.late_gain_reachable`), three
-    plain sentences without p-values, the table of ATRTD3 − TD3 in all three studies with each
-    pre-registered verdict, and what the two earlier studies (``earlier``, the second with its first)
-    were beside this one, on the base the base pilot accepted (``base``). ValueError before it stopped."""
+    primaries' decisions, an equivalence counting only where the positive control was detected on
+    that primary, and on the late share only where a mean gain of its margin was within reach
+    (:attr:`ThirdStudy.late_gain_reachable`); three plain sentences without p-values; the table of
+    ATRTD3 − TD3 in all three studies with each pre-registered verdict; and what the two earlier
+    studies (``earlier``, the second with its first) were beside this one, on the base the base pilot
+    accepted (``base``). ValueError before it stopped."""
     reading = study.reading
     if reading is None or not reading.stopped:
         raise ValueError("the deciding study has not stopped yet: the answer waits for its stopping look")
     words = {e.endpoint: DECISION_WORDS[reading.decisions[e.endpoint]] for e in study.comparison}
-    informative = dict.fromkeys(words, study.control_detected)
-    informative["late_success"] = study.control_detected and study.late_gain_reachable
-    headline = claim_headline(words, informative)
-    by = {w: [NOUNS[e] for e in words if words[e] == w] for w in DECISION_WORDS.values()}
+    found = {e: reading.control[e] == "superior" for e in words}
+    capped = words["late_success"] == "equivalent" and not study.late_gain_reachable
+    headline = claim_headline(words, {e: found[e] and not (capped and e == "late_success") for e in words})
     return render(
         "answer_three",
         late_claim=claimed(PAPER_LATE_CLAIM),
@@ -238,7 +240,8 @@ def three_studies_answer(study: ThirdStudy, earlier: SecondStudy, base: BaseRead
         base=base,
         headline=headline,
         words=words,
-        decided=by["better"] + by["worse"],
-        equivalent=by["equivalent"],
-        open_=by["inconclusive"],
+        nouns={e: NOUNS[e] for e in words},
+        capped=capped,
+        found=[NOUNS[e] for e in words if found[e]],
+        missed=[NOUNS[e] for e in words if not found[e]],
     )

@@ -34,9 +34,10 @@ def test_before_its_runs_the_block_says_how_far_the_calibration_is():
 @pytest.mark.parametrize(
     ("effects", "chosen", "words"),
     [
-        ({0.7: -0.04, 0.5: -0.14, 0.25: -0.3}, 0.5, "beyond it by 0.014, so the control is planted a little above"),
-        ({0.7: -0.04, 0.5: -0.11, 0.25: -0.3}, 0.5, "short of it by 0.016, so the control is planted a little below"),
-        ({0.7: -0.09, 0.5: -0.2, 0.25: -0.3}, 0.7, "short of it by 0.036"),
+        ({0.7: -0.04, 0.5: -0.14, 0.25: -0.3}, 0.5, "and within its 95% interval on these seeds"),
+        ({0.7: -0.04, 0.5: -0.11, 0.25: -0.3}, 0.5, "and within its 95% interval on these seeds"),
+        ({0.7: -0.04, 0.5: -0.17, 0.25: -0.3}, 0.5, "beyond it by 0.044, more than its 95% interval"),
+        ({0.7: -0.09, 0.5: -0.2, 0.25: -0.3}, 0.7, "short of it by 0.036, more than its 95% interval"),
     ],
 )
 def test_the_block_plants_the_factor_nearest_the_margin_and_says_on_which_side(effects, chosen, words):
@@ -49,4 +50,6 @@ def test_the_block_plants_the_factor_nearest_the_margin_and_says_on_which_side(e
     d = values.loc[(deciding_setting_name(chosen), "td3"), "late_success"].to_numpy()
     d = d - values.loc[("td3_base", "td3"), "late_success"].to_numpy()
     half = stats.t.ppf(0.975, 5) * d.std(ddof=1) / np.sqrt(6)
-    assert f"±{half:.3f} wide each way" in text
+    assert f"(±{half:.3f})" in text and half < 0.03  # the side is named only beyond the interval
+    named = "beyond it" in words or "short of it" in words
+    assert ("planted above the smallest effect" in text or "planted below the smallest effect" in text) == named

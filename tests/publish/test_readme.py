@@ -157,3 +157,29 @@ def test_no_page_shows_an_estimate_outside_its_own_interval():
             checked += 1
             assert number(low) <= number(value) <= number(high), f"{page.name}: {value} [{low}, {high}]"
     assert checked > 100
+
+
+def test_a_sequential_plan_renders_its_looks_its_power_both_ways_its_sensitivity_and_its_dropped_control(
+    sequential_plan,
+):
+    from replication.publish.readme import _plan_table
+
+    row = {
+        "late_success": {"superiority": 0.9, "equivalence": 0.81},
+        "positive_control": {"at_margin": 0.92, "at_none": 0.9},
+    }
+    power = {"simulations": 20000, "sensitivity": {28: row}}
+    text = _plan_table(sequential_plan(lambda plan: {"power": {**plan["power"], **power}}), [])
+    lines = text.splitlines()
+    assert (
+        "| looks | at 14, 21, 28 seeds per arm; lan-demets-obrien-fleming spending of α 0.0125 per primary |" in lines
+    )
+    assert (
+        "| power | late success superiority 0.91, equivalence 0.83; early success superiority 0.93, equivalence 0.85; "
+        "all superiority 0.87, equivalence 0.74 at 28 seeds (target 0.8;" in text
+    )
+    assert (
+        "| power, sensitivity | late success superiority 0.90, equivalence 0.81; positive control at margin 0.92, "
+        "at none 0.90 at 28 seeds, the compared arm resampled from its own held-out seeds |" in lines
+    )
+    assert "| negative control | dropped: it passed in both earlier studies |" in lines

@@ -185,13 +185,16 @@ def test_the_three_studies_answer_leads_with_the_deciding_study_in_plain_words_w
     late, early = study.comparison
     plain = _plain(text)
     assert plain.startswith(
-        "**ATRTD3 beat TD3.** In the deciding study, on a base where TD3 learns, both trained on the same 14 seeds;"
+        "**ATRTD3 beat TD3.** In the deciding study, on a base where TD3 learns, both trained on the same seeds, "
+        "read on 14 of them per algorithm, where the pre-registered rule stopped the study;"
     )
-    assert f"succeeded in {100 * late.mean:.0f} points more of its late episodes ({100 * late.low:+.0f} to" in plain
+    late_range = f"({100 * late.low:+.1f} to {100 * late.high:+.1f} points)"
+    assert f"succeeded in {100 * late.mean:.0f} points more of its late episodes {late_range}" in plain
     assert f"and in {100 * early.mean:.0f} points more over the first half of training" in plain
     assert plain.endswith(
-        "By the pre-registered rule the differences in the late share and speed are clear of chance, and a handicap of "
-        "the smallest effect of interest planted in TD3 was detected, so the study could see an effect that large."
+        "By the pre-registered rule the difference in the late share is clear of chance; the difference in speed is "
+        "clear of chance, and a handicap of about the smallest effect of interest planted in TD3 was detected on both "
+        "primaries, so the study could see an effect that large."
     )
     assert len(re.findall(r"\.(\s|$)", plain.split("** ", 1)[1])) == 3 and not re.search(r"\bp\b|TOST", plain)
     rows = [line for line in text.splitlines() if line.startswith("| deciding, ")]
@@ -201,18 +204,89 @@ def test_the_three_studies_answer_leads_with_the_deciding_study_in_plain_words_w
     assert "| second, primary | episodes to a rolling Case-1 share of 50%" in text and "| first, primary |" in text
     assert "not adjusted for its stop at look 1 of 3" in text and "TD3 collapsing on 0 of 16 pilot seeds" in text
     assert "TD3 itself collapsed on 17 of its 42 seeds" in text and "The first pre-registered study (26 seeds" in text
+    assert "Deviation" not in text
+
+
+def test_the_three_studies_answer_reads_the_stopping_looks_seeds_and_names_looks_trained_past_it(data):
+    study, text = _answer_of(data, _endpoints(28, 0.3, 0.3, 0.05))  # 28 seeds trained, stopped at look 1
+    assert study.reading.stopped_at == 1 and study.seeds_read == 14 and study.reading.beyond_stop == 2
+    assert "read on 14 of them per algorithm, where the pre-registered rule stopped the study" in text
+    assert (
+        "Deviation: 2 looks trained after the study stopped; the verdicts and intervals are the stopping look's."
+        in text
+    )
 
 
 def test_the_three_studies_answer_counts_equivalence_only_where_the_control_was_detected(data):
+    import re
+
     study, text = _answer_of(data, _endpoints(28, 0.0, 0.0, 0.001))  # equivalent; the control planted nothing
     assert not study.control_detected
     assert _plain(text).startswith("**ATRTD3 was not shown to beat TD3.**")
-    assert "By the pre-registered rule both differences are smaller than their margins, and a handicap" in text
-    assert "was not detected, which qualifies every verdict." in text
+    assert (
+        "By the pre-registered rule the difference in the late share is smaller than its margin; the difference in "
+        "speed is smaller than its margin, and a handicap" in text
+    )
+    assert "was not detected, which qualifies every verdict of no difference." in text
     assert "| deciding, primary | late-window Case-1 share |" in text and "| equivalent within ±0.126 |" in text
-    assert "ATRTD3 succeeded in 0 points more of its late episodes (-0 " not in text  # no minus zero
+    assert not re.search(r"[-+]0(?![.\d])", _plain(text))  # no signed whole zero: about as many, ends at a decimal
+    assert "ATRTD3 succeeded in about as many of its late episodes" in text
+    study, detected = _answer_of(data, _endpoints(28, 0.0, 0.3, 0.001))  # the same, the control planted
+    assert study.control_detected and study.reading.control["early_success"] == "superior"
+    assert _plain(detected).startswith(
+        "**ATRTD3 was not shown to beat TD3, and any difference is smaller than the pre-registered margins.**"
+    )
     _, one = _answer_of(data, _endpoints(28, 0.01, 0.3, 0.001))  # a point more, a point in words
     assert "ATRTD3 succeeded in 1 point more of its late episodes" in one
+
+
+@pytest.mark.parametrize(
+    ("late", "early", "said"),
+    [
+        ("superior", "open", "the difference in the late share is clear of chance; the difference in speed is neither "
+         "clear of chance nor shown smaller than its margin at 28 seeds"),
+        ("equivalent", "open", "the difference in the late share is smaller than its margin; the difference in speed "
+         "is neither clear of chance nor shown smaller than its margin at 28 seeds"),
+        ("open", "inferior", "the difference in the late share is neither clear of chance nor shown smaller than its "
+         "margin at 28 seeds; the difference in speed is clear of chance"),
+    ],
+)  # fmt: skip
+def test_each_primarys_decision_has_its_own_clause_in_every_combination(data, late, early, said):
+    from dataclasses import replace
+
+    study, _ = _answer_of(data, _endpoints(28, 0.0, 0.0, 0.6, seed=1))  # stops at look 3
+    decided = replace(study.reading, decisions={"late_success": late, "early_success": early})
+    study = replace(study, reading=decided)
+    text = _three(study)
+    assert f"By the pre-registered rule {said}, and a handicap" in text
+    assert "is clear of chance nor" not in text and "the one in" not in text
+
+
+def test_a_control_found_on_one_primary_qualifies_the_other(data):
+    from dataclasses import replace
+
+    study, _ = _answer_of(data, _endpoints(28, 0.0, 0.0, 0.001))
+    control = {"late_success": "superior", "early_success": "equivalent"}
+    decisions = {"late_success": "equivalent", "early_success": "equivalent"}
+    study = replace(study, reading=replace(study.reading, control=control, decisions=decisions))
+    text = _three(study)
+    assert (
+        "was detected on the late share but not on speed, which qualifies a verdict of no difference on speed." in text
+    )
+    assert _plain(text).startswith("**ATRTD3 was not shown to beat TD3.**")  # speed's equivalence unvouched
+
+
+def _three(study):
+    """The three studies' answer of ``study``, with the committed earlier studies and base."""
+    from pathlib import Path
+
+    from replication.publish.base_pilot import read_readings
+    from replication.publish.second_study import read_studies
+    from replication.publish.third_study import three_studies_answer
+
+    committed = Path(__file__).resolve().parents[2] / "data"
+    base = next(r for r in read_readings(committed / "tables" / "base_pilot_endpoints.csv") if r.verdict.accepted)
+    return three_studies_answer(study, read_studies(committed), base)
 
 
 def test_the_three_studies_answer_says_inconclusive_at_the_last_look_and_waits_while_the_study_goes_on(data):
@@ -224,7 +298,7 @@ def test_the_three_studies_answer_says_inconclusive_at_the_last_look_and_waits_w
 
     study, text = _answer_of(data, _endpoints(28, 0.0, 0.0, 0.6, seed=1))
     assert study.reading.stopped_at == 3
-    assert "neither difference is clear of chance nor shown smaller than their margins at 28 seeds" in text
+    assert "the difference in speed is neither clear of chance nor shown smaller than its margin at 28 seeds" in text
     root, _ = data
     export = root / "tables" / "confirmatory_third_endpoints.csv"
     _endpoints(21, 0.0, 0.0, 0.6, seed=1).to_csv(export, index=False)
@@ -264,45 +338,36 @@ def test_the_readme_answers_from_the_second_study_until_the_deciding_one_stops_t
 
 
 def test_an_equivalence_on_the_late_share_that_the_ceiling_made_is_said_as_not_worse_only(data):
-    values = _endpoints(28, 0.0, 0.0, 0.001)  # equivalent, the control planted nothing
+    values = _endpoints(28, 0.0, 0.3, 0.001)  # equivalent, the control planted and detected
     values["late_success"] = np.minimum(values["late_success"] + 0.14, 1.0)  # TD3 near 0.89: no room for +0.126
     study, text = _answer_of(data, values)
     assert study.reading.decisions["late_success"] == "equivalent" and not study.late_gain_reachable
+    assert study.control_detected and study.reading.stopped_at == 1 and study.seeds_read == 14
     td3 = values[(values["arm"] == "comparison") & (values["algorithm"] == "td3")]
-    read = td3[td3["group"] < 437 + study.seeds_read]
-    assert study.td3_late_mean == pytest.approx(read["late_success"].mean())  # over the seeds read
+    assert study.td3_late_mean == pytest.approx(td3["late_success"].iloc[:14].mean())  # the first look's seeds
     assert "| equivalent within ±0.126 † |" in text
+    assert "By the pre-registered rule ATRTD3 is not worse on the late share by more than its margin (†);" in text
+    headroom = f"{study.td3_late_mean:.3f}, leaves {1 - study.td3_late_mean:.3f} below the ceiling of 1"
+    assert f"† TD3's mean late share here, {headroom}, less than the margin of 0.126" in text
+    assert "(nor of the paper's 15.90%)" in text
+    assert _plain(text).startswith("**ATRTD3 was not shown to beat TD3.**")  # the ceiling's equivalence not counted
+    assert "- The late share's equivalence is one-sided in effect: TD3's mean late share" in third_text(study)
+    _, room = _answer_of(data, _endpoints(28, 0.0, 0.3, 0.001))  # TD3 near 0.75: a gain of the margin could happen
+    assert "†" not in room and "any difference is smaller than the pre-registered margins" in room
+
+
+def test_a_decision_whose_interval_lies_within_the_margin_is_said_to_be_by_less_than_it(data):
+    from dataclasses import replace
+
+    study, _ = _answer_of(data, _endpoints(14, 0.3, 0.3, 0.05))  # both better
+    late, early = study.comparison
+    study = replace(study, comparison=(replace(late, mean=0.05, low=0.02, high=0.08), early))
+    text = _three(study)
     assert (
-        f"† TD3's mean late share here, {study.td3_late_mean:.2f}, leaves less than the margin below the ceiling"
+        "| deciding, primary | late-window Case-1 share | +0.05 [+0.02, +0.08] | better, by less than the margin |"
         in text
     )
-    assert "(nor of the paper's 15.90%)" in text
-    assert "- The late share's equivalence is one-sided in effect: TD3's mean late share" in third_text(study)
-    _, room = _answer_of(data, _endpoints(28, 0.0, 0.0, 0.001))  # TD3 near 0.75: a gain of the margin could happen
-    assert "†" not in room
-
-
-def test_a_sequential_plan_renders_its_looks_its_power_both_ways_its_sensitivity_and_its_dropped_control(
-    sequential_plan,
-):
-    from replication.publish.readme import _plan_table
-
-    row = {
-        "late_success": {"superiority": 0.9, "equivalence": 0.81},
-        "positive_control": {"at_margin": 0.92, "at_none": 0.9},
-    }
-    power = {"simulations": 20000, "sensitivity": {28: row}}
-    text = _plan_table(sequential_plan(lambda plan: {"power": {**plan["power"], **power}}), [])
-    lines = text.splitlines()
     assert (
-        "| looks | at 14, 21, 28 seeds per arm; lan-demets-obrien-fleming spending of α 0.0125 per primary |" in lines
+        "| deciding, primary | Case-1 share over the first 50% of training |" in text
+        and text.count("by less than") == 1
     )
-    assert (
-        "| power | late success superiority 0.91, equivalence 0.83; early success superiority 0.93, equivalence 0.85; "
-        "all superiority 0.87, equivalence 0.74 at 28 seeds (target 0.8;" in text
-    )
-    assert (
-        "| power, sensitivity | late success superiority 0.90, equivalence 0.81; positive control at margin 0.92, "
-        "at none 0.90 at 28 seeds, the compared arm resampled from its own held-out seeds |" in lines
-    )
-    assert "| negative control | dropped: it passed in both earlier studies |" in lines
