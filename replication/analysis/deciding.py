@@ -213,6 +213,7 @@ def design_table(
     seed: int = 0,
     decimals: int | None = 9,
     other: pd.DataFrame | None = None,
+    ceiling: Sequence[float | None] | None = None,
 ) -> pd.DataFrame:
     """The group-sequential design at each largest seed count of ``seeds`` (one row each): its looks,
     each primary's power to be declared superior with a true effect of its margin and equivalent with
@@ -222,7 +223,9 @@ def design_table(
     (:func:`~replication.analysis.sequential.stop_with_control`). Primaries are the keys of
     ``margin`` (columns of ``endpoints``, higher better), resampled jointly; the same simulation seed
     at every size, the equivalence scenario on the next. ``other``: the compared arm's own per-seed
-    endpoints, where its spread may differ from TD3's (a sensitivity)."""
+    endpoints, where its spread may differ from TD3's (a sensitivity). ``ceiling``: per primary the
+    largest value the compared arm's shifted draws may take (1 for a share), another sensitivity: the
+    declared design shifts them unclipped."""
     names = list(margin)
     base = endpoints[names].to_numpy(dtype=np.float64)
     spread = None if other is None else other[names].to_numpy(dtype=np.float64)
@@ -233,11 +236,22 @@ def design_table(
         looks = looks_for(n)
         check_looks(looks, alpha)
         effect = primaries_design_power(
-            base, margins_, margins_, looks, alpha, simulations, seed, decimals, spread, control=planted
+            base,
+            margins_,
+            margins_,
+            looks,
+            alpha,
+            simulations,
+            seed,
+            decimals,
+            spread,
+            control=planted,
+            ceiling=ceiling,
         )
         none = primaries_design_power(
-            base, [0.0] * len(names), margins_, looks, alpha, simulations, seed + 1, decimals, spread, control=planted
-        )
+            base, [0.0] * len(names), margins_, looks, alpha, simulations, seed + 1, decimals, spread,
+            control=planted, ceiling=ceiling,
+        )  # fmt: skip
         row: dict[str, object] = {"seeds": n, "looks": looks}
         for j, name in enumerate(names):
             row[f"{name}_superiority"] = effect.superiority[j]

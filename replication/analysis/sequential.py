@@ -290,6 +290,7 @@ def primaries_design_power(
     other: ArrayLike | None = None,
     control: float | None = None,
     control_primary: int = 0,
+    ceiling: Sequence[float | None] | None = None,
 ) -> PrimariesDesign:
     """:func:`design_power` for several primaries (``base``: the pilot's seeds × primaries, each in
     its better direction, so that higher is better): seeds drawn jointly, each primary shifted by its
@@ -300,7 +301,11 @@ def primaries_design_power(
     ``control``: a positive control planted at this effect on primary ``control_primary`` (the
     compared arm's own seeds against a handicapped copy drawn from the pilot's rows, on the same
     simulated seeds), read by the same rule; the study then stops only once that primary of the
-    control is decided too (:func:`stop_with_control`)."""
+    control is decided too (:func:`stop_with_control`).
+
+    ``ceiling``: per primary the largest value it can take (1 for a share; None for none): the shifted
+    arm's draws are clipped there, so that an effect cannot carry a seed past what the endpoint allows
+    (the realised mean effect then falls short of ``effects`` near the ceiling)."""
     values, n = _pilot_values(base), _check_looks(looks)
     spread = None if other is None else _pilot_values(other)
     if spread is not None and spread.shape[1] != values.shape[1]:
@@ -310,6 +315,10 @@ def primaries_design_power(
             f"one effect and one margin per primary ({values.shape[1]}), got {len(effects)} and {len(margins)}"
         )
     x, y = _draws(values, np.asarray(effects, dtype=np.float64), n_simulations, n[-1], seed, spread)
+    if ceiling is not None:
+        if len(ceiling) != values.shape[1]:
+            raise ValueError(f"one ceiling per primary ({values.shape[1]}), got {len(ceiling)}")
+        x = np.minimum(x, np.array([np.inf if c is None else c for c in ceiling], dtype=np.float64))
     outcome = sequential_decisions(x - y, margins, looks, alpha, decimals)
     stopped, detected = outcome.stopped, None
     if control is not None:

@@ -188,3 +188,18 @@ def test_a_planted_control_in_the_rule_is_read_until_decided_and_only_delays_the
     assert big.control_detected > checked.control_detected
     # detection at the margin matches the comparison's own power there: the same rule on the same spread
     assert checked.control_detected == pytest.approx(plain.superiority[0], abs=0.05)
+
+
+def test_a_ceiling_clips_the_shifted_arm_so_that_an_effect_near_it_is_seen_less_often():
+    from replication.analysis.sequential import primaries_design_power
+
+    rng = np.random.default_rng(4)
+    high = rng.uniform(0.7, 0.99, size=(16, 1))  # shares near 1: a gain of 0.08 passes the ceiling often
+    looks, args = (14, 21, 28), {"n_simulations": 4000, "seed": 2, "decimals": 9}
+    free = primaries_design_power(high, [0.08], [0.1], looks, 0.0125, **args)
+    far = primaries_design_power(high, [0.08], [0.1], looks, 0.0125, ceiling=[10.0], **args)
+    capped = primaries_design_power(high, [0.08], [0.1], looks, 0.0125, ceiling=[1.0], **args)
+    assert far == free  # a ceiling nothing reaches changes nothing
+    assert capped.superiority[0] < free.superiority[0] - 0.08  # the realised effect falls short of 0.08
+    with pytest.raises(ValueError, match=r"one ceiling per primary \(1\), got 2"):
+        primaries_design_power(high, [0.1], [0.1], looks, 0.0125, ceiling=[1.0, None], **args)
