@@ -168,7 +168,8 @@ def test_a_sequential_plan_renders_its_looks_its_power_both_ways_its_sensitivity
         "late_success": {"superiority": 0.9, "equivalence": 0.81},
         "positive_control": {"at_margin": 0.92, "at_none": 0.9},
     }
-    power = {"simulations": 20000, "sensitivity": {28: row}}
+    basis = "the compared arm resampled from its own held-out seeds"
+    power = {"simulations": 20000, "sensitivity": {"atrtd3_spread": {"basis": basis, "table": {28: row}}}}
     text = _plan_table(sequential_plan(lambda plan: {"power": {**plan["power"], **power}}), [])
     lines = text.splitlines()
     assert (
@@ -179,7 +180,7 @@ def test_a_sequential_plan_renders_its_looks_its_power_both_ways_its_sensitivity
         "all superiority 0.87, equivalence 0.74 at 28 seeds (target 0.8;" in text
     )
     assert (
-        "| power, sensitivity | late success superiority 0.90, equivalence 0.81; positive control at margin 0.92, "
-        "at none 0.90 at 28 seeds, the compared arm resampled from its own held-out seeds |" in lines
+        "| power, sensitivity: atrtd3 spread | late success superiority 0.90, equivalence 0.81; positive control at "
+        "margin 0.92, at none 0.90 at 28 seeds (the compared arm resampled from its own held-out seeds) |" in lines
     )
     assert "| negative control | dropped: it passed in both earlier studies |" in lines
