@@ -82,9 +82,11 @@ def test_the_deciding_calibration_scales_the_deciding_constants_rates_on_the_dec
         assert agent.actor_lr == pytest.approx(factor * defaults.actor_lr) and agent.exploration_noise == 0.15
         assert agent.hidden_sizes == (256, 256) and agent.normalize_critic_actions
     assert DECIDING_FACTORS == (0.7, 0.5, 0.25)
-    assert cli.main(["calibrate", "--round", "third", "--output", str(tmp_path)]) == 2  # no deciding constants yet
     seen = []
     monkeypatch.setattr(commands, "_study", lambda specs, options, output: seen.append((specs, output)) or 0)
+    monkeypatch.setitem(constants.CONSTANTS, "deciding", {})  # before the held-out export
+    assert cli.main(["calibrate", "--round", "third", "--output", str(tmp_path)]) == 2  # no deciding constants yet
+    assert seen == []
     monkeypatch.setitem(constants.CONSTANTS, "deciding", {"td3": {"agent.actor_lr": 4e-4}})
     assert cli.main(["calibrate", "--round", "third", "--jobs", "1"]) == 0
     trained, output = seen[-1]
