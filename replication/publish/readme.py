@@ -246,7 +246,7 @@ def _held_out_third(root: Path) -> str:
     complete = sum(spec.recorded_complete for spec in runs)
     seeds = f"{THIRD_HELD_OUT_SEEDS[0]}–{THIRD_HELD_OUT_SEEDS[-1]}"
     if complete < len(runs):
-        return _block("held_out_third", complete=complete, planned=len(runs), seeds=seeds, rows=None)
+        return _block("held_out_third", complete=complete, planned=len(runs), seeds=seeds, rows=None, ceiling=None)
     rows = []
     for algorithm, chosen in held_out_choice(root).items():
         study = open_study(root.parent / "tuning" / "tuning.sqlite3", algorithm, setting_of(THIRD), THIRD)
@@ -266,7 +266,41 @@ def _held_out_third(root: Path) -> str:
                 "kept": chosen["kept"],
             }
         )
-    return _block("held_out_third", complete=complete, planned=len(runs), seeds=seeds, rows=rows)
+    td3 = next(r for r in rows if r["algorithm"] == "td3")
+    return _block(
+        "held_out_third",
+        complete=complete,
+        planned=len(runs),
+        seeds=seeds,
+        rows=rows,
+        ceiling=_ceiling(kept_late_mean(root, str(td3["kept"])), root.parent / "tables" / "base_pilot_endpoints.csv"),
+    )
+
+
+def kept_late_mean(root: Path, kept: str) -> float:
+    """TD3's mean late share on the held-out runs under ``root`` at its ``kept`` constants
+    (``third_round`` or ``defaults``): the level the deciding study's TD3 starts from."""
+    from replication.analysis.confirmatory import per_seed_endpoints
+    from replication.analysis.evidence import load_complete_runs
+    from replication.experiments.readings import THIRD_HELD_OUT, reading_specs
+
+    name = next(n for n, r in THIRD_HELD_OUT.items() if r.constants == kept)
+    specs = [s for s in reading_specs(THIRD_HELD_OUT, [name], None, root, "held-out setting") if s.algorithm == "td3"]
+    logs, _ = load_complete_runs(specs, "setting", f"no complete held-out TD3 run under {root}")
+    return float(per_seed_endpoints(logs, ["late_success"], ["group"])["late_success"].mean())
+
+
+def _ceiling(td3_late: float, pilot: Path) -> dict[str, float]:
+    """The late share's ceiling against the deciding margin: TD3's kept late mean, the margin (from the
+    base pilot's export ``pilot``), the paper's late-stage claim and the share it would need."""
+    from replication.analysis import deciding
+    from replication.analysis.claims import PAPER_LATE_CLAIM, claimed
+    from replication.experiments.readings import DECIDING_BASE
+
+    endpoints = pd.read_csv(pilot)
+    margin = deciding.margins(endpoints[endpoints["setting"] == DECIDING_BASE])["late_success"]
+    claim = claimed(PAPER_LATE_CLAIM)
+    return {"td3_late": td3_late, "margin": margin, "claim": claim, "needed": td3_late * (1 + claim / 100)}
 
 
 def _calibration_third(root: Path) -> str:
