@@ -286,7 +286,9 @@ def kept_late_mean(root: Path, kept: str) -> float:
 
     name = next(n for n, r in THIRD_HELD_OUT.items() if r.constants == kept)
     specs = [s for s in reading_specs(THIRD_HELD_OUT, [name], None, root, "held-out setting") if s.algorithm == "td3"]
-    logs, _ = load_complete_runs(specs, "setting", f"no complete held-out TD3 run under {root}")
+    logs, _ = load_complete_runs(
+        specs, "setting", "no complete held-out TD3 run; train: replicate held-out --round third"
+    )
     return float(per_seed_endpoints(logs, ["late_success"], ["group"])["late_success"].mean())
 
 
