@@ -121,31 +121,37 @@ DECIDING_ENDPOINTS = ("late_success", "early_success")
 """The deciding study's primaries, on which its handicaps are measured."""
 
 
-def held_out_kept_specs(algorithm: str, held_out: str | Path = "data/held_out_third") -> list[RunSpec]:
-    """``algorithm``'s held-out runs under ``held_out`` at the constants the deciding study kept
-    (:data:`~replication.experiments.constants.DECIDING_KEPT`): the deciding study's own configuration
+def held_out_kept_specs(
+    algorithm: str, held_out: str | Path = "data/held_out_third", kept: str | None = None
+) -> list[RunSpec]:
+    """``algorithm``'s held-out runs under ``held_out`` at its ``kept`` constants (``third_round`` or
+    ``defaults``; default: those the deciding study kept,
+    :data:`~replication.experiments.constants.DECIDING_KEPT`): the deciding study's own configuration
     on the held-out seeds. ValueError, naming the commands, while the constants are not chosen."""
-    if algorithm not in DECIDING_KEPT:
+    if kept is None and algorithm not in DECIDING_KEPT:
         raise ValueError(
             f"the deciding constants of {algorithm!r} are not chosen yet; run: replicate held-out --round third, "
             "then replicate held-out --round third --export"
         )
-    kept = next((name for name, r in THIRD_HELD_OUT.items() if r.constants == DECIDING_KEPT[algorithm]), None)
-    if kept is None:
+    constants = DECIDING_KEPT[algorithm] if kept is None else kept
+    name = next((name for name, r in THIRD_HELD_OUT.items() if r.constants == constants), None)
+    if name is None:
         raise ValueError(
-            f"the deciding constants of {algorithm!r} are {DECIDING_KEPT[algorithm]!r}, which no held-out setting "
-            f"trains; expected one of {[r.constants for r in THIRD_HELD_OUT.values()]}"
+            f"the constants {constants!r} of {algorithm!r} are none that a held-out setting trains; expected one "
+            f"of {[r.constants for r in THIRD_HELD_OUT.values()]}"
         )
-    specs = reading_specs(THIRD_HELD_OUT, [kept], None, held_out, "held-out setting")
+    specs = reading_specs(THIRD_HELD_OUT, [name], None, held_out, "held-out setting")
     return [s for s in specs if s.algorithm == algorithm]
 
 
-def load_held_out_kept(algorithm: str, held_out: str | Path = "data/held_out_third") -> pd.DataFrame:
+def load_held_out_kept(
+    algorithm: str, held_out: str | Path = "data/held_out_third", kept: str | None = None
+) -> pd.DataFrame:
     """The deciding primaries (:data:`DECIDING_ENDPOINTS`) per seed (index group) of ``algorithm``'s
     held-out runs at its kept constants (:func:`held_out_kept_specs`), every one complete (ValueError
-    otherwise): its spread at the deciding study's configuration, on six seeds a rough one, for the
-    design's sensitivity (``deciding.design_table(other=)``)."""
-    specs = held_out_kept_specs(algorithm, held_out)
+    otherwise): its level and its spread at the deciding study's configuration (on six seeds a rough
+    one), for the design's sensitivity (``deciding.design_table(other=)``) and the ceiling."""
+    specs = held_out_kept_specs(algorithm, held_out, kept)
     missing = [s.name for s in specs if not s.recorded_complete]
     if missing:
         raise ValueError(

@@ -51,6 +51,7 @@ from replication.analysis.confirmatory import (
 from replication.analysis.sequential import (
     DECISIONS,
     OPEN,
+    PrimariesDesign,
     nominal_alphas,
     primaries_design_power,
     sequential_decisions,
@@ -79,6 +80,7 @@ __all__ = [
     "complete_looks",
     "design_table",
     "fig9_readings",
+    "gain_reachable",
     "look_pairs",
     "looks_for",
     "margins",
@@ -122,6 +124,13 @@ POWER_TARGET = 0.8
 
 SIMULATIONS = 20_000
 """Simulated studies per size and true effect (the issue asks at least 20,000)."""
+
+
+def gain_reachable(level: float, margin: float, ceiling: float = 1.0) -> bool:
+    """Whether a mean gain of ``margin`` over a mean ``level`` stays below the endpoint's ``ceiling``
+    (1 for a share). Where not, no true effect of the margin can exist there, and an equivalence
+    against it says in effect only "not worse by more than the margin". Ours: a sharp cut."""
+    return level + margin < ceiling
 
 
 def margins(endpoints: pd.DataFrame, speed: str = "early_success") -> dict[str, float]:
@@ -231,27 +240,17 @@ def design_table(
     spread = None if other is None else other[names].to_numpy(dtype=np.float64)
     alpha = FAMILY_ALPHA / len(names)
     margins_, planted = list(margin.values()), margin[names[0]]
+
+    def simulated(effects: list[float], looks: tuple[int, ...], seed_: int) -> PrimariesDesign:
+        return primaries_design_power(
+            base, effects, margins_, looks, alpha, simulations, seed_, decimals, spread, planted, ceiling=ceiling
+        )
+
     rows = []
     for n in seeds:
         looks = looks_for(n)
         check_looks(looks, alpha)
-        effect = primaries_design_power(
-            base,
-            margins_,
-            margins_,
-            looks,
-            alpha,
-            simulations,
-            seed,
-            decimals,
-            spread,
-            control=planted,
-            ceiling=ceiling,
-        )
-        none = primaries_design_power(
-            base, [0.0] * len(names), margins_, looks, alpha, simulations, seed + 1, decimals, spread,
-            control=planted, ceiling=ceiling,
-        )  # fmt: skip
+        effect, none = simulated(margins_, looks, seed), simulated([0.0] * len(names), looks, seed + 1)
         row: dict[str, object] = {"seeds": n, "looks": looks}
         for j, name in enumerate(names):
             row[f"{name}_superiority"] = effect.superiority[j]

@@ -146,8 +146,7 @@ def _deciding_design(path: Path) -> str:
     from replication.experiments.calibration import DECIDING_CALIBRATION_SEEDS, DECIDING_FACTORS
     from replication.experiments.readings import DECIDING_BASE
 
-    endpoints = pd.read_csv(path)
-    pilot = endpoints[endpoints["setting"] == DECIDING_BASE]
+    pilot = _deciding_pilot(path)
     alpha = deciding.FAMILY_ALPHA / 2
     return _block(
         "deciding_design",
@@ -280,29 +279,36 @@ def _held_out_third(root: Path) -> str:
 def kept_late_mean(root: Path, kept: str) -> float:
     """TD3's mean late share on the held-out runs under ``root`` at its ``kept`` constants
     (``third_round`` or ``defaults``): the level the deciding study's TD3 starts from."""
-    from replication.analysis.confirmatory import per_seed_endpoints
-    from replication.analysis.evidence import load_complete_runs
-    from replication.experiments.readings import THIRD_HELD_OUT, reading_specs
+    from replication.analysis.calibration import load_held_out_kept
 
-    name = next(n for n, r in THIRD_HELD_OUT.items() if r.constants == kept)
-    specs = [s for s in reading_specs(THIRD_HELD_OUT, [name], None, root, "held-out setting") if s.algorithm == "td3"]
-    logs, _ = load_complete_runs(
-        specs, "setting", "no complete held-out TD3 run; train: replicate held-out --round third"
-    )
-    return float(per_seed_endpoints(logs, ["late_success"], ["group"])["late_success"].mean())
+    return float(load_held_out_kept("td3", root, kept)["late_success"].mean())
 
 
-def _ceiling(td3_late: float, pilot: Path) -> dict[str, float]:
-    """The late share's ceiling against the deciding margin: TD3's kept late mean, the margin (from the
-    base pilot's export ``pilot``), the paper's late-stage claim and the share it would need."""
+def _ceiling(td3_late: float, pilot: Path) -> dict[str, object]:
+    """The late share's ceiling against the deciding margin (:func:`~replication.analysis.deciding.gain_reachable`):
+    TD3's kept late mean, the margin (from the base pilot's export ``pilot``), whether a gain of it
+    stays below 1, the paper's late-stage claim and the share it would need."""
     from replication.analysis import deciding
     from replication.analysis.claims import PAPER_LATE_CLAIM, claimed
+
+    margin = deciding.margins(_deciding_pilot(pilot))["late_success"]
+    claim = claimed(PAPER_LATE_CLAIM)
+    return {
+        "td3_late": td3_late,
+        "margin": margin,
+        "reachable": deciding.gain_reachable(td3_late, margin),
+        "claim": claim,
+        "needed": td3_late * (1 + claim / 100),
+    }
+
+
+def _deciding_pilot(path: Path) -> pd.DataFrame:
+    """The base pilot's per-seed endpoints (notebook 11's export ``path``) on the accepted base, whose
+    TD3 means set the deciding margins."""
     from replication.experiments.readings import DECIDING_BASE
 
-    endpoints = pd.read_csv(pilot)
-    margin = deciding.margins(endpoints[endpoints["setting"] == DECIDING_BASE])["late_success"]
-    claim = claimed(PAPER_LATE_CLAIM)
-    return {"td3_late": td3_late, "margin": margin, "claim": claim, "needed": td3_late * (1 + claim / 100)}
+    endpoints = pd.read_csv(path)
+    return endpoints[endpoints["setting"] == DECIDING_BASE]
 
 
 def _calibration_third(root: Path) -> str:
@@ -316,11 +322,8 @@ def _calibration_third(root: Path) -> str:
     from replication.analysis.calibration import held_out_kept_specs, load_deciding_calibration
     from replication.experiments.calibration import deciding_calibration_specs
     from replication.experiments.constants import CONSTANTS
-    from replication.experiments.readings import DECIDING_BASE
 
-    endpoints = pd.read_csv(root.parent / "tables" / "base_pilot_endpoints.csv")
-    pilot = endpoints[endpoints["setting"] == DECIDING_BASE]
-    margin = deciding.margins(pilot)["late_success"]
+    margin = deciding.margins(_deciding_pilot(root.parent / "tables" / "base_pilot_endpoints.csv"))["late_success"]
     if "td3" not in CONSTANTS["deciding"]:
         return calibration_third_text(None, margin, complete=0, planned=0)
     specs = deciding_calibration_specs(CONSTANTS["deciding"]["td3"], root)

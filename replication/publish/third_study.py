@@ -21,6 +21,7 @@ from replication.analysis.deciding import (
     SequentialReading,
     complete_looks,
     fig9_readings,
+    gain_reachable,
     look_pairs,
     secondary_tests,
     sequential_reading,
@@ -110,7 +111,7 @@ class ThirdStudy:
         margin, but the mean cannot), as the second study's speed margin was by TD3's own time. A sharp
         cut of ours: near it, the upper side is already largely the ceiling's."""
         late = next(e for e in self.plan.endpoints if e.name == "late_success")
-        return self.td3_late_mean is None or self.td3_late_mean + late.margin < 1
+        return self.td3_late_mean is None or gain_reachable(self.td3_late_mean, late.margin)
 
     @property
     def control_detected(self) -> bool:

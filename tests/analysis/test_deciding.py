@@ -300,3 +300,11 @@ def test_the_secondaries_are_read_once_at_the_stop_collapse_by_mcnemars_exact_te
     claims = deciding.fig9_readings(plan, values, n)
     assert [c.claim for c in claims] == ["score_improvement", "stability_improvement"]
     assert claims[0].verdict == "not reproduced" and claims[1].value == 0.0  # no improvement, against +49.89%, +89.27%
+
+
+def test_a_gain_is_reachable_only_while_the_level_plus_the_margin_stays_below_the_ceiling():
+    from replication.analysis.deciding import gain_reachable
+
+    assert gain_reachable(0.79, 0.1255) and not gain_reachable(0.896, 0.1255)
+    assert not gain_reachable(0.875, 0.125)  # exactly at the ceiling (both exact in binary): no room left
+    assert gain_reachable(0.5, 0.2, ceiling=0.8) is True and gain_reachable(0.7, 0.2, ceiling=0.8) is False

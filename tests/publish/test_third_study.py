@@ -351,7 +351,11 @@ def test_an_equivalence_on_the_late_share_that_the_ceiling_made_is_said_as_not_w
     assert f"† TD3's mean late share here, {headroom}, less than the margin of 0.126" in text
     assert "(nor of the paper's 15.90%)" in text
     assert _plain(text).startswith("**ATRTD3 was not shown to beat TD3.**")  # the ceiling's equivalence not counted
-    assert "- The late share's equivalence is one-sided in effect: TD3's mean late share" in third_text(study)
+    assert (
+        f"- The late share's equivalence is one-sided in effect: TD3's mean late share, {headroom}, less than the "
+        "margin, so a gain of the margin could not happen; the verdict says that ATRTD3 is not worse by more than "
+        "0.126."
+    ) in third_text(study)
     _, room = _answer_of(data, _endpoints(28, 0.0, 0.3, 0.001))  # TD3 near 0.75: a gain of the margin could happen
     assert "†" not in room and "any difference is smaller than the pre-registered margins" in room
 
