@@ -480,8 +480,8 @@ def _preregistration(path: Path) -> str:
     return _plan_table(path, recomputed)
 
 
-def _second_preregistration(path: Path) -> str:
-    """The second confirmatory study's pre-registration, rendered as the first's."""
+def _later_preregistration(path: Path) -> str:
+    """The second or the deciding study's pre-registration, rendered as the first's (no erratum)."""
     return _plan_table(path, [])
 
 
@@ -652,7 +652,8 @@ def _collapses(tables: Path) -> list[tuple[str, dict[str, int], dict[str, int]]]
 TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "interpretations": ("replication/domain/agents/config.py", _interpretations),
     "preregistration": ("data/confirmatory/preregistration.yaml", _preregistration),
-    "preregistration-second": ("data/confirmatory_second/preregistration.yaml", _second_preregistration),
+    "preregistration-second": ("data/confirmatory_second/preregistration.yaml", _later_preregistration),
+    "preregistration-third": ("data/confirmatory_third/preregistration.yaml", _later_preregistration),
     "calibration": ("data/calibration", _calibration),
     "paper-width": ("data/pilot", _paper_width),
     "provenance": ("data", _provenance),
