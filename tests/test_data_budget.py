@@ -1,13 +1,14 @@
-"""data/ stays within its budget (150 MB committed: the studies, the second tuning round and the second
-confirmatory study; the log format measured first, docs/method.md), because the
-studies' logs are compact and their timings and final actors stay local."""
+"""data/ stays within its budget (175 MB committed: the studies, the second tuning round, the second
+confirmatory study, the deciding study's base, tuning, calibration and at most 84 runs; the log format
+measured first, docs/method.md), because the studies' logs are compact and their timings and final
+actors stay local."""
 
 import json
 import subprocess
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-BUDGET = 150_000_000
+BUDGET = 175_000_000
 
 
 def _tracked(pattern: str) -> list[str]:
