@@ -1,7 +1,7 @@
 """The deciding study's plan (data/confirmatory_third/preregistration.yaml), committed before any of its
 runs, against what its declared code gives from the committed data: its margins from the base pilot,
-its power rows and seed count recomputed by the design's simulation, its positive control the
-calibrated factor nearest the smallest effect, its constants the held-out rule's."""
+its power rows, seed count and sensitivities recomputed by the design's simulation, its positive
+control the calibrated factor nearest the smallest effect, its ceiling from TD3's held-out late share."""
 
 from pathlib import Path
 
