@@ -20,7 +20,7 @@ from replication.common.files import check_writable
 from replication.common.names import ALGORITHM_NAMES
 from replication.common.options import Command, Overrides, option, positive
 from replication.experiments.constants import CONSTANTS, DECIDING_FILE, TUNED_FILE, constant_overrides
-from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
+from replication.experiments.diagnosis import DIAGNOSES, DIAGNOSIS_ARMS
 from replication.experiments.launch import (
     check_block_seeds,
     check_committed,
@@ -357,23 +357,38 @@ def confirm(options: Confirm) -> int:
 
 @dataclass(frozen=True, kw_only=True)
 class Diagnose(Runs):
-    preregistration: str = option("data/confirmatory/preregistration.yaml", help="the confirmatory plan")
-    arms: tuple[str, ...] = option(list(DIAGNOSIS_ARMS), metavar="ARM", help=f"default: {' '.join(DIAGNOSIS_ARMS)}")
-    seeds: tuple[int, ...] = option(
-        [*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]],
-        metavar="S",
-        help="default: " + " ".join(str(s) for group in DIAGNOSIS_SEEDS.values() for s in group),
+    study: str = option(
+        "first",
+        choices=tuple(DIAGNOSES),
+        help="whose ATRTD3 runs: first (the first confirmatory study's, 64-64: seeds that collapsed and seeds "
+        "that did not, every arm, under data/diagnosis) or third (the deciding study's, 256-256: its first four "
+        "seeds, the full arm, under data/diagnosis_third); default: first",
     )
-    output: str = option("data/diagnosis", help="root of the runs (default: data/diagnosis)")
+    preregistration: str | None = option(None, help="the confirmatory plan (default: the study's)")
+    arms: tuple[str, ...] | None = option(
+        None, metavar="ARM", help=f"some of {' '.join(DIAGNOSIS_ARMS)} (default: the study's)"
+    )
+    seeds: tuple[int, ...] | None = option(
+        None,
+        metavar="S",
+        help="default: the study's, "
+        + "; ".join(f"{name}: {' '.join(str(s) for s in d.groups)}" for name, d in DIAGNOSES.items()),
+    )
+    output: str | None = option(None, help="root of the runs (default: the study's)")
 
 
 def diagnose(options: Diagnose) -> int:
     from replication.experiments.diagnosis import diagnosis_specs
 
+    study = DIAGNOSES[options.study]
+    output = Path(options.output) if options.output else study.output
     specs = diagnosis_specs(
-        Path(options.preregistration), list(options.arms), list(options.seeds), Path(options.output)
+        Path(options.preregistration) if options.preregistration else study.preregistration,
+        list(options.arms) if options.arms else list(study.arms),
+        list(options.seeds) if options.seeds else study.groups,
+        output,
     )
-    return _study(with_overrides(specs, options.set), options, options.output)
+    return _study(with_overrides(specs, options.set), options, output)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -587,9 +602,10 @@ COMMANDS: tuple[Command, ...] = (
         Diagnose,
         diagnose,
         "why ATRTD3 falls late: its confirmatory runs with the diagnostics log, each mechanism off in turn",
-        "Retrain the confirmatory study's ATRTD3 runs of seeds that collapsed and seeds that did not "
-        "(experiments.diagnosis.DIAGNOSIS_SEEDS) with the diagnostics log, in the full arm and with tetanic "
-        "stimulation, amnesia and rebirth off in turn, under data/diagnosis/ARM (exploratory).",
+        "Retrain a confirmatory study's ATRTD3 runs with the diagnostics log (experiments.diagnosis.DIAGNOSES): "
+        "the first study's seeds that collapsed and seeds that did not, in the full arm and with tetanic "
+        "stimulation, amnesia and rebirth off in turn, under data/diagnosis/ARM; or the deciding study's first "
+        "four seeds in the full arm, under data/diagnosis_third/full (exploratory).",
     ),
     Command(
         "calibrate",

@@ -8,12 +8,15 @@ arm is the committed run itself (its config hash), retrained with its diagnostic
 that trained it (an AMD EPYC with AVX2, native kernels), so that every arm pairs bitwise with the
 committed run up to the mechanism switched off. Each switch keeps the random streams aligned: a
 mechanism switched off still draws its random numbers (:mod:`replication.domain.agents.plasticity`).
+
+The deciding study's diagnosis (:data:`DIAGNOSES` ``["third"]``) retrains four of its ATRTD3 runs at
+256-256 in the full arm only: whether the plastic layer's weights still grow there.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -21,10 +24,12 @@ from replication.experiments.preregistration import confirmatory_specs, last_loo
 from replication.experiments.runs import RunSpec
 
 __all__ = [
+    "DIAGNOSES",
     "DIAGNOSIS_ARMS",
     "DIAGNOSIS_EVERY",
     "DIAGNOSIS_OUTPUT",
     "DIAGNOSIS_SEEDS",
+    "Diagnosis",
     "diagnosis_specs",
 ]
 
@@ -48,6 +53,40 @@ DIAGNOSIS_EVERY = 500
 
 DIAGNOSIS_OUTPUT = Path("data/diagnosis")
 """Where the arms train, one folder each."""
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """One study's diagnosis: the plan whose ATRTD3 runs it retrains, its seeds by why they were
+    chosen, its arms (of :data:`DIAGNOSIS_ARMS`) and where they train."""
+
+    preregistration: Path
+    seeds: Mapping[str, tuple[int, ...]]
+    arms: tuple[str, ...]
+    output: Path
+
+    @property
+    def groups(self) -> list[int]:
+        """Every seed, in the order of :attr:`seeds`."""
+        return [g for group in self.seeds.values() for g in group]
+
+
+DIAGNOSES = {
+    "first": Diagnosis(
+        Path("data/confirmatory/preregistration.yaml"), DIAGNOSIS_SEEDS, tuple(DIAGNOSIS_ARMS), DIAGNOSIS_OUTPUT
+    ),
+    "third": Diagnosis(
+        Path("data/confirmatory_third/preregistration.yaml"),
+        {"named before the study": (437, 438, 439, 440)},
+        ("full",),
+        Path("data/diagnosis_third"),
+    ),
+}
+"""Each diagnosis ``replicate diagnose --study`` trains. The first confirmatory study's: six seeds
+chosen after the fact for how they ended, every arm. The deciding (third) study's: its first four
+seeds, named before any of its runs had completed, so that nothing in how they ended chose them,
+and the full arm only, to show whether tetanic stimulation's compounding growth of the plastic
+layer's weights (8 to 22,438 on seed 301 at 64-64) persists at 256-256 (issue 42)."""
 
 
 def diagnosis_specs(

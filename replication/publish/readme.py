@@ -610,29 +610,91 @@ def _diagnosis(root: Path) -> str:
     end; the arms whose runs are not all in are left out, and said so; then each confirmatory study's
     collapses (:func:`_collapses`)."""
     from replication.analysis.diagnosis import diagnosis_outcomes, final_diagnostics
-    from replication.experiments.diagnosis import DIAGNOSIS_ARMS, DIAGNOSIS_SEEDS
+    from replication.experiments.diagnosis import DIAGNOSES
     from replication.experiments.runs import run_file_name
 
-    seeds = [(g, kind) for kind, group in DIAGNOSIS_SEEDS.items() for g in group]
-    groups = [g for g, _ in seeds]
+    diagnosis = DIAGNOSES["first"]
+    seeds = [(g, kind) for kind, group in diagnosis.seeds.items() for g in group]
     done = [
         a
-        for a in DIAGNOSIS_ARMS
-        if all((root / a / "study" / f"group{g}" / run_file_name("atrtd3", ".csv")).exists() for g in groups)
+        for a in diagnosis.arms
+        if all((root / a / "study" / f"group{g}" / run_file_name("atrtd3", ".csv")).exists() for g in diagnosis.groups)
     ]
     if not done:
         raise FileNotFoundError(0, "no diagnosis arm is complete", str(root))
-    finals = final_diagnostics(root, done, groups)
+    finals = final_diagnostics(root, done, diagnosis.groups)
     return _block(
         "diagnosis",
         arms=done,
         seeds=seeds,
-        outcomes=diagnosis_outcomes(root, done, groups),
+        outcomes=diagnosis_outcomes(root, done, diagnosis.groups),
         finals=finals,
         first_low=finals["plastic_norm_first"].min(),
         first_high=finals["plastic_norm_first"].max(),
-        missing=[a for a in DIAGNOSIS_ARMS if a not in done],
+        missing=[a for a in diagnosis.arms if a not in done],
         collapses=_collapses(root.parent / "tables"),
+    )
+
+
+def _diagnosis_third(root: Path) -> str:
+    """The deciding study's weight norms (exploratory), from the full-arm runs under ``root``
+    (``replicate diagnose --study third``): per seed of ``DIAGNOSES["third"]``, its late share and
+    collapse, the plastic layer's weight norm at the first record and at the end, critic 1's largest
+    |Q|, the last record's action saturation and counts, whether its episode and evaluation logs are
+    the study's committed run's byte for byte, and the sessions each trained in; beside them, the
+    first study's full arm at 64-64 (``data/diagnosis``, where complete). While no run is in, how to
+    train them."""
+    from replication.analysis.diagnosis import diagnosis_outcomes, final_diagnostics
+    from replication.experiments.diagnosis import DIAGNOSES
+    from replication.experiments.preregistration import confirmatory_specs, last_look, load_preregistration
+    from replication.experiments.runs import RunSpec, run_file_name
+    from replication.experiments.verify import run_digest
+
+    diagnosis, data = DIAGNOSES["third"], root.parent
+    plan_path = data / diagnosis.preregistration.relative_to("data")
+    plan = load_preregistration(plan_path)
+    study = {
+        s.group: s
+        for s in confirmatory_specs(replace(plan, runs_dir=plan_path.parent), ["comparison"], look=last_look(plan))
+        if s.algorithm == "atrtd3"
+    }
+
+    def trained(arms: Path, group: int) -> bool:
+        return (arms / "full" / "study" / f"group{group}" / run_file_name("atrtd3", ".csv")).exists()
+
+    done = [g for g in diagnosis.groups if trained(root, g)]
+    if not done:
+        return _block("diagnosis_third", seeds=diagnosis.groups, done=[])
+    retrained = {g: replace(study[g], output=root / "full", study="full") for g in done}
+    logs = (".csv", ".eval.csv")
+
+    def sessions(spec: RunSpec) -> int | None:
+        manifest = spec.path(".manifest.json")
+        return len(json.loads(manifest.read_text())["sessions"]) if manifest.exists() else None
+
+    pairs = {
+        g: {
+            "identical": run_digest(study[g], logs) == run_digest(retrained[g], logs)
+            if study[g].path(".csv").exists()
+            else None,
+            "study_sessions": sessions(study[g]),
+            "sessions": sessions(retrained[g]),
+        }
+        for g in done
+    }
+    first = DIAGNOSES["first"]
+    narrow = root.parent / first.output.relative_to("data")
+    narrow_done = all(trained(narrow, g) for g in first.groups)
+    return _block(
+        "diagnosis_third",
+        seeds=diagnosis.groups,
+        done=done,
+        outcomes=diagnosis_outcomes(root, ["full"], done),
+        finals=final_diagnostics(root, ["full"], done),
+        pairs=pairs,
+        setting=plan.setting,
+        narrow=final_diagnostics(narrow, ["full"], first.groups) if narrow_done else None,
+        narrow_seeds=first.groups,
     )
 
 
@@ -659,6 +721,7 @@ TABLES: dict[str, tuple[str, Callable[[Path], str]]] = {
     "provenance": ("data", _provenance),
     "reproducibility": ("data", _reproducibility),
     "diagnosis": ("data/diagnosis", _diagnosis),
+    "diagnosis-third": ("data/diagnosis_third", _diagnosis_third),
     "answer": ("data/tables/held_out_summary.csv", _answer),
     "confirmatory": ("data/tables/confirmatory_tests.csv", _confirmatory_result),
     "confirmatory-second": ("data/tables/confirmatory_second_tests.csv", _second_result),

@@ -267,3 +267,22 @@ def test_the_diagnosis_arms_are_the_committed_atrtd3_runs_up_to_one_mechanism():
     assert by_arm["no_rebirth", 301].path(".csv") == Path("d/no_rebirth/study/group301/atrtd3.csv.xz")
     with pytest.raises(ValueError, match=r"seeds \[999\] are not the confirmatory study's"):
         diagnosis_specs(REPO / "data/confirmatory/preregistration.yaml", seeds=[999])
+
+
+def test_the_third_diagnosis_retrains_the_deciding_study_s_own_atrtd3_runs():
+    """``replicate diagnose --study third``: the deciding study's first four seeds, the full arm only,
+    each the study's ATRTD3 run (its config hash) with the diagnostics log, under data/diagnosis_third."""
+    from replication.experiments.diagnosis import DIAGNOSES, diagnosis_specs
+    from replication.experiments.preregistration import confirmatory_specs, load_preregistration
+
+    third = DIAGNOSES["third"]
+    plan = load_preregistration(REPO / third.preregistration)
+    first_look = confirmatory_specs(plan, ["comparison"], {"log_format": "compact"}, look=1)
+    study = {s.group: s for s in first_look if s.algorithm == "atrtd3"}
+    assert third.groups == sorted(study)[:4] and third.arms == ("full",)
+    specs = diagnosis_specs(REPO / third.preregistration, third.arms, third.groups, third.output)
+    assert [s.name for s in specs] == [f"full/study/group{g}/atrtd3" for g in third.groups]
+    for spec in specs:
+        assert config_hash(spec.config) == config_hash(study[spec.group].config)
+        assert spec.config.diagnostics_every > 0 == study[spec.group].config.diagnostics_every
+        assert spec.path(".csv") == Path(f"data/diagnosis_third/full/study/group{spec.group}/atrtd3.csv.xz")

@@ -144,6 +144,63 @@ def test_the_diagnosis_table_marks_collapses_and_reads_each_arm_that_is_complete
     assert "Not yet trained in full: `no_amnesia`, `no_rebirth`." in table
 
 
+def _fake_atrtd3_run(folder: Path, success: list[int], norms: tuple[float, float] | None, sessions: int = 1) -> None:
+    """A fake ATRTD3 run in ``folder``: its compact episode log (Case 1 where ``success``), an
+    evaluation log, a manifest of ``sessions`` sessions and, with ``norms``, a diagnostics log whose
+    plastic norm goes from the first to the second."""
+    import json
+    import lzma
+
+    from replication.experiments.runs import log_columns
+
+    folder.mkdir(parents=True, exist_ok=True)
+    columns = log_columns("compact")
+    rows = [",".join(columns)]
+    for e, s in enumerate(success, start=1):
+        values = {"episode": e, "steps": 20, "outcome": 1 if s else 3}
+        rows.append(",".join(str(values.get(c, 0)) for c in columns))
+    (folder / "atrtd3.csv.xz").write_bytes(lzma.compress(("\n".join(rows) + "\n").encode()))
+    (folder / "atrtd3.eval.csv.xz").write_bytes(lzma.compress(b"episode,success\n500,0.5\n"))
+    manifest = {"status": "complete", "sessions": [{"from_episode": 1 + 100 * i} for i in range(sessions)]}
+    (folder / "atrtd3.manifest.json").write_text(json.dumps(manifest))
+    if norms:
+        header = "update,plastic_norm,q_abs_max,saturation,tetanic_changed,amnesia_changed,rebirths"
+        diagnostics = f"{header}\n500,{norms[0]},1.5,0,1,2,0\n1000,{norms[1]},2.25,0.5,1234,56,3\n"
+        (folder / "atrtd3.diagnostics.csv.xz").write_bytes(lzma.compress(diagnostics.encode()))
+
+
+def test_the_third_diagnosis_compares_each_retrained_run_with_the_study_s_byte_for_byte(tmp_path):
+    """The deciding study's diagnosis block: nothing trained says how to train it; then per seed the
+    norms and counts of its diagnostics log, whether its logs are the study's run's (seed 437 the same
+    episodes, 438 one episode flipped, 439 not in the study yet), the study's resumed run named, the
+    seed not yet retrained named, and the first study's 64-64 range beside."""
+    from replication.experiments.diagnosis import DIAGNOSES
+    from replication.publish.readme import _diagnosis_third
+
+    data = tmp_path / "data"
+    (data / "confirmatory_third").mkdir(parents=True)
+    shutil.copy(REPO / "data/confirmatory_third/preregistration.yaml", data / "confirmatory_third")
+    root = data / "diagnosis_third"
+    untrained = _diagnosis_third(root)
+    assert "Not trained yet" in untrained and "`replicate diagnose --study third`" in untrained
+    episodes = [1, 0] * 350
+    study = data / "confirmatory_third" / "comparison" / "study"
+    _fake_atrtd3_run(study / "group437", episodes, None, sessions=2)
+    _fake_atrtd3_run(study / "group438", [0, 0, *episodes[2:]], None)
+    for seed in (437, 438, 439):
+        _fake_atrtd3_run(root / "full" / "study" / f"group{seed}", episodes, (9.0, 4321.5))
+    for seed in DIAGNOSES["first"].groups:
+        _fake_atrtd3_run(data / "diagnosis" / "full" / "study" / f"group{seed}", episodes, (8.0, 20000.0 + seed))
+    table = _diagnosis_third(root)
+    counts = "| 9.0 → 4,321.5 | 2.25 | 0.50 | 1,234 | 56 | 3 |"
+    assert f"| 437 | 0.50 {counts} yes (the study's run resumed once, this one in one go) |" in table
+    assert f"| 438 | 0.50 {counts} **no** |" in table
+    assert f"| 439 | 0.50 {counts} the study's run is not in yet |" in table
+    assert "Not yet retrained: seed 440." in table
+    assert "went from 8.0–8.0 at the first record to 20,301–20,325 at the end" in table
+    assert "on `td3_256_scaled`, from 9.0–9.0 to 4,321.5–4,321.5" in table
+
+
 def test_no_page_shows_an_estimate_outside_its_own_interval():
     """A cell "x [a, b]" (a value and its 95% interval) on a docs page or the README has a ≤ x ≤ b."""
     cell = re.compile(r"(?<![\w.])([+\-−]?\d[\d,]*\.?\d*) \[([+\-−]?\d[\d,]*\.?\d*), ([+\-−]?\d[\d,]*\.?\d*)\]")
