@@ -109,41 +109,6 @@ def test_local_runs_beside_the_committed_ones_change_no_table(tmp_path):
     assert "`data/runs/quick`" in reproducibility and "smoke" not in reproducibility
 
 
-def test_the_diagnosis_table_marks_collapses_and_reads_each_arm_that_is_complete(tmp_path):
-    """A fake diagnosis: the full arm collapses on seed 301 (700 episodes, best window 1.0, last 0.0),
-    the no_tetanic arm does not; the other two arms are not trained and are named as such."""
-    import lzma
-
-    from replication.experiments.diagnosis import DIAGNOSIS_SEEDS
-    from replication.experiments.runs import log_columns
-    from replication.publish.readme import _diagnosis
-
-    def write(arm: str, seed: int, success: list[int], norm: float) -> None:
-        folder = tmp_path / arm / "study" / f"group{seed}"
-        folder.mkdir(parents=True)
-        columns = log_columns("compact")
-        rows = [",".join(columns)]
-        for e, s in enumerate(success, start=1):
-            values = {"episode": e, "steps": 20, "outcome": 1 if s else 3}
-            rows.append(",".join(str(values.get(c, 0)) for c in columns))
-        (folder / "atrtd3.csv.xz").write_bytes(lzma.compress(("\n".join(rows) + "\n").encode()))
-        header = "update,plastic_norm,q_abs_max,saturation,tetanic_changed,amnesia_changed,rebirths"
-        diagnostics = f"{header}\n500,8.0,1,0,1,1,0\n1000,{norm},2,0.5,9,9,1\n"
-        (folder / "atrtd3.diagnostics.csv.xz").write_bytes(lzma.compress(diagnostics.encode()))
-
-    for seed in (*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]):
-        collapsed = seed == 301
-        write("full", seed, [1] * 500 + [0] * 200 if collapsed else [1, 0] * 350, 20000.0 if collapsed else 100.0)
-        write("no_tetanic", seed, [1, 0] * 350, 7.5)
-    table = _diagnosis(tmp_path)
-    shares, norms = table.split("Plastic layer's weight norm at the end:")
-    assert "| seed (in the study) | `full` | `no_tetanic` |" in shares
-    assert "| 301 (collapsed) | 0.00 (collapsed) | 0.50 |" in shares and "| 305 (kept) | 0.50 | 0.50 |" in shares
-    assert "| 301 (collapsed) | 20,000 | 8 |" in norms and "| 305 (kept) | 100 | 8 |" in norms
-    assert "At the first record every arm's norm is 8.0–8.0." in table
-    assert "Not yet trained in full: `no_amnesia`, `no_rebirth`." in table
-
-
 def _fake_atrtd3_run(folder: Path, success: list[int], norms: tuple[float, float] | None, sessions: int = 1) -> None:
     """A fake ATRTD3 run in ``folder``: its compact episode log (Case 1 where ``success``), an
     evaluation log, a manifest of ``sessions`` sessions and, with ``norms``, a diagnostics log whose
@@ -167,6 +132,26 @@ def _fake_atrtd3_run(folder: Path, success: list[int], norms: tuple[float, float
         header = "update,plastic_norm,q_abs_max,saturation,tetanic_changed,amnesia_changed,rebirths"
         diagnostics = f"{header}\n500,{norms[0]},1.5,0,1,2,0\n1000,{norms[1]},2.25,0.5,1234,56,3\n"
         (folder / "atrtd3.diagnostics.csv.xz").write_bytes(lzma.compress(diagnostics.encode()))
+
+
+def test_the_diagnosis_table_marks_collapses_and_reads_each_arm_that_is_complete(tmp_path):
+    """A fake diagnosis: the full arm collapses on seed 301 (700 episodes, best window 1.0, last 0.0),
+    the no_tetanic arm does not; the other two arms are not trained and are named as such."""
+    from replication.experiments.diagnosis import DIAGNOSIS_SEEDS
+    from replication.publish.readme import _diagnosis
+
+    for seed in (*DIAGNOSIS_SEEDS["collapsed"], *DIAGNOSIS_SEEDS["kept"]):
+        collapsed = seed == 301
+        full = [1] * 500 + [0] * 200 if collapsed else [1, 0] * 350
+        _fake_atrtd3_run(tmp_path / "full" / "study" / f"group{seed}", full, (8.0, 20000.0 if collapsed else 100.0))
+        _fake_atrtd3_run(tmp_path / "no_tetanic" / "study" / f"group{seed}", [1, 0] * 350, (8.0, 7.5))
+    table = _diagnosis(tmp_path)
+    shares, norms = table.split("Plastic layer's weight norm at the end:")
+    assert "| seed (in the study) | `full` | `no_tetanic` |" in shares
+    assert "| 301 (collapsed) | 0.00 (collapsed) | 0.50 |" in shares and "| 305 (kept) | 0.50 | 0.50 |" in shares
+    assert "| 301 (collapsed) | 20,000 | 8 |" in norms and "| 305 (kept) | 100 | 8 |" in norms
+    assert "At the first record every arm's norm is 8.0–8.0." in table
+    assert "Not yet trained in full: `no_amnesia`, `no_rebirth`." in table
 
 
 def test_the_third_diagnosis_compares_each_retrained_run_with_the_study_s_byte_for_byte(tmp_path):
