@@ -102,6 +102,23 @@ def test_a_look_decides_superior_inferior_equivalent_or_open_by_the_signed_rank_
     assert look_decisions(rows[:, :4], 0.1, 0.025).tolist() == [OPEN] * 4
 
 
+def test_zero_differences_are_dropped_and_tied_ones_keep_the_exact_law():
+    """The plans' tie rule (decision: ties): zeros dropped, then the exact law of the remaining count,
+    on mid-ranks where they tie. scipy's default would switch to the normal law at a zero: on 14
+    seeds, one of them zero and 13 better, its p (0.00074) would miss the deciding study's first-look
+    threshold (0.00041), which the exact law's 2⁻¹³ (0.00012) reaches."""
+    from replication.analysis.sequential import OPEN, SUPERIOR, look_decisions
+
+    d = np.array([0.0, *np.arange(1, 14) / 500])
+    assert stats.wilcoxon(d, alternative="greater").pvalue > 0.00041  # scipy's default
+    assert look_decisions(d, 0.1, 0.00041)[0] == SUPERIOR
+    assert look_decisions(d, 0.01, 2.0**-13)[0] == SUPERIOR and look_decisions(d, 0.01, 0.99 * 2.0**-13)[0] == OPEN
+    tied = np.array([0.0, 0.002, 0.002, -0.004, *np.arange(3, 13) / 500])
+    p = stats.wilcoxon(tied[tied != 0], alternative="greater", method="exact").pvalue
+    assert 2.0**-13 < p < 0.01
+    assert look_decisions(tied, 0.01, p)[0] == SUPERIOR and look_decisions(tied, 0.01, 0.999 * p)[0] == OPEN
+
+
 def test_a_decided_primary_stays_decided_and_a_study_stops_when_every_primary_is():
     from replication.analysis.sequential import EQUIVALENT, OPEN, SUPERIOR, sequential_decisions
 
