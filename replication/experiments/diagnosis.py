@@ -67,7 +67,7 @@ class Diagnosis:
 
     @property
     def groups(self) -> list[int]:
-        """Every seed, in the order of :attr:`seeds`."""
+        """Every seed, in the order of ``seeds``."""
         return [g for group in self.seeds.values() for g in group]
 
 
