@@ -683,7 +683,7 @@ def _diagnosis_third(root: Path) -> str:
         for g in done
     }
     first = DIAGNOSES["first"]
-    narrow = root.parent / first.output.relative_to("data")
+    narrow = data / first.output.relative_to("data")
     narrow_done = all(trained(narrow, g) for g in first.groups)
     return _block(
         "diagnosis_third",
