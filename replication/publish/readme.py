@@ -664,7 +664,8 @@ def _diagnosis_third(root: Path) -> str:
 
     done = [g for g in diagnosis.groups if trained(root, g)]
     if not done:
-        return _block("diagnosis_third", seeds=diagnosis.groups, done=[])
+        ready = all(study[g].recorded_complete for g in diagnosis.groups)
+        return _block("diagnosis_third", seeds=diagnosis.groups, done=[], ready=ready)
     retrained = {g: replace(study[g], output=root / "full", study="full") for g in done}
     logs = (".csv", ".eval.csv")
 

@@ -166,12 +166,16 @@ def test_the_third_diagnosis_compares_each_retrained_run_with_the_study_s_byte_f
     (data / "confirmatory_third").mkdir(parents=True)
     shutil.copy(REPO / "data/confirmatory_third/preregistration.yaml", data / "confirmatory_third")
     root = data / "diagnosis_third"
-    untrained = _diagnosis_third(root)
-    assert "Not trained yet" in untrained and "`replicate diagnose --study third`" in untrained
+    waiting = "Not trained yet: once the deciding study's ATRTD3 runs of seeds 437, 438, 439, 440 are complete"
+    assert waiting in _diagnosis_third(root)
     episodes = [1, 0] * 350
     study = data / "confirmatory_third" / "comparison" / "study"
-    _fake_atrtd3_run(study / "group437", episodes, None, sessions=2)
-    _fake_atrtd3_run(study / "group438", [0, 0, *episodes[2:]], None)
+    for seed in (437, 438, 439, 440):
+        _fake_atrtd3_run(study / f"group{seed}", [0, 0, *episodes[2:]] if seed == 438 else episodes, None, sessions=2)
+    ready = "Not trained yet: the deciding study's ATRTD3 runs of seeds 437, 438, 439, 440 are complete, and"
+    assert ready in _diagnosis_third(root)
+    _fake_atrtd3_run(study / "group438", [0, 0, *episodes[2:]], None)  # not resumed
+    shutil.rmtree(study / "group439")
     for seed in (437, 438, 439):
         _fake_atrtd3_run(root / "full" / "study" / f"group{seed}", episodes, (9.0, 4321.5))
     for seed in DIAGNOSES["first"].groups:
