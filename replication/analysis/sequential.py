@@ -12,6 +12,7 @@ O'Brien and Fleming's own 1979 constants, 2.797 and 1.977, are a different rule)
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -69,8 +70,14 @@ def _excess(ck: float, joint: Any, before: list[float], none_before: float, incr
 def boundaries(fractions: Sequence[float], alpha: float = 0.025) -> np.ndarray:
     """The critical z of each look at the information ``fractions`` (increasing, the last 1): look k
     rejects when z_k ≥ c_k, having not rejected before, with probability α(t_k) − α(t_{k−1}) under the
-    null (:func:`obrien_fleming_spending`)."""
-    t = _check_fractions(fractions)
+    null (:func:`obrien_fleming_spending`). Remembered per fractions and alpha: each is seconds of
+    numerical integration, and the same number every time."""
+    return np.array(_boundaries(tuple(_check_fractions(fractions).tolist()), float(alpha)))
+
+
+@functools.lru_cache(maxsize=64)
+def _boundaries(fractions: tuple[float, ...], alpha: float) -> tuple[float, ...]:
+    t = np.array(fractions)
     spent = obrien_fleming_spending(t, alpha)
     c: list[float] = []
     for k in range(len(t)):
@@ -85,7 +92,7 @@ def boundaries(fractions: Sequence[float], alpha: float = 0.025) -> np.ndarray:
         none_before = float(earlier.cdf(np.array(c)))  # P(no rejection at the looks before)
         increment = float(spent[k] - spent[k - 1])
         c.append(float(optimize.brentq(_excess, 0.0, 10.0, args=(joint, c, none_before, increment), xtol=1e-7)))
-    return np.array(c)
+    return tuple(c)
 
 
 def nominal_alphas(fractions: Sequence[float], alpha: float = 0.025) -> np.ndarray:
