@@ -12,7 +12,13 @@ import pandas as pd
 from replication.domain.metrics import collapse, late_window
 from replication.experiments.runs import read_log, run_file_name
 
-__all__ = ["diagnosis_outcomes", "final_diagnostics"]
+__all__ = ["diagnosis_outcomes", "diagnosis_path", "final_diagnostics"]
+
+
+def diagnosis_path(root: Path, arm: str, seed: int, suffix: str = ".csv") -> Path:
+    """Where ``replicate diagnose`` keeps ATRTD3's run of ``seed`` in ``arm`` under ``root``: its file
+    of ``suffix`` (``.csv``: the episode log, there once the run is complete)."""
+    return Path(root) / arm / "study" / f"group{seed}" / run_file_name("atrtd3", suffix)
 
 
 def diagnosis_outcomes(root: Path, arms: Iterable[str], seeds: Iterable[int]) -> pd.DataFrame:
@@ -22,7 +28,7 @@ def diagnosis_outcomes(root: Path, arms: Iterable[str], seeds: Iterable[int]) ->
     rows = []
     for arm in arms:
         for seed in seeds:
-            log = read_log(Path(root) / arm / "study" / f"group{seed}" / run_file_name("atrtd3", ".csv"))
+            log = read_log(diagnosis_path(root, arm, seed))
             c = collapse(log["success"])
             late = float(late_window(log)["success"].mean())
             rows.append(
@@ -51,7 +57,7 @@ def final_diagnostics(root: Path, arms: Iterable[str], seeds: Iterable[int]) -> 
     rows = []
     for arm in arms:
         for seed in seeds:
-            log = pd.read_csv(Path(root) / arm / "study" / f"group{seed}" / run_file_name("atrtd3", ".diagnostics.csv"))
+            log = pd.read_csv(diagnosis_path(root, arm, seed, ".diagnostics.csv"))
             first, last = log.iloc[0], log.iloc[-1]
             rows.append(
                 {

@@ -609,17 +609,12 @@ def _diagnosis(root: Path) -> str:
     each arm's late-window Case-1 share (a collapse marked) and the plastic layer's weight norm at the
     end; the arms whose runs are not all in are left out, and said so; then each confirmatory study's
     collapses (:func:`_collapses`)."""
-    from replication.analysis.diagnosis import diagnosis_outcomes, final_diagnostics
+    from replication.analysis.diagnosis import diagnosis_outcomes, diagnosis_path, final_diagnostics
     from replication.experiments.diagnosis import DIAGNOSES
-    from replication.experiments.runs import run_file_name
 
     diagnosis = DIAGNOSES["first"]
     seeds = [(g, kind) for kind, group in diagnosis.seeds.items() for g in group]
-    done = [
-        a
-        for a in diagnosis.arms
-        if all((root / a / "study" / f"group{g}" / run_file_name("atrtd3", ".csv")).exists() for g in diagnosis.groups)
-    ]
+    done = [a for a in diagnosis.arms if all(diagnosis_path(root, a, g).exists() for g in diagnosis.groups)]
     if not done:
         raise FileNotFoundError(0, "no diagnosis arm is complete", str(root))
     finals = final_diagnostics(root, done, diagnosis.groups)
@@ -644,10 +639,10 @@ def _diagnosis_third(root: Path) -> str:
     the study's committed run's byte for byte, and the sessions each trained in; beside them, the
     first study's full arm at 64-64 (``data/diagnosis``, where complete). While no run is in, how to
     train them."""
-    from replication.analysis.diagnosis import diagnosis_outcomes, final_diagnostics
+    from replication.analysis.diagnosis import diagnosis_outcomes, diagnosis_path, final_diagnostics
     from replication.experiments.diagnosis import DIAGNOSES
     from replication.experiments.preregistration import confirmatory_specs, last_look, load_preregistration
-    from replication.experiments.runs import RunSpec, run_file_name
+    from replication.experiments.runs import RunSpec
     from replication.experiments.verify import run_digest
 
     diagnosis, data = DIAGNOSES["third"], root.parent
@@ -658,11 +653,7 @@ def _diagnosis_third(root: Path) -> str:
         for s in confirmatory_specs(replace(plan, runs_dir=plan_path.parent), ["comparison"], look=last_look(plan))
         if s.algorithm == "atrtd3"
     }
-
-    def trained(arms: Path, group: int) -> bool:
-        return (arms / "full" / "study" / f"group{group}" / run_file_name("atrtd3", ".csv")).exists()
-
-    done = [g for g in diagnosis.groups if trained(root, g)]
+    done = [g for g in diagnosis.groups if diagnosis_path(root, "full", g).exists()]
     if not done:
         ready = all(study[g].recorded_complete for g in diagnosis.groups)
         return _block("diagnosis_third", seeds=diagnosis.groups, done=[], ready=ready)
@@ -685,7 +676,7 @@ def _diagnosis_third(root: Path) -> str:
     }
     first = DIAGNOSES["first"]
     narrow = data / first.output.relative_to("data")
-    narrow_done = all(trained(narrow, g) for g in first.groups)
+    narrow_done = all(diagnosis_path(narrow, "full", g).exists() for g in first.groups)
     return _block(
         "diagnosis_third",
         seeds=diagnosis.groups,

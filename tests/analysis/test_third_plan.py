@@ -94,24 +94,17 @@ def test_its_size_and_cost_decisions_state_what_the_committed_runs_give(plan, pi
     """The variance ratio and F test behind keeping the declared size, and the per-run cost: the
     mean over the held-out and calibration runs trained in one session of each batch's wall time
     over its seeds (their manifests)."""
-    import datetime as dt
-    import json
-
     from scipy import stats
 
     from replication.analysis.calibration import load_held_out_kept
+    from replication.experiments.verify import committed_runs
 
     early = load_held_out_kept("atrtd3", DATA / "held_out_third")["early_success"]
     ratio = (early.std() / pilot["early_success"].std()) ** 2
     p = stats.f.sf(ratio, len(early) - 1, len(pilot) - 1)
     size = " ".join(plan.decisions["size"].split())
     assert f"a variance ratio of {ratio:.2f}" in size and f"p = {p:.2f}" in size
-    spans = []
-    for folder in ("held_out_third", "calibration_third"):
-        for path in (DATA / folder).rglob("*.manifest.json"):
-            m = json.loads(path.read_text())
-            if len(m["sessions"]) == 1:
-                wall = dt.datetime.fromisoformat(m["finished"]) - dt.datetime.fromisoformat(m["started"])
-                spans.append(wall.total_seconds() / 60 / len(m["sessions"][0]["batch"]))
+    runs = [*committed_runs(DATA / "held_out_third"), *committed_runs(DATA / "calibration_third")]
+    spans = [r.core_minutes for r in runs if r.core_minutes is not None]  # None: trained over several sessions
     cost = " ".join(plan.decisions["cost"].split())
     assert f"about {sum(spans) / len(spans):.1f} core-minutes each (the mean of the {len(spans)} held-out" in cost
