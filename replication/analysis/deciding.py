@@ -52,6 +52,7 @@ from replication.analysis.sequential import (
     DECISIONS,
     OPEN,
     PrimariesDesign,
+    look_tests,
     nominal_alphas,
     primaries_design_power,
     sequential_decisions,
@@ -82,6 +83,7 @@ __all__ = [
     "fig9_readings",
     "gain_reachable",
     "look_pairs",
+    "look_table",
     "looks_for",
     "margins",
     "planned_seeds",
@@ -417,6 +419,57 @@ def sequential_reading(plan: Preregistration, values: pd.DataFrame) -> Sequentia
         {name: DECISIONS[int(c)] for name, c in zip(names, control.decisions[0], strict=True)},
         stopped_at,
     )
+
+
+def look_table(plan: Preregistration, values: pd.DataFrame) -> pd.DataFrame:
+    """The plan's tests at each complete look, as :func:`sequential_reading` holds them: one row per
+    look, pair and primary, with the look's seeds per arm and its nominal one-sided threshold; the pair
+    (the comparison, x − y of the plan's primary pair; the positive control, the compared algorithm
+    over its handicap); the mean difference x − y; the one-sided p-values of superiority, inferiority
+    and equivalence (:func:`~replication.analysis.sequential.look_tests`, each primary's better
+    direction positive); and the primary's standing decision after that look, by the plan's rule (a
+    primary decided at an earlier look keeps its decision; its later p-values are shown, not used)."""
+    read = complete_looks(plan, values)
+    looks = plan.looks
+    assert looks is not None  # complete_looks refuses a plan without
+    if read == 0:
+        raise ValueError(f"no look is complete yet: the first needs {looks.seeds[0]} seeds of every arm")
+    decimals = TIE_DECIMALS if plan.ties == "rounded" else None
+    thresholds = nominal_alphas([n / looks.seeds[-1] for n in looks.seeds], looks.alpha_per_primary)
+    margins = [e.margin for e in plan.endpoints]
+    handicapped = plan.controls["positive_control"].algorithm
+    x, y = plan.primary
+    pairs = {
+        "comparison": (("comparison", x), ("comparison", y)),
+        "positive_control": (("comparison", handicapped), ("positive_control", handicapped)),
+    }
+    rows = []
+    for pair, (first, second) in pairs.items():
+        oriented = _oriented(plan, values, first, second, looks.seeds[read - 1])
+        for k, seeds in enumerate(looks.seeds[:read]):
+            standing = sequential_decisions(
+                oriented[None], margins, looks.seeds, looks.alpha_per_primary, decimals, k + 1
+            )
+            for j, endpoint in enumerate(plan.endpoints):
+                tests = look_tests(oriented[:seeds, j], endpoint.margin, decimals)
+                sign = 1.0 if endpoint.higher_is_better else -1.0
+                rows.append(
+                    {
+                        "look": k + 1,
+                        "seeds": seeds,
+                        "threshold": float(thresholds[k]),
+                        "pair": pair,
+                        "x": "/".join(first),
+                        "y": "/".join(second),
+                        "endpoint": endpoint.name,
+                        "mean_difference": sign * float(oriented[:seeds, j].mean()),
+                        "p_superiority": float(tests.superiority[0]),
+                        "p_inferiority": float(tests.inferiority[0]),
+                        "p_equivalence": float(tests.equivalence[0]),
+                        "decision": DECISIONS[int(standing.decisions[0, j])],
+                    }
+                )
+    return pd.DataFrame(rows).sort_values("look", kind="stable", ignore_index=True)  # look by look
 
 
 FIG9_CLAIMS = {"late_score": "score_improvement", "late_distance_variance": "stability_improvement"}

@@ -28,11 +28,13 @@ __all__ = [
     "OPEN",
     "SUPERIOR",
     "DesignPower",
+    "LookTests",
     "PrimariesDesign",
     "SequentialOutcome",
     "boundaries",
     "design_power",
     "look_decisions",
+    "look_tests",
     "nominal_alphas",
     "obrien_fleming_spending",
     "primaries_design_power",
@@ -108,23 +110,44 @@ DECISIONS = {OPEN: "open", SUPERIOR: "superior", EQUIVALENT: "equivalent", INFER
 """Each state's name, as the readings write it."""
 
 
-def look_decisions(differences: ArrayLike, margin: float, threshold: float, decimals: int | None = None) -> np.ndarray:
-    """Each row's decision at one look, from its paired differences (better direction positive):
-    superior when the one-sided signed-rank test of d > 0 has p ≤ ``threshold``; inferior when that of
-    d < 0 has; else equivalent when both one-sided signed-rank tests against ± ``margin`` (TOST) have;
-    else open. ``decimals`` rounds the differences first, so that differences equal in exact arithmetic
-    tie. One function for the plan's simulated studies and for the study's own look."""
+@dataclass(frozen=True)
+class LookTests:
+    """The one-sided signed-rank p-values one look holds to its threshold (:func:`look_tests`), one
+    per row of paired differences (better direction positive): of d > 0 (superiority), of d < 0
+    (inferiority), and the larger of TOST's two, d + margin > 0 and d − margin < 0 (equivalence)."""
+
+    superiority: np.ndarray
+    inferiority: np.ndarray
+    equivalence: np.ndarray
+
+
+def look_tests(differences: ArrayLike, margin: float, decimals: int | None = None) -> LookTests:
+    """The tests of one look on each row of ``differences`` (better direction positive), each by
+    :func:`_signed_rank` (the plans' tie rule); ``decimals`` rounds the differences, and the shifted
+    ones again, so that differences equal in exact arithmetic tie."""
     d = np.atleast_2d(np.asarray(differences, dtype=np.float64))
 
     def rounded(x: np.ndarray) -> np.ndarray:
         return x if decimals is None else np.round(x, decimals)
 
-    better, worse = _signed_rank(rounded(d), "greater") <= threshold, _signed_rank(rounded(d), "less") <= threshold
-    within = np.maximum(_signed_rank(rounded(d + margin), "greater"), _signed_rank(rounded(d - margin), "less"))
-    decided = np.full(len(d), OPEN)
-    decided[within <= threshold] = EQUIVALENT
-    decided[worse] = INFERIOR
-    decided[better] = SUPERIOR
+    return LookTests(
+        _signed_rank(rounded(d), "greater"),
+        _signed_rank(rounded(d), "less"),
+        np.maximum(_signed_rank(rounded(d + margin), "greater"), _signed_rank(rounded(d - margin), "less")),
+    )
+
+
+def look_decisions(differences: ArrayLike, margin: float, threshold: float, decimals: int | None = None) -> np.ndarray:
+    """Each row's decision at one look, from its paired differences (better direction positive) and
+    their :func:`look_tests`: superior when the one-sided test of d > 0 has p ≤ ``threshold``;
+    inferior when that of d < 0 has; else equivalent when both one-sided tests against ± ``margin``
+    (TOST) have; else open. One function for the plan's simulated studies and for the study's own
+    looks."""
+    tests = look_tests(differences, margin, decimals)
+    decided = np.full(len(tests.superiority), OPEN)
+    decided[tests.equivalence <= threshold] = EQUIVALENT
+    decided[tests.inferiority <= threshold] = INFERIOR
+    decided[tests.superiority <= threshold] = SUPERIOR
     return decided
 
 

@@ -9,7 +9,7 @@ decides: :func:`~replication.analysis.deciding.sequential_reading` does."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import pandas as pd
@@ -23,6 +23,7 @@ from replication.analysis.deciding import (
     fig9_readings,
     gain_reachable,
     look_pairs,
+    look_table,
     secondary_tests,
     sequential_reading,
 )
@@ -76,7 +77,7 @@ class Secondary(Estimate):
 class ThirdStudy:
     """The deciding study as far as it has gone: its plan, the runs of the look it waits for (complete
     of planned), and, once a look is complete, the sequential reading with the estimates of the
-    comparison and of the positive control at the seeds read."""
+    comparison and of the positive control at the seeds read, and each look's tests."""
 
     plan: Preregistration
     plan_path: str
@@ -93,6 +94,9 @@ class ThirdStudy:
     """The paper's Fig. 9 claims, read with the secondaries."""
     td3_late_mean: float | None = None
     """TD3's mean late share over the seeds read (None before a look is read)."""
+    looks_tests: pd.DataFrame | None = field(default=None, compare=False)
+    """Each complete look's tests, p-values against the look's threshold and the standing decisions
+    (:func:`~replication.analysis.deciding.look_table`; None before a look is read)."""
 
     @property
     def seeds_read(self) -> int:
@@ -188,6 +192,7 @@ def read_third_study(data: Path, endpoints: Path) -> ThirdStudy | None:
         comparison=_estimates(plan, values, ("comparison", x), ("comparison", y), seeds),
         control=_estimates(plan, values, ("comparison", handicapped), ("positive_control", handicapped), seeds),
         td3_late_mean=float(td3_late.mean()),
+        looks_tests=look_table(plan, values),
     )
     if not reading.stopped:
         return study

@@ -224,6 +224,50 @@ def test_a_fig9_claim_is_read_on_paired_seeds_against_the_papers_number():
     }
 
 
+def test_the_looks_table_holds_each_looks_p_values_to_its_threshold_and_ends_at_the_readings_decisions(
+    sequential_plan,
+):
+    from scipy import stats
+
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(sequential_plan())
+    # the control is open at 14 seeds and decided by 21; the comparison is superior at the first look
+    study = _study(21, 0.3, 0.3, np.random.default_rng(2))
+    td3 = study.loc[("comparison", "td3"), "late_success"].to_numpy()
+    lowered = np.r_[np.tile([0.15, 0.15, -0.15], 5)[:14], np.full(7, 0.5)]
+    study.loc["positive_control", "late_success"] = td3 - lowered
+    table = deciding.look_table(plan, study)
+    reading = deciding.sequential_reading(plan, study)
+    assert len(table) == 2 * 2 * 2  # looks × pairs × primaries
+    assert list(table["seeds"].unique()) == [14, 21]
+    assert np.allclose(table["threshold"].unique(), [0.000412, 0.003790], atol=5e-7)  # Lan–DeMets OBF at 0.0125
+    last = table[table["look"] == reading.looks_read].set_index(["pair", "endpoint"])["decision"]
+    assert {e: last["comparison", e] for e in reading.decisions} == reading.decisions
+    assert {e: last["positive_control", e] for e in reading.control} == reading.control
+    control_late = table[(table["pair"] == "positive_control") & (table["endpoint"] == "late_success")]
+    assert list(control_late["decision"]) == ["open", "superior"]
+    assert (control_late["p_superiority"] > control_late["threshold"]).tolist() == [True, False]
+    # the p-values are scipy's exact signed-rank tests on the rounded differences, zeros dropped
+    d = np.round(td3[:14] - study.loc[("positive_control", "td3"), "late_success"].to_numpy()[:14], 9)
+    first = control_late.iloc[0]
+    assert first["mean_difference"] == pytest.approx(d.mean())
+    assert first["p_superiority"] == pytest.approx(stats.wilcoxon(d, alternative="greater", method="exact").pvalue)
+    assert first["p_inferiority"] == pytest.approx(stats.wilcoxon(d, alternative="less", method="exact").pvalue)
+    margin = plan.endpoints[0].margin
+    tost = max(
+        stats.wilcoxon(np.round(d + margin, 9), alternative="greater", method="exact").pvalue,
+        stats.wilcoxon(np.round(d - margin, 9), alternative="less", method="exact").pvalue,
+    )
+    assert first["p_equivalence"] == pytest.approx(tost)
+    # a decision stands once made: the comparison's, superior at look 1, whatever look 2's p-values
+    comparison = table[table["pair"] == "comparison"]
+    assert set(comparison["decision"]) == {"superior"}
+    assert (comparison[comparison["look"] == 1]["p_superiority"] <= comparison["threshold"].min()).all()
+    with pytest.raises(ValueError, match="no look is complete yet"):
+        deciding.look_table(plan, study.drop(index=("positive_control", "td3", 440)))
+
+
 def test_an_arm_ahead_of_the_others_is_read_at_the_look_they_all_have(sequential_plan):
     from replication.experiments.preregistration import load_preregistration
 

@@ -102,6 +102,32 @@ def test_a_look_decides_superior_inferior_equivalent_or_open_by_the_signed_rank_
     assert look_decisions(rows[:, :4], 0.1, 0.025).tolist() == [OPEN] * 4
 
 
+def test_a_looks_tests_are_scipys_one_sided_signed_rank_tests_and_its_decision_holds_them_to_the_threshold():
+    from replication.analysis.sequential import EQUIVALENT, INFERIOR, OPEN, SUPERIOR, look_decisions, look_tests
+
+    rng = np.random.default_rng(3)
+    rows = rng.normal(0.02, 0.05, size=(40, 14))
+    tests = look_tests(rows, 0.05)
+    for r, sup, inf, eq in zip(rows, tests.superiority, tests.inferiority, tests.equivalence, strict=True):
+        assert sup == pytest.approx(stats.wilcoxon(r, alternative="greater", method="exact").pvalue)
+        assert inf == pytest.approx(stats.wilcoxon(r, alternative="less", method="exact").pvalue)
+        tost = max(
+            stats.wilcoxon(r + 0.05, alternative="greater", method="exact").pvalue,
+            stats.wilcoxon(r - 0.05, alternative="less", method="exact").pvalue,
+        )
+        assert eq == pytest.approx(tost)
+    for threshold in (0.001, 0.01, 0.05):
+        expected = np.where(
+            tests.superiority <= threshold,
+            SUPERIOR,
+            np.where(
+                tests.inferiority <= threshold, INFERIOR, np.where(tests.equivalence <= threshold, EQUIVALENT, OPEN)
+            ),
+        )
+        assert look_decisions(rows, 0.05, threshold).tolist() == expected.tolist()
+    assert len(set(look_decisions(rows, 0.05, 0.05).tolist())) > 1  # the draws reach more than one decision
+
+
 def test_zero_differences_are_dropped_and_tied_ones_keep_the_exact_law():
     """The plans' tie rule (decision: ties): zeros dropped, then the exact law of the remaining count,
     on mid-ranks where they tie. scipy's default would switch to the normal law at a zero: on 14

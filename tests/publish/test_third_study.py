@@ -43,7 +43,9 @@ def test_before_its_plan_and_before_its_first_look_the_study_says_what_it_waits_
     export = root / "tables" / "confirmatory_third_endpoints.csv"
     assert "has no plan yet" in third_text(read_third_study(root, export))
     write_plan()
-    text = third_text(read_third_study(root, export))
+    waiting = read_third_study(root, export)
+    assert waiting.looks_tests is None
+    text = third_text(waiting)
     assert "3 looks at 14, 21, 28 seeds per arm" in text and "0 of its 42 runs complete" in text
     assert "--look 1`" in text
     _endpoints(13, 0.3, 0.3, 0.05).to_csv(export, index=False)  # 13 of the first look's 14 seeds
@@ -63,6 +65,11 @@ def test_a_clear_effect_stops_at_the_first_look_and_says_better_with_the_control
     late = next(e for e in study.comparison if e.endpoint == "late_success")
     assert late.low < 0.3 < late.high and f"ATRTD3 − TD3 {late.mean:+.3g}" in text
     assert "detected on the late share, as it must be" in text and "Deviation" not in text
+    # each look's tests beside the words: here one look, its decisions the reading's
+    tests = study.looks_tests
+    assert list(tests["look"].unique()) == [1] and set(tests["decision"]) == {"superior"}
+    assert (tests["p_superiority"] <= tests["threshold"]).all()
+    assert "`data/tables/confirmatory_third_looks.csv`" in text
     # the secondaries, once it stopped, on the stopping look's 14 seeds; the plan names no Fig. 9 endpoint
     assert [s.endpoint for s in study.secondaries] == ["greedy_success", "collapsed"] and study.claims == ()
     assert "- Secondaries, read once on the stopping look's 14 seeds per arm" in text
