@@ -428,7 +428,8 @@ def look_table(plan: Preregistration, values: pd.DataFrame) -> pd.DataFrame:
     over its handicap); the mean difference x − y; the one-sided p-values of superiority, inferiority
     and equivalence (:func:`~replication.analysis.sequential.look_tests`, each primary's better
     direction positive); and the primary's standing decision after that look, by the plan's rule (a
-    primary decided at an earlier look keeps its decision; its later p-values are shown, not used)."""
+    primary decided at an earlier look keeps its decision; its later p-values are shown, not used; a
+    look trained past the study's stop, a deviation, keeps the stopping look's decisions)."""
     read = complete_looks(plan, values)
     looks = plan.looks
     assert looks is not None  # complete_looks refuses a plan without
@@ -443,12 +444,13 @@ def look_table(plan: Preregistration, values: pd.DataFrame) -> pd.DataFrame:
         "comparison": (("comparison", x), ("comparison", y)),
         "positive_control": (("comparison", handicapped), ("positive_control", handicapped)),
     }
+    stop = sequential_reading(plan, values).stopped_at or read
     rows = []
     for pair, (first, second) in pairs.items():
         oriented = _oriented(plan, values, first, second, looks.seeds[read - 1])
         for k, seeds in enumerate(looks.seeds[:read]):
             standing = sequential_decisions(
-                oriented[None], margins, looks.seeds, looks.alpha_per_primary, decimals, k + 1
+                oriented[None], margins, looks.seeds, looks.alpha_per_primary, decimals, min(k + 1, stop)
             )
             for j, endpoint in enumerate(plan.endpoints):
                 tests = look_tests(oriented[:seeds, j], endpoint.margin, decimals)

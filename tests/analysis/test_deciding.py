@@ -268,6 +268,21 @@ def test_the_looks_table_holds_each_looks_p_values_to_its_threshold_and_ends_at_
         deciding.look_table(plan, study.drop(index=("positive_control", "td3", 440)))
 
 
+def test_a_look_trained_past_the_stop_shows_its_p_values_and_keeps_the_stopping_looks_decisions(sequential_plan):
+    from replication.experiments.preregistration import load_preregistration
+
+    plan = load_preregistration(sequential_plan())
+    study = _study(21, 0.3, 0.3, np.random.default_rng(2))  # stops at look 1; look 2 trained past it
+    td3 = study.loc[("comparison", "td3"), "early_success"].to_numpy()
+    lowered = np.r_[np.tile([0.15, 0.15, -0.15], 5)[:14], np.full(7, 0.5)]  # open at 14 seeds, not at 21
+    study.loc["positive_control", "early_success"] = td3 - lowered
+    reading = deciding.sequential_reading(plan, study)
+    assert (reading.stopped_at, reading.looks_read) == (1, 2) and reading.control["early_success"] == "open"
+    table = deciding.look_table(plan, study).set_index(["look", "pair", "endpoint"])
+    past = table.loc[(2, "positive_control", "early_success")]
+    assert past["p_superiority"] <= past["threshold"] and past["decision"] == "open"
+
+
 def test_an_arm_ahead_of_the_others_is_read_at_the_look_they_all_have(sequential_plan):
     from replication.experiments.preregistration import load_preregistration
 
