@@ -92,6 +92,8 @@ LOWER_IS_BETTER = {
     "restricted_episodes_to_50",
 }
 DOC_THRESHOLDS = (0.00041, 0.0038, 0.011)
+EXPORTED = PRIMARIES + SECONDARIES
+"""The per-run endpoints notebook 13 exports for the deciding study, which this script diffs."""
 FAILURES: list[str] = []
 """What --check fails on: rows or values that differ from the package's exports, manifest checks, log problems."""
 
@@ -595,13 +597,7 @@ def per_run_table(runs: dict) -> pd.DataFrame:
             {
                 k: e[k]
                 for k in (
-                    "late_success",
-                    "early_success",
-                    "greedy_success",
-                    "collapsed",
-                    "late_final_distance",
-                    "late_score",
-                    "late_distance_variance",
+                    *EXPORTED,
                     "episodes_to_50",
                     "collapsed_blocks",
                     "greedy_evaluations",
@@ -1366,20 +1362,7 @@ def demo_fake_study(data: Path, plan: dict, thresholds, where: Path):
                 m["group"] = seed
                 (dst / f"{alg}.manifest.json").write_text(json.dumps(m))
     runs = load_study(root / "confirmatory_third", range(437, 465))
-    fake_export = per_run_table(runs)[
-        [
-            "arm",
-            "algorithm",
-            "group",
-            "late_success",
-            "early_success",
-            "greedy_success",
-            "collapsed",
-            "late_final_distance",
-            "late_score",
-            "late_distance_variance",
-        ]
-    ]
+    fake_export = per_run_table(runs)[["arm", "algorithm", "group", *EXPORTED]]
     fake_export.loc[0, "late_success"] += 0.002  # a planted discrepancy the diff must find
     fake_export.to_csv(root / "tables" / "confirmatory_third_endpoints.csv", index=False)
     print(
