@@ -188,6 +188,7 @@ def test_the_third_diagnosis_compares_each_retrained_run_with_the_study_s_byte_f
     assert "Not yet retrained: seed 440." in table
     assert "went from 8.0–8.0 at the first record to 20,301–20,325 at the end" in table
     assert "on `td3_256_scaled`, from 9.0–9.0 to 4,321.5–4,321.5" in table
+    assert "the growth is the fair comparison: ×480.2–×480.2 per seed here, against ×2,538–×2,541 at 64-64." in table
 
 
 def test_no_page_shows_an_estimate_outside_its_own_interval():
