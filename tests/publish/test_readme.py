@@ -188,7 +188,12 @@ def test_the_third_diagnosis_compares_each_retrained_run_with_the_study_s_byte_f
     assert "Not yet retrained: seed 440." in table
     assert "went from 8.0–8.0 at the first record to 20,301–20,325 at the end" in table
     assert "on `td3_256_scaled`, from 9.0–9.0 to 4,321.5–4,321.5" in table
-    assert "the growth is the fair comparison: ×480.2–×480.2 per seed here, against ×2,538–×2,541 at 64-64." in table
+    growth = "the growth is the fair comparison: ×480.2–×480.2 per seed here, against ×2,538–×2,541 at 64-64"
+    assert f"{growth}: every seed here grew less than the least-grown seed there." in table
+    for norms, said in (((9.0, 90000.0), "grew more than the most-grown seed there"), ((8.0, 20310.0), "overlap")):
+        for seed in (437, 438, 439):
+            _fake_atrtd3_run(root / "full" / "study" / f"group{seed}", episodes, norms)
+        assert said in _diagnosis_third(root)
 
 
 def test_no_page_shows_an_estimate_outside_its_own_interval():
