@@ -631,6 +631,21 @@ def _diagnosis(root: Path) -> str:
     )
 
 
+def _agent_differences(narrow: Path, wide: Path) -> list[tuple[str, str, str]]:
+    """The agent settings (but the widths) in which two runs' manifests differ: (field, the first's
+    value, the second's, as the page writes them), in field order: the 64-64 diagnosis and the
+    deciding one differ in more than width."""
+    first, second = (json.loads(path.read_text())["config"]["agent"] for path in (narrow, wide))
+
+    def said(value: object) -> str:
+        if value is None:
+            return "unset"
+        return f"{value:.2g}" if isinstance(value, float) else str(value)
+
+    fields = sorted((set(first) | set(second)) - {"hidden_sizes"})
+    return [(f, said(first.get(f)), said(second.get(f))) for f in fields if first.get(f) != second.get(f)]
+
+
 def _diagnosis_third(root: Path) -> str:
     """The deciding study's weight norms (exploratory), from the full-arm runs under ``root``
     (``replicate diagnose --study third``): per seed of ``DIAGNOSES["third"]``, its late share and
@@ -679,6 +694,12 @@ def _diagnosis_third(root: Path) -> str:
     narrow_done = all(diagnosis_path(narrow, "full", g).exists() for g in first.groups)
     return _block(
         "diagnosis_third",
+        unlike=_agent_differences(
+            narrow / "full" / "study" / f"group{first.groups[0]}" / "atrtd3.manifest.json",
+            retrained[done[0]].path(".manifest.json"),
+        )
+        if narrow_done
+        else [],
         seeds=diagnosis.groups,
         done=done,
         outcomes=diagnosis_outcomes(root, ["full"], done),

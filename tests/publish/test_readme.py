@@ -109,10 +109,12 @@ def test_local_runs_beside_the_committed_ones_change_no_table(tmp_path):
     assert "`data/runs/quick`" in reproducibility and "smoke" not in reproducibility
 
 
-def _fake_atrtd3_run(folder: Path, success: list[int], norms: tuple[float, float] | None, sessions: int = 1) -> None:
+def _fake_atrtd3_run(
+    folder: Path, success: list[int], norms: tuple[float, float] | None, sessions: int = 1, agent: dict | None = None
+) -> None:
     """A fake ATRTD3 run in ``folder``: its compact episode log (Case 1 where ``success``), an
-    evaluation log, a manifest of ``sessions`` sessions and, with ``norms``, a diagnostics log whose
-    plastic norm goes from the first to the second."""
+    evaluation log, a manifest of ``sessions`` sessions and the ``agent`` settings and, with
+    ``norms``, a diagnostics log whose plastic norm goes from the first to the second."""
     import json
     import lzma
 
@@ -126,7 +128,11 @@ def _fake_atrtd3_run(folder: Path, success: list[int], norms: tuple[float, float
         rows.append(",".join(str(values.get(c, 0)) for c in columns))
     (folder / "atrtd3.csv.xz").write_bytes(lzma.compress(("\n".join(rows) + "\n").encode()))
     (folder / "atrtd3.eval.csv.xz").write_bytes(lzma.compress(b"episode,success\n500,0.5\n"))
-    manifest = {"status": "complete", "sessions": [{"from_episode": 1 + 100 * i} for i in range(sessions)]}
+    manifest = {
+        "status": "complete",
+        "sessions": [{"from_episode": 1 + 100 * i} for i in range(sessions)],
+        "config": {"agent": agent or {}},
+    }
     (folder / "atrtd3.manifest.json").write_text(json.dumps(manifest))
     if norms:
         header = "update,plastic_norm,q_abs_max,saturation,tetanic_changed,amnesia_changed,rebirths"
@@ -176,10 +182,14 @@ def test_the_third_diagnosis_compares_each_retrained_run_with_the_study_s_byte_f
     assert ready in _diagnosis_third(root)
     _fake_atrtd3_run(study / "group438", [0, 0, *episodes[2:]], None)  # not resumed
     shutil.rmtree(study / "group439")
+    wide = {"hidden_sizes": [256, 256], "actor_lr": 0.0003, "tau": 0.005}
     for seed in (437, 438, 439):
-        _fake_atrtd3_run(root / "full" / "study" / f"group{seed}", episodes, (9.0, 4321.5))
+        _fake_atrtd3_run(root / "full" / "study" / f"group{seed}", episodes, (9.0, 4321.5), agent=wide)
+    narrow = {"hidden_sizes": [64, 64], "actor_lr": 0.0026, "tau": 0.005}
     for seed in DIAGNOSES["first"].groups:
-        _fake_atrtd3_run(data / "diagnosis" / "full" / "study" / f"group{seed}", episodes, (8.0, 20000.0 + seed))
+        _fake_atrtd3_run(
+            data / "diagnosis" / "full" / "study" / f"group{seed}", episodes, (8.0, 20000.0 + seed), agent=narrow
+        )
     table = _diagnosis_third(root)
     counts = "| 9.0 → 4,321.5 | 2.25 | 0.50 | 1,234 | 56 | 3 |"
     assert f"| 437 | 0.50 {counts} yes (the study's run resumed once, this one in one go) |" in table
@@ -190,10 +200,12 @@ def test_the_third_diagnosis_compares_each_retrained_run_with_the_study_s_byte_f
     assert "on `td3_256_scaled`, from 9.0–9.0 to 4,321.5–4,321.5" in table
     growth = "the growth is the fair comparison: ×480.2–×480.2 per seed here, against ×2,538–×2,541 at 64-64"
     assert f"{growth}: every seed here grew less than the least-grown seed there." in table
+    assert "not what width alone does: `actor_lr` 0.0026 there, 0.0003 here." in table  # tau the same, widths said
     for norms, said in (((9.0, 90000.0), "grew more than the most-grown seed there"), ((8.0, 20310.0), "overlap")):
         for seed in (437, 438, 439):
-            _fake_atrtd3_run(root / "full" / "study" / f"group{seed}", episodes, norms)
+            _fake_atrtd3_run(root / "full" / "study" / f"group{seed}", episodes, norms, agent=wide | {"tau": None})
         assert said in _diagnosis_third(root)
+    assert "`tau` 0.005 there, unset here" in _diagnosis_third(root)
 
 
 def test_no_page_shows_an_estimate_outside_its_own_interval():
