@@ -2,8 +2,9 @@
 """Independent recomputation of the deciding (third) confirmatory study, from its raw logs.
 
 Written for an audit by a reviewer who read the documentation and the plan only:
-  docs/third-study-plan.md, docs/third-study.md, docs/method.md, docs/confirmatory.md,
-  docs/second-study.md, data/confirmatory_third/preregistration.yaml.
+  docs/third-study-plan.md, docs/third-study.md (its base, tuning and calibration now on
+  docs/third-study-base.md), docs/method.md, docs/confirmatory.md, docs/second-study.md,
+  data/confirmatory_third/preregistration.yaml.
 Nothing is imported or copied from the package (`replication`): its own signed-rank law, spending
 boundaries (by numerical integration, and by scipy's normal law as a cross-check), endpoints from the
 raw logs, sequential rule and tests. The raw log format (columns, outcome coding, compact encoding,
@@ -1189,7 +1190,7 @@ def _scipy_p(d, alternative):
 
 
 def validate_calibration(data: Path):
-    hr("C3. Endpoints: the third round's held-out runs and calibration (seeds 145-150) vs docs/third-study.md")
+    hr("C3. Endpoints: the third round's held-out runs and calibration (seeds 145-150) vs docs/third-study-base.md")
     seeds = list(range(145, 151))
 
     def get(path, alg):
