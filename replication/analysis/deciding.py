@@ -430,11 +430,10 @@ def look_table(plan: Preregistration, values: pd.DataFrame) -> pd.DataFrame:
     direction positive); and the primary's standing decision after that look, by the plan's rule (a
     primary decided at an earlier look keeps its decision; its later p-values are shown, not used; a
     look trained past the study's stop, a deviation, keeps the stopping look's decisions)."""
-    read = complete_looks(plan, values)
+    reading = sequential_reading(plan, values)  # refuses a plan without looks, or before the first is complete
+    read = reading.looks_read
     looks = plan.looks
-    assert looks is not None  # complete_looks refuses a plan without
-    if read == 0:
-        raise ValueError(f"no look is complete yet: the first needs {looks.seeds[0]} seeds of every arm")
+    assert looks is not None
     decimals = TIE_DECIMALS if plan.ties == "rounded" else None
     thresholds = nominal_alphas([n / looks.seeds[-1] for n in looks.seeds], looks.alpha_per_primary)
     margins = [e.margin for e in plan.endpoints]
@@ -444,13 +443,13 @@ def look_table(plan: Preregistration, values: pd.DataFrame) -> pd.DataFrame:
         "comparison": (("comparison", x), ("comparison", y)),
         "positive_control": (("comparison", handicapped), ("positive_control", handicapped)),
     }
-    stop = sequential_reading(plan, values).stopped_at or read
+    last = reading.stopped_at or read
     rows = []
     for pair, (first, second) in pairs.items():
         oriented = _oriented(plan, values, first, second, looks.seeds[read - 1])
         for k, seeds in enumerate(looks.seeds[:read]):
             standing = sequential_decisions(
-                oriented[None], margins, looks.seeds, looks.alpha_per_primary, decimals, min(k + 1, stop)
+                oriented[None], margins, looks.seeds, looks.alpha_per_primary, decimals, min(k + 1, last)
             )
             for j, endpoint in enumerate(plan.endpoints):
                 tests = look_tests(oriented[:seeds, j], endpoint.margin, decimals)

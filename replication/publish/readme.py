@@ -695,7 +695,7 @@ def _diagnosis_third(root: Path) -> str:
     return _block(
         "diagnosis_third",
         unlike=_agent_differences(
-            narrow / "full" / "study" / f"group{first.groups[0]}" / "atrtd3.manifest.json",
+            diagnosis_path(narrow, "full", first.groups[0], ".manifest.json"),
             retrained[done[0]].path(".manifest.json"),
         )
         if narrow_done
