@@ -391,7 +391,7 @@ def _answer(path: Path) -> str:
     has stopped, from all three, the deciding one first
     (:func:`~replication.publish.third_study.three_studies_answer`); until then from the first two,
     the second deciding (:func:`~replication.publish.second_study.two_studies_answer`; its tests are
-    exported only when every planned run is in)."""
+    exported only when every planned run is in), with the deciding study's looks read so far."""
     from replication.publish.third_study import read_third_study, three_studies_answer
 
     if not path.with_name("confirmatory_second_tests.csv").exists():
@@ -404,7 +404,7 @@ def _answer(path: Path) -> str:
                 "the deciding study has stopped, but no base of the base pilot is accepted: execute notebook 11"
             )
         return three_studies_answer(third, studies, base)
-    return two_studies_answer(studies, base)
+    return two_studies_answer(studies, base, third if third is not None and third.reading is not None else None)
 
 
 def _deciding_base(path: Path) -> BaseReading | None:

@@ -337,7 +337,10 @@ def test_the_readme_answers_from_the_second_study_until_the_deciding_one_stops_t
     write_plan()
     export = root / "tables" / "confirmatory_third_endpoints.csv"
     _endpoints(21, 0.0, 0.0, 0.6, seed=1).to_csv(export, index=False)  # it goes on after look 2
-    assert answer(table) == second
+    said = second.split(" Until it reports, the answer above is the second study's.")[0]
+    going = answer(table).removeprefix(said)  # the second study's answer, then the looks read so far
+    assert going.startswith(" Its look 2 of 3 (21 seeds per algorithm) is read, and it goes on: by its pre-registered")
+    assert going.endswith(". Until it stops, the answer above is the second study's.\n")
     _endpoints(14, 0.3, 0.3, 0.05).to_csv(export, index=False)  # it stops at look 1
     three = answer(table)
     assert three.startswith("**ATRTD3 beat TD3.** In the deciding study, on a base where TD3 learns")
@@ -382,3 +385,38 @@ def test_a_decision_whose_interval_lies_within_the_margin_is_said_to_be_by_less_
         "| deciding, primary | Case-1 share over the first 50% of training |" in text
         and text.count("by less than") == 1
     )
+
+
+def test_while_the_study_goes_on_the_answer_says_what_its_rule_decided_at_the_looks_read(data):
+    """A primary decided at look 1 (ATRTD3's first-half share 0.2 below TD3's on every seed, p 6.1e-5
+    against a threshold of 4.1e-4) stands in the answer while the late share and the control are open;
+    the second study's answer stays the answer. A stopped study answers from all three instead."""
+    from pathlib import Path
+
+    from replication.publish.base_pilot import read_readings
+    from replication.publish.second_study import read_studies, two_studies_answer
+
+    committed = Path(__file__).resolve().parents[2] / "data"
+    root, write_plan = data
+    write_plan()
+    values = _endpoints(14, 0.0, 0.0, 0.6, seed=1)
+    td3, atrtd3 = ((values["arm"] == "comparison") & (values["algorithm"] == a) for a in ("td3", "atrtd3"))
+    values.loc[atrtd3, "early_success"] = values.loc[td3, "early_success"].to_numpy() - 0.2
+    export = root / "tables" / "confirmatory_third_endpoints.csv"
+    values.to_csv(export, index=False)
+    going = read_third_study(root, export)
+    assert going.reading.decisions == {"late_success": "open", "early_success": "inferior"}
+    assert not going.reading.stopped
+    base = next(r for r in read_readings(committed / "tables" / "base_pilot_endpoints.csv") if r.verdict.accepted)
+    text = two_studies_answer(read_studies(committed), base, going)
+    late = next(e for e in going.comparison if e.endpoint == "late_success")
+    assert (
+        "Its look 1 of 3 (14 seeds per algorithm) is read, and it goes on: by its pre-registered rule the late share"
+        f" is not decided yet (late-window Case-1 share, {100 * late.mean:+.1f} points"
+    ) in text
+    early = "Case-1 share over the first 50% of training, -20.0 points [-20.0, -20.0]"
+    assert f"; ATRTD3 is worse on speed ({early})." in text
+    assert text.startswith("**ATRTD3 was not shown to beat TD3.** Both trained on the same 42 seeds")
+    _answer_of(data, _endpoints(14, 0.3, 0.3, 0.05))  # it stops at look 1
+    with pytest.raises(ValueError, match="must have a look read and go on"):
+        two_studies_answer(read_studies(committed), base, read_third_study(root, export))
