@@ -392,7 +392,7 @@ def _answer(path: Path) -> str:
     (:func:`~replication.publish.third_study.three_studies_answer`); until then from the first two,
     the second deciding (:func:`~replication.publish.second_study.two_studies_answer`; its tests are
     exported only when every planned run is in), with the deciding study's looks read so far."""
-    from replication.publish.third_study import read_third_study, three_studies_answer
+    from replication.publish.third_study import going_sentence, read_third_study, three_studies_answer
 
     if not path.with_name("confirmatory_second_tests.csv").exists():
         raise FileNotFoundError(0, "the second study's tests are not exported", str(path))
@@ -404,7 +404,8 @@ def _answer(path: Path) -> str:
                 "the deciding study has stopped, but no base of the base pilot is accepted: execute notebook 11"
             )
         return three_studies_answer(third, studies, base)
-    return two_studies_answer(studies, base, third if third is not None and third.reading is not None else None)
+    going = going_sentence(third) if third is not None and third.reading is not None else ""
+    return two_studies_answer(studies, base, going)
 
 
 def _deciding_base(path: Path) -> BaseReading | None:

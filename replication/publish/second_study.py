@@ -30,7 +30,6 @@ from replication.publish.templates import render
 
 if TYPE_CHECKING:
     from replication.publish.base_pilot import BaseReading
-    from replication.publish.third_study import ThirdStudy
 
 __all__ = [
     "ATRTD3",
@@ -356,17 +355,14 @@ def read_studies(data: Path, tables: Path | None = None) -> SecondStudy:
     return second_study_of(second, pd.read_csv(tables / "confirmatory_second_tests.csv"), values, tuning, first_study)
 
 
-def two_studies_answer(study: SecondStudy, deciding: BaseReading | None = None, going: ThirdStudy | None = None) -> str:
+def two_studies_answer(study: SecondStudy, deciding: BaseReading | None = None, going: str = "") -> str:
     """The answer from both confirmatory studies, for any reader (``answer.md.j2``): the headline, three
     plain sentences without p-values, the table of ATRTD3 − TD3 in both studies with its pre-registered
     verdicts (marked where a verdict says less than it seems), the controls and the first study; once
     the base pilot has accepted a base (``deciding``), that the study on it decides; and, while that
-    study goes on past a look read (``going``), what its rule has decided so far. ValueError if
-    ``going`` has no look read or has stopped (then :func:`~replication.publish.third_study.three_studies_answer`
-    answers)."""
-    if going is not None and (going.reading is None or going.reading.stopped):
-        raise ValueError("the deciding study must have a look read and go on: once stopped, it answers")
-    return render("answer", s=study, first=study.first, deciding=deciding, going=going, nouns=NOUNS)
+    study goes on past a look read, ``going``: what its rule has decided so far
+    (:func:`~replication.publish.third_study.going_sentence`)."""
+    return render("answer", s=study, first=study.first, deciding=deciding, going=going)
 
 
 def second_reading(study: SecondStudy) -> str:

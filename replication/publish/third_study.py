@@ -40,6 +40,7 @@ __all__ = [
     "Estimate",
     "Secondary",
     "ThirdStudy",
+    "going_sentence",
     "read_third_study",
     "third_text",
     "three_studies_answer",
@@ -216,6 +217,16 @@ def third_text(study: ThirdStudy | None) -> str:
         looks=study.plan.looks.seeds if study.plan.looks else (),
         labels={e.name: endpoint_label(e.name) for e in study.plan.endpoints},
     ).rstrip("\n")
+
+
+def going_sentence(study: ThirdStudy) -> str:
+    """The deciding study in one sentence while it goes on (``third_going.md.j2``), for the README's
+    answer (:func:`~replication.publish.second_study.two_studies_answer`): the looks read and what its
+    rule decided on each primary so far, with the estimates at the seeds read. ValueError before a
+    look is read or once it stopped (then :func:`three_studies_answer` answers)."""
+    if study.reading is None or study.reading.stopped:
+        raise ValueError("the deciding study must have a look read and go on: once stopped, it answers")
+    return render("third_going", study=study, nouns=NOUNS).rstrip("\n")
 
 
 DECISION_WORDS = {"superior": "better", "inferior": "worse", "equivalent": "equivalent", "open": "inconclusive"}

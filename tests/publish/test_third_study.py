@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from replication.publish.third_study import read_third_study, third_text
+from replication.publish.third_study import going_sentence, read_third_study, third_text
 
 
 def _endpoints(seeds, effect, control_effect, noise, seed=0):
@@ -408,7 +408,7 @@ def test_while_the_study_goes_on_the_answer_says_what_its_rule_decided_at_the_lo
     assert going.reading.decisions == {"late_success": "open", "early_success": "inferior"}
     assert not going.reading.stopped
     base = next(r for r in read_readings(committed / "tables" / "base_pilot_endpoints.csv") if r.verdict.accepted)
-    text = two_studies_answer(read_studies(committed), base, going)
+    text = two_studies_answer(read_studies(committed), base, going_sentence(going))
     late = next(e for e in going.comparison if e.endpoint == "late_success")
     assert (
         "Its look 1 of 3 (14 seeds per algorithm) is read, and it goes on: by its pre-registered rule the late share"
@@ -419,4 +419,4 @@ def test_while_the_study_goes_on_the_answer_says_what_its_rule_decided_at_the_lo
     assert text.startswith("**ATRTD3 was not shown to beat TD3.** Both trained on the same 42 seeds")
     _answer_of(data, _endpoints(14, 0.3, 0.3, 0.05))  # it stops at look 1
     with pytest.raises(ValueError, match="must have a look read and go on"):
-        two_studies_answer(read_studies(committed), base, read_third_study(root, export))
+        going_sentence(read_third_study(root, export))
